@@ -1,0 +1,39 @@
+"""Sampling Lab's standalone path tracer and sampler library (no bpy).
+
+Public API
+----------
+load_scene(path) -> Scene              read and validate a scene file
+save_scene(scene, path)                write the JSON + NPZ pair
+render(scene, *, sampler="sobol", randomize="owen", spp=16, seed=0,
+       integrator="path", max_depth=None, threads=None, progress=None) -> RenderResult
+points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options) -> ndarray
+samplers() -> list of sampler descriptions
+discrepancy(points, method) -> float
+"""
+__version__ = "0.1.0"
+
+_LAZY = {
+    "load_scene": ".scene_io", "save_scene": ".scene_io", "SceneError": ".scene_io",
+    "Scene": ".scene", "Camera": ".scene", "Material": ".scene", "Component": ".scene",
+    "Mesh": ".scene", "Light": ".scene",
+    "render": ".render", "RenderResult": ".render", "RenderCancelled": ".render",
+    "cornell_box": ".scenes",
+    "write_exr": ".imageio", "read_exr": ".imageio", "write_png": ".imageio",
+    "points": ".sampling", "samplers": ".sampling",
+    "discrepancy": ".discrepancy",
+}
+
+
+def __getattr__(name):
+    # Lazy so that importing the package (e.g. from Blender's register()) does no
+    # work and does not import Numba before NUMBA_CACHE_DIR is set.
+    mod = _LAZY.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'tracer' has no attribute {name!r}")
+    import importlib
+    value = getattr(importlib.import_module(mod, __name__), name)
+    globals()[name] = value
+    return value
+
+
+__all__ = sorted(_LAZY) + ["__version__"]

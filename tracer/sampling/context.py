@@ -1,0 +1,70 @@
+"""The sampler context: what the Numba kernels need to evaluate one sampler.
+
+A sampler configuration (name, randomization, mapping, seed, set size, image
+size, tables) is flattened into three arrays so that every sampler shares one
+Numba signature and the render kernel compiles once for all of them:
+
+``ip``  int64 parameters; the first slots are fixed (below), the rest belong to
+        the sampler (offsets into ``tu``/``tf``, sizes, ...).
+``tu``  uint32 tables (Sobol generator matrices, permutations, ...).
+``tf``  float64 tables (lattice vectors, jitter tables, ...).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+# Fixed slots of ``ip``.
+IP_SAMPLER = 0      # sampler id (see registry)
+IP_RANDOMIZE = 1    # randomization id
+IP_MAPPING = 2      # 0 = per-pixel, 1 = global
+IP_SEED = 3         # user seed (>= 0)
+IP_N = 4            # number of samples a set is built for (0 for sequences)
+IP_WIDTH = 5        # image width in pixels (1 for plain point generation)
+IP_HEIGHT = 6       # image height in pixels
+IP_MAX_DIMS = 7     # dimensions the sampler supports
+IP_USER = 8         # first sampler-specific slot
+
+MAPPING_PER_PIXEL = 0
+MAPPING_GLOBAL = 1
+
+
+@dataclass(frozen=True)
+class SamplerContext:
+    """A configured sampler, ready for the Numba kernels.
+
+    Attributes
+    ----------
+    name, randomize, mapping : str
+        The configuration, as the user typed it (randomize resolved to the default).
+    ip, tu, tf : ndarray
+        Flattened parameters and tables (int64, uint32, float64), see module doc.
+    max_dims : int
+        Number of dimensions the sampler supports; the renderer switches higher
+        dimensions to a hashed PRNG and counts them.
+    is_set : bool
+        True when the sampler needs N up front (``n`` below); indices >= n are invalid.
+    n : int
+        The set size (0 for sequences).
+    """
+
+    name: str
+    randomize: str
+    mapping: str
+    ip: np.ndarray
+    tu: np.ndarray
+    tf: np.ndarray
+    max_dims: int
+    is_set: bool
+    n: int = 0
+    options: dict = field(default_factory=dict)
+
+    @property
+    def args(self):
+        """The (ip, tu, tf) tuple the kernels take."""
+        return (self.ip, self.tu, self.tf)
+
+    @property
+    def label(self) -> str:
+        return f"{self.name}/{self.randomize}"
