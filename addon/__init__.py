@@ -1,0 +1,24 @@
+"""Blender side of Sampling Lab: render engine, settings, panels, operators, scene export.
+
+Everything here imports bpy; the tracer is imported lazily and relatively
+(``from ..tracer import ...`` inside functions) so that enabling the add-on
+does no work and Numba's cache location is set before Numba is imported.
+"""
+from __future__ import annotations
+
+from . import engine, experiments, operators, properties, runtime, ui
+
+_MODULES = (properties, engine, operators, ui)
+
+
+def register():
+    runtime.configure_numba_cache()
+    for module in _MODULES:
+        module.register()
+    experiments.register()
+
+
+def unregister():
+    experiments.unregister()
+    for module in reversed(_MODULES):
+        module.unregister()

@@ -1,0 +1,156 @@
+"""The ``SAMPLING_LAB`` render engine (F12, ``blender -b -E SAMPLING_LAB -f 1``).
+
+``render()`` exports the evaluated scene on the calling thread, starts the
+tracer in a worker thread (nogil kernels) and polls it: progress bar, stats
+line, Esc (``test_break``) cancels and keeps the samples done so far, the
+Render Result refreshes after passes.  Errors go to ``report``/``error_set``.
+No per-render state lives on the class (instances are not persistent).
+"""
+from __future__ import annotations
+
+import time
+import traceback
+
+import bpy
+import numpy as np
+
+POLL_SECONDS = 0.05
+REFRESH_SECONDS = 0.5
+
+
+def _rgba(image: np.ndarray) -> np.ndarray:
+    """(H, W, 3) top-down linear RGB -> (H*W, 4) bottom-up RGBA float32 for a render pass."""
+    h, w, _ = image.shape
+    out = np.ones((h, w, 4), dtype=np.float32)
+    out[..., :3] = image[::-1]
+    return out.reshape(h * w, 4)
+
+
+class SamplingLabRenderEngine(bpy.types.RenderEngine):
+    bl_idname = "SAMPLING_LAB"
+    bl_label = "Sampling Lab"
+    bl_use_preview = False
+    bl_use_eevee_viewport = True
+    bl_use_postprocess = True
+
+    def render(self, depsgraph):
+        try:
+            self._render(depsgraph)
+        except Exception as exc:            # never let an exception escape into Blender
+            traceback.print_exc()
+            self._fail(f"Sampling Lab: internal error: {exc}")
+
+    def _fail(self, message: str):
+        self.report({"ERROR"}, message)
+        self.error_set(message)
+
+    def _render(self, depsgraph):
+        from . import output, runtime
+        from .export import ExportError, export_depsgraph
+        from .render_job import RenderJob, stats_line
+        from .ui import store_warnings
+
+        scene = depsgraph.scene
+        settings = scene.sampling_lab
+        try:
+            kwargs = settings.render_kwargs()
+        except ValueError as exc:
+            return self._fail(f"Sampling Lab: {exc}")
+        self.update_stats("", "exporting scene")
+        try:
+            exported = export_depsgraph(depsgraph, scene=scene, settings=kwargs)
+        except ExportError as exc:
+            return self._fail(f"Sampling Lab: {exc}")
+        store_warnings(scene.name, exported.warnings)
+        for w in exported.warnings:
+            self.report({"WARNING"}, w)
+        cam = exported.scene.camera
+        width, height = cam.width, cam.height
+        if (self.resolution_x, self.resolution_y) != (width, height):
+            width, height = self.resolution_x, self.resolution_y
+            cam.width, cam.height = width, height
+        warm = runtime.kernels_warm()
+        self.update_stats("", "rendering" if warm else "compiling kernels (first run only)")
+        job = RenderJob(exported.scene, kwargs).start()
+        result = self.begin_result(0, 0, width, height)
+        combined = result.layers[0].passes["Combined"]
+        shown_version, last_refresh = 0, 0.0
+        cancelled = False
+        while not job.wait(POLL_SECONDS):
+            if not cancelled and self.test_break():
+                cancelled = True
+                job.cancel()
+                self.update_stats("", "cancelling (keeping the samples done so far)")
+            version, done, total, image, sps = job.progress()
+            if version != shown_version:
+                self.update_progress(done / max(total, 1))
+                if not cancelled:
+                    self.update_stats("", stats_line(done, total, settings.sampler, settings.randomize, sps))
+                now = time.perf_counter()
+                if image is not None and now - last_refresh >= REFRESH_SECONDS:
+                    combined.rect.foreach_set(_rgba(image).ravel())
+                    self.update_result(result)
+                    last_refresh = now
+                shown_version = version
+        if job.error is not None:
+            self.end_result(result, cancel=True)
+            err = job.error
+            msg = str(err) if isinstance(err, (ValueError, RuntimeError)) else f"{type(err).__name__}: {err}"
+            traceback.print_exception(type(err), err, err.__traceback__)
+            return self._fail(f"Sampling Lab: render failed: {msg}")
+        res = job.result
+        runtime.mark_kernels_warm()
+        combined.rect.foreach_set(_rgba(res.image).ravel())
+        self.end_result(result)
+        self.update_progress(1.0)
+        done = f"{res.spp} spp in {res.seconds:.2f} s · {settings.sampler}/{settings.randomize} · " \
+               f"{res.samples_per_second / 1e6:.1f} M samples/s"
+        if res.cancelled:
+            done = "cancelled: kept " + done
+        if getattr(res, "nonfinite", 0):
+            self.report({"WARNING"}, f"Sampling Lab: {res.nonfinite} non-finite samples dropped")
+        try:
+            path = output.write_exr(output.exr_path(scene, settings), res,
+                                    {"blend_file": bpy.data.filepath, "scene": scene.name,
+                                     "frame": scene.frame_current,
+                                     "export_seconds": exported.seconds})
+            output.LAST_RENDERS[scene.name] = path
+            self.report({"INFO"}, f"Sampling Lab: {done}; EXR: {path}")
+        except OSError as exc:
+            self.report({"WARNING"}, f"Sampling Lab: could not write the EXR: {exc}")
+        self.update_stats("", done)
+
+
+def _panels_for_engine():
+    """Built-in panels that make sense for this engine (Dimensions, Output, Camera, Light, ...)."""
+    exclude = {
+        "RENDER_PT_eevee_performance", "RENDER_PT_color_management", "RENDER_PT_color_management_curves",
+        "RENDER_PT_color_management_display_settings", "RENDER_PT_color_management_white_balance",
+        "RENDER_PT_simplify", "RENDER_PT_freestyle", "RENDER_PT_gpencil", "VIEWLAYER_PT_layer_passes",
+        "VIEWLAYER_PT_filter", "RENDER_PT_hydra_debug",
+    }
+    include_extra = {"EEVEE_MATERIAL_PT_surface", "EEVEE_MATERIAL_PT_context_material", "EEVEE_WORLD_PT_surface",
+                     "DATA_PT_EEVEE_light", "DATA_PT_light"}
+    for panel in bpy.types.Panel.__subclasses__():
+        engines = getattr(panel, "COMPAT_ENGINES", None)
+        if not isinstance(engines, set) or panel.__name__ in exclude:
+            continue
+        if "BLENDER_RENDER" in engines or panel.__name__ in include_extra:
+            yield panel
+
+
+_ADDED_TO = []
+
+
+def register():
+    bpy.utils.register_class(SamplingLabRenderEngine)
+    for panel in _panels_for_engine():
+        if "SAMPLING_LAB" not in panel.COMPAT_ENGINES:
+            panel.COMPAT_ENGINES.add("SAMPLING_LAB")
+            _ADDED_TO.append(panel)
+
+
+def unregister():
+    while _ADDED_TO:
+        _ADDED_TO.pop().COMPAT_ENGINES.discard("SAMPLING_LAB")
+    bpy.utils.unregister_class(SamplingLabRenderEngine)

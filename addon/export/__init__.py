@@ -1,0 +1,205 @@
+"""Scene export: the evaluated Blender scene (depsgraph) -> a tracer :class:`Scene`.
+
+Runs on the main thread (bpy is not thread-safe) and produces plain numpy data
+the worker thread renders.  Entry points:
+
+* :func:`export_depsgraph` -- full export (meshes, materials, lights, world, camera);
+* :func:`scan_depsgraph` -- the same checks without geometry, for the panel's
+  warnings before rendering (cheap: no mesh is evaluated to arrays).
+
+Modifiers, instancing (particles, geometry nodes, collection instances) come
+from ``depsgraph.object_instances``.  Objects hidden for rendering are skipped.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .report import ExportError, ExportReport
+
+GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT", "CURVES", "POINTCLOUD"}
+IGNORED_TYPES = {"CAMERA", "EMPTY", "ARMATURE", "LATTICE", "SPEAKER", "LIGHT_PROBE", "GPENCIL", "GREASEPENCIL"}
+
+__all__ = ["ExportError", "ExportReport", "ExportResult", "export_depsgraph", "scan_depsgraph"]
+
+
+@dataclass
+class ExportResult:
+    scene: object                    # tracer.scene.Scene
+    warnings: list
+    seconds: float
+    triangles: int
+    stats: dict = field(default_factory=dict)
+
+
+def _instances(depsgraph):
+    """(evaluated object, world matrix as numpy, is_instance) for everything the render shows."""
+    for inst in depsgraph.object_instances:
+        ob = inst.object
+        if not inst.show_self:
+            continue
+        if ob.hide_render:
+            continue
+        yield ob, np.array(inst.matrix_world, dtype=np.float64), inst.is_instance
+
+
+class _MaterialTable:
+    """Blender material -> index in the scene's material list (converted once)."""
+
+    def __init__(self, report):
+        self.report = report
+        self.materials = []
+        self.index = {}
+
+    def get(self, mat) -> int:
+        from .materials import export_material
+        key = None if mat is None else mat.name_full
+        if key not in self.index:
+            self.index[key] = len(self.materials)
+            self.materials.append(export_material(mat, self.report))
+        return self.index[key]
+
+    def emitter(self, name, radiance) -> int:
+        from ...tracer.scene import Material
+        self.materials.append(Material(name=f"light '{name}'", components=[],
+                                       emission=tuple(float(x) for x in radiance), emission_two_sided=False))
+        return len(self.materials) - 1
+
+
+def _slot_materials(ob, table) -> np.ndarray:
+    slots = [s.material for s in ob.material_slots] or [None]
+    return np.array([table.get(m) for m in slots], dtype=np.int64)
+
+
+def _check_object(ob, report):
+    owner = f"object '{ob.name}'"
+    for attr, what in (("visible_camera", "camera"), ("visible_diffuse", "diffuse"),
+                       ("visible_glossy", "glossy"), ("visible_transmission", "transmission"),
+                       ("visible_shadow", "shadow")):
+        if not getattr(ob, attr, True):
+            report.add(owner, f"ray visibility ({what} off) ignored: the object is visible to all rays")
+    if getattr(ob, "is_holdout", False) or getattr(ob, "is_shadow_catcher", False):
+        report.add(owner, "holdout / shadow catcher ignored: rendered as a normal object")
+    for mod in getattr(ob, "modifiers", ()):
+        if mod.type == "PARTICLE_SYSTEM":
+            psys = mod.particle_system
+            if psys.settings.type == "HAIR" and psys.settings.render_type == "PATH":
+                report.add(owner, "hair particles are not modelled and are not rendered")
+
+
+def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None) -> ExportResult:
+    """Export the evaluated scene of ``depsgraph``.
+
+    Parameters
+    ----------
+    depsgraph : bpy.types.Depsgraph
+        The render depsgraph (``RenderEngine.render``) or
+        ``context.evaluated_depsgraph_get()``.
+    scene : bpy.types.Scene, optional
+        Defaults to ``depsgraph.scene``.
+    geometry : bool
+        False: check materials/lights/camera only (no mesh arrays) -- used by
+        the panel to list warnings before rendering.
+    settings : dict, optional
+        Stored as ``Scene.render`` (sampler, spp, ...) so the CLI renders the
+        file with the same settings.
+
+    Raises
+    ------
+    ExportError
+        No camera, degenerate camera or nothing to render.
+    """
+    from ...tracer.scene import Mesh, Scene
+    from .camera import export_camera
+    from .lights import export_light
+    from .materials import export_world
+    from .mesh import read_mesh, to_world
+
+    t0 = time.perf_counter()
+    scene = scene or depsgraph.scene
+    report = ExportReport()
+    camera = export_camera(scene, scene.camera, report, depsgraph)
+    table = _MaterialTable(report)
+    meshes, lights = [], []
+    local_cache = {}
+    n_tris = 0
+    n_objects = 0
+    checked = set()
+    for ob, matrix, is_instance in _instances(depsgraph):
+        if ob.type == "LIGHT":
+            ls, emitters = export_light(ob, matrix, report)
+            lights += ls
+            for name, v, t, radiance in emitters:
+                mid = table.emitter(name, radiance)
+                if geometry:
+                    meshes.append(Mesh(name=f"light '{name}'", vertices=v, triangles=t,
+                                       material_ids=np.full(len(t), mid, dtype=np.int64)))
+                n_tris += len(t)
+            continue
+        if ob.type in IGNORED_TYPES:
+            continue
+        if ob.type not in GEOMETRY_TYPES:
+            report.add(f"object '{ob.name}'", f"type {ob.type} is not supported: skipped")
+            continue
+        if ob.name_full not in checked:
+            checked.add(ob.name_full)
+            _check_object(ob, report)
+        slot_mat = _slot_materials(ob, table)
+        n_objects += 1
+        if not geometry:
+            continue
+        key = ob.name_full if not is_instance else ("instance", ob.name_full)
+        local = local_cache.get(key)
+        if local is None:
+            try:
+                me = ob.to_mesh()
+            except RuntimeError:
+                me = None
+            if me is None:
+                continue
+            try:
+                local = read_mesh(me)
+            finally:
+                ob.to_mesh_clear()
+            local_cache[key] = local
+        if len(local.triangles) == 0:
+            continue
+        v, t, normals, smooth = to_world(local, matrix)
+        mids = slot_mat[np.clip(local.slot_ids, 0, len(slot_mat) - 1)]
+        meshes.append(Mesh(name=ob.name, vertices=v, triangles=t, material_ids=mids,
+                           normals=normals, smooth=smooth))
+        n_tris += len(t)
+    if geometry and n_tris == 0:
+        raise ExportError(f"scene '{scene.name}' has nothing to render: no visible mesh objects or area lights")
+    materials = table.materials or []
+    from .materials import default_material
+    if not materials:
+        materials = [default_material()]
+    background = export_world(scene.world, report)
+    from ...tracer import __version__ as tracer_version
+    import bpy
+    meta = {
+        "source": "blender",
+        "blender_version": bpy.app.version_string,
+        "blend_file": bpy.data.filepath or "",
+        "scene": scene.name,
+        "frame": int(scene.frame_current),
+        "exporter_warnings": list(report.warnings),
+        "tracer_version": tracer_version,
+    }
+    result_scene = Scene(camera=camera, materials=materials, meshes=meshes, lights=lights,
+                         background=background, render=dict(settings or {}), meta=meta,
+                         source=f"blender scene '{scene.name}'")
+    return ExportResult(scene=result_scene, warnings=list(report.warnings), seconds=time.perf_counter() - t0,
+                        triangles=n_tris, stats={"objects": n_objects, "lights": len(lights),
+                                                 "materials": len(materials)})
+
+
+def scan_depsgraph(depsgraph, scene=None) -> list:
+    """Warnings and the fatal error (if any) of exporting ``depsgraph``, without geometry."""
+    try:
+        return export_depsgraph(depsgraph, scene=scene, geometry=False).warnings
+    except ExportError as exc:
+        return [f"error: {exc}"]

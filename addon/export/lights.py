@@ -1,0 +1,155 @@
+"""Blender lights -> tracer lights, with Cycles' unit conventions.
+
+Checked against Cycles renders of a white diffuse plane (tests/blender):
+
+* point, spot: ``energy`` is radiant power P [W]; intensity I = P / (4 pi) [W/sr].
+  A point light with a radius is a sphere light in Cycles: it becomes an
+  emissive icosphere (one-sided, outward) with radiance P / (pi * A_mesh), the
+  radiance that gives the same intensity as a point light of the same power.
+* sun: ``energy`` is the irradiance E [W/m^2] on a surface facing it; ``angle``
+  is the angular diameter.
+* area: one-sided Lambertian emitter of power P: radiance L = P / (pi * A), A the
+  world-space area (object scale included); with "Normalize" off, L = P / pi.
+  It becomes emissive triangles facing the light's -Z axis.
+
+Colour = ``color`` (times the blackbody colour with "Use Temperature") and
+power times ``2 ** exposure`` where Blender has an exposure control.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .report import ExportReport
+
+DISK_SEGMENTS = 32
+SPHERE_SUBDIVISIONS = 2
+
+
+def light_color(light) -> np.ndarray:
+    """RGB power multiplier: colour x blackbody colour x energy x 2**exposure."""
+    color = np.array(tuple(light.color), dtype=np.float64)
+    if getattr(light, "use_temperature", False) and hasattr(light, "temperature_color"):
+        color = color * np.array(tuple(light.temperature_color), dtype=np.float64)
+    scale = float(light.energy) * 2.0 ** float(getattr(light, "exposure", 0.0))
+    return np.clip(color * scale, 0.0, None)
+
+
+def _world(matrix, local):
+    m = np.asarray(matrix, dtype=np.float64)
+    return local @ m[:3, :3].T + m[:3, 3]
+
+
+def area_light_polygon(light) -> np.ndarray:
+    """Local-space outline (N, 3) of an area light, counter-clockwise seen from below (-Z)."""
+    sx = light.size
+    sy = light.size if light.shape in ("SQUARE", "DISK") else light.size_y
+    if light.shape in ("SQUARE", "RECTANGLE"):
+        pts = [(-0.5, -0.5), (-0.5, 0.5), (0.5, 0.5), (0.5, -0.5)]
+    else:
+        a = -2.0 * math.pi * np.arange(DISK_SEGMENTS) / DISK_SEGMENTS
+        pts = list(zip(0.5 * np.cos(a), 0.5 * np.sin(a)))
+    return np.array([(x * sx, y * sy, 0.0) for x, y in pts], dtype=np.float64)
+
+
+def fan(n: int) -> np.ndarray:
+    """Triangles (n-2, 3) fanning a convex polygon of n vertices."""
+    i = np.arange(1, n - 1)
+    return np.stack([np.zeros_like(i), i, i + 1], axis=1)
+
+
+def icosphere(subdivisions: int = SPHERE_SUBDIVISIONS):
+    """Unit icosphere: vertices (V, 3) on the sphere and outward-wound triangles (T, 3)."""
+    t = (1.0 + 5.0 ** 0.5) / 2.0
+    v = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t), (0, -1, -t), (0, 1, -t),
+         (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
+    f = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4), (11, 10, 2),
+         (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5), (2, 4, 11),
+         (6, 2, 10), (8, 6, 7), (9, 8, 1)]
+    verts = [np.array(p, dtype=np.float64) / np.linalg.norm(p) for p in v]
+    for _ in range(subdivisions):
+        cache, out = {}, []
+
+        def mid(a, b):
+            key = (min(a, b), max(a, b))
+            if key not in cache:
+                p = verts[a] + verts[b]
+                verts.append(p / np.linalg.norm(p))
+                cache[key] = len(verts) - 1
+            return cache[key]
+        for a, b, c in f:
+            ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
+            out += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
+        f = out
+    return np.array(verts), np.array(f, dtype=np.int64)
+
+
+def triangles_area(v: np.ndarray, t: np.ndarray) -> float:
+    return float(0.5 * np.linalg.norm(np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]), axis=1).sum())
+
+
+def export_light(ob, matrix, report: ExportReport):
+    """Convert one light instance.
+
+    Returns
+    -------
+    (lights, emitters)
+        ``lights``: list of tracer :class:`Light`; ``emitters``: list of
+        (name, vertices, triangles, radiance) for lights that are geometry.
+    """
+    from ...tracer.scene import Light
+
+    light = ob.data
+    owner = f"light '{ob.name}'"
+    m = np.asarray(matrix, dtype=np.float64)
+    pos = tuple(float(x) for x in m[:3, 3])
+    axis = -m[:3, 2]
+    norm = np.linalg.norm(axis)
+    direction = tuple(float(x) for x in (axis / norm if norm > 0 else np.array([0, 0, -1.0])))
+    power = light_color(light)
+    if not getattr(light, "use_shadow", True):
+        report.add(owner, "'Cast Shadow' off ignored: the light casts shadows")
+    if getattr(light, "node_tree", None) is not None and getattr(light, "use_nodes", False):
+        report.add(owner, "light node tree ignored")
+    if not power.any():
+        return [], []
+    if light.type == "POINT":
+        radius = float(light.shadow_soft_size)
+        if radius > 0.0:
+            v, t = icosphere()
+            scale = float(np.cbrt(abs(np.linalg.det(m[:3, :3])))) or 1.0
+            vw = v * radius * scale + m[:3, 3]
+            area = triangles_area(vw, t)
+            return [], [(ob.name, vw, t, power / (math.pi * area))]
+        return [Light(type="point", name=ob.name, position=pos,
+                      intensity=tuple(float(x) for x in power / (4.0 * math.pi)))], []
+    if light.type == "SPOT":
+        if light.shadow_soft_size > 0.0:
+            report.add(owner, f"spot radius {light.shadow_soft_size:g} ignored: rendered as a point spot "
+                              "(sharp shadows)")
+        return [Light(type="spot", name=ob.name, position=pos, direction=direction,
+                      intensity=tuple(float(x) for x in power / (4.0 * math.pi)),
+                      cone_angle=float(light.spot_size) * 0.5, blend=float(np.clip(light.spot_blend, 0, 1)))], []
+    if light.type == "SUN":
+        return [Light(type="directional", name=ob.name, direction=direction,
+                      irradiance=tuple(float(x) for x in power), angle=float(light.angle))], []
+    if light.type == "AREA":
+        if getattr(light, "spread", math.pi) < math.pi - 1e-6:
+            report.add(owner, f"spread {math.degrees(light.spread):.0f} deg ignored: full 180 deg spread")
+        local = area_light_polygon(light)
+        vw = _world(m, local)
+        t = fan(len(local))
+        area = triangles_area(vw, t)
+        if area <= 0.0:
+            report.add(owner, "zero area: skipped")
+            return [], []
+        if getattr(light, "normalize", True):
+            radiance = power / (math.pi * area)
+        else:
+            radiance = power / math.pi
+        if np.linalg.det(m[:3, :3]) < 0:
+            t = t[:, [0, 2, 1]]
+        return [], [(ob.name, vw, t, radiance)]
+    report.add(owner, f"light type {light.type} is not supported: skipped")
+    return [], []

@@ -1,0 +1,145 @@
+"""Render settings of the Sampling Lab engine: ``scene.sampling_lab``.
+
+Every enum item has an explicit integer id (stored in .blend files) so items
+can be reordered or renamed without breaking saved scenes.  Identifiers are the
+tracer's own names, so ``scene.sampling_lab.sampler = "halton"`` and
+``--sampler halton`` mean the same thing.
+"""
+from __future__ import annotations
+
+import bpy
+from bpy.props import EnumProperty, IntProperty, PointerProperty, StringProperty, BoolProperty
+
+# (identifier, label, description, integer id)
+SAMPLERS = (
+    ("random", "Random (PCG)", "Independent pseudo-random numbers from a hashed PCG stream", 0),
+    ("xorshift", "Xorshift", "Marsaglia's xorshift pseudo-random generator", 1),
+    ("mt19937", "Mersenne Twister", "MT19937 pseudo-random generator", 2),
+    ("rand15", "Bad rand()", "A 15-bit libc-style linear congruential rand(), shown for contrast", 3),
+    ("stratified", "Stratified", "Jittered stratification of each 2D pair of dimensions", 4),
+    ("latin-hypercube", "Latin Hypercube", "One sample per row and column in every dimension", 5),
+    ("halton", "Halton", "Radical inverses in successive prime bases", 6),
+    ("hammersley", "Hammersley", "Halton with the sample index as first coordinate (needs the sample count)", 7),
+    ("sobol", "Sobol", "Sobol (0,2)-sequence with Joe-Kuo direction numbers", 8),
+    ("lattice", "Rank-1 Lattice", "Rank-1 lattice rule with a Korobov-type generating vector", 9),
+    ("cmj", "Correlated Multi-Jittered", "Kensler's correlated multi-jittered 2D sets", 10),
+    ("pmj02", "Progressive Multi-Jittered (0,2)", "Christensen et al.'s progressive multi-jittered (0,2) sequence", 11),
+    ("padded", "Padded 2D", "2D sets shuffled independently per dimension pair", 12),
+    ("zsobol", "Z-Sobol", "Ahmed and Wonka's blue-noise Z-ordered Sobol (pbrt-v4 ZSobolSampler)", 13),
+)
+
+RANDOMIZATIONS = (
+    ("none", "None", "Deterministic points, no randomization", 0),
+    ("cranley-patterson", "Cranley-Patterson", "Random toroidal shift of every point", 1),
+    ("digit-shift", "Digital Shift", "Random digit-wise addition (XOR in base 2)", 2),
+    ("permute-digits", "Random Digit Permutations", "A random permutation of the digits per dimension and digit", 3),
+    ("faure", "Faure Permutations", "Faure's deterministic digit permutations (Halton family)", 4),
+    ("owen", "Owen Scrambling", "Nested uniform digit scrambling (Owen 1995, hashed)", 5),
+)
+
+MAPPINGS = (
+    ("per-pixel", "Per Pixel", "Each pixel takes its own sample sequence, decorrelated by a hash of the pixel", 0),
+    ("global", "Global", "One sequence spans the whole image; pixel coordinates come from the first two dimensions", 1),
+)
+
+INTEGRATORS = (
+    ("path", "Path (BSDF Sampling)", "BSDF sampling only: light is found when a path hits it; "
+     "point, spot and sun lights cannot be hit and stay black", 0),
+    ("nee", "Next-Event Estimation", "Light sampling combined with BSDF sampling by multiple importance sampling", 1),
+)
+
+# Randomizations each sampler supports (the tracer's tracer.samplers() is the
+# source of truth; tests/blender/test_properties.py checks this table against it).
+VALID_RANDOMIZATIONS = {
+    "random": ("none",),
+    "xorshift": ("none",),
+    "mt19937": ("none",),
+    "rand15": ("none",),
+    "stratified": ("none",),
+    "latin-hypercube": ("none",),
+    "halton": ("none", "cranley-patterson", "permute-digits", "faure", "owen"),
+    "hammersley": ("none", "cranley-patterson", "permute-digits", "faure", "owen"),
+    "sobol": ("none", "cranley-patterson", "digit-shift", "owen"),
+    "lattice": ("none", "cranley-patterson"),
+    "cmj": ("none",),
+    "pmj02": ("none", "digit-shift", "owen"),
+    "padded": ("none", "cranley-patterson", "owen"),
+    "zsobol": ("none", "digit-shift", "owen"),
+}
+
+
+def combination_problem(sampler: str, randomize: str) -> str | None:
+    """Why ``sampler`` + ``randomize`` cannot be rendered, or None when it can."""
+    valid = VALID_RANDOMIZATIONS.get(sampler)
+    if valid is None:
+        return f"unknown sampler {sampler!r}"
+    if randomize not in valid:
+        return f"{sampler} does not support {randomize} randomization; choose one of: {', '.join(valid)}"
+    return None
+
+
+class SamplingLabSettings(bpy.types.PropertyGroup):
+    """Sampler and integrator of a Sampling Lab render (``scene.sampling_lab``)."""
+
+    sampler: EnumProperty(name="Sampler", items=SAMPLERS, default="sobol",
+                          description="Point set or sequence that drives every random number of a path")
+    randomize: EnumProperty(name="Randomization", items=RANDOMIZATIONS, default="owen",
+                            description="How the sampler's points are randomized between pixels and seeds")
+    mapping: EnumProperty(name="Mapping", items=MAPPINGS, default="per-pixel",
+                          description="How sample indices are assigned to pixels")
+    spp: IntProperty(name="Samples", default=16, min=1, max=1 << 20, soft_max=4096,
+                     description="Samples per pixel")
+    seed: IntProperty(name="Seed", default=0, min=0, description="Seed of the randomization")
+    integrator: EnumProperty(name="Integrator", items=INTEGRATORS, default="nee",
+                             description="Light transport estimator")
+    max_depth: IntProperty(name="Max Bounces", default=0, min=0, max=1024, soft_max=64,
+                           description="Longest path in bounces; 0 = no limit (Russian roulette ends paths)")
+    rr_start_depth: IntProperty(name="Russian Roulette From", default=3, min=0, max=1024, soft_max=64,
+                                description="Bounce after which Russian roulette may end paths; "
+                                            "0 = from the first bounce")
+    use_russian_roulette: BoolProperty(name="Russian Roulette", default=True,
+                                       description="End paths randomly by their throughput (unbiased); "
+                                                   "off needs a bounce limit")
+    threads: IntProperty(name="Threads", default=0, min=0, max=1024,
+                         description="Worker threads of the tracer; 0 = all cores")
+    exr_path: StringProperty(name="EXR Output", subtype="FILE_PATH", default="",
+                             description="Where the finished image is written as EXR with the render "
+                                         "parameters in its header; empty = next to the .blend file "
+                                         "(//sampling_lab_<scene>.exr) or the add-on's user folder")
+
+    def render_kwargs(self) -> dict:
+        """Keyword arguments for ``tracer.render`` (validated: raises ValueError)."""
+        problem = combination_problem(self.sampler, self.randomize)
+        if problem:
+            raise ValueError(problem)
+        if not self.use_russian_roulette and self.max_depth == 0:
+            raise ValueError("Russian roulette is off and there is no bounce limit: paths would never end; "
+                             "set Max Bounces or turn Russian roulette on")
+        return settings_kwargs(self)
+
+
+def settings_kwargs(s) -> dict:
+    """tracer.render keyword arguments from a settings object (PropertyGroup or namespace)."""
+    return {
+        "sampler": s.sampler, "randomize": s.randomize, "mapping": s.mapping, "spp": int(s.spp),
+        "seed": int(s.seed), "integrator": s.integrator,
+        "max_depth": int(s.max_depth) if s.max_depth > 0 else None,
+        "rr_start_depth": int(s.rr_start_depth) if s.use_russian_roulette else None,
+        "threads": int(s.threads) if s.threads > 0 else None,
+    }
+
+
+CLASSES = (SamplingLabSettings,)
+
+
+def register():
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+    bpy.types.Scene.sampling_lab = PointerProperty(type=SamplingLabSettings, name="Sampling Lab",
+                                                   description="Sampling Lab render settings")
+
+
+def unregister():
+    del bpy.types.Scene.sampling_lab
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,74 @@
+"""Runs ``tracer.render`` in a worker thread and exposes its progress to a poller.
+
+bpy-free: the engine and the "Render with sampler" operator poll a
+:class:`RenderJob` from Blender's thread; the tracer's kernels release the GIL
+(``nogil=True``) so polling, Esc and the UI stay responsive.
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+
+def stats_line(done: int, total: int, sampler: str, randomize: str, samples_per_second: float) -> str:
+    """The status text shared by the render window and ``-b`` output."""
+    rate = samples_per_second / 1e6
+    return f"pass {done}/{total} · {sampler}/{randomize} · {rate:.1f} M samples/s"
+
+
+class RenderJob:
+    """One render of ``scene`` with ``kwargs`` (tracer.render keywords) on a thread."""
+
+    def __init__(self, scene, kwargs: dict):
+        self.scene = scene
+        self.kwargs = dict(kwargs)
+        self.cancel_event = threading.Event()
+        self._lock = threading.Lock()
+        self._progress = None           # (done, total, image, samples/s)
+        self._version = 0
+        self.result = None
+        self.error = None
+        self.started = None
+        self._thread = threading.Thread(target=self._run, name="sampling-lab-render", daemon=True)
+
+    # -- worker side -------------------------------------------------------
+    def _on_progress(self, p):
+        with self._lock:
+            self._progress = (int(p.done_spp), int(p.total_spp), p.image, float(p.samples_per_second))
+            self._version += 1
+
+    def _run(self):
+        try:
+            from ..tracer import render
+            self.result = render(self.scene, progress=self._on_progress, cancel=self.cancel_event, **self.kwargs)
+        except BaseException as exc:          # reported on the main thread
+            self.error = exc
+
+    # -- poller side -------------------------------------------------------
+    def start(self) -> "RenderJob":
+        self.started = time.perf_counter()
+        self._thread.start()
+        return self
+
+    def cancel(self) -> None:
+        self.cancel_event.set()
+
+    @property
+    def running(self) -> bool:
+        return self._thread.is_alive()
+
+    def wait(self, timeout: float) -> bool:
+        """Wait up to ``timeout`` seconds; True when the render has ended."""
+        self._thread.join(timeout)
+        return not self._thread.is_alive()
+
+    def progress(self):
+        """(version, done, total, image or None, samples/s); version grows with each pass."""
+        with self._lock:
+            if self._progress is None:
+                return self._version, 0, int(self.kwargs.get("spp", 0)), None, 0.0
+            done, total, image, sps = self._progress
+            return self._version, done, total, image, sps
+
+    def join(self) -> None:
+        self._thread.join()

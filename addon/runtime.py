@@ -1,0 +1,57 @@
+"""Where the add-on keeps its files, and the Numba cache set-up.
+
+``NUMBA_CACHE_DIR`` must be set before Numba is first imported (Numba reads it
+once); :func:`configure_numba_cache` runs from ``register()``, which imports
+neither Numba nor the tracer.
+"""
+from __future__ import annotations
+
+import os
+import sys
+
+import bpy
+
+ROOT_PACKAGE = __package__.rsplit(".", 1)[0]      # bl_ext.<repo>.sampling_lab (or the dev name)
+WARM_MARKER = ".kernels-compiled"
+
+
+def user_dir(sub: str) -> str:
+    """A writable folder of the add-on: the extension's user folder, or the user
+    config folder when the add-on is not installed as an extension (development)."""
+    try:
+        path = bpy.utils.extension_path_user(ROOT_PACKAGE, path=sub, create=True)
+    except ValueError:
+        path = os.path.join(bpy.utils.user_resource("CONFIG"), "sampling_lab", sub)
+        os.makedirs(path, exist_ok=True)
+    return path
+
+
+def configure_numba_cache() -> str | None:
+    """Point Numba's on-disk cache at the add-on's user folder (before Numba is imported).
+
+    Returns the folder, or None when Numba was already imported by someone else
+    (then its cache location cannot change; kernels still work, just cached
+    wherever that process configured).
+    """
+    if "numba" in sys.modules:
+        return None
+    if os.environ.get("NUMBA_CACHE_DIR"):       # the user chose a cache: keep it
+        return os.environ["NUMBA_CACHE_DIR"]
+    path = user_dir("numba_cache")
+    os.environ["NUMBA_CACHE_DIR"] = path
+    return path
+
+
+def kernels_warm() -> bool:
+    """True once a render finished with this cache (later renders load cached kernels)."""
+    return os.path.exists(os.path.join(os.environ.get("NUMBA_CACHE_DIR") or user_dir("numba_cache"),
+                                       WARM_MARKER))
+
+
+def mark_kernels_warm() -> None:
+    folder = os.environ.get("NUMBA_CACHE_DIR") or user_dir("numba_cache")
+    try:
+        with open(os.path.join(folder, WARM_MARKER), "w") as f:
+            f.write("compiled\n")
+    except OSError:
+        pass

@@ -1,0 +1,196 @@
+"""Render Properties panels of the Sampling Lab engine and the export warnings list.
+
+Warnings are computed before rendering: a depsgraph update marks the scene
+dirty and a debounced timer re-checks it (materials, lights, camera -- no mesh
+arrays), so problems show in the panel before F12.
+"""
+from __future__ import annotations
+
+import bpy
+from bpy.app.handlers import persistent
+
+from .properties import VALID_RANDOMIZATIONS, combination_problem
+
+_WARNINGS: dict = {}          # scene name -> list of warning lines
+_DIRTY = {"flag": True}
+RECHECK_SECONDS = 0.5
+MAX_LINES = 12
+
+
+def store_warnings(scene_name: str, warnings: list) -> None:
+    _WARNINGS[scene_name] = list(warnings)
+
+
+def scene_warnings(scene_name: str):
+    return _WARNINGS.get(scene_name)
+
+
+def check_scene(context) -> list:
+    """Export checks of the current scene without geometry; stores and returns the warnings."""
+    from .export import scan_depsgraph
+    warnings = scan_depsgraph(context.evaluated_depsgraph_get(), context.scene)
+    store_warnings(context.scene.name, warnings)
+    return warnings
+
+
+def _recheck():
+    _DIRTY["flag"] = False
+    context = bpy.context
+    scene = getattr(context, "scene", None)
+    if scene is None or scene.render.engine != "SAMPLING_LAB":
+        return None
+    try:
+        check_scene(context)
+    except Exception as exc:          # a check must never break the UI
+        store_warnings(scene.name, [f"error: scene check failed: {exc}"])
+    for window in getattr(context.window_manager, "windows", ()):
+        for area in window.screen.areas:
+            if area.type == "PROPERTIES":
+                area.tag_redraw()
+    return None
+
+
+@persistent
+def _on_depsgraph_update(scene, depsgraph):
+    if scene.render.engine != "SAMPLING_LAB" or bpy.app.background:
+        return
+    if not _DIRTY["flag"]:
+        _DIRTY["flag"] = True
+        bpy.app.timers.register(_recheck, first_interval=RECHECK_SECONDS)
+
+
+class SamplingLabPanel:
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "render"
+    COMPAT_ENGINES = {"SAMPLING_LAB"}
+
+    @classmethod
+    def poll(cls, context):
+        return context.engine in cls.COMPAT_ENGINES
+
+
+class SAMPLING_LAB_PT_sampling(SamplingLabPanel, bpy.types.Panel):
+    bl_label = "Sampling"
+
+    def draw(self, context):
+        s = context.scene.sampling_lab
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(s, "sampler")
+        row = layout.row()
+        valid = VALID_RANDOMIZATIONS.get(s.sampler, ())
+        row.active = len(valid) > 1
+        problem = combination_problem(s.sampler, s.randomize)
+        row.alert = problem is not None
+        row.prop(s, "randomize")
+        if problem:
+            col = layout.column(align=True)
+            col.alert = True
+            col.label(text=f"{s.sampler} supports: {', '.join(valid)}", icon="ERROR")
+        elif len(valid) == 1:
+            layout.label(text=f"{s.sampler} is not randomized", icon="INFO")
+        layout.prop(s, "mapping")
+        layout.prop(s, "spp")
+        layout.prop(s, "seed")
+
+
+class SAMPLING_LAB_PT_light_paths(SamplingLabPanel, bpy.types.Panel):
+    bl_label = "Light Paths"
+
+    def draw(self, context):
+        s = context.scene.sampling_lab
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(s, "integrator")
+        layout.prop(s, "max_depth")
+        layout.prop(s, "use_russian_roulette")
+        row = layout.row()
+        row.active = s.use_russian_roulette
+        row.prop(s, "rr_start_depth")
+        if not s.use_russian_roulette and s.max_depth == 0:
+            box = layout.box()
+            box.alert = True
+            box.label(text="Russian roulette off needs a bounce limit", icon="ERROR")
+        if s.integrator == "path" and any(o.type == "LIGHT" and o.data.type in {"SUN", "SPOT"}
+                                          or (o.type == "LIGHT" and o.data.type == "POINT"
+                                              and o.data.shadow_soft_size == 0.0)
+                                          for o in context.scene.objects):
+            layout.label(text="Path: point/spot/sun lights need Next-Event Estimation", icon="INFO")
+
+
+class SAMPLING_LAB_PT_performance(SamplingLabPanel, bpy.types.Panel):
+    bl_label = "Performance"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(context.scene.sampling_lab, "threads")
+
+
+class SAMPLING_LAB_PT_output(SamplingLabPanel, bpy.types.Panel):
+    bl_label = "Sampling Lab Output"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(context.scene.sampling_lab, "exr_path")
+        col = layout.column(align=True)
+        col.operator("sampling_lab.render_with_sampler", icon="RENDER_STILL")
+        col.operator("sampling_lab.open_last_render", icon="IMAGE_DATA")
+        col.operator("sampling_lab.export_scene", icon="EXPORT")
+
+
+class SAMPLING_LAB_PT_warnings(SamplingLabPanel, bpy.types.Panel):
+    bl_label = "Scene Check"
+
+    def draw_header(self, context):
+        warnings = scene_warnings(context.scene.name)
+        if warnings:
+            self.layout.label(text="", icon="ERROR")
+
+    def draw(self, context):
+        layout = self.layout
+        warnings = scene_warnings(context.scene.name)
+        row = layout.row()
+        row.operator("sampling_lab.check_scene", icon="VIEWZOOM")
+        if warnings is None:
+            layout.label(text="Not checked yet")
+            return
+        if not warnings:
+            layout.label(text="Everything in this scene is modelled", icon="CHECKMARK")
+            return
+        col = layout.column(align=True)
+        for line in warnings[:MAX_LINES]:
+            fatal = line.startswith("error:")
+            sub = col.row()
+            sub.alert = fatal
+            sub.label(text=line, icon="CANCEL" if fatal else "ERROR")
+        if len(warnings) > MAX_LINES:
+            col.label(text=f"... and {len(warnings) - MAX_LINES} more (see the console after Check Scene)")
+
+
+CLASSES = (SAMPLING_LAB_PT_sampling, SAMPLING_LAB_PT_light_paths, SAMPLING_LAB_PT_performance,
+           SAMPLING_LAB_PT_output, SAMPLING_LAB_PT_warnings)
+
+
+def register():
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+    if _on_depsgraph_update not in bpy.app.handlers.depsgraph_update_post:
+        bpy.app.handlers.depsgraph_update_post.append(_on_depsgraph_update)
+
+
+def unregister():
+    if _on_depsgraph_update in bpy.app.handlers.depsgraph_update_post:
+        bpy.app.handlers.depsgraph_update_post.remove(_on_depsgraph_update)
+    if bpy.app.timers.is_registered(_recheck):
+        bpy.app.timers.unregister(_recheck)
+    _DIRTY["flag"] = True
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

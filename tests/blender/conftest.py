@@ -1,0 +1,50 @@
+"""Fixtures for the add-on tests: the real ``bpy`` module (PyPI bpy==5.0.1).
+
+The repository root is the extension package; it is imported as
+``sampling_lab`` through a symlink in a temporary folder (so ``addon/``'s
+relative imports of ``..tracer`` work exactly as in the installed extension),
+registered once per session, and every test starts from an empty scene.
+"""
+from __future__ import annotations
+
+import os
+import pathlib
+import sys
+import tempfile
+
+import pytest
+
+bpy = pytest.importorskip("bpy", reason="the add-on tests need the bpy module (pip install bpy==5.0.1)")
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+HERE = pathlib.Path(__file__).resolve().parent
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))
+
+_LINK_DIR = tempfile.mkdtemp(prefix="sampling_lab_pkg_")
+os.symlink(ROOT, os.path.join(_LINK_DIR, "sampling_lab"))
+sys.path.insert(0, _LINK_DIR)
+
+# Share the tracer test suite's Numba cache (next to the sources) instead of the
+# add-on's user folder: numba is imported first, so register() leaves it alone.
+# The install test (test_install.py) checks the user-folder cache in a fresh process.
+import numba  # noqa: E402,F401
+
+import sampling_lab  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def addon():
+    """The registered add-on package (``sampling_lab``)."""
+    sampling_lab.register()
+    yield sampling_lab
+    sampling_lab.unregister()
+
+
+@pytest.fixture
+def empty_scene(addon):
+    """An empty factory scene with the Sampling Lab engine selected."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.engine = "SAMPLING_LAB"
+    yield scene
