@@ -18,8 +18,9 @@ bpy = pytest.importorskip("bpy", reason="the add-on tests need the bpy module (p
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 HERE = pathlib.Path(__file__).resolve().parent
-if str(HERE) not in sys.path:
-    sys.path.insert(0, str(HERE))
+for _p in (HERE, ROOT / "scripts"):          # test helpers, scene_builders.py
+    if str(_p) not in sys.path:
+        sys.path.insert(0, str(_p))
 
 _LINK_DIR = tempfile.mkdtemp(prefix="sampling_lab_pkg_")
 os.symlink(ROOT, os.path.join(_LINK_DIR, "sampling_lab"))
