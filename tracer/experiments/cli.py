@@ -1,5 +1,257 @@
-"""Experiment commands (study, integrate, view) -- placeholder until issue 5 lands."""
+"""Experiment commands: ``study``, ``integrate``, ``view``.
+
+``register(sub)`` adds the three sub-parsers; each sets ``func(args) -> exit
+status``.  User errors raise ValueError (printed by tracer.cli as one line,
+exit status 2).  Runs interrupted with Ctrl-C keep every finished row.
+"""
+from __future__ import annotations
+
+import os
+import sys
+
+from .specs import parse_int_list, parse_pair, parse_range_upper, parse_sampler_specs
+
+
+def _level(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise ValueError(f"--level: expected a number in (0, 1), got {text!r}") from None
+    if not 0 < v < 1:
+        raise ValueError(f"--level must be in (0, 1), got {v}")
+    return v
+
+
+def _out_dir(path):
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise ValueError(f"-o {path}: exists and is not a folder")
+    return path
+
+
+def _progress(args):
+    if getattr(args, "quiet", False):
+        return None
+    from .runner import ProgressBar
+    return ProgressBar()
+
+
+def _print_slopes(summary, xcol):
+    for label, e in summary.items():
+        if ":" not in label or not isinstance(e, dict):
+            continue
+        if e.get("slope") is None:
+            print(f"{label:28s} slope: n/a ({e.get('fit_note', '')})")
+        else:
+            lo, hi = e["slope_ci"]
+            print(f"{label:28s} slope {e['slope']:+.3f}  [{lo:+.3f}, {hi:+.3f}] ({int(e['level'] * 100)}% CI)")
+
+
+# ----------------------------------------------------------------------- study
+def _cmd_study(args):
+    from .study import run_study
+    specs = parse_sampler_specs(args.samplers)
+    spps = parse_int_list(args.spp, flag="--spp")
+    crop = None
+    if args.crop:
+        parts = args.crop.split(",")
+        try:
+            crop = tuple(int(p) for p in parts)
+        except ValueError:
+            crop = ()
+        if len(crop) != 4:
+            raise ValueError(f"--crop: expected X,Y,W,H, got {args.crop!r}")
+    if args.scene.endswith(".blend"):
+        from .cycles import export_blend_scene
+        scene_file = export_blend_scene(args.scene, os.path.join(args.output, "scene"))
+    else:
+        scene_file = args.scene
+    if scene_file == "cornell":
+        from .. import cornell_box
+        scene = cornell_box()
+    else:
+        from .. import load_scene
+        scene = load_scene(scene_file)
+    if args.resolution:
+        from .study import small_scene
+        scene = small_scene(scene, args.resolution)
+    summary = run_study(scene, specs, spps, args.seeds, _out_dir(args.output), reference=args.reference,
+                        reference_spp=args.reference_spp, scene_path=args.scene, integrator=args.integrator,
+                        max_depth=args.max_depth, mapping=args.mapping, threads=args.threads, crop=crop,
+                        crop_spp=args.crop_spp, target_rmse=args.target_rmse, level=_level(args.level),
+                        plots=not args.no_plots, progress=_progress(args), overwrite=args.overwrite)
+    _print_slopes(summary, "spp")
+    print(f"wrote {os.path.join(args.output, 'results.csv')} and summary.json")
+    return 0
+
+
+def _add_study(sub):
+    p = sub.add_parser("study", help="convergence study on renders: error vs spp and seconds per sampler",
+                       description="Render each sampler at each spp for R seeds; write results.csv, summary.json "
+                                   "and plots.")
+    p.add_argument("scene", metavar="SCENE", help="scene file (.json), a .blend (needs bpy), or 'cornell'")
+    p.add_argument("--samplers", required=True, help="comma list of name[:randomize], e.g. random,sobol:owen")
+    p.add_argument("--spp", required=True, help="comma list or A..B (doubling), e.g. 1..1024")
+    p.add_argument("--seeds", type=int, required=True, metavar="R", help="independent seeds per (sampler, spp)")
+    p.add_argument("--reference", default="auto", metavar="REF.exr|auto|cycles",
+                   help="reference image: a file, 'auto' (rendered and reused) or 'cycles' (bpy + .blend)")
+    p.add_argument("--reference-spp", type=int, default=None, help="spp of an auto/cycles reference")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.add_argument("--integrator", default="path", choices=("path", "nee"))
+    p.add_argument("--max-depth", type=int, default=None)
+    p.add_argument("--mapping", default="per-pixel",
+                   help="per-pixel, global, or another mapping the renderer offers (e.g. the same pattern in "
+                        "every pixel)")
+    p.add_argument("--threads", type=int, default=None)
+    p.add_argument("--resolution", type=int, default=None, help="render at this width (film kept)")
+    p.add_argument("--crop", default=None, metavar="X,Y,W,H", help="crop for the image grid")
+    p.add_argument("--crop-spp", type=int, default=None, help="spp shown in the crop grid")
+    p.add_argument("--target-rmse", type=float, default=None, help="RMSE for the predicted spp/seconds")
+    p.add_argument("--level", default="0.95", help="confidence level (default 0.95)")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--overwrite", action="store_true", help="discard finished rows in DIR")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_study)
+
+
+# ------------------------------------------------------------------- integrate
+def _floats(text, flag):
+    if text is None:
+        return None
+    try:
+        vals = [float(t) for t in text.split(",")]
+    except ValueError:
+        raise ValueError(f"{flag}: expected numbers separated by commas, got {text!r}") from None
+    return vals[0] if len(vals) == 1 else vals
+
+
+def _cmd_integrate(args):
+    from .integrate import run_integrate
+    specs = parse_sampler_specs(args.samplers)
+    ns = parse_int_list(args.n, flag="--n")
+    if args.dims < 1:
+        raise ValueError(f"--dims must be >= 1, got {args.dims}")
+    summary = run_integrate(args.integrand, args.dims, specs, ns, args.randomizations, _out_dir(args.output),
+                            seed=args.seed, level=_level(args.level), a=_floats(args.a, "--a"),
+                            u=_floats(args.u, "--u"), plots=not args.no_plots,
+                            koksma_hlawka=not args.no_koksma_hlawka, kh_max_n=args.kh_max_n,
+                            progress=_progress(args), overwrite=args.overwrite)
+    _print_slopes(summary, "n")
+    kh = summary["run"].get("koksma_hlawka")
+    if kh:
+        print(f"Koksma-Hlawka bound holds for all {kh['points']} point sets: {kh['holds']} "
+              f"(max |error| / bound = {kh['max_ratio']:.3g})")
+    print(f"wrote {os.path.join(args.output, 'results.csv')} and summary.json")
+    return 0
+
+
+def _add_integrate(sub):
+    from .integrands import INTEGRAND_NAMES
+    p = sub.add_parser("integrate", help="integrand test bed: error vs n per sampler (no rendering)",
+                       description="Integrate a test function with known integral; RMSE over randomizations, "
+                                   "fitted slopes with confidence intervals.")
+    p.add_argument("--integrand", required=True, choices=INTEGRAND_NAMES, metavar="NAME",
+                   help=", ".join(INTEGRAND_NAMES))
+    p.add_argument("--dims", type=int, required=True, metavar="S")
+    p.add_argument("--samplers", required=True, help="comma list of name[:randomize]")
+    p.add_argument("--n", required=True, help="comma list or A..B (doubling), e.g. 16..65536")
+    p.add_argument("--randomizations", type=int, required=True, metavar="R")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.add_argument("--seed", type=int, default=0, help="seed of the first randomization")
+    p.add_argument("--a", default=None, help="Genz a_j (one value or S comma values)")
+    p.add_argument("--u", default=None, help="Genz u_j (one value or S comma values)")
+    p.add_argument("--level", default="0.95")
+    p.add_argument("--kh-max-n", type=int, default=1024, help="largest n in the Koksma-Hlawka plot")
+    p.add_argument("--no-koksma-hlawka", action="store_true")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--overwrite", action="store_true")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=_cmd_integrate)
+
+
+# ------------------------------------------------------------------------ view
+def _cmd_view(args):
+    from . import view, sources
+    name, _, rnd = args.sampler.partition(":")
+    spec = sources.resolve(name, args.randomize or (rnd or None))
+    if args.seed < 0:
+        raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    if args.start < 0:
+        raise ValueError(f"--start must be >= 0, got {args.start}")
+    grid = None
+    if args.grid is not None:
+        if args.grid == "auto":
+            grid = "auto"
+        else:
+            try:
+                grid = int(args.grid)
+            except ValueError:
+                raise ValueError(f"--grid must be 'auto' or an integer, got {args.grid!r}") from None
+    if args.interactive:
+        from . import viewer_mpl
+        dims = parse_pair(args.dims, flag="--dims")
+        upper = sources.max_dims(spec.sampler) or 64
+        viewer_mpl.run_interactive(spec, dims=dims, n=args.n or 256, seed=args.seed, start=args.start, grid=grid,
+                                   max_dim=min(upper - 1, 63))
+        return 0
+    if not args.output:
+        raise ValueError("-o PNG is required (or --interactive)")
+    if not args.output.lower().endswith(".png"):
+        raise ValueError(f"-o {args.output}: the viewer writes PNG files (name must end in .png)")
+    modes = sum(bool(x) for x in (args.pairs, args.scene))
+    if modes > 1:
+        raise ValueError("--pairs and --scene cannot be combined")
+    if args.scene:
+        if not args.pixel:
+            raise ValueError("--scene needs --pixel X,Y")
+        pixel = parse_pair(args.pixel, flag="--pixel")
+        data = view.scene_view(spec, args.scene, pixel, args.dims or "0,1", args.n or 64, seed=args.seed,
+                               integrator=args.integrator, max_depth=args.max_depth)
+    elif args.pixel:
+        raise ValueError("--pixel needs --scene SCENE")
+    elif args.pairs:
+        upper = parse_range_upper(args.pairs, flag="--pairs")
+        data = view.pairs_view(spec, upper, args.n or 1024, seed=args.seed, start=args.start, method=args.metric)
+    else:
+        if not args.dims:
+            raise ValueError("--dims I,J is required (or --pairs 0..D)")
+        dims = parse_pair(args.dims, flag="--dims")
+        if not args.n:
+            raise ValueError("-n N is required")
+        data = view.single_view(spec, dims, args.n, seed=args.seed, start=args.start, grid=grid,
+                                split=args.grid_split)
+    view.write_view(data, args.output, backend=args.backend, size=args.size)
+    extra = f" ({data.dropped} samples did not reach both dimensions)" if data.dropped else ""
+    print(f"wrote {args.output}{extra}")
+    return 0
+
+
+def _add_view(sub):
+    p = sub.add_parser("view", help="projection viewer: 2-D projections of sampler dimensions",
+                       description="Scatter of dimensions I, J with marginals, pairs matrix, or the values a "
+                                   "render consumed for one pixel.")
+    p.add_argument("sampler", metavar="SAMPLER", help="name or name:randomize")
+    p.add_argument("--dims", default=None, metavar="I,J", help="dimension pair (indices, or names with --scene)")
+    p.add_argument("-n", type=int, default=None, metavar="N", help="number of points (spp with --scene)")
+    p.add_argument("--randomize", default=None)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--start", type=int, default=0, help="first sample index")
+    p.add_argument("--grid", default=None, metavar="M|auto", help="elementary-interval grid with M digits")
+    p.add_argument("--grid-split", type=int, default=None, metavar="K", help="digits of the grid on the x axis")
+    p.add_argument("--pairs", default=None, metavar="0..D", help="matrix of all pairs of dimensions 0..D")
+    p.add_argument("--metric", default="L2-star", help="pair discrepancy of the matrix's heat map")
+    p.add_argument("--scene", default=None, help="scene whose consumed sample values are shown")
+    p.add_argument("--pixel", default=None, metavar="X,Y")
+    p.add_argument("--integrator", default="path", choices=("path", "nee"))
+    p.add_argument("--max-depth", type=int, default=None)
+    p.add_argument("--interactive", action="store_true", help="matplotlib window with sliders")
+    p.add_argument("--backend", default="auto", choices=("auto", "matplotlib", "raster"))
+    p.add_argument("--size", type=int, default=640, help="image size in pixels")
+    p.add_argument("-o", "--output", default=None, metavar="proj.png")
+    p.set_defaults(func=_cmd_view)
 
 
 def register(sub):
-    pass
+    """Add ``study``, ``integrate`` and ``view`` to the ``python -m tracer`` sub-parsers."""
+    _add_study(sub)
+    _add_integrate(sub)
+    _add_view(sub)

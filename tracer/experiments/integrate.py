@@ -1,0 +1,179 @@
+"""Integrand test bed: error vs n per sampler over independent randomizations.
+
+``python -m tracer integrate --integrand NAME --dims S --samplers ... --n ... --randomizations R -o DIR``
+
+For every sampler spec and n it draws R independent randomizations
+(seeds seed, seed+1, ..., seed+R-1) of n points through
+``tracer.sampling.points``, evaluates the quasi-Monte Carlo estimate of the
+integrand and writes one row of ``DIR/results.csv``; ``DIR/summary.json``
+holds the fitted slope of log RMSE vs log n with its confidence interval per
+``sampler:randomize``.  Deterministic samplers (randomize ``none`` on a
+low-discrepancy sequence) are evaluated once per n (their R estimates would
+be identical), so their "RMSE" is the absolute error.
+"""
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from . import sources
+from .integrands import integrand as make_integrand
+from .runner import Cancelled, add_predictions, series_summary, stats_row, stop_check
+from .store import ResultTable, check_run_config, write_json
+
+RESULT_COLUMNS = ["sampler", "randomize", "n", "rmse", "bias", "seconds", "rmse_lo", "rmse_hi", "bias_se",
+                  "log_rmse_se", "mean", "exact", "replicates", "points_per_s"]
+KH_COLUMNS = ["sampler", "randomize", "n", "replicate", "abs_error", "star_discrepancy", "variation", "bound",
+              "holds"]
+
+
+def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0, level=0.95, a=None, u=None,
+                  plots=True, koksma_hlawka=True, kh_max_n=1024, kh_replicates=4, progress=None, cancel=None,
+                  overwrite=False):
+    """Run the integrand study and write results.csv, summary.json and plots into ``outdir``.
+
+    Parameters
+    ----------
+    integrand : str
+        Integrand name (see :mod:`tracer.experiments.integrands`).
+    dims : int
+    specs : list of SamplerSpec
+    ns : list of int
+        Point counts.
+    randomizations : int
+        R >= 1 independent randomizations per (sampler, n) (RMSE over them).
+    outdir : str
+        Output folder; an existing one with the same experiment is resumed
+        (finished rows are kept, not recomputed).
+    seed : int, optional
+        Seed of the first randomization.
+    level : float, optional
+        Confidence level of all intervals.
+    koksma_hlawka : bool, optional
+        In 2-D, for integrands with a known Hardy--Krause variation, also write
+        ``koksma_hlawka.csv`` / ``.png``: |error| against V_HK * D* (exact star
+        discrepancy) for n <= ``kh_max_n`` and the first ``kh_replicates`` seeds.
+    progress : callable, optional
+        ``progress(done, total, text)``.
+    cancel : callable or threading.Event, optional
+        Checked between replicates; when set the run stops, keeping finished rows.
+
+    Returns
+    -------
+    dict
+        The summary (also in summary.json); ``summary["run"]["complete"]`` is
+        False when the run was cancelled or interrupted.
+    """
+    f = make_integrand(integrand, dims, a=a, u=u)
+    if randomizations < 1:
+        raise ValueError(f"--randomizations must be >= 1, got {randomizations}")
+    if seed < 0:
+        raise ValueError(f"--seed must be >= 0, got {seed}")
+    os.makedirs(outdir, exist_ok=True)
+    results_path = os.path.join(outdir, "results.csv")
+    if overwrite:
+        for name in ("results.csv", "koksma_hlawka.csv", "run.json", "summary.json"):
+            p = os.path.join(outdir, name)
+            if os.path.exists(p):
+                os.unlink(p)
+    check_run_config(outdir, {"command": "integrate",
+                              "fixed": {"integrand": f.name, "dims": f.dims, "params": f.params, "seed": seed,
+                                        "randomizations": randomizations}})
+    table = ResultTable(results_path, RESULT_COLUMNS, ["sampler", "randomize", "n"],
+                        types={"sampler": str, "randomize": str, "n": int, "replicates": int})
+    stop = stop_check(cancel)
+    do_kh = koksma_hlawka and f.dims == 2 and f.variation is not None
+    kh_ns = [n for n in ns if n <= kh_max_n] if do_kh else []
+    total = len(specs) * len(ns) + len(specs) * len(kh_ns)
+    done = 0
+    complete = False
+    kh_table = None
+    try:
+        for spec in specs:
+            reps = randomizations if sources.is_randomized(spec) else 1
+            for n in ns:
+                if table.has(sampler=spec.sampler, randomize=spec.randomize, n=n):
+                    done += 1
+                    continue
+                if progress:
+                    progress(done, total, f"{spec.label} n={n}")
+                est = np.empty(reps)
+                secs = 0.0
+                for r in range(reps):
+                    if stop():
+                        raise Cancelled
+                    t0 = time.perf_counter()
+                    x = sources.points(spec, n, f.dims, seed=seed + r)
+                    est[r] = float(np.mean(f(x)))
+                    secs += time.perf_counter() - t0
+                row = {"sampler": spec.sampler, "randomize": spec.randomize, "n": n,
+                       "seconds": secs / reps, "mean": float(np.mean(est)), "exact": f.exact,
+                       "points_per_s": n * reps / secs if secs > 0 else float("inf")}
+                row.update(stats_row(est, f.exact, level=level))
+                table.add(row)
+                done += 1
+        if do_kh:
+            kh_table = ResultTable(os.path.join(outdir, "koksma_hlawka.csv"), KH_COLUMNS,
+                                   ["sampler", "randomize", "n", "replicate"],
+                                   types={"sampler": str, "randomize": str, "n": int, "replicate": int,
+                                          "holds": lambda t: t == "True"})
+            for spec in specs:
+                reps = min(kh_replicates, randomizations) if sources.is_randomized(spec) else 1
+                for n in kh_ns:
+                    if progress:
+                        progress(done, total, f"Koksma-Hlawka {spec.label} n={n}")
+                    for r in range(reps):
+                        if kh_table.has(sampler=spec.sampler, randomize=spec.randomize, n=n, replicate=r):
+                            continue
+                        if stop():
+                            raise Cancelled
+                        x = sources.points(spec, n, 2, seed=seed + r)
+                        err = abs(float(np.mean(f(x))) - f.exact)
+                        dstar = sources.discrepancy(x, "star")
+                        bound = f.variation * dstar
+                        kh_table.add({"sampler": spec.sampler, "randomize": spec.randomize, "n": n, "replicate": r,
+                                      "abs_error": err, "star_discrepancy": dstar, "variation": f.variation,
+                                      "bound": bound, "holds": bool(err <= bound * (1 + 1e-12) + 1e-15)})
+                    done += 1
+        complete = True
+    except Cancelled:
+        pass
+    finally:
+        summary = _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_table)
+        write_json(os.path.join(outdir, "summary.json"), summary)
+    if progress:
+        progress(done, total, "done" if complete else "stopped")
+    if plots and complete:
+        from . import plots as plotmod
+        summary["run"]["plots"] = plotmod.integrate_plots(summary, outdir, kh_rows=kh_table.rows if kh_table else None)
+        write_json(os.path.join(outdir, "summary.json"), summary)
+    return summary
+
+
+def _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_table):
+    summary = series_summary(table.rows, xcol="n", level=level)
+    rmses = [float(r["rmse"]) for r in table.rows if float(r["rmse"]) > 0]
+    if rmses:
+        add_predictions(summary, xcol="n", target=min(rmses) / 2)
+    for label, entry in summary.items():
+        per = entry["per_n"]
+        randomized = any(int(r["replicates"]) > 1 for r in table.rows
+                         if f"{r['sampler']}:{r['randomize']}" == label)
+        entry["randomized"] = randomized
+        if randomized:
+            # |bias| within 4 standard errors at every n (Sidak-safe for a handful of n).
+            entry["unbiased"] = all(abs(p["bias"]) <= 4 * p["bias_se"] for p in per if p["bias_se"] > 0)
+    run = {"command": "integrate", "integrand": f.name, "dims": f.dims, "exact": f.exact, "params": f.params,
+           "variation_hk": f.variation, "samplers": [s.label for s in specs], "n": list(ns),
+           "randomizations": randomizations, "seed": seed, "level": level, "complete": complete,
+           "rows": len(table.rows)}
+    if kh_table is not None and kh_table.rows:
+        run["koksma_hlawka"] = {"points": len(kh_table.rows),
+                                "holds": all(bool(r["holds"]) for r in kh_table.rows),
+                                "max_ratio": max(float(r["abs_error"]) / float(r["bound"]) for r in kh_table.rows
+                                                 if float(r["bound"]) > 0)}
+    out = {"run": run}
+    out.update(summary)
+    return out

@@ -1,0 +1,121 @@
+"""The experiments' only door to the sampler library (tracer.sampling, tracer.discrepancy).
+
+Kept in one place so every experiment draws points through exactly the code
+the renderer uses (``tracer.sampling.points``), never a second implementation.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from .specs import SamplerSpec
+
+
+def _sampling():
+    from .. import sampling
+    return sampling
+
+
+@lru_cache(maxsize=None)
+def _catalogue():
+    """{name: info} from ``tracer.sampling.samplers()`` (dicts or objects)."""
+    sampling = _sampling()
+    if not hasattr(sampling, "samplers"):
+        return {}
+    out = {}
+    for item in sampling.samplers():
+        info = dict(item) if isinstance(item, dict) else {k: getattr(item, k) for k in dir(item)
+                                                           if not k.startswith("_")}
+        out[info["name"]] = info
+    return out
+
+
+def sampler_names():
+    return sorted(_catalogue())
+
+
+def sampler_info(name):
+    """The library's description of ``name`` (dict); ValueError listing valid names."""
+    cat = _catalogue()
+    if cat and name not in cat:
+        raise ValueError(f"unknown sampler {name!r}; valid: {', '.join(sorted(cat))}")
+    return cat.get(name, {"name": name})
+
+
+def resolve(name, randomize=None):
+    """Validate ``name[:randomize]`` with the library and fill in the default randomization."""
+    info = sampler_info(name)
+    valid = info.get("randomizations") or info.get("randomize")
+    default = info.get("default_randomize") or info.get("default_randomization") or info.get("default")
+    if randomize is None:
+        if default is None:
+            ctx = _sampling().make_context(name, None, n=1)
+            default = ctx.randomize
+        randomize = default
+    if valid and randomize not in valid:
+        raise ValueError(f"sampler {name} has no randomization {randomize!r}; valid: {', '.join(valid)}")
+    return SamplerSpec(name, str(randomize))
+
+
+def is_set(name):
+    """True when the sampler is a set (N needed up front; prefixes are not valid sets)."""
+    info = sampler_info(name)
+    for key in ("is_set", "set"):
+        if key in info:
+            return bool(info[key])
+    kind = info.get("kind") or info.get("type")
+    return kind == "set"
+
+
+def max_dims(name):
+    info = sampler_info(name)
+    v = info.get("max_dims") or info.get("max_dimensions")
+    return int(v) if v else None
+
+
+def is_randomized(spec):
+    """True when independent seeds give independent randomizations (RQMC / MC)."""
+    if spec.randomize != "none":
+        return True
+    info = sampler_info(spec.sampler)
+    fam = str(info.get("family", ""))
+    return fam in ("random", "pseudo-random", "prng") or spec.sampler in ("random", "xorshift", "mt19937", "rand15")
+
+
+def points(spec, n, dims, *, seed=0, start=0):
+    """``tracer.sampling.points`` for a :class:`SamplerSpec` (float64 (n, dims))."""
+    pts = _sampling().points(spec.sampler, int(n), int(dims), seed=int(seed), randomize=spec.randomize,
+                             start=int(start))
+    return np.asarray(pts, dtype=np.float64)
+
+
+def discrepancy(pts, method):
+    from ..discrepancy import discrepancy as _disc
+    return float(_disc(np.asarray(pts, dtype=np.float64), method))
+
+
+def _primes(count):
+    out, k = [], 2
+    while len(out) < count:
+        if all(k % p for p in out if p * p <= k):
+            out.append(k)
+        k += 1
+    return out
+
+
+def dimension_base(sampler, dim):
+    """Base of the digits of dimension ``dim`` (for elementary-interval grids).
+
+    Halton: the dim-th prime; Hammersley: i/N in dimension 0 (drawn in base 2),
+    then the primes; every other sampler of the library is base 2.
+    """
+    info = sampler_info(sampler)
+    bases = info.get("bases")
+    if bases is not None and callable(bases):
+        return int(bases(dim))
+    if sampler == "halton":
+        return _primes(dim + 1)[dim]
+    if sampler == "hammersley":
+        return 2 if dim == 0 else _primes(dim)[dim - 1]
+    return 2

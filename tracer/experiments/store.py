@@ -1,0 +1,172 @@
+"""Atomic, resumable experiment files.
+
+Every file is written to a temporary file in the same folder, flushed and
+fsync'ed, then moved over the target with :func:`os.replace` (atomic on POSIX
+and Windows), so an interrupted run leaves either the old or the new file,
+never a truncated one.  :class:`ResultTable` rewrites ``results.csv`` after
+every finished row, so rows are never lost; on a re-run it loads the rows that
+exist and the runner skips their keys (resume).
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+
+
+def atomic_write_bytes(path, data: bytes):
+    """Write ``data`` to ``path`` atomically (temp file + fsync + os.replace)."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def atomic_write_text(path, text: str):
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def _json_clean(obj):
+    # JSON has no NaN/Inf: write them as null so every reader can parse the file.
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {str(k): _json_clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_clean(v) for v in obj]
+    if hasattr(obj, "item") and callable(obj.item):   # numpy scalars
+        return _json_clean(obj.item())
+    return obj
+
+
+def write_json(path, obj):
+    """Write ``obj`` as indented JSON atomically (NaN/Inf become null)."""
+    atomic_write_text(path, json.dumps(_json_clean(obj), indent=2, sort_keys=False) + "\n")
+
+
+def read_json(path):
+    with open(path, "r", encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def _format(v):
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ("nan" if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    return str(v)
+
+
+class ResultTable:
+    """A CSV file of result rows, keyed by some columns, written atomically per row.
+
+    Parameters
+    ----------
+    path : str
+        The CSV file.
+    columns : sequence of str
+        Column order; every row must have all of them.
+    key : sequence of str
+        Columns that identify a row (e.g. sampler, randomize, spp, seed).
+    types : dict, optional
+        Column -> callable used to parse values read back (default float where
+        possible, else str).
+    """
+
+    def __init__(self, path, columns, key, types=None):
+        self.path = os.fspath(path)
+        self.columns = list(columns)
+        self.key = list(key)
+        self.types = dict(types or {})
+        self.rows = []
+        self._keys = set()
+        if os.path.exists(self.path):
+            self._load()
+
+    def _parse(self, col, text):
+        if col in self.types:
+            return self.types[col](text)
+        try:
+            return float(text)
+        except ValueError:
+            return text
+
+    def _load(self):
+        with open(self.path, "r", encoding="utf-8", newline="") as fh:
+            reader = csv.DictReader(fh)
+            header = reader.fieldnames or []
+            missing = [c for c in self.columns if c not in header]
+            if missing:
+                raise ValueError(f"{self.path}: existing results file lacks column(s) {', '.join(missing)}; "
+                                 "use another output folder")
+            for raw in reader:
+                row = {c: self._parse(c, raw[c]) for c in self.columns}
+                self.rows.append(row)
+                self._keys.add(self.row_key(row))
+
+    def row_key(self, row):
+        return tuple(str(self._parse(c, _format(row[c]))) for c in self.key)
+
+    def has(self, **key):
+        return self.row_key(key) in self._keys
+
+    def get(self, **key):
+        k = self.row_key(key)
+        for row in self.rows:
+            if self.row_key(row) == k:
+                return row
+        return None
+
+    def add(self, row):
+        """Append ``row`` (a dict with every column) and rewrite the file atomically."""
+        missing = [c for c in self.columns if c not in row]
+        if missing:
+            raise ValueError(f"result row lacks column(s) {', '.join(missing)}")
+        row = {c: row[c] for c in self.columns}
+        k = self.row_key(row)
+        if k in self._keys:
+            raise ValueError(f"duplicate result row {dict(zip(self.key, k))}")
+        self.rows.append(row)
+        self._keys.add(k)
+        self.flush()
+
+    def flush(self):
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(self.columns)
+        for row in self.rows:
+            w.writerow([_format(row[c]) for c in self.columns])
+        atomic_write_text(self.path, buf.getvalue())
+
+
+def check_run_config(folder, config, *, name="run.json"):
+    """Store ``config`` in ``folder/run.json`` or check that it matches the stored one.
+
+    A resumed run must be the same experiment; differing fields raise a
+    ValueError naming them.  Lists that only grow (samplers, sample counts,
+    seeds) may differ: only the fields in ``config["fixed"]`` are compared.
+    """
+    path = os.path.join(folder, name)
+    fixed = config.get("fixed", {})
+    if os.path.exists(path):
+        old = read_json(path)
+        old_fixed = old.get("fixed", {})
+        diff = sorted(k for k in set(fixed) | set(old_fixed) if _json_clean(fixed.get(k)) != old_fixed.get(k))
+        if diff:
+            detail = ", ".join(f"{k}: {old_fixed.get(k)!r} -> {_json_clean(fixed.get(k))!r}" for k in diff)
+            raise ValueError(f"{folder} holds results of a different experiment ({detail}); "
+                             "use another -o folder or --overwrite")
+    write_json(path, config)
