@@ -40,6 +40,12 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
             traceback.print_exc()
             self._fail(f"Sampling Lab: internal error: {exc}")
 
+    def _stats(self, text: str):
+        """Stats line in the render window; also printed in background runs (``-b``)."""
+        self.update_stats("", text)
+        if bpy.app.background:
+            print(f"Sampling Lab | {text}", flush=True)
+
     def _fail(self, message: str):
         self.report({"ERROR"}, message)
         self.error_set(message)
@@ -56,7 +62,7 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
             kwargs = settings.render_kwargs()
         except ValueError as exc:
             return self._fail(f"Sampling Lab: {exc}")
-        self.update_stats("", "exporting scene")
+        self._stats("exporting scene")
         try:
             exported = export_depsgraph(depsgraph, scene=scene, settings=kwargs)
         except ExportError as exc:
@@ -70,7 +76,7 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
             width, height = self.resolution_x, self.resolution_y
             cam.width, cam.height = width, height
         warm = runtime.kernels_warm()
-        self.update_stats("", "rendering" if warm else "compiling kernels (first run only)")
+        self._stats("rendering" if warm else "compiling kernels (first run only)")
         job = RenderJob(exported.scene, kwargs).start()
         result = self.begin_result(0, 0, width, height)
         combined = result.layers[0].passes["Combined"]
@@ -80,12 +86,12 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
             if not cancelled and self.test_break():
                 cancelled = True
                 job.cancel()
-                self.update_stats("", "cancelling (keeping the samples done so far)")
+                self._stats("cancelling (keeping the samples done so far)")
             version, done, total, image, sps = job.progress()
             if version != shown_version:
                 self.update_progress(done / max(total, 1))
                 if not cancelled:
-                    self.update_stats("", stats_line(done, total, settings.sampler, settings.randomize, sps))
+                    self._stats(stats_line(done, total, settings.sampler, settings.randomize, sps))
                 now = time.perf_counter()
                 if image is not None and now - last_refresh >= REFRESH_SECONDS:
                     combined.rect.foreach_set(_rgba(image).ravel())
@@ -118,7 +124,7 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
             self.report({"INFO"}, f"Sampling Lab: {done}; EXR: {path}")
         except OSError as exc:
             self.report({"WARNING"}, f"Sampling Lab: could not write the EXR: {exc}")
-        self.update_stats("", done)
+        self._stats(done)
 
 
 def _panels_for_engine():

@@ -8,7 +8,7 @@ tracer's own names, so ``scene.sampling_lab.sampler = "halton"`` and
 from __future__ import annotations
 
 import bpy
-from bpy.props import EnumProperty, IntProperty, PointerProperty, StringProperty, BoolProperty
+from bpy.props import EnumProperty, IntProperty, PointerProperty, StringProperty
 
 # (identifier, label, description, integer id)
 SAMPLERS = (
@@ -92,14 +92,12 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
     seed: IntProperty(name="Seed", default=0, min=0, description="Seed of the randomization")
     integrator: EnumProperty(name="Integrator", items=INTEGRATORS, default="nee",
                              description="Light transport estimator")
-    max_depth: IntProperty(name="Max Bounces", default=0, min=0, max=1024, soft_max=64,
-                           description="Longest path in bounces; 0 = no limit (Russian roulette ends paths)")
-    rr_start_depth: IntProperty(name="Russian Roulette From", default=3, min=0, max=1024, soft_max=64,
-                                description="Bounce after which Russian roulette may end paths; "
-                                            "0 = from the first bounce")
-    use_russian_roulette: BoolProperty(name="Russian Roulette", default=True,
-                                       description="End paths randomly by their throughput (unbiased); "
-                                                   "off needs a bounce limit")
+    max_depth: IntProperty(name="Max Depth", default=0, min=0, max=1024, soft_max=64,
+                           description="Most scattering events per path (Cycles' Max Bounces + 1); "
+                                       "0 = no limit (Russian roulette ends paths)")
+    rr_start_depth: IntProperty(name="Russian Roulette From", default=1, min=0, max=1024, soft_max=64,
+                                description="First bounce at which Russian roulette may end paths "
+                                            "(1 = from the first bounce); 0 = off, which needs a Max Depth")
     threads: IntProperty(name="Threads", default=0, min=0, max=1024,
                          description="Worker threads of the tracer; 0 = all cores")
     exr_path: StringProperty(name="EXR Output", subtype="FILE_PATH", default="",
@@ -112,7 +110,7 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
         problem = combination_problem(self.sampler, self.randomize)
         if problem:
             raise ValueError(problem)
-        if not self.use_russian_roulette and self.max_depth == 0:
+        if self.rr_start_depth == 0 and self.max_depth == 0:
             raise ValueError("Russian roulette is off and there is no bounce limit: paths would never end; "
                              "set Max Bounces or turn Russian roulette on")
         return settings_kwargs(self)
@@ -124,7 +122,7 @@ def settings_kwargs(s) -> dict:
         "sampler": s.sampler, "randomize": s.randomize, "mapping": s.mapping, "spp": int(s.spp),
         "seed": int(s.seed), "integrator": s.integrator,
         "max_depth": int(s.max_depth) if s.max_depth > 0 else None,
-        "rr_start_depth": int(s.rr_start_depth) if s.use_russian_roulette else None,
+        "rr_start_depth": int(s.rr_start_depth),
         "threads": int(s.threads) if s.threads > 0 else None,
     }
 

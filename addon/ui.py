@@ -106,11 +106,8 @@ class SAMPLING_LAB_PT_light_paths(SamplingLabPanel, bpy.types.Panel):
         layout.use_property_decorate = False
         layout.prop(s, "integrator")
         layout.prop(s, "max_depth")
-        layout.prop(s, "use_russian_roulette")
-        row = layout.row()
-        row.active = s.use_russian_roulette
-        row.prop(s, "rr_start_depth")
-        if not s.use_russian_roulette and s.max_depth == 0:
+        layout.prop(s, "rr_start_depth")
+        if s.rr_start_depth == 0 and s.max_depth == 0:
             box = layout.box()
             box.alert = True
             box.label(text="Russian roulette off needs a bounce limit", icon="ERROR")
