@@ -1,0 +1,194 @@
+"""BSDF lobes: sampling by CDF inversion, evaluation and pdfs, in the local
+shading frame (z = shading normal, oriented towards the outgoing direction wo).
+
+Lobe codes (``comp[k, C_TYPE]``):
+  DIFFUSE    Lambertian, f = albedo / pi, cosine-weighted sampling (2 numbers).
+  GGX        Trowbridge–Reitz microfacet reflection, Smith height-correlated
+             masking–shadowing, visible-normal sampling (Heitz, "Sampling the GGX
+             Distribution of Visible Normals", JCGT 7(4), 2018) (2 numbers).
+  MIRROR     the GGX lobe with alpha < 1e-3, treated as a delta reflection
+             (pbrt-v4 "effectively smooth").
+  DIELECTRIC smooth glass: Fresnel-weighted choice of reflection or refraction
+             with the first number (delta lobe).
+Grazing angles and vanishing pdfs return an invalid sample (pdf 0), never NaN.
+"""
+import math
+
+from numba import njit
+
+DIFFUSE = 0
+GGX = 1
+MIRROR = 2
+DIELECTRIC = 3
+
+# Columns of the component table (C, 9) float64.
+C_TYPE, C_R, C_G, C_B, C_WEIGHT, C_ALPHA, C_IOR, C_SCHLICK = 0, 1, 2, 3, 4, 5, 6, 7
+N_COMP_COLS = 8
+
+SMOOTH_ALPHA = 1e-3
+_JIT = dict(cache=True, nogil=True, inline="always")
+INV_PI = 1.0 / math.pi
+
+
+@njit(**_JIT)
+def is_delta(ctype):
+    return ctype == MIRROR or ctype == DIELECTRIC
+
+
+@njit(**_JIT)
+def fresnel_dielectric(cos_i, eta):
+    """Unpolarised Fresnel reflectance for a wave arriving with cos_i > 0 from the
+    side where the relative index (transmitted / incident) is ``eta``.
+    Returns (F, cos_t); F = 1 on total internal reflection."""
+    sin2_t = (1.0 - cos_i * cos_i) / (eta * eta)
+    if sin2_t >= 1.0:
+        return 1.0, 0.0
+    cos_t = math.sqrt(1.0 - sin2_t)
+    r_par = (eta * cos_i - cos_t) / (eta * cos_i + cos_t)
+    r_perp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t)
+    return 0.5 * (r_par * r_par + r_perp * r_perp), cos_t
+
+
+@njit(**_JIT)
+def _ggx_lambda(w, alpha):
+    cos2 = w[2] * w[2]
+    if cos2 <= 0.0:
+        return 1e300
+    tan2 = max(0.0, 1.0 - cos2) / cos2
+    return 0.5 * (math.sqrt(1.0 + alpha * alpha * tan2) - 1.0)
+
+
+@njit(**_JIT)
+def _ggx_d(m, alpha):
+    a2 = alpha * alpha
+    c2 = m[2] * m[2]
+    denom = (a2 - 1.0) * c2 + 1.0
+    return a2 / (math.pi * denom * denom)
+
+
+@njit(**_JIT)
+def _schlick(f0, cos_h):
+    k = 1.0 - cos_h
+    k5 = (k * k) * (k * k) * k
+    return f0 + (1.0 - f0) * k5
+
+
+@njit(**_JIT)
+def _ggx_fresnel(comp, k, cos_h):
+    r, g, b = comp[k, C_R], comp[k, C_G], comp[k, C_B]
+    if comp[k, C_SCHLICK] != 0.0:
+        return (_schlick(r, cos_h), _schlick(g, cos_h), _schlick(b, cos_h))
+    return (r, g, b)
+
+
+@njit(**_JIT)
+def sample_ggx_visible_normal(wo, alpha, u0, u1):
+    """Microfacet normal m ~ D_wo(m) (Heitz 2018, Listing 1)."""
+    vx = alpha * wo[0]
+    vy = alpha * wo[1]
+    vz = wo[2]
+    inv = 1.0 / math.sqrt(vx * vx + vy * vy + vz * vz)
+    vx *= inv
+    vy *= inv
+    vz *= inv
+    lensq = vx * vx + vy * vy
+    if lensq > 0.0:
+        il = 1.0 / math.sqrt(lensq)
+        t1x, t1y, t1z = -vy * il, vx * il, 0.0
+    else:
+        t1x, t1y, t1z = 1.0, 0.0, 0.0
+    t2x = vy * t1z - vz * t1y
+    t2y = vz * t1x - vx * t1z
+    t2z = vx * t1y - vy * t1x
+    r = math.sqrt(u0)
+    phi = 2.0 * math.pi * u1
+    p1 = r * math.cos(phi)
+    p2 = r * math.sin(phi)
+    s = 0.5 * (1.0 + vz)
+    p2 = (1.0 - s) * math.sqrt(max(0.0, 1.0 - p1 * p1)) + s * p2
+    p3 = math.sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2))
+    nx = p1 * t1x + p2 * t2x + p3 * vx
+    ny = p1 * t1y + p2 * t2y + p3 * vy
+    nz = p1 * t1z + p2 * t2z + p3 * vz
+    mx = alpha * nx
+    my = alpha * ny
+    mz = max(1e-12, nz)
+    inv = 1.0 / math.sqrt(mx * mx + my * my + mz * mz)
+    return (mx * inv, my * inv, mz * inv)
+
+
+@njit(**_JIT)
+def eval_lobe(comp, k, wo, wi):
+    """f(wo, wi) * cos(theta_i) and the pdf of sampling wi with this lobe, for
+    the non-delta lobes (delta lobes return zeros).  wo.z > 0 is assumed."""
+    ctype = comp[k, C_TYPE]
+    if wi[2] <= 0.0:
+        return (0.0, 0.0, 0.0), 0.0
+    if ctype == DIFFUSE:
+        c = wi[2] * INV_PI
+        return (comp[k, C_R] * c, comp[k, C_G] * c, comp[k, C_B] * c), c
+    if ctype == GGX:
+        alpha = comp[k, C_ALPHA]
+        hx = wo[0] + wi[0]
+        hy = wo[1] + wi[1]
+        hz = wo[2] + wi[2]
+        hl = math.sqrt(hx * hx + hy * hy + hz * hz)
+        if hl == 0.0:
+            return (0.0, 0.0, 0.0), 0.0
+        m = (hx / hl, hy / hl, hz / hl)
+        cos_h = max(0.0, wo[0] * m[0] + wo[1] * m[1] + wo[2] * m[2])
+        d = _ggx_d(m, alpha)
+        lo = _ggx_lambda(wo, alpha)
+        li = _ggx_lambda(wi, alpha)
+        g2 = 1.0 / (1.0 + lo + li)
+        g1 = 1.0 / (1.0 + lo)
+        fr = _ggx_fresnel(comp, k, cos_h)
+        s = d * g2 / (4.0 * wo[2])           # f * cos_i without the Fresnel factor
+        pdf = g1 * d / (4.0 * wo[2])         # D_wo(m) / (4 wo.m)
+        return (fr[0] * s, fr[1] * s, fr[2] * s), pdf
+    return (0.0, 0.0, 0.0), 0.0
+
+
+@njit(**_JIT)
+def sample_lobe(comp, k, wo, u0, u1, eta):
+    """Sample wi for lobe k.  ``eta`` is the relative index across the surface in
+    the direction of transmission (used by DIELECTRIC only).
+
+    Returns (wi, weight = f cos / pdf, pdf, delta, valid)."""
+    ctype = comp[k, C_TYPE]
+    zero = (0.0, 0.0, 0.0)
+    if ctype == DIFFUSE:
+        r = math.sqrt(u0)
+        phi = 2.0 * math.pi * u1
+        z = math.sqrt(max(0.0, 1.0 - u0))
+        wi = (r * math.cos(phi), r * math.sin(phi), z)
+        if z <= 0.0:
+            return wi, zero, 0.0, False, False
+        return wi, (comp[k, C_R], comp[k, C_G], comp[k, C_B]), z * INV_PI, False, True
+    if ctype == GGX:
+        alpha = comp[k, C_ALPHA]
+        m = sample_ggx_visible_normal(wo, alpha, u0, u1)
+        cos_h = wo[0] * m[0] + wo[1] * m[1] + wo[2] * m[2]
+        wi = (2.0 * cos_h * m[0] - wo[0], 2.0 * cos_h * m[1] - wo[1], 2.0 * cos_h * m[2] - wo[2])
+        if wi[2] <= 0.0 or cos_h <= 0.0:
+            return wi, zero, 0.0, False, False
+        lo = _ggx_lambda(wo, alpha)
+        li = _ggx_lambda(wi, alpha)
+        ratio = (1.0 + lo) / (1.0 + lo + li)        # G2 / G1(wo)
+        fr = _ggx_fresnel(comp, k, cos_h)
+        pdf = _ggx_d(m, alpha) / (4.0 * wo[2] * (1.0 + lo))
+        if not pdf > 0.0:
+            return wi, zero, 0.0, False, False
+        return wi, (fr[0] * ratio, fr[1] * ratio, fr[2] * ratio), pdf, False, True
+    if ctype == MIRROR:
+        wi = (-wo[0], -wo[1], wo[2])
+        fr = _ggx_fresnel(comp, k, wo[2])
+        return wi, fr, 1.0, True, True
+    # DIELECTRIC
+    f, cos_t = fresnel_dielectric(wo[2], eta)
+    tint = (comp[k, C_R], comp[k, C_G], comp[k, C_B])
+    if u0 < f:
+        return (-wo[0], -wo[1], wo[2]), tint, f, True, True
+    inv_eta = 1.0 / eta
+    wi = (-wo[0] * inv_eta, -wo[1] * inv_eta, -cos_t)
+    return wi, tint, 1.0 - f, True, True

@@ -1,0 +1,337 @@
+"""The path-tracing kernel: one integrator loop, parameterised by
+``integrator`` (``path`` or ``nee``).
+
+``path`` is the estimator of the lecture slides: BSDF sampling only, emission
+picked up when a path happens to hit a light or leaves to the background,
+Russian roulette with survival probability min(1, max component of the
+throughput).  ``nee`` adds next-event estimation at every non-delta vertex and
+combines it with BSDF sampling by multiple importance sampling (Veach 1997,
+§9.2; power heuristic with beta = 2 by default, balance heuristic on request).
+
+Every random number comes from the sampler as a function of (pixel, sample
+index, dimension) -- see :mod:`tracer.layout` for which dimension is which.
+Dimensions beyond the sampler's limit come from a hashed PRNG and the path is
+counted.  Non-finite sample values are dropped (counted as zero radiance) and
+counted.
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .bsdf import C_TYPE, C_WEIGHT, C_IOR, DIELECTRIC, eval_lobe, is_delta, sample_lobe
+from .bvh import intersect_bvh
+from .frame import orthonormal_basis, to_local, to_world
+from .layout import LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT, LY_RR_START, LY_TIME
+from .lights import L_TWO_SIDED, LIGHT_SUN, L_TYPE, choose_light, sample_light, sun_pdf, triangle_light_pdf, L_DIR, \
+    L_COS_MAX, L_RGB
+from .sampling.context import IP_MAX_DIMS, IP_SEED
+from .sampling.kernel import hashed_uniform, pixel_sample_index, sample_value
+from .scene_arrays import M_COUNT, M_EMIT, M_FIRST, M_TWO_SIDED
+from .warps import sample_uniform_disk_concentric
+
+# Integer settings (``opts``).
+O_NEE, O_MAX_DEPTH, O_POWER, O_SAFETY_DEPTH = 0, 1, 2, 3
+N_OPTS = 4
+# Per-row statistics.
+S_OVERFLOW, S_DIMS, S_NONFINITE, S_TRUNCATED, S_RAYS = 0, 1, 2, 3, 4
+N_STATS = 5
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _draw(ip, tu, tf, x, y, idx, dim, rec, rec_row):
+    if dim < ip[IP_MAX_DIMS]:
+        u = sample_value(ip, tu, tf, x, y, idx, dim)
+    else:
+        u = hashed_uniform(ip[IP_SEED], x, y, idx, dim)
+    if rec_row >= 0 and dim < rec.shape[1]:
+        rec[rec_row, dim] = u
+    return u
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _mis(pa, pb, power):
+    if power:
+        a = pa * pa
+        return a / (a + pb * pb)
+    return pa / (pa + pb)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _bounce_base(layout, k):
+    rr_start = layout[LY_RR_START]
+    rr = max(0, k - rr_start) if rr_start > 0 else 0
+    return layout[LY_BASE] + (k - 1) * layout[LY_BLOCK] + rr
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _offset(p, ng, eps, w):
+    """Move p off its surface by eps along the side of ng that w leaves into."""
+    s = eps if (w[0] * ng[0] + w[1] * ng[1] + w[2] * ng[2]) > 0.0 else -eps
+    return (p[0] + ng[0] * s, p[1] + ng[1] * s, p[2] + ng[2] * s)
+
+
+@njit(cache=True, nogil=True)
+def trace_path(x, y, idx, ip, tu, tf, layout, opts,
+               tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info,
+               mat, comp, lights, light_cdf, suns, background, cam, width, height,
+               stack, rec, rec_row):
+    """Radiance of one camera path.  Returns (r, g, b, dims_used, truncated, rays)."""
+    nee = opts[O_NEE] != 0
+    max_depth = opts[O_MAX_DEPTH]        # < 0: unlimited
+    power = opts[O_POWER] != 0
+    n_lights = lights.shape[0]
+    top = 2
+    # ---- camera ray (pixel, lens, time)
+    ux = _draw(ip, tu, tf, x, y, idx, 0, rec, rec_row)
+    uy = _draw(ip, tu, tf, x, y, idx, 1, rec, rec_row)
+    fx = cam[12] + (x + ux) / width * (cam[13] - cam[12])
+    fy = cam[15] - (y + uy) / height * (cam[15] - cam[14])
+    ox = 0.0
+    oy = 0.0
+    dx = fx
+    dy = fy
+    dz = -1.0
+    lens = layout[LY_LENS]
+    if lens >= 0:
+        lu = _draw(ip, tu, tf, x, y, idx, lens, rec, rec_row)
+        lv = _draw(ip, tu, tf, x, y, idx, lens + 1, rec, rec_row)
+        top = max(top, lens + 2)
+        lx, ly = sample_uniform_disk_concentric(lu, lv)
+        ox = lx * cam[16]
+        oy = ly * cam[16]
+        f = cam[17]
+        dx = fx * f - ox
+        dy = fy * f - oy
+        dz = -f
+    if layout[LY_TIME] >= 0:
+        # The ray time is drawn (and recorded) but nothing in a scene moves yet.
+        _draw(ip, tu, tf, x, y, idx, layout[LY_TIME], rec, rec_row)
+        top = max(top, layout[LY_TIME] + 1)
+    o = (cam[0] * ox + cam[1] * oy + cam[3], cam[4] * ox + cam[5] * oy + cam[7],
+         cam[8] * ox + cam[9] * oy + cam[11])
+    d = (cam[0] * dx + cam[1] * dy + cam[2] * dz, cam[4] * dx + cam[5] * dy + cam[6] * dz,
+         cam[8] * dx + cam[9] * dy + cam[10] * dz)
+    inv = 1.0 / math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    d = (d[0] * inv, d[1] * inv, d[2] * inv)
+
+    lr = 0.0
+    lg = 0.0
+    lb = 0.0
+    br = 1.0
+    bg = 1.0
+    bb = 1.0
+    prev_delta = True
+    prev_pdf = 0.0
+    skip = -1
+    depth = 0
+    rays = 0
+    truncated = 0
+    while True:
+        rays += 1
+        tri, t, b0, b1, b2 = intersect_bvh(o, d, math.inf, skip, False, tri_v, node_bounds, node_info, stack)
+        if tri < 0:
+            lr += br * background[0]
+            lg += bg * background[1]
+            lb += bb * background[2]
+            for s in range(suns.shape[0]):
+                l = suns[s]
+                if d[0] * lights[l, L_DIR] + d[1] * lights[l, L_DIR + 1] + d[2] * lights[l, L_DIR + 2] \
+                        >= lights[l, L_COS_MAX]:
+                    w = 1.0
+                    if nee and not prev_delta:
+                        w = _mis(prev_pdf, sun_pdf(lights, l), power)
+                    lr += br * lights[l, L_RGB] * w
+                    lg += bg * lights[l, L_RGB + 1] * w
+                    lb += bb * lights[l, L_RGB + 2] * w
+            break
+        m = tri_i[tri, 0]
+        ng = (tri_ng[tri, 0], tri_ng[tri, 1], tri_ng[tri, 2])
+        cos_o = -(d[0] * ng[0] + d[1] * ng[1] + d[2] * ng[2])   # > 0: arriving on the front side
+        # ---- emission picked up by hitting a light
+        if mat[m, M_EMIT] + mat[m, M_EMIT + 1] + mat[m, M_EMIT + 2] > 0.0 and \
+                (cos_o > 0.0 or mat[m, M_TWO_SIDED] != 0.0):
+            w = 1.0
+            if nee and not prev_delta:
+                w = _mis(prev_pdf, triangle_light_pdf(lights, tri_i[tri, 2], abs(cos_o), t * t), power)
+            lr += br * mat[m, M_EMIT] * w
+            lg += bg * mat[m, M_EMIT + 1] * w
+            lb += bb * mat[m, M_EMIT + 2] * w
+        if depth == max_depth:
+            break
+        if depth >= opts[O_SAFETY_DEPTH]:
+            truncated = 1
+            break
+        n_comp = int(mat[m, M_COUNT])
+        if n_comp == 0:
+            break
+        first = int(mat[m, M_FIRST])
+        k = depth + 1
+        base = _bounce_base(layout, k)
+        # ---- local frame on the side of wo
+        p = (b0 * tri_v[tri, 0] + b1 * tri_v[tri, 3] + b2 * tri_v[tri, 6],
+             b0 * tri_v[tri, 1] + b1 * tri_v[tri, 4] + b2 * tri_v[tri, 7],
+             b0 * tri_v[tri, 2] + b1 * tri_v[tri, 5] + b2 * tri_v[tri, 8])
+        front = cos_o > 0.0
+        sg = 1.0 if front else -1.0
+        ngo = (ng[0] * sg, ng[1] * sg, ng[2] * sg)
+        ns = ngo
+        if tri_i[tri, 1] != 0:
+            nx = b0 * tri_n[tri, 0] + b1 * tri_n[tri, 3] + b2 * tri_n[tri, 6]
+            ny = b0 * tri_n[tri, 1] + b1 * tri_n[tri, 4] + b2 * tri_n[tri, 7]
+            nz = b0 * tri_n[tri, 2] + b1 * tri_n[tri, 5] + b2 * tri_n[tri, 8]
+            nl = math.sqrt(nx * nx + ny * ny + nz * nz)
+            if nl > 0.0:
+                cand = (nx / nl * sg, ny / nl * sg, nz / nl * sg)
+                if -(d[0] * cand[0] + d[1] * cand[1] + d[2] * cand[2]) > 0.0:
+                    ns = cand
+        fs, ft = orthonormal_basis(ns)
+        wo = to_local((-d[0], -d[1], -d[2]), fs, ft, ns)
+        if wo[2] <= 0.0:
+            break
+        eps = tri_eps[tri]
+        w_total = 0.0
+        n_smooth = 0
+        for c in range(first, first + n_comp):
+            w_total += comp[c, C_WEIGHT]
+            if not is_delta(comp[c, C_TYPE]):
+                n_smooth += 1
+        top = max(top, base + layout[LY_BLOCK])
+        # ---- next-event estimation
+        if nee and n_lights > 0 and n_smooth > 0:
+            l = 0
+            if layout[LY_CHOICE] >= 0:
+                l = choose_light(light_cdf, _draw(ip, tu, tf, x, y, idx, base + layout[LY_CHOICE], rec, rec_row))
+            u0 = 0.5
+            u1 = 0.5
+            if layout[LY_LIGHT] >= 0:
+                u0 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_LIGHT], rec, rec_row)
+                u1 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_LIGHT] + 1, rec, rec_row)
+            wi, dist, li, pdf_l, delta_l, ok = sample_light(lights, l, tri_v, tri_ng, p, u0, u1)
+            if ok and pdf_l > 0.0 and (wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]) > 0.0:
+                wl = to_local(wi, fs, ft, ns)
+                fr = 0.0
+                fg = 0.0
+                fb = 0.0
+                pdf_b = 0.0
+                for c in range(first, first + n_comp):
+                    if is_delta(comp[c, C_TYPE]):
+                        continue
+                    fc, pc = eval_lobe(comp, c, wo, wl)
+                    wc = comp[c, C_WEIGHT]
+                    fr += wc * fc[0]
+                    fg += wc * fc[1]
+                    fb += wc * fc[2]
+                    pdf_b += wc / w_total * pc
+                if fr + fg + fb > 0.0:
+                    q = _offset(p, ngo, eps, wi)
+                    # Distance to the light point from the offset origin, kept short of it.
+                    t_shadow = math.inf
+                    if dist < math.inf:
+                        t_shadow = (dist - eps * (wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2])) * (1.0 - 1e-9)
+                    rays += 1
+                    blocker, _t, _b0, _b1, _b2 = intersect_bvh(q, wi, t_shadow, tri, True, tri_v,
+                                                               node_bounds, node_info, stack)
+                    if blocker < 0:
+                        w = 1.0 if delta_l else _mis(pdf_l, pdf_b, power)
+                        s = w / pdf_l
+                        lr += br * fr * li[0] * s
+                        lg += bg * fg * li[1] * s
+                        lb += bb * fb * li[2] * s
+        # ---- choose a lobe and sample a direction
+        c = first
+        if layout[LY_COMP] >= 0:
+            uc = _draw(ip, tu, tf, x, y, idx, base + layout[LY_COMP], rec, rec_row) * w_total
+            acc = 0.0
+            for cc in range(first, first + n_comp):
+                acc += comp[cc, C_WEIGHT]
+                c = cc
+                if uc < acc:
+                    break
+        u0 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_BSDF], rec, rec_row)
+        u1 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_BSDF] + 1, rec, rec_row)
+        eta = 1.0
+        if comp[c, C_TYPE] == DIELECTRIC:
+            eta = comp[c, C_IOR] if front else 1.0 / comp[c, C_IOR]
+        wl, wgt, pdf, delta, ok = sample_lobe(comp, c, wo, u0, u1, eta)
+        if not ok:
+            break
+        wi = to_world(wl, fs, ft, ns)
+        side = wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]
+        if (wl[2] > 0.0) != (side > 0.0) or side == 0.0:
+            break                       # shading normal sent the ray through the geometry
+        scale = w_total
+        if not delta:
+            # Effective pdf of the BSDF strategy (over the non-delta lobes) for MIS.
+            pmix = 0.0
+            for cc in range(first, first + n_comp):
+                if is_delta(comp[cc, C_TYPE]):
+                    continue
+                if cc == c:
+                    pmix += comp[cc, C_WEIGHT] / w_total * pdf
+                else:
+                    _f, pc = eval_lobe(comp, cc, wo, wl)
+                    pmix += comp[cc, C_WEIGHT] / w_total * pc
+            prev_pdf = pmix
+        br *= wgt[0] * scale
+        bg *= wgt[1] * scale
+        bb *= wgt[2] * scale
+        prev_delta = delta
+        # ---- Russian roulette
+        rr_start = layout[LY_RR_START]
+        if rr_start > 0 and k >= rr_start:
+            rr_dim = base + layout[LY_BLOCK]
+            top = max(top, rr_dim + 1)
+            u = _draw(ip, tu, tf, x, y, idx, rr_dim, rec, rec_row)
+            q = min(1.0, max(br, max(bg, bb)))
+            if not u < q:
+                break
+            br /= q
+            bg /= q
+            bb /= q
+        if not max(br, max(bg, bb)) > 0.0:
+            break
+        o = _offset(p, ngo, eps, wi)
+        d = wi
+        skip = tri
+        depth += 1
+    return lr, lg, lb, top, truncated, rays
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def render_rows(y0, y1, j0, j1, ip, tu, tf, layout, opts,
+                tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info, stack_size,
+                mat, comp, lights, light_cdf, suns, background, cam, width, height,
+                accum, stats, rec, rec_x, rec_y):
+    """Add samples j0..j1-1 of every pixel in rows y0..y1-1 to ``accum`` (H, W, 3).
+
+    Rows run in parallel; each pixel sums its samples in index order, so the
+    image is bit-identical whatever the thread count or pass split.  Samples
+    with a non-finite value are dropped (they add zero) and counted.
+    ``stats`` (H, N_STATS) receives per-row counters; ``rec`` (spp, D) the values
+    consumed by pixel (rec_x, rec_y)."""
+    for y in prange(y0, y1):
+        stack = np.empty(stack_size, dtype=np.int64)
+        for x in range(width):
+            recording = x == rec_x and y == rec_y
+            for j in range(j0, j1):
+                idx = pixel_sample_index(ip, tu, tf, x, y, j)
+                rec_row = j if recording and j < rec.shape[0] else -1
+                r, g, b, top, trunc, rays = trace_path(
+                    x, y, idx, ip, tu, tf, layout, opts, tri_v, tri_n, tri_ng, tri_i, tri_eps,
+                    node_bounds, node_info, mat, comp, lights, light_cdf, suns, background, cam,
+                    width, height, stack, rec, rec_row)
+                stats[y, S_RAYS] += rays
+                stats[y, S_TRUNCATED] += trunc
+                if top > stats[y, S_DIMS]:
+                    stats[y, S_DIMS] = top
+                if top > ip[IP_MAX_DIMS]:
+                    stats[y, S_OVERFLOW] += 1
+                # Summed straight into the film in sample order: a render continued
+                # in more passes is bit-identical to one done in a single pass.
+                if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
+                    accum[y, x, 0] += r
+                    accum[y, x, 1] += g
+                    accum[y, x, 2] += b
+                else:
+                    stats[y, S_NONFINITE] += 1

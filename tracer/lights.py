@@ -1,0 +1,122 @@
+"""Light sampling for next-event estimation and the pdfs MIS needs.
+
+One table holds every light: emissive triangles (uniform area sampling,
+converted to solid angle), point and spot lights (delta positions; spot falloff
+is Cycles' smoothstep over the outer ``blend`` part of the cone), and
+directional lights (delta direction, or a uniformly sampled cone for a sun of
+non-zero angular diameter).  A light is chosen with probability proportional to
+an estimate of its power (``L_PMF``), by inverting the CDF with one number.
+"""
+import math
+
+from numba import njit
+
+from .warps import sample_uniform_cone, sample_uniform_triangle
+from .frame import orthonormal_basis, to_world
+
+LIGHT_TRIANGLE, LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN = 0, 1, 2, 3
+# Columns of the light table.
+L_TYPE, L_TRI, L_RGB, L_POS, L_DIR, L_COS_MAX, L_SMOOTH, L_AREA, L_TWO_SIDED, L_PMF = 0, 1, 2, 5, 8, 11, 12, 13, 14, 15
+N_LIGHT_COLS = 16
+
+_JIT = dict(cache=True, nogil=True, inline="always")
+
+
+@njit(**_JIT)
+def choose_light(cdf, u):
+    """Index l with cdf[l] <= u < cdf[l + 1]; zero-probability entries are never chosen."""
+    lo = 0
+    hi = cdf.shape[0] - 2
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if cdf[mid + 1] <= u:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(**_JIT)
+def spot_falloff(lights, l, cos_axis):
+    cos_outer = lights[l, L_COS_MAX]
+    if cos_axis <= cos_outer:
+        return 0.0
+    smooth = lights[l, L_SMOOTH]
+    t = cos_axis - cos_outer
+    if smooth > 0.0 and t < smooth:
+        x = t / smooth
+        return x * x * (3.0 - 2.0 * x)
+    return 1.0
+
+
+@njit(**_JIT)
+def sample_light(lights, l, tri_v, tri_ng, p, u0, u1):
+    """Sample light l as seen from point p.
+
+    Returns (wi, dist, radiance-or-intensity factor (rgb), pdf in solid angle
+    including the selection probability, delta, valid).  For delta lights the
+    returned "pdf" is the selection probability and the factor already contains
+    the 1/r^2 falloff."""
+    ltype = lights[l, L_TYPE]
+    pmf = lights[l, L_PMF]
+    zero = (0.0, 0.0, 0.0)
+    if ltype == LIGHT_TRIANGLE:
+        t = int(lights[l, L_TRI])
+        b0, b1, b2 = sample_uniform_triangle(u0, u1)
+        q = (b0 * tri_v[t, 0] + b1 * tri_v[t, 3] + b2 * tri_v[t, 6],
+             b0 * tri_v[t, 1] + b1 * tri_v[t, 4] + b2 * tri_v[t, 7],
+             b0 * tri_v[t, 2] + b1 * tri_v[t, 5] + b2 * tri_v[t, 8])
+        dx = q[0] - p[0]
+        dy = q[1] - p[1]
+        dz = q[2] - p[2]
+        d2 = dx * dx + dy * dy + dz * dz
+        if not d2 > 0.0:
+            return zero, 0.0, zero, 0.0, False, False
+        dist = math.sqrt(d2)
+        wi = (dx / dist, dy / dist, dz / dist)
+        cos_l = -(wi[0] * tri_ng[t, 0] + wi[1] * tri_ng[t, 1] + wi[2] * tri_ng[t, 2])
+        if lights[l, L_TWO_SIDED] != 0.0:
+            cos_l = abs(cos_l)
+        if cos_l <= 0.0:
+            return wi, dist, zero, 0.0, False, False
+        pdf = pmf * d2 / (cos_l * lights[l, L_AREA])
+        return wi, dist, (lights[l, L_RGB], lights[l, L_RGB + 1], lights[l, L_RGB + 2]), pdf, False, True
+    if ltype == LIGHT_SUN:
+        axis = (lights[l, L_DIR], lights[l, L_DIR + 1], lights[l, L_DIR + 2])
+        rgb = (lights[l, L_RGB], lights[l, L_RGB + 1], lights[l, L_RGB + 2])
+        cos_max = lights[l, L_COS_MAX]
+        if cos_max >= 1.0:
+            return axis, math.inf, rgb, pmf, True, True
+        s, tt = orthonormal_basis(axis)
+        wi = to_world(sample_uniform_cone(u0, u1, cos_max), s, tt, axis)
+        pdf = pmf / (2.0 * math.pi * (1.0 - cos_max))
+        return wi, math.inf, rgb, pdf, False, True
+    # point or spot
+    dx = lights[l, L_POS] - p[0]
+    dy = lights[l, L_POS + 1] - p[1]
+    dz = lights[l, L_POS + 2] - p[2]
+    d2 = dx * dx + dy * dy + dz * dz
+    if not d2 > 0.0:
+        return zero, 0.0, zero, 0.0, True, False
+    dist = math.sqrt(d2)
+    wi = (dx / dist, dy / dist, dz / dist)
+    k = 1.0 / d2
+    if ltype == LIGHT_SPOT:
+        cos_axis = -(wi[0] * lights[l, L_DIR] + wi[1] * lights[l, L_DIR + 1] + wi[2] * lights[l, L_DIR + 2])
+        k *= spot_falloff(lights, l, cos_axis)
+        if k <= 0.0:
+            return wi, dist, zero, 0.0, True, False
+    return wi, dist, (lights[l, L_RGB] * k, lights[l, L_RGB + 1] * k, lights[l, L_RGB + 2] * k), pmf, True, True
+
+
+@njit(**_JIT)
+def triangle_light_pdf(lights, l, cos_l, d2):
+    """Solid-angle pdf (with selection) that NEE gives a point of light triangle l."""
+    if cos_l <= 0.0:
+        return 0.0
+    return lights[l, L_PMF] * d2 / (cos_l * lights[l, L_AREA])
+
+
+@njit(**_JIT)
+def sun_pdf(lights, l):
+    return lights[l, L_PMF] / (2.0 * math.pi * (1.0 - lights[l, L_COS_MAX]))

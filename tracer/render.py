@@ -1,0 +1,328 @@
+"""`render()`: progressive rendering of a scene with a chosen sampler.
+
+Samples are taken in passes (1, 1, 2, 4, ... samples per pixel, at most
+``MAX_PASS_SPP``); after every pass the film holds a valid estimate and
+``progress`` is called.  Within a pass, rows are rendered in blocks so that
+``cancel`` is honoured within a fraction of a second; a cancelled pass is
+rolled back, so the returned image is always the mean of whole passes.
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import __version__
+from .integrator import N_OPTS, N_STATS, O_MAX_DEPTH, O_NEE, O_POWER, O_SAFETY_DEPTH, S_DIMS, S_NONFINITE, \
+    S_OVERFLOW, S_RAYS, S_TRUNCATED, render_rows
+from .scene import Scene
+from .scene_arrays import flatten_scene
+from .scene_io import validate_scene
+
+INTEGRATORS = ("path", "nee")
+MIS_HEURISTICS = ("power", "balance")
+MAX_PASS_SPP = 16
+SAFETY_DEPTH = 1024           # paths longer than this are cut and counted (albedo-1 enclosures)
+BLOCK_SAMPLES = 1 << 17       # samples per kernel call within a pass (cancel latency)
+RECORD_DIMS = 256
+
+
+class RenderCancelled(Exception):
+    """Raised by nothing; kept for callers that want to signal cancellation themselves."""
+
+
+@dataclass
+class Progress:
+    """What a progress callback receives after each pass."""
+
+    done_spp: int
+    total_spp: int
+    pass_index: int
+    n_passes: int
+    elapsed: float
+    samples_per_second: float
+    _film: object = None
+
+    @property
+    def image(self):
+        """The current estimate, (H, W, 3) float32."""
+        return self._film.image()
+
+    @property
+    def fraction(self):
+        return self.done_spp / self.total_spp if self.total_spp else 1.0
+
+
+@dataclass
+class RenderResult:
+    image: np.ndarray               # (H, W, 3) float32, linear
+    spp: int                        # samples per pixel taken
+    seconds: float                  # render time (kernel compilation and scene preparation excluded)
+    compile_seconds: float          # JIT compile / cache load of this process's first render
+    prepare_seconds: float          # scene flattening and BVH build
+    samples: int                    # path samples taken (pixels x spp)
+    rays: int
+    layout: object                  # DimensionLayout
+    dims_used: int                  # most dimensions any path consumed
+    overflow_paths: int             # paths that ran past the sampler's dimensions (hashed PRNG there)
+    nonfinite: int                  # samples dropped because they were NaN/Inf
+    truncated_paths: int            # paths cut at SAFETY_DEPTH
+    cancelled: bool
+    params: dict                    # render parameters (also written to the EXR header)
+    recorded: np.ndarray = None     # (spp, D) values consumed by record_pixel (NaN = not reached)
+    warnings: list = field(default_factory=list)
+    _state: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def samples_per_second(self):
+        return self.samples / self.seconds if self.seconds > 0 else 0.0
+
+    @property
+    def rays_per_second(self):
+        return self.rays / self.seconds if self.seconds > 0 else 0.0
+
+    @property
+    def dimension_names(self):
+        """Names of the dimensions the render used, e.g. ["pixel.x", ..., "bounce3.rr"]."""
+        names = []
+        k = 0
+        while len(names) < self.dims_used:
+            k += 1
+            names = self.layout.names(k)
+        return names[:self.dims_used]
+
+
+class _Film:
+    def __init__(self, h, w):
+        self.accum = np.zeros((h, w, 3), dtype=np.float64)
+        self.spp = 0
+
+    def image(self):
+        if self.spp == 0:
+            return np.zeros(self.accum.shape, dtype=np.float32)
+        return (self.accum / self.spp).astype(np.float32)
+
+
+_compiled = {"done": False, "seconds": 0.0}
+_compile_lock = threading.Lock()
+
+
+def _check_int(name, value, lo, hi=None, allow_none=False):
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    if value < lo or (hi is not None and value > hi):
+        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        raise ValueError(f"{name} must be {rng}, got {value}")
+    return int(value)
+
+
+def render(scene: Scene, *, sampler="sobol", randomize="owen", spp=16, seed=0, integrator="path",
+           max_depth=None, rr_start_depth=1, mapping="per-pixel", threads=None, progress=None, cancel=None,
+           record_pixel=None, mis="power", continue_from=None, sampler_options=None) -> RenderResult:
+    """Render ``scene`` progressively.
+
+    Parameters
+    ----------
+    scene : Scene
+        A scene from :func:`tracer.load_scene`, the Blender exporter or code.
+    sampler, randomize, mapping : str
+        The sampler (see :func:`tracer.samplers`), its randomization (``None``:
+        the sampler's default) and pixel mapping ("per-pixel" or "global").
+    spp : int >= 1
+        Samples per pixel (the total, also when continuing).
+    seed : int >= 0
+    integrator : {"path", "nee"}
+        "path": BSDF sampling only (the lecture's estimator; point, spot and
+        zero-angle sun lights cannot be hit and contribute nothing).  "nee":
+        next-event estimation with MIS (heuristic ``mis``: "power" or "balance").
+    max_depth : int >= 0 or None
+        Maximum number of scattering events; None = unlimited (Russian roulette
+        ends paths; a safety cut at 1024 bounces is counted in
+        ``truncated_paths``).
+    rr_start_depth : int >= 0
+        First bounce at which Russian roulette runs (1 = from the first
+        bounce, as in the lecture); 0 switches it off (then ``max_depth`` is
+        required).
+    threads : int or None
+        Worker threads (None: all cores).  The image does not depend on it.
+    progress : callable or None
+        ``progress(Progress)`` after each pass; returning True cancels.
+    cancel : object with ``is_set()`` or None
+        Checked between row blocks; when set the render stops and returns the
+        passes completed so far (``cancelled=True``).
+    record_pixel : (x, y) or None
+        Record the sample values that pixel's paths consumed (``recorded``).
+    continue_from : RenderResult or None
+        Continue an earlier render of the same scene and settings up to ``spp``.
+    sampler_options : dict or None
+        Extra options for the sampler.
+
+    Returns
+    -------
+    RenderResult
+
+    Raises
+    ------
+    ValueError
+        For invalid settings, with the name of the setting and the value.
+    """
+    from . import sampling
+
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"unknown integrator {integrator!r}; valid: {', '.join(INTEGRATORS)}")
+    if mis not in MIS_HEURISTICS:
+        raise ValueError(f"unknown MIS heuristic {mis!r}; valid: {', '.join(MIS_HEURISTICS)}")
+    spp = _check_int("spp", spp, 1, 1 << 24)
+    seed = _check_int("seed", seed, 0, (1 << 63) - 1)
+    max_depth = _check_int("max_depth", max_depth, 0, SAFETY_DEPTH, allow_none=True)
+    rr_start_depth = _check_int("rr_start_depth", rr_start_depth, 0)
+    if rr_start_depth == 0 and max_depth is None:
+        raise ValueError("Russian roulette is off (rr_start_depth=0) and max_depth is None: paths would "
+                         "never end; give max_depth")
+    import numba
+    max_threads = numba.config.NUMBA_NUM_THREADS
+    threads = _check_int("threads", threads, 1, max_threads, allow_none=True)
+    if not isinstance(scene, Scene):
+        raise ValueError(f"render() needs a tracer Scene, got {type(scene).__name__}")
+
+    state = continue_from._state if continue_from is not None else None
+    settings = dict(sampler=sampler, randomize=randomize, mapping=mapping, seed=seed, integrator=integrator,
+                    max_depth=max_depth, rr_start_depth=rr_start_depth, mis=mis,
+                    sampler_options=dict(sampler_options or {}))
+    t_prep = time.perf_counter()
+    if state is None:
+        validate_scene(scene)
+        arrays = flatten_scene(scene)
+        film = _Film(arrays.height, arrays.width)
+        stats = np.zeros((arrays.height, N_STATS), dtype=np.int64)
+    else:
+        if state["scene"] is not scene or state["settings"] != settings:
+            raise ValueError("continue_from: the earlier render used another scene or other settings")
+        arrays, film, stats = state["arrays"], state["film"], state["stats"]
+        if spp < film.spp:
+            raise ValueError(f"spp={spp} is less than the {film.spp} samples already taken")
+    w, h = arrays.width, arrays.height
+    ctx = sampling.make_context(sampler, randomize, mapping=mapping, seed=seed, n=spp, width=w, height=h,
+                                **(sampler_options or {}))
+    if state is not None and ctx.is_set and state["n"] != spp:
+        raise ValueError(f"sampler {sampler!r} is a set built for {state['n']} samples per pixel; it cannot be "
+                         f"continued to {spp}: render again with spp={spp}")
+    layout = arrays.layout(integrator, rr_start_depth)
+    layout_arr = layout.as_array()
+    opts = np.zeros(N_OPTS, dtype=np.int64)
+    opts[O_NEE] = integrator == "nee"
+    opts[O_MAX_DEPTH] = -1 if max_depth is None else max_depth
+    opts[O_POWER] = mis == "power"
+    opts[O_SAFETY_DEPTH] = SAFETY_DEPTH
+
+    if record_pixel is not None:
+        rx, ry = (int(v) for v in record_pixel)
+        if not (0 <= rx < w and 0 <= ry < h):
+            raise ValueError(f"record_pixel {tuple(record_pixel)} is outside the {w}x{h} image")
+        rec = state["rec"] if state is not None and state.get("rec") is not None else \
+            np.full((spp, RECORD_DIMS), np.nan)
+        if rec.shape[0] < spp:
+            rec = np.vstack([rec, np.full((spp - rec.shape[0], RECORD_DIMS), np.nan)])
+    else:
+        rx, ry = -1, -1
+        rec = np.zeros((0, 1))
+    prepare_seconds = time.perf_counter() - t_prep
+
+    stack_size = arrays.bvh_depth + 2
+
+    def run(y0, y1, j0, j1):
+        render_rows(y0, y1, j0, j1, ctx.ip, ctx.tu, ctx.tf, layout_arr, opts,
+                    arrays.tri_v, arrays.tri_n, arrays.tri_ng, arrays.tri_i, arrays.tri_eps,
+                    arrays.node_bounds, arrays.node_info, stack_size, arrays.mat, arrays.comp,
+                    arrays.lights, arrays.light_cdf, arrays.suns, arrays.background, arrays.cam,
+                    w, h, film.accum, stats, rec, rx, ry)
+
+    old_threads = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(threads)
+    try:
+        with _compile_lock:
+            if not _compiled["done"]:
+                t0 = time.perf_counter()
+                run(0, 0, 0, 0)              # compiles (or loads from cache); renders nothing
+                _compiled["seconds"] = time.perf_counter() - t0
+                _compiled["done"] = True
+        passes = _pass_schedule(film.spp, spp)
+        rows_per_block = max(1, min(h, BLOCK_SAMPLES // max(1, w)))
+        cancelled = False
+        t_start = time.perf_counter()
+        elapsed_before = state["seconds"] if state is not None else 0.0
+        for pi, (j0, j1) in enumerate(passes):
+            snapshot = (film.accum.copy(), stats.copy()) if (cancel is not None or progress is not None) else None
+            block = max(1, rows_per_block // max(1, j1 - j0))
+            for y0 in range(0, h, block):
+                if cancel is not None and cancel.is_set():
+                    cancelled = True
+                    break
+                run(y0, min(h, y0 + block), j0, j1)
+            if cancelled:
+                film.accum[...], stats[...] = snapshot
+                break
+            film.spp = j1
+            if progress is not None:
+                el = time.perf_counter() - t_start
+                done = (j1 - passes[0][0]) * w * h
+                p = Progress(done_spp=j1, total_spp=spp, pass_index=pi + 1, n_passes=len(passes), elapsed=el,
+                             samples_per_second=done / el if el > 0 else 0.0, _film=film)
+                if progress(p) is True:
+                    cancelled = j1 < spp
+                    break
+        seconds = elapsed_before + (time.perf_counter() - t_start)
+    finally:
+        if threads is not None:
+            numba.set_num_threads(old_threads)
+
+    image = film.image()
+    totals = stats.sum(axis=0)
+    dims_used = int(stats[:, S_DIMS].max()) if h else 0
+    params = {"sampler": ctx.name, "randomize": ctx.randomize, "mapping": ctx.mapping, "spp": film.spp,
+              "seed": seed, "integrator": integrator, "max_depth": max_depth, "rr_start_depth": rr_start_depth,
+              "mis": mis, "seconds": round(seconds, 6), "samples_per_second": film.spp * w * h / seconds
+              if seconds > 0 else 0.0, "tracer_version": __version__, "dims_used": dims_used,
+              "overflow_paths": int(totals[S_OVERFLOW]), "nonfinite": int(totals[S_NONFINITE]),
+              "threads": threads or max_threads, "scene": scene.source}
+    warnings = list(scene.warnings)
+    if totals[S_OVERFLOW]:
+        warnings.append(f"{int(totals[S_OVERFLOW])} paths used more than the {ctx.max_dims} dimensions of "
+                        f"{ctx.name!r}; those dimensions came from a hashed PRNG")
+    if totals[S_NONFINITE]:
+        warnings.append(f"{int(totals[S_NONFINITE])} non-finite samples were dropped")
+    if totals[S_TRUNCATED]:
+        warnings.append(f"{int(totals[S_TRUNCATED])} paths were cut at the safety depth {SAFETY_DEPTH}")
+    if integrator == "path" and any(l.type in ("point", "spot") or (l.type == "directional" and l.angle == 0)
+                                    for l in scene.lights):
+        warnings.append("integrator 'path' cannot hit point, spot or zero-angle sun lights; use 'nee'")
+    new_state = {"scene": scene, "settings": settings, "arrays": arrays, "film": film, "stats": stats,
+                 "n": ctx.n if ctx.is_set else spp, "rec": rec if record_pixel is not None else None,
+                 "seconds": seconds}
+    return RenderResult(image=image, spp=film.spp, seconds=seconds, compile_seconds=_compiled["seconds"],
+                        prepare_seconds=prepare_seconds, samples=film.spp * w * h, rays=int(totals[S_RAYS]),
+                        layout=layout, dims_used=dims_used, overflow_paths=int(totals[S_OVERFLOW]),
+                        nonfinite=int(totals[S_NONFINITE]), truncated_paths=int(totals[S_TRUNCATED]),
+                        cancelled=cancelled, params=params,
+                        recorded=rec[:film.spp, :max(dims_used, 2)].copy() if record_pixel is not None else None,
+                        warnings=warnings, _state=new_state)
+
+
+def _pass_schedule(done, total):
+    """Passes (j0, j1): 1, 1, 2, 4, ... samples per pixel, at most MAX_PASS_SPP each."""
+    passes = []
+    j = done
+    size = 1
+    while j < total:
+        n = min(size, total - j, MAX_PASS_SPP)
+        passes.append((j, j + n))
+        j += n
+        if j >= 2:
+            size = min(MAX_PASS_SPP, j)
+    return passes

@@ -1,0 +1,218 @@
+"""Flatten a validated :class:`~tracer.scene.Scene` into the arrays the Numba
+kernels read: triangles in BVH order, the BVH, material and lobe tables, the
+light table with its selection probabilities, and the camera."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .bsdf import (C_ALPHA, C_B, C_G, C_IOR, C_R, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX,
+                   MIRROR, N_COMP_COLS, SMOOTH_ALPHA)
+from .bvh import build_bvh
+from .layout import DimensionLayout
+from .lights import (L_AREA, L_COS_MAX, L_DIR, L_PMF, L_POS, L_RGB, L_SMOOTH, L_TRI, L_TWO_SIDED, L_TYPE,
+                     LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE, N_LIGHT_COLS)
+
+# Columns of the material table (M, 6).
+M_EMIT, M_TWO_SIDED, M_FIRST, M_COUNT = 0, 3, 4, 5
+N_MAT_COLS = 6
+
+# Relative offset of spawned ray origins (times the triangle's largest |coordinate|):
+# far above float64 rounding of the hit point (~1e-16) and far below any feature
+# size, and scale-invariant because it follows the coordinates.
+RAY_OFFSET = 1e-9
+
+_LOBE_CODE = {"diffuse": DIFFUSE, "conductor": GGX, "dielectric": DIELECTRIC}
+
+
+@dataclass
+class SceneArrays:
+    tri_v: np.ndarray        # (T, 9) vertices, BVH order
+    tri_n: np.ndarray        # (T, 9) shading normals per corner (unused where not smooth)
+    tri_ng: np.ndarray       # (T, 3) unit geometric normals
+    tri_i: np.ndarray        # (T, 3) int64: material, smooth flag, light index (-1)
+    tri_eps: np.ndarray      # (T,) origin offset
+    tri_area: np.ndarray     # (T,)
+    node_bounds: np.ndarray
+    node_info: np.ndarray
+    bvh_depth: int
+    mat: np.ndarray          # (M, 6)
+    comp: np.ndarray         # (C, 8)
+    lights: np.ndarray       # (L, N_LIGHT_COLS)
+    light_cdf: np.ndarray    # (L + 1,)
+    suns: np.ndarray         # (S,) int64 indices of directional lights with angle > 0
+    background: np.ndarray   # (3,)
+    cam: np.ndarray          # (20,)
+    width: int
+    height: int
+    has_mixtures: bool
+    has_lens: bool
+    has_shutter: bool
+    has_area_lights: bool
+    scene_radius: float
+
+    def layout(self, integrator: str, rr_start: int) -> DimensionLayout:
+        nee = integrator == "nee"
+        n_lights = len(self.lights)
+        return DimensionLayout(lens=self.has_lens, time=self.has_shutter,
+                               light_choice=nee and n_lights > 1,
+                               light_uv=nee and self.has_area_lights,
+                               component=self.has_mixtures, rr_start=rr_start)
+
+
+def flatten_scene(scene) -> SceneArrays:
+    """Build the kernel arrays for a validated scene."""
+    # ---- triangles
+    vs, ns, ts, mids, smooth_flags = [], [], [], [], []
+    for mesh in scene.meshes:
+        if len(mesh.triangles) == 0:
+            continue
+        v = np.asarray(mesh.vertices, dtype=np.float64)
+        t = np.asarray(mesh.triangles, dtype=np.int64)
+        vs.append(v[t].reshape(-1, 9))
+        if mesh.normals is not None:
+            ns.append(np.asarray(mesh.normals, dtype=np.float64)[t].reshape(-1, 9))
+            sm = np.ones(len(t), dtype=bool) if mesh.smooth is None else np.asarray(mesh.smooth, dtype=bool)
+        else:
+            ns.append(np.zeros((len(t), 9)))
+            sm = np.zeros(len(t), dtype=bool)
+        smooth_flags.append(sm)
+        mids.append(np.asarray(mesh.material_ids, dtype=np.int64))
+    if vs:
+        tri_v = np.ascontiguousarray(np.concatenate(vs))
+        tri_n = np.concatenate(ns)
+        tri_mat = np.concatenate(mids)
+        tri_smooth = np.concatenate(smooth_flags)
+    else:
+        tri_v = np.zeros((0, 9))
+        tri_n = np.zeros((0, 9))
+        tri_mat = np.zeros(0, dtype=np.int64)
+        tri_smooth = np.zeros(0, dtype=bool)
+    order, node_bounds, node_info, depth = build_bvh(tri_v) if len(tri_v) else (
+        np.zeros(0, np.int64), np.zeros((0, 6)), np.zeros((0, 3), np.int64), 1)
+    tri_v = np.ascontiguousarray(tri_v[order])
+    tri_n = np.ascontiguousarray(tri_n[order])
+    tri_mat = tri_mat[order]
+    tri_smooth = tri_smooth[order]
+    p0, p1, p2 = tri_v[:, 0:3], tri_v[:, 3:6], tri_v[:, 6:9]
+    cross = np.cross(p1 - p0, p2 - p0)
+    area2 = np.linalg.norm(cross, axis=1)
+    tri_ng = cross / np.where(area2 > 0, area2, 1.0)[:, None]
+    tri_area = 0.5 * area2
+    tri_eps = RAY_OFFSET * np.abs(tri_v).max(axis=1) if len(tri_v) else np.zeros(0)
+
+    # ---- materials and lobes
+    mat = np.zeros((len(scene.materials), N_MAT_COLS))
+    comps = []
+    has_mixtures = False
+    for i, m in enumerate(scene.materials):
+        mat[i, M_EMIT:M_EMIT + 3] = m.emission
+        mat[i, M_TWO_SIDED] = 1.0 if m.emission_two_sided else 0.0
+        mat[i, M_FIRST] = len(comps)
+        active = [c for c in m.components if c.weight > 0]
+        mat[i, M_COUNT] = len(active)
+        has_mixtures |= len(active) > 1
+        for c in active:
+            row = np.zeros(N_COMP_COLS)
+            code = _LOBE_CODE[c.type]
+            alpha = c.roughness ** 2
+            if code == GGX and alpha < SMOOTH_ALPHA:
+                code = MIRROR
+            row[C_TYPE] = code
+            row[C_R:C_B + 1] = c.color
+            row[C_WEIGHT] = c.weight
+            row[C_ALPHA] = alpha
+            row[C_IOR] = c.ior
+            row[C_SCHLICK] = 1.0 if c.fresnel == "schlick" else 0.0
+            comps.append(row)
+    comp = np.array(comps) if comps else np.zeros((1, N_COMP_COLS))
+
+    # ---- scene extent (for the sun's selection weight)
+    if len(tri_v):
+        pts = tri_v.reshape(-1, 3)
+        lo, hi = pts.min(0), pts.max(0)
+        radius = 0.5 * float(np.linalg.norm(hi - lo)) or 1.0
+    else:
+        radius = 1.0
+
+    # ---- lights
+    rows, power = [], []
+    tri_light = np.full(len(tri_v), -1, dtype=np.int64)
+    emit = mat[tri_mat, M_EMIT:M_EMIT + 3] if len(tri_v) else np.zeros((0, 3))
+    lum = emit @ np.array([0.2126, 0.7152, 0.0722])
+    for t in np.nonzero(lum > 0)[0]:
+        row = np.zeros(N_LIGHT_COLS)
+        row[L_TYPE] = LIGHT_TRIANGLE
+        row[L_TRI] = t
+        row[L_RGB:L_RGB + 3] = emit[t]
+        row[L_AREA] = tri_area[t]
+        two = mat[tri_mat[t], M_TWO_SIDED]
+        row[L_TWO_SIDED] = two
+        tri_light[t] = len(rows)
+        rows.append(row)
+        power.append(lum[t] * tri_area[t] * math.pi * (2.0 if two else 1.0))
+    has_area = bool(rows)
+    suns = []
+    w_lum = np.array([0.2126, 0.7152, 0.0722])
+    for light in scene.lights:
+        row = np.zeros(N_LIGHT_COLS)
+        if light.type in ("point", "spot"):
+            row[L_TYPE] = LIGHT_POINT if light.type == "point" else LIGHT_SPOT
+            row[L_POS:L_POS + 3] = light.position
+            row[L_RGB:L_RGB + 3] = light.intensity
+            p = 4.0 * math.pi * float(w_lum @ np.array(light.intensity))
+            if light.type == "spot":
+                row[L_DIR:L_DIR + 3] = light.direction
+                cos_outer = math.cos(light.cone_angle)
+                row[L_COS_MAX] = cos_outer
+                row[L_SMOOTH] = (1.0 - cos_outer) * light.blend
+        else:
+            row[L_TYPE] = LIGHT_SUN
+            row[L_DIR:L_DIR + 3] = [-c for c in light.direction]     # towards the light
+            half = 0.5 * light.angle
+            e = np.array(light.irradiance, dtype=np.float64)
+            if half > 0.0:
+                # A disk of uniform radiance L subtending half-angle h gives E = L pi sin^2 h.
+                row[L_COS_MAX] = math.cos(half)
+                row[L_RGB:L_RGB + 3] = e / (math.pi * math.sin(half) ** 2)
+                suns.append(len(rows))
+                has_area = True
+            else:
+                row[L_COS_MAX] = 1.0
+                row[L_RGB:L_RGB + 3] = e
+            p = math.pi * radius * radius * float(w_lum @ e)
+        if p <= 0.0:
+            continue
+        rows.append(row)
+        power.append(p)
+    lights = np.array(rows) if rows else np.zeros((0, N_LIGHT_COLS))
+    power = np.array(power, dtype=np.float64)
+    if len(power):
+        pmf = power / power.sum()
+        lights[:, L_PMF] = pmf
+        cdf = np.concatenate([[0.0], np.cumsum(pmf)])
+        cdf[-1] = 1.0
+    else:
+        cdf = np.zeros(1)
+
+    tri_i = np.stack([tri_mat, tri_smooth.astype(np.int64), tri_light], axis=1) if len(tri_v) else \
+        np.zeros((0, 3), np.int64)
+
+    # ---- camera
+    c = scene.camera
+    cam = np.zeros(20)
+    cam[0:12] = np.asarray(c.to_world, dtype=np.float64)[:3, :4].reshape(-1)
+    cam[12:16] = c.film_rect
+    cam[16] = c.aperture_radius
+    cam[17] = c.focus_distance
+    if c.shutter is not None:
+        cam[18], cam[19] = c.shutter
+    return SceneArrays(tri_v=tri_v, tri_n=tri_n, tri_ng=np.ascontiguousarray(tri_ng), tri_i=tri_i,
+                       tri_eps=tri_eps, tri_area=tri_area, node_bounds=node_bounds, node_info=node_info,
+                       bvh_depth=int(depth), mat=mat, comp=comp, lights=lights, light_cdf=cdf,
+                       suns=np.array(suns, dtype=np.int64), background=np.array(scene.background, dtype=np.float64),
+                       cam=cam, width=c.width, height=c.height, has_mixtures=has_mixtures,
+                       has_lens=c.aperture_radius > 0.0, has_shutter=c.shutter is not None,
+                       has_area_lights=has_area, scene_radius=radius)

@@ -1,0 +1,434 @@
+"""Reading, validating and writing scene files (``docs/scene-format.md``).
+
+A scene is a JSON description plus an ``.npz`` holding the triangle arrays,
+loaded with ``allow_pickle=False``.  Validation happens here, once, at the
+boundary: nothing reaches the Numba kernels unchecked, and every problem is
+reported as one :class:`SceneError` naming the file and the field.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .scene import (COMPONENT_TYPES, LIGHT_TYPES, SCENE_FORMAT, SCENE_VERSION, Camera, Component,
+                    Light, Material, Mesh, Scene)
+
+
+class SceneError(ValueError):
+    """A scene file (or an in-memory Scene) is invalid.  The message names the file and field."""
+
+
+class _Checker:
+    """Validation helpers that prefix every message with the source and field path."""
+
+    def __init__(self, source):
+        self.source = source
+
+    def fail(self, field, message):
+        raise SceneError(f"{self.source}: {field}: {message}")
+
+    def get(self, obj, key, field, default=None, required=True):
+        if not isinstance(obj, dict):
+            self.fail(field, f"expected an object, got {type(obj).__name__}")
+        if key not in obj:
+            if required:
+                self.fail(f"{field}.{key}" if field else key, "missing")
+            return default
+        return obj[key]
+
+    def number(self, value, field, lo=None, hi=None, lo_open=False, integer=False):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            self.fail(field, f"expected a number, got {value!r}")
+        if integer and not float(value).is_integer():
+            self.fail(field, f"expected an integer, got {value!r}")
+        v = float(value)
+        if not math.isfinite(v):
+            self.fail(field, f"must be finite, got {value!r}")
+        if lo is not None and (v < lo or (lo_open and v == lo)):
+            self.fail(field, f"must be {'>' if lo_open else '>='} {lo}, got {value!r}")
+        if hi is not None and v > hi:
+            self.fail(field, f"must be <= {hi}, got {value!r}")
+        return int(v) if integer else v
+
+    def vector(self, value, field, n=3, lo=None, hi=None):
+        if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != n:
+            self.fail(field, f"expected a list of {n} numbers, got {value!r}")
+        return tuple(self.number(v, f"{field}[{i}]", lo=lo, hi=hi) for i, v in enumerate(value))
+
+    def array(self, value, field, shape, kind):
+        """Check an array's shape ((-1 = any) and dtype kind ('f' or 'i')."""
+        if not isinstance(value, np.ndarray):
+            self.fail(field, f"expected an array, got {type(value).__name__}")
+        if value.ndim != len(shape) or any(s not in (-1, d) for s, d in zip(shape, value.shape)):
+            want = "(" + ", ".join("N" if s == -1 else str(s) for s in shape) + ")"
+            self.fail(field, f"expected shape {want}, got {value.shape}")
+        if kind == "f":
+            if value.dtype.kind not in "fiu":
+                self.fail(field, f"expected a numeric array, got dtype {value.dtype}")
+            value = value.astype(np.float64)
+            if not np.all(np.isfinite(value)):
+                bad = np.argwhere(~np.isfinite(value))[0]
+                self.fail(field, f"contains a non-finite value at index {tuple(int(b) for b in bad)}")
+        elif kind == "i":
+            if value.dtype.kind not in "iu":
+                self.fail(field, f"expected an integer array, got dtype {value.dtype}")
+            value = value.astype(np.int64)
+        return value
+
+
+# --------------------------------------------------------------------------- validation
+
+def validate_scene(scene: Scene) -> Scene:
+    """Check an in-memory :class:`Scene` and normalise it (float64/int64 arrays,
+    tuples).  Degenerate triangles are dropped and counted in ``scene.warnings``.
+
+    Raises
+    ------
+    SceneError
+        With the source, the field and the offending value.
+    """
+    c = _Checker(scene.source)
+    _validate_camera(c, scene.camera)
+    if not scene.materials:
+        c.fail("materials", "at least one material is required")
+    names = set()
+    for i, m in enumerate(scene.materials):
+        _validate_material(c, m, f"materials[{i}]")
+        names.add(m.name)
+    for i, mesh in enumerate(scene.meshes):
+        _validate_mesh(c, mesh, f"meshes[{i}]", len(scene.materials), scene.warnings)
+    for i, light in enumerate(scene.lights):
+        _validate_light(c, light, f"lights[{i}]")
+    scene.background = c.vector(scene.background, "background", lo=0.0)
+    if not isinstance(scene.render, dict):
+        c.fail("render", "expected an object")
+    return scene
+
+
+def _validate_camera(c, cam):
+    if not isinstance(cam, Camera):
+        c.fail("camera", "missing or not a camera")
+    m = c.array(np.asarray(cam.to_world, dtype=float) if not isinstance(cam.to_world, np.ndarray)
+                else cam.to_world, "camera.to_world", (4, 4), "f")
+    r = m[:3, :3]
+    if abs(np.linalg.det(r)) < 1e-12:
+        c.fail("camera.to_world", "degenerate (singular) rotation/scale part")
+    cam.to_world = m
+    cam.width = c.number(cam.width, "camera.resolution[0]", lo=1, hi=65536, integer=True)
+    cam.height = c.number(cam.height, "camera.resolution[1]", lo=1, hi=65536, integer=True)
+    fr = c.vector(cam.film_rect, "camera.film_rect", n=4)
+    if not (fr[1] > fr[0] and fr[3] > fr[2]):
+        c.fail("camera.film_rect", f"needs x_min < x_max and y_min < y_max, got {list(fr)}")
+    cam.film_rect = fr
+    cam.aperture_radius = c.number(cam.aperture_radius, "camera.aperture_radius", lo=0.0)
+    cam.focus_distance = c.number(cam.focus_distance, "camera.focus_distance", lo=0.0, lo_open=True)
+    if cam.shutter is not None:
+        s = c.vector(cam.shutter, "camera.shutter", n=2)
+        if s[1] < s[0]:
+            c.fail("camera.shutter", f"close must not precede open, got {list(s)}")
+        cam.shutter = s
+
+
+def _validate_material(c, m, field):
+    if not isinstance(m, Material):
+        c.fail(field, "not a material")
+    if not isinstance(m.name, str):
+        c.fail(f"{field}.name", f"expected a string, got {m.name!r}")
+    m.emission = c.vector(m.emission, f"{field}.emission", lo=0.0)
+    if not isinstance(m.emission_two_sided, bool):
+        c.fail(f"{field}.emission_two_sided", f"expected true/false, got {m.emission_two_sided!r}")
+    if not isinstance(m.components, (list, tuple)):
+        c.fail(f"{field}.components", "expected a list")
+    total = 0.0
+    for j, comp in enumerate(m.components):
+        f = f"{field}.components[{j}]"
+        if not isinstance(comp, Component):
+            c.fail(f, "not a component")
+        if comp.type not in COMPONENT_TYPES:
+            c.fail(f"{f}.type", f"unknown component type {comp.type!r}; valid: {', '.join(COMPONENT_TYPES)}")
+        comp.color = c.vector(comp.color, f"{f}.color", lo=0.0, hi=1.0)
+        comp.weight = c.number(comp.weight, f"{f}.weight", lo=0.0, hi=1.0)
+        comp.roughness = c.number(comp.roughness, f"{f}.roughness", lo=0.0, hi=1.0)
+        comp.ior = c.number(comp.ior, f"{f}.ior", lo=1e-3, hi=100.0)
+        if comp.fresnel not in ("none", "schlick"):
+            c.fail(f"{f}.fresnel", f"unknown fresnel {comp.fresnel!r}; valid: none, schlick")
+        total += comp.weight
+    if total > 1.0 + 1e-6:
+        c.fail(f"{field}.components", f"weights sum to {total:g} > 1 (energy would be created)")
+
+
+def _validate_mesh(c, mesh, field, n_materials, warnings):
+    if not isinstance(mesh, Mesh):
+        c.fail(field, "not a mesh")
+    v = c.array(np.asarray(mesh.vertices), f"{field}.vertices", (-1, 3), "f")
+    t = c.array(np.asarray(mesh.triangles), f"{field}.triangles", (-1, 3), "i")
+    mid = np.asarray(mesh.material_ids)
+    if mid.ndim == 0:
+        mid = np.full(len(t), int(mid))
+    mid = c.array(mid, f"{field}.material_ids", (len(t),), "i")
+    if len(t) and (t.min() < 0 or t.max() >= len(v)):
+        bad = int(np.argmax((t < 0).any(1) | (t >= len(v)).any(1)))
+        c.fail(f"{field}.triangles", f"triangle {bad} has vertex index {t[bad].tolist()} out of range "
+                                     f"[0, {len(v)})")
+    if len(mid) and (mid.min() < 0 or mid.max() >= n_materials):
+        bad = int(np.argmax((mid < 0) | (mid >= n_materials)))
+        c.fail(f"{field}.material_ids", f"triangle {bad} uses material {int(mid[bad])}, "
+                                        f"but there are {n_materials} materials")
+    n = None
+    if mesh.normals is not None:
+        n = c.array(np.asarray(mesh.normals), f"{field}.normals", (len(v), 3), "f")
+        length = np.linalg.norm(n, axis=1)
+        if np.any(length < 1e-12):
+            c.fail(f"{field}.normals", f"normal {int(np.argmax(length < 1e-12))} has zero length")
+        n = n / length[:, None]
+    smooth = None
+    if mesh.smooth is not None:
+        smooth = np.asarray(mesh.smooth)
+        if smooth.shape != (len(t),) or smooth.dtype.kind not in "bui":
+            c.fail(f"{field}.smooth", f"expected {len(t)} booleans, got shape {smooth.shape}")
+        smooth = smooth.astype(bool)
+    # Drop zero-area / degenerate triangles (they cannot be hit and would give infinite light pdfs).
+    if len(t):
+        p0, p1, p2 = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
+        cross = np.cross(p1 - p0, p2 - p0)
+        area2 = np.linalg.norm(cross, axis=1)
+        scale = np.maximum(np.abs(np.stack([p0, p1, p2])).max(axis=(0, 2)), 1e-300)
+        keep = area2 > 1e-14 * scale * scale
+        dropped = int((~keep).sum())
+        if dropped:
+            warnings.append(f"{c.source}: {field} ({mesh.name}): dropped {dropped} degenerate "
+                            f"(zero-area) triangle{'s' if dropped > 1 else ''}")
+            t, mid = t[keep], mid[keep]
+            if smooth is not None:
+                smooth = smooth[keep]
+    mesh.vertices, mesh.triangles, mesh.material_ids = v, t, mid
+    mesh.normals, mesh.smooth = n, smooth
+
+
+def _validate_light(c, light, field):
+    if not isinstance(light, Light):
+        c.fail(field, "not a light")
+    if light.type not in LIGHT_TYPES:
+        c.fail(f"{field}.type", f"unknown light type {light.type!r}; valid: {', '.join(LIGHT_TYPES)}")
+    light.position = c.vector(light.position, f"{field}.position")
+    light.intensity = c.vector(light.intensity, f"{field}.intensity", lo=0.0)
+    light.irradiance = c.vector(light.irradiance, f"{field}.irradiance", lo=0.0)
+    d = np.array(c.vector(light.direction, f"{field}.direction"))
+    norm = float(np.linalg.norm(d))
+    if light.type != "point" and norm < 1e-12:
+        c.fail(f"{field}.direction", "must not be the zero vector")
+    light.direction = tuple(d / norm) if norm > 0 else (0.0, 0.0, -1.0)
+    light.cone_angle = c.number(light.cone_angle, f"{field}.cone_angle", lo=0.0, hi=math.pi)
+    light.blend = c.number(light.blend, f"{field}.blend", lo=0.0, hi=1.0)
+    light.angle = c.number(light.angle, f"{field}.angle", lo=0.0, hi=math.pi)
+
+
+# --------------------------------------------------------------------------- reading
+
+def load_scene(path) -> Scene:
+    """Load and validate a scene file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.json`` description; its ``arrays`` field names the ``.npz``
+        (relative to the JSON file).
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    SceneError
+        If the file cannot be read or any field is invalid; the message names
+        the file and the field.
+    """
+    path = Path(path)
+    source = str(path)
+    c = _Checker(source)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SceneError(f"{source}: cannot read scene file: {exc.strerror or exc}") from None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise SceneError(f"{source}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
+    if not isinstance(doc, dict):
+        c.fail("(top level)", "expected a JSON object")
+    fmt = c.get(doc, "format", "")
+    if fmt != SCENE_FORMAT:
+        c.fail("format", f"expected {SCENE_FORMAT!r}, got {fmt!r}")
+    version = c.get(doc, "version", "")
+    if version != SCENE_VERSION:
+        c.fail("version", f"unsupported version {version!r} (this tracer reads version {SCENE_VERSION})")
+
+    cam = c.get(doc, "camera", "")
+    res = c.get(cam, "resolution", "camera")
+    if not isinstance(res, list) or len(res) != 2:
+        c.fail("camera.resolution", f"expected [width, height], got {res!r}")
+    camera = Camera(
+        to_world=_json_array(c, c.get(cam, "to_world", "camera"), "camera.to_world"),
+        width=res[0], height=res[1],
+        film_rect=c.get(cam, "film_rect", "camera"),
+        aperture_radius=c.get(cam, "aperture_radius", "camera", 0.0, required=False),
+        focus_distance=c.get(cam, "focus_distance", "camera", 1.0, required=False),
+        shutter=c.get(cam, "shutter", "camera", None, required=False),
+    )
+
+    materials = []
+    mats = c.get(doc, "materials", "")
+    if not isinstance(mats, list):
+        c.fail("materials", "expected a list")
+    for i, m in enumerate(mats):
+        f = f"materials[{i}]"
+        comps = c.get(m, "components", f, [], required=False)
+        if not isinstance(comps, list):
+            c.fail(f"{f}.components", "expected a list")
+        components = []
+        for j, cd in enumerate(comps):
+            cf = f"{f}.components[{j}]"
+            _no_unknown(c, cd, cf, {"type", "color", "weight", "roughness", "ior", "fresnel"})
+            components.append(Component(
+                type=c.get(cd, "type", cf), color=c.get(cd, "color", cf, (0.8, 0.8, 0.8), required=False),
+                weight=c.get(cd, "weight", cf, 1.0, required=False),
+                roughness=c.get(cd, "roughness", cf, 0.5, required=False),
+                ior=c.get(cd, "ior", cf, 1.5, required=False),
+                fresnel=c.get(cd, "fresnel", cf, "none", required=False)))
+        _no_unknown(c, m, f, {"name", "components", "emission", "emission_two_sided"})
+        materials.append(Material(name=c.get(m, "name", f, f"material{i}", required=False),
+                                  components=components,
+                                  emission=c.get(m, "emission", f, (0.0, 0.0, 0.0), required=False),
+                                  emission_two_sided=c.get(m, "emission_two_sided", f, True, required=False)))
+
+    lights = []
+    for i, ld in enumerate(c.get(doc, "lights", "", [], required=False) or []):
+        f = f"lights[{i}]"
+        _no_unknown(c, ld, f, {"type", "name", "position", "direction", "intensity", "irradiance",
+                                "cone_angle", "blend", "angle"})
+        kw = {k: ld[k] for k in ld if k != "type"}
+        lights.append(Light(type=c.get(ld, "type", f), **kw))
+
+    meshes = _load_arrays(c, path, doc)
+    scene = Scene(camera=camera, materials=materials, meshes=meshes, lights=lights,
+                  background=c.get(doc, "background", "", (0.0, 0.0, 0.0), required=False),
+                  render=c.get(doc, "render", "", {}, required=False) or {},
+                  meta=c.get(doc, "meta", "", {}, required=False) or {}, source=source)
+    return validate_scene(scene)
+
+
+def _no_unknown(c, obj, field, allowed):
+    if not isinstance(obj, dict):
+        c.fail(field, f"expected an object, got {obj!r}")
+    extra = sorted(set(obj) - allowed)
+    if extra:
+        c.fail(f"{field}.{extra[0]}", f"unknown field; valid: {', '.join(sorted(allowed))}")
+
+
+def _json_array(c, value, field):
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        c.fail(field, f"expected a matrix of numbers, got {value!r}")
+    return arr
+
+
+def _load_arrays(c, path, doc):
+    arrays_name = c.get(doc, "arrays", "", None, required=False)
+    mesh_docs = c.get(doc, "meshes", "", [], required=False) or []
+    if not isinstance(mesh_docs, list):
+        c.fail("meshes", "expected a list")
+    if not mesh_docs:
+        return []
+    if not isinstance(arrays_name, str):
+        c.fail("arrays", "missing: the .npz file holding the mesh arrays")
+    npz_path = path.parent / arrays_name
+    try:
+        with np.load(npz_path, allow_pickle=False) as npz:
+            data = {k: npz[k] for k in npz.files}
+    except FileNotFoundError:
+        raise SceneError(f"{c.source}: arrays: file {str(npz_path)!r} not found") from None
+    except (OSError, ValueError) as exc:
+        raise SceneError(f"{npz_path}: cannot read arrays: {exc}") from None
+    ac = _Checker(str(npz_path))
+    meshes = []
+    for i, md in enumerate(mesh_docs):
+        f = f"meshes[{i}]"
+        _no_unknown(c, md, f, {"name", "vertices", "triangles", "material_ids", "normals", "smooth"})
+
+        def arr(key, required=True):
+            name = c.get(md, key, f, None, required=required)
+            if name is None:
+                return None
+            if name not in data:
+                ac.fail(name, f"array missing (needed by {f}.{key})")
+            return data[name]
+
+        meshes.append(Mesh(name=md.get("name", f"mesh{i}"), vertices=arr("vertices"), triangles=arr("triangles"),
+                           material_ids=arr("material_ids"), normals=arr("normals", False),
+                           smooth=arr("smooth", False)))
+    return meshes
+
+
+# --------------------------------------------------------------------------- writing
+
+def save_scene(scene: Scene, path) -> Path:
+    """Write ``scene`` as ``path`` (JSON) plus ``path`` with suffix ``.npz``.
+
+    The scene is validated first, so a file written here always loads.
+    Returns the JSON path.
+    """
+    validate_scene(scene)
+    path = Path(path)
+    if path.suffix != ".json":
+        path = path.with_suffix(".json")
+    npz_path = path.with_suffix(".npz")
+    cam = scene.camera
+    doc = {
+        "format": SCENE_FORMAT, "version": SCENE_VERSION, "arrays": npz_path.name,
+        "camera": {"to_world": np.asarray(cam.to_world).tolist(), "resolution": [cam.width, cam.height],
+                   "film_rect": list(cam.film_rect), "aperture_radius": cam.aperture_radius,
+                   "focus_distance": cam.focus_distance,
+                   "shutter": list(cam.shutter) if cam.shutter is not None else None},
+        "materials": [{"name": m.name, "emission": list(m.emission), "emission_two_sided": m.emission_two_sided,
+                       "components": [{"type": k.type, "color": list(k.color), "weight": k.weight,
+                                       "roughness": k.roughness, "ior": k.ior, "fresnel": k.fresnel}
+                                      for k in m.components]} for m in scene.materials],
+        "lights": [_light_doc(light) for light in scene.lights],
+        "background": list(scene.background), "render": scene.render, "meta": scene.meta, "meshes": [],
+    }
+    arrays = {}
+    for i, mesh in enumerate(scene.meshes):
+        md = {"name": mesh.name}
+        for key in ("vertices", "triangles", "material_ids", "normals", "smooth"):
+            value = getattr(mesh, key)
+            if value is not None:
+                arrays[f"mesh{i}_{key}"] = np.asarray(value)
+                md[key] = f"mesh{i}_{key}"
+        doc["meshes"].append(md)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = npz_path.with_name(npz_path.name + ".tmp.npz")
+    np.savez_compressed(tmp, **arrays)
+    os.replace(tmp, npz_path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=1), encoding="utf-8")
+    os.replace(tmp, path)
+    return path
+
+
+def _light_doc(light):
+    d = {"type": light.type, "name": light.name}
+    if light.type in ("point", "spot"):
+        d["position"], d["intensity"] = list(light.position), list(light.intensity)
+    if light.type in ("spot", "directional"):
+        d["direction"] = list(light.direction)
+    if light.type == "spot":
+        d["cone_angle"], d["blend"] = light.cone_angle, light.blend
+    if light.type == "directional":
+        d["irradiance"], d["angle"] = list(light.irradiance), light.angle
+    return d
