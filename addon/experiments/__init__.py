@@ -1,13 +1,22 @@
-"""Experiment operators and panels (owned by the experiments engineer).
+"""Experiments inside Blender: the projection viewer panel (Image Editor sidebar,
+"Sampling Lab" tab) and the "Compare samplers" modal operator.
 
-Placeholder so the add-on registers before the experiments land: the add-on's
-``register()`` / ``unregister()`` call these.
+Drawing uses the tracer's numpy rasteriser (Blender has no matplotlib).
+register()/unregister() are symmetric and can be repeated; nothing runs at
+import time.
 """
+from __future__ import annotations
+
+from . import operators, panel, properties
+
+_MODULES = (properties, operators, panel)
 
 
 def register():
-    pass
+    for module in _MODULES:
+        module.register()
 
 
 def unregister():
-    pass
+    for module in reversed(_MODULES):
+        module.unregister()

@@ -1,0 +1,224 @@
+"""Operators of the experiments: draw the projection, Compare samplers (modal)."""
+from __future__ import annotations
+
+import os
+
+import bpy
+
+from .images import canvas_to_image, show
+
+# Running comparisons by scene name (the worker jobs; not stored in the .blend).
+ACTIVE_JOBS: dict = {}
+
+CHART_IMAGES = {"spp": "Sampling Lab Error vs spp", "seconds": "Sampling Lab Error vs seconds",
+                "crops": "Sampling Lab Crops"}
+
+
+class SAMPLING_LAB_OT_draw_projection(bpy.types.Operator):
+    """Draw the projection of the chosen sampler dimensions into an image (and the PNG if set)"""
+
+    bl_idname = "sampling_lab.draw_projection"
+    bl_label = "Draw Projection"
+    bl_options = {"REGISTER"}
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None
+
+    def execute(self, context):
+        from .properties import VIEWER_STATUS
+        from .viewer import update_viewer
+        image = update_viewer(context.scene, context)
+        status = VIEWER_STATUS.get(context.scene.name, "")
+        if image is None:
+            self.report({"ERROR"}, f"Sampling Lab: {status}")
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"Sampling Lab: {status} (image '{image.name}')")
+        return {"FINISHED"}
+
+
+def _output_dir(scene, settings):
+    if settings.output_dir:
+        return bpy.path.abspath(settings.output_dir)
+    from ..runtime import user_dir
+    safe = "".join(c if c.isalnum() or c in "-_" else "_" for c in scene.name)
+    return os.path.join(user_dir("compare"), safe)
+
+
+def publish_results(context, scene, summary, outdir):
+    """Charts and crop montage as images (and PNGs in ``outdir``); summary rows into the settings."""
+    from ...tracer.experiments import charts
+    from ...tracer.experiments.raster import write_png
+    from ...tracer.experiments.study import _load_crops
+    settings = scene.sampling_lab_compare
+    settings.rows.clear()
+    labels = [k for k, v in summary.items() if ":" in k and isinstance(v, dict)]
+    for k, label in enumerate(labels):
+        e = summary[label]
+        per = e.get("per_spp") or []
+        row = settings.rows.add()
+        row.label = label
+        row.color = charts.COLOR_NAMES[k % len(charts.COLOR_NAMES)]
+        if e.get("slope") is not None:
+            row.slope, (row.slope_lo, row.slope_hi) = e["slope"], e["slope_ci"]
+        if per:
+            row.rmse, row.seconds = per[-1]["rmse"], per[-1]["seconds"]
+            eff = per[-1]["efficiency"]
+            row.efficiency = eff if eff == eff and eff != float("inf") else 0.0
+    images = []
+    for key, use_seconds in (("spp", False), ("seconds", True)):
+        canvas, _ = charts.summary_chart(summary, xcol="spp", use_seconds=use_seconds)
+        write_png(os.path.join(outdir, f"chart_error_vs_{key}.png"), canvas)
+        images.append(canvas_to_image(canvas, CHART_IMAGES[key]))
+    run = summary.get("run", {})
+    from ...tracer.experiments.specs import SamplerSpec
+    specs = [SamplerSpec(*label.split(":", 1)) for label in labels]
+    crops = _load_crops(os.path.join(outdir, "crops"), specs, run.get("crop_spp"))
+    if crops:
+        canvas = charts.montage([c for _, c in crops])
+        write_png(os.path.join(outdir, "chart_crops.png"), canvas)
+        images.append(canvas_to_image(canvas, CHART_IMAGES["crops"]))
+    if images:
+        show(context, images[0])
+    settings.result_dir = outdir
+    return images
+
+
+class SAMPLING_LAB_OT_compare_samplers(bpy.types.Operator):
+    """Render the scene with each sampler at each spp and seed and compare error per sample and per second.
+Esc stops after the current render and keeps the finished rows"""
+
+    bl_idname = "sampling_lab.compare_samplers"
+    bl_label = "Compare Samplers"
+    bl_options = {"REGISTER"}
+
+    _job = None
+    _timer = None
+
+    @classmethod
+    def poll(cls, context):
+        scene = context.scene
+        if scene is None or scene.camera is None:
+            cls.poll_message_set("The scene needs an active camera")
+            return False
+        if scene.name in ACTIVE_JOBS:
+            cls.poll_message_set("A comparison is already running")
+            return False
+        return True
+
+    def _start(self, context):
+        from ...tracer.experiments.specs import parse_int_list, parse_sampler_specs
+        from ...tracer.experiments.study import small_scene
+        from ..export import ExportError, export_depsgraph
+        from .compare_job import CompareJob
+        scene = context.scene
+        cs = scene.sampling_lab_compare
+        rs = scene.sampling_lab
+        try:
+            specs = parse_sampler_specs(cs.samplers)
+            spps = parse_int_list(cs.spp, flag="Samples")
+            exported = export_depsgraph(context.evaluated_depsgraph_get(), scene=scene)
+        except (ValueError, ExportError) as exc:
+            self.report({"ERROR"}, f"Sampling Lab: {exc}")
+            return None
+        tscene = exported.scene
+        if cs.resolution:
+            tscene = small_scene(tscene, cs.resolution)
+        outdir = _output_dir(scene, cs)
+        opts = {"integrator": rs.integrator, "max_depth": rs.max_depth or None, "mapping": rs.mapping,
+                "threads": rs.threads or None, "scene_path": f"blend:{bpy.data.filepath}:{scene.name}"}
+        self._outdir = outdir
+        cs.status = f"running {len(specs)} samplers x {len(spps)} spp x {cs.seeds} seeds"
+        cs.running = True
+        cs.progress = 0.0
+        return CompareJob(tscene, specs, spps, cs.seeds, outdir, reference_spp=cs.reference_spp or None,
+                          render_opts=opts).start()
+
+    def _finish(self, context, job):
+        cs = context.scene.sampling_lab_compare
+        cs.running = False
+        ACTIVE_JOBS.pop(context.scene.name, None)
+        if job.error is not None:
+            print(job.traceback)
+            cs.status = f"failed: {job.error}"
+            self.report({"ERROR"}, f"Sampling Lab: Compare samplers failed: {job.error}")
+            return {"CANCELLED"}
+        summary = job.summary
+        publish_results(context, context.scene, summary, self._outdir)
+        run = summary["run"]
+        state = "complete" if run["complete"] else "stopped"
+        cs.status = f"{state}: {run['rows']} renders in {self._outdir}"
+        cs.progress = 1.0 if run["complete"] else cs.progress
+        self.report({"INFO"}, f"Sampling Lab: comparison {state}, {run['rows']} renders -> {self._outdir}")
+        return {"FINISHED"}
+
+    def execute(self, context):
+        job = self._start(context)
+        if job is None:
+            return {"CANCELLED"}
+        ACTIVE_JOBS[context.scene.name] = job
+        if context.window is None or bpy.app.background:
+            job.join()                      # scripted use (-b): block
+            return self._finish(context, job)
+        wm = context.window_manager
+        self._job = job
+        self._timer = wm.event_timer_add(0.2, window=context.window)
+        wm.progress_begin(0, 1)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        job = self._job
+        cs = context.scene.sampling_lab_compare
+        if event.type == "ESC" and event.value == "PRESS":
+            job.stop()
+            cs.status = "stopping after the current render (finished rows are kept)"
+        if event.type != "TIMER" and job.running:
+            return {"PASS_THROUGH"}
+        done, total, text = job.progress()
+        frac = done / max(total, 1)
+        context.window_manager.progress_update(frac)
+        cs.progress = frac
+        context.workspace.status_text_set(f"Sampling Lab: compare samplers {done}/{total} · {text}"
+                                          + (" · stopping" if job.stopped else " · Esc to stop"))
+        for area in context.screen.areas if context.screen else ():
+            if area.type == "IMAGE_EDITOR":
+                area.tag_redraw()
+        if job.running:
+            return {"RUNNING_MODAL"}
+        context.window_manager.event_timer_remove(self._timer)
+        context.window_manager.progress_end()
+        context.workspace.status_text_set(None)
+        return self._finish(context, job)
+
+
+class SAMPLING_LAB_OT_stop_compare(bpy.types.Operator):
+    """Stop the running comparison after the current render (finished rows are kept)"""
+
+    bl_idname = "sampling_lab.stop_compare"
+    bl_label = "Stop Comparison"
+    bl_options = {"REGISTER"}
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None and context.scene.name in ACTIVE_JOBS
+
+    def execute(self, context):
+        job = ACTIVE_JOBS.get(context.scene.name)
+        if job is not None:
+            job.stop()
+        context.scene.sampling_lab_compare.status = "stopping after the current render"
+        return {"FINISHED"}
+
+
+CLASSES = (SAMPLING_LAB_OT_draw_projection, SAMPLING_LAB_OT_compare_samplers, SAMPLING_LAB_OT_stop_compare)
+
+
+def register():
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

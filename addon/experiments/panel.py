@@ -1,0 +1,130 @@
+"""Image Editor sidebar tab "Sampling Lab": projection viewer and Compare samplers."""
+from __future__ import annotations
+
+import bpy
+
+from ..properties import combination_problem
+
+
+class SAMPLING_LAB_PT_viewer(bpy.types.Panel):
+    bl_idname = "SAMPLING_LAB_PT_viewer"
+    bl_label = "Projection Viewer"
+    bl_space_type = "IMAGE_EDITOR"
+    bl_region_type = "UI"
+    bl_category = "Sampling Lab"
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None and hasattr(context.scene, "sampling_lab_viewer")
+
+    def draw(self, context):
+        from .properties import VIEWER_STATUS
+        v = context.scene.sampling_lab_viewer
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        col = layout.column()
+        col.prop(v, "sampler")
+        col.prop(v, "randomize")
+        problem = combination_problem(v.sampler, v.randomize)
+        if problem:
+            col.label(text=problem, icon="ERROR")
+        col.prop(v, "pairs")
+        if v.pairs:
+            col.prop(v, "pairs_upper")
+        else:
+            row = col.row(align=True)
+            row.prop(v, "dim_x", text="Dimensions")
+            row.prop(v, "dim_y", text="")
+            col.prop(v, "show_grid")
+            sub = col.column()
+            sub.active = v.show_grid
+            sub.prop(v, "grid_digits")
+        col.prop(v, "count")
+        col.prop(v, "seed")
+        col.prop(v, "start")
+        col.prop(v, "size")
+        col.prop(v, "png_path")
+        col.prop(v, "auto_update")
+        layout.operator("sampling_lab.draw_projection", icon="IMAGE_DATA")
+        status = VIEWER_STATUS.get(context.scene.name)
+        if status:
+            box = layout.box()
+            for line in _wrap(status, 44):
+                box.label(text=line, icon="ERROR" if status.startswith("error") else "NONE")
+
+
+class SAMPLING_LAB_PT_compare(bpy.types.Panel):
+    bl_idname = "SAMPLING_LAB_PT_compare"
+    bl_label = "Compare Samplers"
+    bl_space_type = "IMAGE_EDITOR"
+    bl_region_type = "UI"
+    bl_category = "Sampling Lab"
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None and hasattr(context.scene, "sampling_lab_compare")
+
+    def draw(self, context):
+        from .operators import ACTIVE_JOBS
+        cs = context.scene.sampling_lab_compare
+        layout = self.layout
+        col = layout.column()
+        col.use_property_split = True
+        col.use_property_decorate = False
+        col.prop(cs, "samplers")
+        col.prop(cs, "spp")
+        col.prop(cs, "seeds")
+        col.prop(cs, "resolution")
+        col.prop(cs, "reference_spp")
+        col.prop(cs, "output_dir")
+        rs = getattr(context.scene, "sampling_lab", None)
+        if rs is not None:
+            col.label(text=f"Integrator: {rs.integrator}, mapping: {rs.mapping} (Render Properties)")
+        if context.scene.name in ACTIVE_JOBS:
+            if hasattr(layout, "progress"):
+                layout.progress(factor=cs.progress, type="BAR", text=cs.status or "running")
+            else:  # pragma: no cover - Blender < 4.0
+                layout.label(text=f"{cs.progress * 100:.0f}% {cs.status}")
+            layout.operator("sampling_lab.stop_compare", icon="CANCEL")
+        else:
+            layout.operator("sampling_lab.compare_samplers", icon="GRAPH")
+            if cs.status:
+                layout.label(text=cs.status)
+        if len(cs.rows):
+            box = layout.box()
+            head = box.row()
+            for text in ("sampler (colour)", "slope [CI]", "RMSE", "s"):
+                head.label(text=text)
+            for r in cs.rows:
+                row = box.row()
+                row.label(text=f"{r.label} ({r.color})")
+                row.label(text=f"{r.slope:+.2f} [{r.slope_lo:+.2f},{r.slope_hi:+.2f}]")
+                row.label(text=f"{r.rmse:.3g}")
+                row.label(text=f"{r.seconds:.2f}")
+
+
+def _wrap(text, width):
+    words, lines, cur = text.split(), [], ""
+    for w in words:
+        if len(cur) + len(w) + 1 > width and cur:
+            lines.append(cur)
+            cur = w
+        else:
+            cur = f"{cur} {w}".strip()
+    if cur:
+        lines.append(cur)
+    return lines
+
+
+CLASSES = (SAMPLING_LAB_PT_viewer, SAMPLING_LAB_PT_compare)
+
+
+def register():
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)
