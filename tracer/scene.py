@@ -117,3 +117,4 @@ class Scene:
     meta: dict = field(default_factory=dict)         # free-form: source, exporter warnings, ...
     warnings: list = field(default_factory=list)     # filled by validation (dropped triangles, ...)
     source: str = "<memory>"                         # file it was loaded from, for messages
+    arrays_source: str = ""                          # the .npz it was loaded from, for messages

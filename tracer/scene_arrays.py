@@ -188,9 +188,11 @@ def flatten_scene(scene) -> SceneArrays:
         rows.append(row)
         power.append(p)
     lights = np.array(rows) if rows else np.zeros((0, N_LIGHT_COLS))
-    power = np.array(power, dtype=np.float64)
+    # Selection weights only: overflowing estimates (huge but finite intensities) are capped.
+    power = np.minimum(np.array(power, dtype=np.float64), 1e300)
     if len(power):
-        pmf = power / power.sum()
+        scaled = power / power.max()          # no overflow for huge (but finite) powers
+        pmf = scaled / scaled.sum()
         lights[:, L_PMF] = pmf
         cdf = np.concatenate([[0.0], np.cumsum(pmf)])
         cdf[-1] = 1.0

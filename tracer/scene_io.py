@@ -99,8 +99,9 @@ def validate_scene(scene: Scene) -> Scene:
     for i, m in enumerate(scene.materials):
         _validate_material(c, m, f"materials[{i}]")
         names.add(m.name)
+    ac = _Checker(scene.arrays_source or scene.source)
     for i, mesh in enumerate(scene.meshes):
-        _validate_mesh(c, mesh, f"meshes[{i}]", len(scene.materials), scene.warnings)
+        _validate_mesh(ac, mesh, f"meshes[{i}]", len(scene.materials), scene.warnings)
     for i, light in enumerate(scene.lights):
         _validate_light(c, light, f"lights[{i}]")
     scene.background = c.vector(scene.background, "background", lo=0.0)
@@ -314,8 +315,8 @@ def load_scene(path) -> Scene:
         kw = {k: ld[k] for k in ld if k != "type"}
         lights.append(Light(type=c.get(ld, "type", f), **kw))
 
-    meshes = _load_arrays(c, path, doc)
-    scene = Scene(camera=camera, materials=materials, meshes=meshes, lights=lights,
+    meshes, arrays_source = _load_arrays(c, path, doc)
+    scene = Scene(arrays_source=arrays_source, camera=camera, materials=materials, meshes=meshes, lights=lights,
                   background=c.get(doc, "background", "", (0.0, 0.0, 0.0), required=False),
                   render=c.get(doc, "render", "", {}, required=False) or {},
                   meta=c.get(doc, "meta", "", {}, required=False) or {}, source=source)
@@ -344,7 +345,7 @@ def _load_arrays(c, path, doc):
     if not isinstance(mesh_docs, list):
         c.fail("meshes", "expected a list")
     if not mesh_docs:
-        return []
+        return [], ""
     if not isinstance(arrays_name, str):
         c.fail("arrays", "missing: the .npz file holding the mesh arrays")
     npz_path = path.parent / arrays_name
@@ -372,7 +373,7 @@ def _load_arrays(c, path, doc):
         meshes.append(Mesh(name=md.get("name", f"mesh{i}"), vertices=arr("vertices"), triangles=arr("triangles"),
                            material_ids=arr("material_ids"), normals=arr("normals", False),
                            smooth=arr("smooth", False)))
-    return meshes
+    return meshes, str(npz_path)
 
 
 # --------------------------------------------------------------------------- writing

@@ -1,0 +1,229 @@
+"""Determinism, scale invariance, progressive passes, cancellation, non-finite
+values and the numerics of the building blocks at their extremes."""
+import math
+import threading
+
+import numpy as np
+import pytest
+
+import tracer
+from tracer.bsdf import C_ALPHA, C_TYPE, GGX, N_COMP_COLS, sample_lobe, eval_lobe
+from tracer.frame import orthonormal_basis
+from tracer.scene import Light
+from tracer.triangle import intersect_triangle, prepare_ray
+from tracer.warps import sample_cosine_hemisphere, sample_uniform_cone, sample_uniform_disk_concentric, \
+    sample_uniform_triangle
+from conftest import small_light_scene
+
+OME = float(np.nextafter(1.0, 0.0))
+
+
+def test_scale_invariance():
+    images = [tracer.render(tracer.cornell_box(16, 16, scale=s), sampler="random", spp=8,
+                            integrator="nee").image for s in (1e-4, 1.0, 1e4)]
+    assert images[1].mean() > 0.05
+    np.testing.assert_array_equal(images[0], images[1])
+    np.testing.assert_array_equal(images[2], images[1])
+
+
+def test_bit_identical_across_thread_counts_and_runs():
+    scene = tracer.cornell_box(16, 16)
+    a = tracer.render(scene, sampler="random", spp=8, seed=7, threads=1).image
+    b = tracer.render(scene, sampler="random", spp=8, seed=7, threads=2).image
+    c = tracer.render(scene, sampler="random", spp=8, seed=8, threads=2).image
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_continued_render_equals_single_render():
+    scene = tracer.cornell_box(12, 12)
+    first = tracer.render(scene, sampler="random", spp=5, seed=2, integrator="nee")
+    more = tracer.render(scene, sampler="random", spp=13, seed=2, integrator="nee", continue_from=first)
+    once = tracer.render(scene, sampler="random", spp=13, seed=2, integrator="nee")
+    assert more.spp == 13
+    np.testing.assert_array_equal(more.image, once.image)
+    with pytest.raises(ValueError, match="other settings"):
+        tracer.render(scene, sampler="random", spp=20, seed=3, integrator="nee", continue_from=more)
+
+
+def test_cancel_returns_whole_passes():
+    scene = tracer.cornell_box(16, 16)
+    event = threading.Event()
+    seen = []
+
+    def progress(p):
+        seen.append(p.done_spp)
+        assert np.all(np.isfinite(p.image))
+        if p.done_spp >= 4:
+            event.set()
+
+    r = tracer.render(scene, sampler="random", spp=64, progress=progress, cancel=event)
+    assert r.cancelled and r.spp == 4 and seen == [1, 2, 4]
+    full = tracer.render(scene, sampler="random", spp=4)
+    np.testing.assert_array_equal(r.image, full.image)
+
+
+def test_progress_returning_true_cancels():
+    r = tracer.render(tracer.cornell_box(8, 8), sampler="random", spp=64, progress=lambda p: p.done_spp >= 2)
+    assert r.cancelled and r.spp == 2
+
+
+def test_nonfinite_samples_are_dropped_and_counted():
+    scene = small_light_scene(size=4)
+    scene.lights.append(Light("point", position=(0, 0, 0.5), intensity=(1e308, 1e308, 1e308)))
+    r = tracer.render(scene, sampler="random", spp=4, integrator="nee", max_depth=1, rr_start_depth=0)
+    assert r.nonfinite == 4 * 4 * 4
+    assert np.all(np.isfinite(r.image))
+    assert any("non-finite" in w for w in r.warnings)
+
+
+def test_render_argument_errors():
+    scene = tracer.cornell_box(4, 4)
+    with pytest.raises(ValueError, match="unknown integrator 'bdpt'; valid: path, nee"):
+        tracer.render(scene, integrator="bdpt")
+    with pytest.raises(ValueError, match="spp must be in"):
+        tracer.render(scene, spp=0)
+    with pytest.raises(ValueError, match="seed must be"):
+        tracer.render(scene, seed=-1)
+    with pytest.raises(ValueError, match="never end; give max_depth"):
+        tracer.render(scene, rr_start_depth=0)
+    with pytest.raises(ValueError, match="outside the 4x4 image"):
+        tracer.render(scene, record_pixel=(4, 0))
+
+
+def test_recorded_pixel_uses_layout_dimensions():
+    scene = tracer.cornell_box(8, 8)
+    r = tracer.render(scene, sampler="random", spp=4, integrator="nee", record_pixel=(3, 4))
+    assert r.recorded.shape[0] == 4
+    names = r.dimension_names
+    assert names[:5] == ["pixel.x", "pixel.y", "bounce1.light.choice", "bounce1.light.u", "bounce1.light.v"]
+    assert names[5:8] == ["bounce1.bsdf.u", "bounce1.bsdf.v", "bounce1.rr"]
+    assert np.all((r.recorded[:, :2] >= 0) & (r.recorded[:, :2] < 1))
+
+
+# ---------------------------------------------------------------- building blocks
+
+DUFF_BAD = [(0.00038527316, 0.00038460016, -0.99999988079), (-0.00019813581, -0.00008946839, -0.99999988079)]
+
+
+@pytest.mark.parametrize("n", DUFF_BAD + [(1, 0, 0), (0, 1, 0), (0, 0, 1), (-1, 0, 0), (0, -1, 0), (0, 0, -1),
+                                          (0.0, -0.0, -1.0), (1, 0, -0.0)])
+def test_orthonormal_basis(n):
+    n = np.array(n, dtype=float)
+    n = n / np.linalg.norm(n)
+    s, t = (np.array(v) for v in orthonormal_basis(tuple(n)))
+    err = ((np.linalg.norm(s) - 1) ** 2 + (np.linalg.norm(t) - 1) ** 2 + s @ t ** 2 + (s @ n) ** 2 + (t @ n) ** 2)
+    assert np.all(np.isfinite(s)) and np.all(np.isfinite(t))
+    assert err < 1e-20
+    np.testing.assert_allclose(np.cross(s, t), n, atol=1e-12)
+
+
+def test_orthonormal_basis_random_near_minus_z():
+    rng = np.random.default_rng(0)
+    v = rng.normal(size=(2000, 3)) * [1e-3, 1e-3, 1]
+    v[:, 2] = -np.abs(v[:, 2])
+    v /= np.linalg.norm(v, axis=1)[:, None]
+    worst = 0.0
+    for n in v:
+        s, t = (np.array(x) for x in orthonormal_basis(tuple(n)))
+        worst = max(worst, abs(s @ t), abs(s @ n), abs(t @ n), abs(np.linalg.norm(s) - 1))
+    assert worst < 1e-12
+
+
+EXTREME_U = [(0.0, 0.0), (0.0, 0.5), (0.5, 0.0), (0.0, OME), (OME, 0.0), (OME, OME), (0.5, 0.5)]
+
+
+@pytest.mark.parametrize("u", EXTREME_U)
+def test_warps_at_extremes(u):
+    w = np.array(sample_cosine_hemisphere(*u))
+    assert np.all(np.isfinite(w)) and abs(np.linalg.norm(w) - 1) < 1e-12 and w[2] > 0
+    x, y = sample_uniform_disk_concentric(*u)
+    assert x * x + y * y <= 1 + 1e-12
+    for cos_max in (0.0, 0.5, 1 - 1e-7, 1.0):
+        c = np.array(sample_uniform_cone(u[0], u[1], cos_max))
+        assert abs(np.linalg.norm(c) - 1) < 1e-12 and c[2] >= cos_max - 1e-12
+    b = sample_uniform_triangle(*u)
+    assert min(b) >= 0 and abs(sum(b) - 1) < 1e-15
+
+
+def _ggx(alpha):
+    comp = np.zeros((1, N_COMP_COLS))
+    comp[0, C_TYPE] = GGX
+    comp[0, 1:4] = 1.0
+    comp[0, C_ALPHA] = alpha
+    return comp
+
+
+@pytest.mark.parametrize("alpha", [1e-3, 1e-2, 0.1, 0.5, 1.0])
+@pytest.mark.parametrize("cos_o", [1.0, 0.5, 1e-3, 1e-8])
+def test_ggx_sampling_is_finite_and_consistent(alpha, cos_o):
+    comp = _ggx(alpha)
+    wo = (math.sqrt(1 - cos_o * cos_o), 0.0, cos_o)
+    rng = np.random.default_rng(1)
+    us = np.vstack([rng.random((200, 2)), np.array(EXTREME_U)])
+    for u0, u1 in us:
+        wi, wgt, pdf, delta, ok = sample_lobe(comp, 0, wo, u0, u1, 1.0)
+        assert np.all(np.isfinite(wi)) and np.all(np.isfinite(wgt)) and math.isfinite(pdf)
+        if ok:
+            assert pdf > 0 and wi[2] > 0
+            f, pdf2 = eval_lobe(comp, 0, wo, wi)
+            # weight == f cos / pdf and pdf == pdf(wo, wi)
+            np.testing.assert_allclose(pdf2, pdf, rtol=1e-6)
+            np.testing.assert_allclose(np.array(f) / pdf, wgt, rtol=1e-6)
+
+
+@pytest.mark.parametrize("alpha,cos_o", [(0.5, 1.0), (0.2, 0.3), (0.9, 0.7)])
+def test_ggx_importance_sampling_is_unbiased(alpha, cos_o):
+    # The directional albedo estimated with visible-normal sampling equals the one
+    # estimated with uniform hemisphere sampling of eval_lobe (two independent
+    # estimators), and is <= 1 (single scattering loses energy).
+    comp = _ggx(alpha)
+    wo = (math.sqrt(1 - cos_o * cos_o), 0.0, cos_o)
+    rng = np.random.default_rng(2)
+    n = 20000
+    a = np.zeros(n)
+    b = np.zeros(n)
+    for i, (u0, u1) in enumerate(rng.random((n, 2))):
+        _wi, wgt, _pdf, _d, ok = sample_lobe(comp, 0, wo, u0, u1, 1.0)
+        a[i] = wgt[0] if ok else 0.0
+        z = u0
+        r = math.sqrt(1 - z * z)
+        f, _p = eval_lobe(comp, 0, wo, (r * math.cos(2 * math.pi * u1), r * math.sin(2 * math.pi * u1), z))
+        b[i] = f[0] * 2 * math.pi
+    se = math.sqrt(a.var() / n + b.var() / n)
+    assert abs(a.mean() - b.mean()) < 4 * se, (a.mean(), b.mean(), se)
+    assert a.mean() < 1.0
+
+
+def test_pbrt_bad_case_collinear_triangle_misses():
+    tri = np.array([[-1113.45459, -79.049614, -56.2431908, -1113.45459, -87.0922699, -56.2431908,
+                     -1113.45459, -79.2090149, -56.2431908]])
+    o = (-1081.47925, 99.9999542, 87.7701111)
+    d = (-32.1072998, -183.355865, -144.607635)
+    kx, ky, kz, sx, sy, sz = prepare_ray(d)
+    t, *_ = intersect_triangle(tri, 0, o, kx, ky, kz, sx, sy, sz, math.inf)
+    assert t < 0
+
+
+def test_ray_through_shared_edge_hits_one_of_two_triangles():
+    # Two triangles sharing the diagonal of a unit quad; rays aimed at the diagonal.
+    tri = np.array([[0, 0, 0, 1, 0, 0, 1, 1, 0], [0, 0, 0, 1, 1, 0, 0, 1, 0]], dtype=float)
+    rng = np.random.default_rng(3)
+    misses = 0
+    for s in rng.random(2000):
+        for scale in (1e-4, 1.0, 1e5):
+            target = np.array([s, s, 0.0]) * scale
+            o = np.array([0.3, -0.7, 2.0]) * scale
+            d = target - o
+            d /= np.linalg.norm(d)
+            kx, ky, kz, sx, sy, sz = prepare_ray(tuple(d))
+            hit = any(intersect_triangle(tri * scale, i, tuple(o), kx, ky, kz, sx, sy, sz, math.inf)[0] > 0
+                      for i in range(2))
+            misses += not hit
+    assert misses == 0
+
+
+def test_parallel_ray_misses():
+    tri = np.array([[0, 0, 0, 1, 0, 0, 0, 1, 0]], dtype=float)
+    kx, ky, kz, sx, sy, sz = prepare_ray((1.0, 0.0, 0.0))
+    assert intersect_triangle(tri, 0, (-1.0, 0.2, 0.0), kx, ky, kz, sx, sy, sz, math.inf)[0] < 0
