@@ -190,8 +190,8 @@ def _cmd_view(args):
         from . import viewer_mpl
         dims = parse_pair(args.dims, flag="--dims")
         upper = sources.max_dims(spec.sampler) or 64
-        viewer_mpl.run_interactive(spec, dims=dims, n=args.n or 256, seed=args.seed, start=args.start, grid=grid,
-                                   max_dim=min(upper - 1, 63))
+        viewer_mpl.run_interactive(spec, dims=dims, n=256 if args.n is None else args.n, seed=args.seed,
+                                   start=args.start, grid=grid, max_dim=min(upper - 1, 63))
         return 0
     if not args.output:
         raise ValueError("-o PNG is required (or --interactive)")
@@ -204,18 +204,19 @@ def _cmd_view(args):
         if not args.pixel:
             raise ValueError("--scene needs --pixel X,Y")
         pixel = parse_pair(args.pixel, flag="--pixel")
-        data = view.scene_view(spec, args.scene, pixel, args.dims or "0,1", args.n or 64, seed=args.seed,
-                               integrator=args.integrator, max_depth=args.max_depth)
+        data = view.scene_view(spec, args.scene, pixel, args.dims or "0,1", 64 if args.n is None else args.n,
+                               seed=args.seed, integrator=args.integrator, max_depth=args.max_depth)
     elif args.pixel:
         raise ValueError("--pixel needs --scene SCENE")
     elif args.pairs:
         upper = parse_range_upper(args.pairs, flag="--pairs")
-        data = view.pairs_view(spec, upper, args.n or 1024, seed=args.seed, start=args.start, method=args.metric)
+        data = view.pairs_view(spec, upper, 1024 if args.n is None else args.n, seed=args.seed,
+                               start=args.start, method=args.metric)
     else:
         if not args.dims:
             raise ValueError("--dims I,J is required (or --pairs 0..D)")
         dims = parse_pair(args.dims, flag="--dims")
-        if not args.n:
+        if args.n is None:
             raise ValueError("-n N is required")
         data = view.single_view(spec, dims, args.n, seed=args.seed, start=args.start, grid=grid,
                                 split=args.grid_split)

@@ -47,8 +47,10 @@ class Grid:
 
     def counts(self, pts):
         """(cells_y, cells_x) point counts, row 0 at the top (high y)."""
-        cx = np.minimum((pts[:, 0] * self.cells_x).astype(np.int64), self.cells_x - 1)
-        cy = np.minimum((pts[:, 1] * self.cells_y).astype(np.int64), self.cells_y - 1)
+        # + 1e-9: a Halton value k / b^m sits exactly on a cell edge, but its double can round
+        # just below it (2/3 -> 0.666...63); it belongs to the cell it starts.
+        cx = np.clip(np.floor(pts[:, 0] * self.cells_x + 1e-9).astype(np.int64), 0, self.cells_x - 1)
+        cy = np.clip(np.floor(pts[:, 1] * self.cells_y + 1e-9).astype(np.int64), 0, self.cells_y - 1)
         counts = np.zeros((self.cells_y, self.cells_x), np.int64)
         np.add.at(counts, (self.cells_y - 1 - cy, cx), 1)
         return counts

@@ -138,18 +138,11 @@ def auto_reference(scene, specs, outdir, spp, opts, progress=None, cancel=None):
     # Variance of the mean of K independent renders, per pixel/channel, averaged: the reference's MSE.
     mse_est = float(np.mean(stack.var(axis=0, ddof=1)) / REFERENCE_SPLITS)
     meta = dict(want, spp=int(spp), rendered_spp=per * REFERENCE_SPLITS, seconds=secs, mse_estimate=mse_est)
-    write_exr_atomic(path, image.astype(np.float32), {"sampler": spec.sampler, "randomize": spec.randomize,
-                                                        "spp": per * REFERENCE_SPLITS, "seed": 7919,
-                                                        "integrator": opts["integrator"], "seconds": secs},
-                     write_exr)
+    write_exr(path, image.astype(np.float32), {"sampler": spec.sampler, "randomize": spec.randomize,
+                                               "spp": per * REFERENCE_SPLITS, "seed": 7919,
+                                               "integrator": opts["integrator"], "seconds": secs})
     write_json(meta_path, meta)
     return image, meta
-
-
-def write_exr_atomic(path, image, params, writer):
-    tmp = path + ".partial.exr"
-    writer(tmp, image, params)
-    os.replace(tmp, path)
 
 
 def cycles_reference(scene_path, outdir, spp, opts):
@@ -207,6 +200,16 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
         raise ValueError(f"--seeds must be >= 1, got {seeds}")
     if not specs:
         raise ValueError("--samplers: no sampler given")
+    crop = tuple(crop) if crop else default_crop(scene)
+    cx, cy, cw, ch = crop
+    if cw < 1 or ch < 1 or cx < 0 or cy < 0 or cx + cw > scene.camera.width or cy + ch > scene.camera.height:
+        raise ValueError(f"--crop {cx},{cy},{cw},{ch} is outside the {scene.camera.width}x{scene.camera.height} image")
+    given_ref = None
+    if reference == "cycles":
+        if not scene_path or not str(scene_path).endswith(".blend"):
+            raise ValueError("--reference cycles needs a .blend SCENE (Cycles renders the same file)")
+    elif reference != "auto":
+        given_ref, _ = load_reference_exr(reference, scene)     # validate before touching DIR
     os.makedirs(outdir, exist_ok=True)
     if overwrite:
         for name in ("results.csv", "run.json", "summary.json"):
@@ -227,10 +230,6 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
                                "mapping": str, "integrator": str, "dimensions": int})
     stop = stop_check(cancel)
     nthreads = _thread_count(threads)
-    crop = tuple(crop) if crop else default_crop(scene)
-    cx, cy, cw, ch = crop
-    if cw < 1 or ch < 1 or cx < 0 or cy < 0 or cx + cw > scene.camera.width or cy + ch > scene.camera.height:
-        raise ValueError(f"--crop {cx},{cy},{cw},{ch} is outside the {scene.camera.width}x{scene.camera.height} image")
     if crop_spp is None:
         small = [s for s in spps if s <= 16]
         crop_spp = max(small) if small else min(spps)
@@ -246,14 +245,12 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
             rspp = reference_spp or max(16 * max(spps), 256)
             ref_image, ref_info = auto_reference(scene, specs, outdir, rspp, opts, progress, cancel)
         elif reference == "cycles":
-            if not scene_path or not str(scene_path).endswith(".blend"):
-                raise ValueError("--reference cycles needs a .blend SCENE (Cycles renders the same file)")
             rspp = reference_spp or max(16 * max(spps), 256)
             path = cycles_reference(scene_path, outdir, rspp, opts)
             ref_image, _ = load_reference_exr(path, scene)
             ref_info = {"kind": "cycles", "spp": rspp, "path": path}
         else:
-            ref_image, _ = load_reference_exr(reference, scene)
+            ref_image = given_ref
             ref_info = {"kind": "file", "path": os.path.abspath(reference)}
         timings["reference"] = time.perf_counter() - t0
         ref_mse = ref_info.get("mse_estimate")

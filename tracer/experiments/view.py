@@ -26,7 +26,7 @@ def pretty_dimension(name):
     for p in parts:
         m = re.fullmatch(r"bounce(\d+)", p)
         words.append(f"bounce {m.group(1)}" if m else _WORDS.get(p, p))
-    if len(words) >= 2 and len(parts[-1]) <= 2:
+    if len(words) >= 2 and parts[-1] in ("u", "v", "w", "x", "y", "z", "t"):
         words[-2:] = [f"{words[-2]} {words[-1]}"]
     return " · ".join(words)
 

@@ -1,0 +1,204 @@
+"""Render convergence study on a tiny Cornell box: rows, slopes, reference reuse, resume, CLI errors."""
+import csv
+import io
+import json
+import os
+from contextlib import redirect_stderr, redirect_stdout
+
+import numpy as np
+import pytest
+
+import tracer
+from tracer.experiments import study as st
+from tracer.experiments.metrics import image_errors
+from tracer.experiments.specs import SamplerSpec, parse_sampler_specs
+
+SPP = [1, 2, 4, 8]
+SEEDS = 3
+WIDTH = 16
+
+
+def run_cli(argv):
+    from tracer.cli import main
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err):
+        rc = main(argv)
+    return rc, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return st.small_scene(tracer.cornell_box(), WIDTH)
+
+
+@pytest.fixture(scope="module")
+def scene_file(scene, tmp_path_factory):
+    path = str(tmp_path_factory.mktemp("scene") / "box16.json")
+    tracer.save_scene(scene, path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def done_study(scene, tmp_path_factory):
+    outdir = str(tmp_path_factory.mktemp("study"))
+    specs = parse_sampler_specs("random,sobol:owen")
+    summary = st.run_study(scene, specs, SPP, SEEDS, outdir, reference="auto", reference_spp=512, crop=(4, 4, 8, 8))
+    return summary, outdir, specs
+
+
+def _rows(outdir):
+    with open(os.path.join(outdir, "results.csv"), newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_rows_one_per_render_with_contract_columns(done_study):
+    summary, outdir, specs = done_study
+    rows = _rows(outdir)
+    assert len(rows) == len(specs) * len(SPP) * SEEDS
+    for col in ("sampler", "randomize", "spp", "seed", "seconds", "rmse", "relmse", "bias", "samples_per_s",
+                "threads"):
+        assert col in rows[0]
+    import numba
+    for r in rows:
+        assert float(r["seconds"]) > 0 and float(r["rmse"]) > 0
+        assert int(r["threads"]) == numba.get_num_threads()
+        assert float(r["samples_per_s"]) == pytest.approx(WIDTH * WIDTH * int(r["spp"]) / float(r["seconds"]),
+                                                          rel=1e-6)
+
+
+def test_row_errors_match_an_independent_render(done_study, scene):
+    summary, outdir, _ = done_study
+    ref, _ = tracer.read_exr(os.path.join(outdir, "reference.exr"))
+    res = tracer.render(scene, sampler="sobol", randomize="owen", spp=4, seed=2)
+    want = image_errors(res.image, np.asarray(ref)[..., :3])
+    row = next(r for r in _rows(outdir) if r["sampler"] == "sobol" and r["spp"] == "4" and r["seed"] == "2")
+    assert float(row["rmse"]) == pytest.approx(want["rmse"], rel=1e-6)
+    assert float(row["relmse"]) == pytest.approx(want["relmse"], rel=1e-6)
+    assert float(row["bias"]) == pytest.approx(want["bias"], rel=1e-5, abs=1e-9)
+
+
+def test_random_sampler_slope_and_summary(done_study):
+    summary, outdir, _ = done_study
+    js = json.loads(open(os.path.join(outdir, "summary.json")).read())
+    e = js["random:none"]
+    lo, hi = e["slope_ci"]
+    assert lo <= -0.5 <= hi, (e["slope"], e["slope_ci"])
+    for label in ("random:none", "sobol:owen"):
+        x = js[label]
+        assert [p["spp"] for p in x["per_spp"]] == SPP
+        for p in x["per_spp"]:
+            assert p["rmse_ci"][0] <= p["rmse"] <= p["rmse_ci"][1]
+            assert p["efficiency"] == pytest.approx(1 / (p["rmse"] ** 2 * p["seconds"]), rel=1e-9)
+        assert x["target"]["rmse"] == js["run"]["target_rmse"]
+        assert x["target"]["spp"] > SPP[-1]
+    assert js["run"]["reference"]["kind"] == "auto"
+    assert js["run"]["reference"]["sampler"] not in ("random", "sobol")      # another family
+    assert js["run"]["reference"]["mse_estimate"] > 0
+    assert js["run"]["complete"] is True
+
+
+def test_random_rmse_halves_with_4x_spp(done_study):
+    # MC: RMSE(8) / RMSE(2) = 1/2 -- a reference-noise floor or per-seed correlation would break it.
+    summary, _, _ = done_study
+    per = {p["spp"]: p["rmse"] for p in summary["random:none"]["per_spp"]}
+    assert per[8] / per[2] == pytest.approx(0.5, rel=0.15)
+
+
+def test_plots_and_crops(done_study):
+    _, outdir, specs = done_study
+    for name in ("error_vs_spp.png", "error_vs_seconds.png", "efficiency.png", "crops.png"):
+        assert os.path.getsize(os.path.join(outdir, name)) > 5000
+    crop = np.load(os.path.join(outdir, "crops", "random_none_spp8.npy"))
+    assert crop.shape == (8, 8, 3)
+
+
+def test_reference_reused_and_rows_kept(done_study, scene):
+    summary, outdir, specs = done_study
+    ref = os.path.join(outdir, "reference.exr")
+    before = os.stat(ref).st_mtime_ns, _rows(outdir)
+    calls = []
+    real = st._render
+
+    def counting(*a, **k):
+        calls.append(a[2])
+        return real(*a, **k)
+
+    st._render = counting
+    try:
+        summary = st.run_study(scene, specs, SPP + [16], SEEDS, outdir, reference="auto", reference_spp=512,
+                               crop=(4, 4, 8, 8), plots=False)
+    finally:
+        st._render = real
+    assert os.stat(ref).st_mtime_ns == before[0]
+    rows = _rows(outdir)
+    assert rows[:len(before[1])] == before[1]
+    # warm-up (1 per sampler) + only the new spp = 16 renders
+    assert sorted(calls) == sorted([1, 1] + [16] * (2 * SEEDS))
+    assert len(rows) == 2 * 5 * SEEDS
+
+
+def test_cancel_keeps_finished_rows_then_resume(scene, tmp_path):
+    specs = parse_sampler_specs("random")
+    ref_path = str(tmp_path / "ref.exr")
+    ref = tracer.render(scene, sampler="sobol", randomize="owen", spp=64, seed=9)
+    tracer.write_exr(ref_path, ref.image, ref.params)
+    seen = []
+
+    def cancel():
+        return len(seen) >= 3
+
+    def progress(done, total, text):
+        seen.append(done)
+
+    out = str(tmp_path / "run")
+    summary = st.run_study(scene, specs, [1, 2, 4], 2, out, reference=ref_path, progress=progress, cancel=cancel,
+                           plots=False)
+    assert summary["run"]["complete"] is False
+    first = _rows(out)
+    assert 1 <= len(first) < 6
+    summary = st.run_study(scene, specs, [1, 2, 4], 2, out, reference=ref_path, plots=False)
+    assert summary["run"]["complete"] is True
+    rows = _rows(out)
+    assert len(rows) == 6 and rows[:len(first)] == first
+
+
+def test_overhead_fraction_is_reported(done_study):
+    summary, _, _ = done_study
+    t = summary["run"]["timings"]
+    assert t["render"] > 0 and summary["run"]["overhead_fraction"] == pytest.approx(t["overhead"] / t["render"])
+
+
+def test_cli_study_and_errors(scene_file, tmp_path):
+    out = tmp_path / "cli"
+    ref = tmp_path / "ref.exr"
+    scene = tracer.load_scene(scene_file)
+    r = tracer.render(scene, sampler="sobol", randomize="owen", spp=32, seed=5)
+    tracer.write_exr(str(ref), r.image, r.params)
+    rc, stdout, stderr = run_cli(["study", scene_file, "--samplers", "random", "--spp", "1,2", "--seeds", "2",
+                                  "--reference", str(ref), "-o", str(out), "-q", "--no-plots"])
+    assert rc == 0, stderr
+    assert "random:none" in stdout and len(_rows(str(out))) == 4
+    bad = tmp_path / "small.exr"
+    tracer.write_exr(str(bad), np.zeros((4, 4, 3), np.float32), r.params)
+    cases = [
+        (["--seeds", "0"], "--seeds must be >= 1, got 0"),
+        (["--spp", "0"], "--spp: values must be >= 1, got 0"),
+        (["--samplers", "nosuch"], "unknown sampler 'nosuch'"),
+        (["--reference", str(tmp_path / "missing.exr")], "missing.exr: no such file"),
+        (["--reference", str(bad)], "image is 4x4, the scene renders 16x16"),
+        (["--reference", "cycles"], "--reference cycles needs a .blend SCENE"),
+        (["--crop", "10,10,20,20"], "--crop 10,10,20,20 is outside the 16x16 image"),
+    ]
+    for k, (args, message) in enumerate(cases):
+        base = {"--samplers": "random", "--spp": "1", "--seeds": "1", "--reference": str(ref)}
+        base.update(dict(zip(args[::2], args[1::2])))
+        argv = ["study", scene_file, "-o", str(tmp_path / f"e{k}"), "-q", "--no-plots"]
+        for k, v in base.items():
+            argv += [k, v]
+        rc, _, stderr = run_cli(argv)
+        lines = stderr.strip().splitlines()
+        assert rc == 2 and len(lines) == 1 and message in lines[0], (args, stderr)
+        assert not (tmp_path / f"e{k}" / "run.json").exists()          # a refused run leaves no state
+    rc, _, stderr = run_cli(["study", str(tmp_path / "nope.json"), "--samplers", "random", "--spp", "1",
+                             "--seeds", "1", "-o", str(tmp_path / "f")])
+    assert rc == 2 and "nope.json" in stderr
