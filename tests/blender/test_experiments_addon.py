@@ -1,0 +1,136 @@
+"""Blender half of the experiments: viewer panel/image, Compare samplers operator, register cycles."""
+import csv
+import json
+import os
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+import scene_builders as sb  # noqa: E402  (scripts/, put on sys.path by conftest)
+
+
+def _mod(name):
+    import importlib
+    return importlib.import_module("sampling_lab." + name)
+
+
+def test_register_unregister_repeatable(addon):
+    exp = addon.addon.experiments
+    exp.unregister()
+    assert not hasattr(bpy.types.Scene, "sampling_lab_viewer")
+    assert not hasattr(bpy.types, "SAMPLING_LAB_PT_viewer")
+    exp.register()
+    exp.unregister()
+    exp.register()
+    assert hasattr(bpy.types.Scene, "sampling_lab_viewer") and hasattr(bpy.types.Scene, "sampling_lab_compare")
+    assert bpy.types.SAMPLING_LAB_PT_viewer.bl_space_type == "IMAGE_EDITOR"
+    assert bpy.types.SAMPLING_LAB_PT_viewer.bl_category == "Sampling Lab"
+    assert hasattr(bpy.ops.sampling_lab, "compare_samplers") and hasattr(bpy.ops.sampling_lab, "draw_projection")
+
+
+def _pixels(img):
+    buf = np.empty(img.size[0] * img.size[1] * 4, np.float32)
+    img.pixels.foreach_get(buf)
+    return buf.reshape(img.size[1], img.size[0], 4)[::-1]          # top-down
+
+
+def test_viewer_draws_rasteriser_image_and_png(addon, empty_scene, tmp_path):
+    proj = _mod("tracer.experiments.projection")
+    raster = _mod("tracer.experiments.raster")
+    v = empty_scene.sampling_lab_viewer
+    v.auto_update = False
+    v.sampler, v.randomize = "sobol", "owen"
+    v.dim_x, v.dim_y, v.count, v.seed, v.size = 1, 3, 512, 5, 256
+    v.png_path = str(tmp_path / "proj.png")
+    assert bpy.ops.sampling_lab.draw_projection() == {"FINISHED"}
+    img = bpy.data.images["Sampling Lab Projection"]
+    assert tuple(img.size) == (256, 256)
+    pts = addon.tracer.points("sobol", 512, 4, seed=5, randomize="owen")[:, [1, 3]]
+    grid = proj.make_grid("sobol", (1, 3), 512, "auto")
+    canvas, area = proj.draw_projection(pts, size=256, grid=grid)
+    want = canvas.to_uint8()
+    assert np.array_equal(raster.read_png(v.png_path), want)
+    got = np.round(_pixels(img) * 255).astype(np.uint8)
+    assert np.array_equal(got, want)
+    from sampling_lab.addon.experiments.properties import VIEWER_STATUS
+    assert "0 cells off" in VIEWER_STATUS[empty_scene.name]          # Owen-scrambled Sobol is a (0,m,2)-net
+
+
+def test_viewer_updates_on_property_change_and_reports_errors(addon, empty_scene):
+    from sampling_lab.addon.experiments.properties import VIEWER_STATUS
+    v = empty_scene.sampling_lab_viewer
+    v.auto_update = True
+    v.sampler, v.randomize, v.count, v.size = "halton", "none", 64, 128
+    img = bpy.data.images["Sampling Lab Projection"]
+    first = _pixels(img).copy()
+    v.count = 256
+    assert not np.array_equal(_pixels(img), first)
+    assert "n = 256" in VIEWER_STATUS[empty_scene.name]
+    v.sampler = "random"             # random has no randomization 'none'? it has only 'none': valid
+    v.randomize = "owen"             # invalid for random: reported, no exception
+    assert VIEWER_STATUS[empty_scene.name].startswith("error:")
+    assert bpy.ops.sampling_lab.draw_projection.poll()
+    with pytest.raises(RuntimeError, match="Sampling Lab: error"):
+        bpy.ops.sampling_lab.draw_projection()
+    v.randomize = "none"
+    v.pairs, v.pairs_upper, v.count = True, 3, 128
+    img = bpy.data.images["Sampling Lab Projection"]
+    assert img.size[0] == img.size[1] > 128
+
+
+def _box_scene(scene):
+    white = sb.new_material("white", "diffuse", (0.7, 0.7, 0.7))
+    sb.add_box("room", (-1, -1, 0), (1, 1, 2), white, inward=True)
+    sb.add_camera(location=(0, -0.95, 1.0), rotation=(np.pi / 2, 0, 0), lens=18)
+    lamp = sb.new_material("lamp", "emission", (1, 1, 1), Strength=5.0)
+    sb.add_quad("lamp", [(-0.3, -0.3, 1.99), (0.3, -0.3, 1.99), (0.3, 0.3, 1.99), (-0.3, 0.3, 1.99)], lamp)
+    sb.set_resolution(32, 32)
+    scene.sampling_lab.integrator = "path"
+
+
+def test_compare_samplers_background(addon, empty_scene, tmp_path):
+    _box_scene(empty_scene)
+    cs = empty_scene.sampling_lab_compare
+    cs.samplers, cs.spp, cs.seeds, cs.resolution, cs.reference_spp = "random,sobol:owen", "1,2,4", 2, 12, 64
+    cs.output_dir = str(tmp_path / "cmp")
+    assert bpy.ops.sampling_lab.compare_samplers() == {"FINISHED"}
+    with open(tmp_path / "cmp" / "results.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 2 * 3 * 2
+    js = json.loads((tmp_path / "cmp" / "summary.json").read_text())
+    assert [r.label for r in cs.rows] == ["random:none", "sobol:owen"]
+    for r in cs.rows:
+        assert r.slope == pytest.approx(js[r.label]["slope"], rel=1e-6)
+        assert r.rmse == pytest.approx(js[r.label]["per_spp"][-1]["rmse"], rel=1e-6)
+    for name in ("Sampling Lab Error vs spp", "Sampling Lab Error vs seconds", "Sampling Lab Crops"):
+        assert name in bpy.data.images
+    assert (tmp_path / "cmp" / "chart_error_vs_spp.png").stat().st_size > 1000
+    assert cs.status.startswith("complete")
+
+
+def test_compare_job_stop_keeps_rows(addon, tmp_path):
+    from sampling_lab.addon.experiments.compare_job import CompareJob
+    tracer = addon.tracer
+    st = _mod("tracer.experiments.study")
+    specs = _mod("tracer.experiments.specs").parse_sampler_specs("random")
+    scene = st.small_scene(tracer.cornell_box(), 12)
+    job = CompareJob(scene, specs, [1, 2, 4, 8], 2, str(tmp_path / "job"), reference_spp=64)
+    seen = []
+    real = job._on_progress
+
+    def progress(done, total, text):
+        real(done, total, text)
+        if "spp=" in text:
+            seen.append(done)
+            if done >= 2:
+                job.stop()
+
+    job._on_progress = progress
+    job.start().join(120)
+    assert not job.running and job.error is None
+    assert job.summary["run"]["complete"] is False
+    with open(tmp_path / "job" / "results.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert 2 <= len(rows) < 8
