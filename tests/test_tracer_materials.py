@@ -1,0 +1,146 @@
+"""Glass, mirrors, rough conductors and mixtures against exact furnace values,
+and the dimension layout each scene gets."""
+import math
+
+import numpy as np
+import pytest
+
+import tracer
+from tracer.scene import Camera, Component, Light, Material
+from conftest import cube_quads, furnace_scene, sky_scene, small_light_scene
+from tracer.scenes import quads_to_mesh
+
+
+def sky_object(components, sky=2.0, size=16):
+    s = sky_scene(0.5, sky, size=size)
+    s.materials = [Material("obj", components)]
+    return s
+
+
+def test_clear_glass_cube_under_sky_is_invisible():
+    # Lossless dielectric: every path leaves with throughput 1, so every pixel is the sky.
+    s = sky_object([Component("dielectric", (1, 1, 1), ior=1.5)])
+    r = tracer.render(s, sampler="random", spp=16, integrator="path")
+    assert r.truncated_paths == 0
+    np.testing.assert_allclose(r.image, 2.0, rtol=1e-6)
+    assert "bounce1.bsdf.u" in r.dimension_names
+
+
+@pytest.mark.parametrize("integrator", ["path", "nee"])
+def test_white_mirror_cube_under_sky_is_invisible(integrator):
+    s = sky_object([Component("conductor", (1, 1, 1), roughness=0.0, fresnel="schlick")])
+    r = tracer.render(s, sampler="random", spp=4, integrator=integrator)
+    np.testing.assert_allclose(r.image, 2.0, rtol=1e-6)
+
+
+def test_tinted_glass_multiplies_by_its_colour():
+    # With max_depth=1 a path on the cube either reflects and escapes (tint * sky)
+    # or refracts and is cut inside: every object pixel is tint * sky * (fraction
+    # reflected), so the channel ratios equal the tint's exactly.
+    tint = np.array([0.5, 0.7, 0.9])
+    s = sky_object([Component("dielectric", tuple(tint), ior=1.33)])
+    r = tracer.render(s, sampler="random", spp=8, integrator="path", max_depth=1, rr_start_depth=0)
+    img = r.image.astype(np.float64)
+    on = (img[..., 0] > 0) & (img[..., 2] < 2.0 * 0.9 - 1e-3)
+    assert on.sum() > 20
+    np.testing.assert_allclose(img[on] / img[on][:, 2:3], np.broadcast_to(tint / tint[2], img[on].shape), rtol=1e-5)
+    # Fresnel reflectance at these angles is well below 1.
+    assert img[on][:, 2].max() < 2.0 * 0.9 * 0.6
+
+
+@pytest.mark.parametrize("roughness", [0.3, 0.8])
+def test_rough_conductor_loses_energy_but_never_gains(roughness):
+    s = sky_object([Component("conductor", (1, 1, 1), roughness=roughness)], size=8)
+    r = tracer.render(s, sampler="random", spp=64, integrator="nee", max_depth=8, rr_start_depth=0)
+    v = r.image[..., 0]
+    assert np.all(v <= 2.0 * (1 + 1e-6))
+    assert v.min() < 1.99        # single-scattering GGX loses energy on the object
+    assert np.all(np.isfinite(v))
+
+
+@pytest.mark.parametrize("integrator", ["path", "nee"])
+def test_mixture_of_diffuse_and_mirror(integrator):
+    a, sky = 0.4, 2.0
+    s = sky_object([Component("diffuse", (a, a, a), weight=0.5),
+                    Component("conductor", (1, 1, 1), roughness=0.0, weight=0.5)], sky=sky, size=16)
+    r = tracer.render(s, sampler="random", spp=64, integrator=integrator, max_depth=1, rr_start_depth=0)
+    assert "bounce1.component" in r.dimension_names
+    v = r.image[..., 0].astype(np.float64)
+    on = v < sky * (1 - 1e-3)
+    # Fully covered pixels: expected 0.5 * a * sky + 0.5 * sky.
+    inner = v[4:12, 4:12][on[4:12, 4:12]]
+    assert inner.size > 20
+    se = inner.std(ddof=1) / math.sqrt(inner.size)
+    assert abs(inner.mean() - (0.5 * a * sky + 0.5 * sky)) < 4 * se + 1e-6
+
+
+def test_layout_holds_only_what_the_scene_needs():
+    plain = tracer.render(furnace_scene(0.5, 1.0, size=4), sampler="random", spp=1, integrator="path",
+                          max_depth=2, rr_start_depth=0)
+    assert plain.layout.names(2) == ["pixel.x", "pixel.y", "bounce1.bsdf.u", "bounce1.bsdf.v",
+                                     "bounce2.bsdf.u", "bounce2.bsdf.v"]
+    s = small_light_scene(size=4)
+    s.camera.aperture_radius = 0.01
+    s.camera.focus_distance = 0.5
+    s.camera.shutter = (0.0, 0.5)
+    r = tracer.render(s, sampler="random", spp=1, integrator="nee", rr_start_depth=2, max_depth=3)
+    assert r.layout.names(2) == ["pixel.x", "pixel.y", "lens.u", "lens.v", "time",
+                                 "bounce1.light.choice", "bounce1.light.u", "bounce1.light.v",
+                                 "bounce1.bsdf.u", "bounce1.bsdf.v",
+                                 "bounce2.light.choice", "bounce2.light.u", "bounce2.light.v",
+                                 "bounce2.bsdf.u", "bounce2.bsdf.v", "bounce2.rr"]
+    assert r.layout.describe(9) == "bounce 1 · BSDF v"
+    assert r.layout.bounce_base(3) == 16
+    # One point light only: no light choice and no light position dimensions.
+    s = small_light_scene(size=4)
+    s.meshes = s.meshes[:1]
+    s.lights = [Light("point", position=(0, 0, 1), intensity=(1, 1, 1))]
+    r = tracer.render(s, sampler="random", spp=1, integrator="nee", max_depth=1, rr_start_depth=0)
+    assert r.layout.names(1) == ["pixel.x", "pixel.y", "bounce1.bsdf.u", "bounce1.bsdf.v"]
+
+
+def test_point_light_irradiance_and_inverse_square():
+    # Diffuse floor (albedo 0.5) under a point light of intensity I at height h:
+    # L = albedo / pi * I / h^2 straight below it.
+    s = small_light_scene(size=4)
+    s.meshes = s.meshes[:1]
+    out = []
+    for h in (1.0, 2.0):
+        s.lights = [Light("point", position=(0, 0, h), intensity=(3, 3, 3))]
+        r = tracer.render(s, sampler="random", spp=4, integrator="nee", max_depth=1, rr_start_depth=0)
+        out.append(float(r.image[..., 0].mean()))
+    np.testing.assert_allclose(out[0], 0.5 / math.pi * 3.0, rtol=1e-5)
+    np.testing.assert_allclose(out[0] / out[1], 4.0, rtol=1e-5)
+
+
+def test_spot_light_cone_and_sun():
+    s = small_light_scene(size=4)
+    s.meshes = s.meshes[:1]
+    s.lights = [Light("spot", position=(0, 0, 1), direction=(0, 0, -1), intensity=(3, 3, 3), cone_angle=0.3)]
+    r = tracer.render(s, sampler="random", spp=2, integrator="nee", max_depth=1, rr_start_depth=0)
+    np.testing.assert_allclose(r.image[..., 0].mean(), 0.5 / math.pi * 3.0, rtol=1e-5)
+    s.lights = [Light("spot", position=(0, 0, 1), direction=(1, 0, 0), intensity=(3, 3, 3), cone_angle=0.3)]
+    r = tracer.render(s, sampler="random", spp=2, integrator="nee", max_depth=1, rr_start_depth=0)
+    assert r.image.max() == 0.0
+    # A delta sun at 60 degrees from the normal: E = irradiance * cos.
+    s.lights = [Light("directional", direction=(math.sin(math.pi / 3), 0, -math.cos(math.pi / 3)),
+                      irradiance=(2, 2, 2), angle=0.0)]
+    r = tracer.render(s, sampler="random", spp=2, integrator="nee", max_depth=1, rr_start_depth=0)
+    np.testing.assert_allclose(r.image[..., 0].mean(), 0.5 / math.pi * 2.0 * 0.5, rtol=1e-5)
+
+
+@pytest.mark.parametrize("integrator", ["path", "nee"])
+def test_wide_sun_irradiance(integrator):
+    # A sun of angular diameter 10 degrees straight overhead: E = irradiance (the
+    # disk is small; cos varies by < 0.2% over it, accounted for exactly below).
+    s = small_light_scene(size=8)
+    s.meshes = s.meshes[:1]
+    half = math.radians(5)
+    s.lights = [Light("directional", direction=(0, 0, -1), irradiance=(2, 2, 2), angle=2 * half)]
+    spp = 16 if integrator == "nee" else 20000
+    r = tracer.render(s, sampler="random", spp=spp, integrator=integrator, max_depth=1, rr_start_depth=0, seed=4)
+    # Irradiance from a uniform disk of radiance L = E / (pi sin^2 h) centred on the normal: L pi sin^2 h = E.
+    expected = 0.5 / math.pi * 2.0
+    v = r.image[..., 0].astype(np.float64)
+    se = v.std(ddof=1) / math.sqrt(v.size)
+    assert abs(v.mean() - expected) < 4 * se + 1e-6 * expected, (v.mean(), se, expected)
