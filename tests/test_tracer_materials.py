@@ -42,6 +42,14 @@ def test_tinted_glass_multiplies_by_its_colour():
     r = tracer.render(s, sampler="random", spp=8, integrator="path", max_depth=1, rr_start_depth=0)
     img = r.image.astype(np.float64)
     on = (img[..., 0] > 0) & (img[..., 2] < 2.0 * 0.9 - 1e-3)
+    # Keep pixels whose 8 neighbours are on the object too (no silhouette pixels).
+    inner = on.copy()
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            inner &= np.roll(np.roll(on, dy, 0), dx, 1)
+    inner[[0, -1], :] = False
+    inner[:, [0, -1]] = False
+    on = inner
     assert on.sum() > 20
     np.testing.assert_allclose(img[on] / img[on][:, 2:3], np.broadcast_to(tint / tint[2], img[on].shape), rtol=1e-5)
     # Fresnel reflectance at these angles is well below 1.
