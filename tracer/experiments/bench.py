@@ -1,0 +1,109 @@
+"""Benchmark of the experiments (not a test): ``python -m tracer.experiments.bench``.
+
+Prints, against the issue's targets:
+
+* drawing one projection of 2^16 points (numpy rasteriser and matplotlib) -- target < 0.5 s;
+* a 16 x 16 pairs matrix of 4096 points with each pair's discrepancy -- target < 5 s;
+* the study's own overhead (metrics, files, plots) relative to its render time -- target < 5 %.
+
+Times are the best of ``--repeat`` runs after one warm-up, measured in this process.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+
+
+def _best(fn, repeat):
+    fn()
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def bench_projection(repeat=3):
+    from . import projection, sources, view
+    spec = sources.resolve("sobol", "owen")
+    n = 1 << 16
+    out = {}
+    out["points"] = _best(lambda: projection.projection_points(spec, (0, 1), n), repeat)
+    pts = projection.projection_points(spec, (0, 1), n)
+    grid = projection.make_grid("sobol", (0, 1), n, "auto")
+    out["raster draw"] = _best(lambda: projection.draw_projection(pts, grid=grid), repeat)
+    with tempfile.TemporaryDirectory() as d:
+        data = view.ViewData(pts, "dimension 0", "dimension 1", "bench", grid)
+        out["raster draw + PNG"] = _best(lambda: view.write_view(data, os.path.join(d, "a.png"), backend="raster"),
+                                         repeat)
+        if view.matplotlib_available():
+            out["matplotlib figure + PNG"] = _best(
+                lambda: view.write_view(data, os.path.join(d, "b.png"), backend="matplotlib"), repeat)
+    return out
+
+
+def bench_pairs(repeat=2):
+    from . import projection, sources, view
+    spec = sources.resolve("halton", "none")
+    n, d = 4096, 16
+    out = {}
+    out["points"] = _best(lambda: sources.points(spec, n, d), repeat)
+    pts = sources.points(spec, n, d)
+    out["120 pair discrepancies (L2-star)"] = _best(lambda: projection.pair_heat(pts), repeat)
+    heat, _ = projection.pair_heat(pts)
+    out["raster matrix"] = _best(lambda: projection.draw_pairs(pts, heat), repeat)
+    with tempfile.TemporaryDirectory() as dd:
+        data = view.pairs_view(spec, d - 1, n)
+        out["total raster (points+heat+PNG)"] = _best(
+            lambda: view.write_view(view.pairs_view(spec, d - 1, n), os.path.join(dd, "a.png"), backend="raster"),
+            repeat)
+        if view.matplotlib_available():
+            out["total matplotlib (points+heat+PNG)"] = _best(
+                lambda: view.write_view(view.pairs_view(spec, d - 1, n), os.path.join(dd, "b.png"),
+                                        backend="matplotlib"), repeat)
+        del data
+    return out
+
+
+def bench_study(width=256, spps=(1, 2, 4, 8, 16, 32, 64), seeds=2):
+    from .. import cornell_box, render, write_exr
+    from .specs import parse_sampler_specs
+    from .study import run_study, small_scene
+    scene = small_scene(cornell_box(), width)
+    specs = parse_sampler_specs("random,sobol:owen,halton:owen")
+    with tempfile.TemporaryDirectory() as d:
+        ref = render(scene, sampler="sobol", randomize="owen", spp=64, seed=99)
+        ref_path = os.path.join(d, "ref.exr")
+        write_exr(ref_path, ref.image, ref.params)
+        summary = run_study(scene, specs, list(spps), seeds, os.path.join(d, "study"), reference=ref_path)
+    return summary["run"]["timings"], summary["run"]["overhead_fraction"]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m tracer.experiments.bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--study-width", type=int, default=256)
+    ap.add_argument("--skip-study", action="store_true")
+    args = ap.parse_args(argv)
+    import numba
+    print(f"threads: {numba.get_num_threads()}")
+    print("one projection, 2^16 points (target: drawing < 0.5 s)")
+    for k, v in bench_projection(args.repeat).items():
+        print(f"  {k:40s} {v:8.3f} s")
+    print("pairs matrix 16 x 16, 4096 points (target < 5 s)")
+    for k, v in bench_pairs(max(1, args.repeat - 1)).items():
+        print(f"  {k:40s} {v:8.3f} s")
+    if not args.skip_study:
+        t, frac = bench_study(args.study_width)
+        print(f"study overhead, Cornell box {args.study_width} px, 3 samplers x 7 spp (1..64) x 2 seeds (target < 5 %)")
+        for k in ("render", "overhead", "plots", "warmup", "total"):
+            print(f"  {k:40s} {t[k]:8.3f} s")
+        print(f"  {'overhead / render time':40s} {100 * frac:8.2f} %")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
