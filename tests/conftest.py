@@ -15,7 +15,8 @@ from tracer.scenes import look_at, quads_to_mesh  # noqa: E402
 
 
 def cube_quads(half=1.0, center=(0.0, 0.0, 0.0)):
-    """The six faces of an axis-aligned cube as (6, 4, 3) quads."""
+    """The six faces of an axis-aligned cube as (6, 4, 3) quads, wound so that the
+    right-hand-rule normals point outwards (the outside of a dielectric)."""
     c = np.asarray(center, dtype=float)
     h = half
     faces = []
@@ -29,6 +30,9 @@ def cube_quads(half=1.0, center=(0.0, 0.0, 0.0)):
                 p[u] = du * h
                 p[v] = dv * h
                 corners.append(c + p)
+            n = np.cross(corners[1] - corners[0], corners[2] - corners[0])
+            if n[axis] * sign < 0:          # wind every face so that its normal points outwards
+                corners = corners[::-1]
             faces.append(corners)
     return np.array(faces)
 

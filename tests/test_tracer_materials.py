@@ -39,7 +39,7 @@ def test_tinted_glass_multiplies_by_its_colour():
     # reflected), so the channel ratios equal the tint's exactly.
     tint = np.array([0.5, 0.7, 0.9])
     s = sky_object([Component("dielectric", tuple(tint), ior=1.33)])
-    r = tracer.render(s, sampler="random", spp=8, integrator="path", max_depth=1, rr_start_depth=0)
+    r = tracer.render(s, sampler="random", spp=64, integrator="path", max_depth=1, rr_start_depth=0)
     img = r.image.astype(np.float64)
     on = (img[..., 0] > 0) & (img[..., 2] < 2.0 * 0.9 - 1e-3)
     # Keep pixels whose 8 neighbours are on the object too (no silhouette pixels).
