@@ -82,8 +82,9 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
         combined = result.layers[0].passes["Combined"]
         shown_version, last_refresh = 0, 0.0
         cancelled = False
-        while not job.wait(POLL_SECONDS):
-            if not cancelled and self.test_break():
+        while True:
+            ended = job.wait(POLL_SECONDS)
+            if not ended and not cancelled and self.test_break():
                 cancelled = True
                 job.cancel()
                 self._stats("cancelling (keeping the samples done so far)")
@@ -93,11 +94,13 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
                 if not cancelled:
                     self._stats(stats_line(done, total, settings.sampler, settings.randomize, sps))
                 now = time.perf_counter()
-                if image is not None and now - last_refresh >= REFRESH_SECONDS:
+                if not ended and image is not None and now - last_refresh >= REFRESH_SECONDS:
                     combined.rect.foreach_set(_rgba(image).ravel())
                     self.update_result(result)
                     last_refresh = now
                 shown_version = version
+            if ended:
+                break
         if job.error is not None:
             self.end_result(result, cancel=True)
             err = job.error

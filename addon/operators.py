@@ -209,8 +209,9 @@ class SAMPLING_LAB_OT_check_scene(bpy.types.Operator):
         for w in warnings:
             print(f"Sampling Lab: {w}")
         fatal = [w for w in warnings if w.startswith("error:")]
-        level = {"ERROR"} if fatal else ({"WARNING"} if warnings else {"INFO"})
-        self.report(level, f"Sampling Lab: {len(warnings)} problem(s) found in {time.perf_counter() - t0:.2f} s")
+        what = f"{len(warnings)} problem(s), {len(fatal)} fatal" if warnings else "no problems"
+        self.report({"WARNING"} if warnings else {"INFO"},
+                    f"Sampling Lab: {what} found in {time.perf_counter() - t0:.2f} s (Scene Check panel)")
         return {"FINISHED"}
 
 

@@ -1,0 +1,187 @@
+"""Scripted Sampling Lab renders -- the same from a Blender binary and from the bpy module.
+
+Inside Blender (overrides after ``--``)::
+
+    blender -b scene.blend --python addon/run.py -- --sampler halton --randomize owen --spp 64 -o out.exr
+
+With the ``bpy`` module (no Blender binary; this is how the tests run it)::
+
+    python addon/run.py scene.blend -- --sampler halton --randomize owen --spp 64 -o out.exr
+    python addon/run.py scene.blend -E SAMPLING_LAB -o //render_ -F OPEN_EXR -f 1
+
+The second form does what ``blender -b scene.blend -E SAMPLING_LAB -o //render_
+-F OPEN_EXR -f 1`` does: render frame 1 with the settings stored in the file
+and save it as ``//render_0001.exr``.  Overrides (``--sampler`` ...) change
+``scene.sampling_lab`` for this run only; ``-o`` after ``--`` is the EXR the
+engine writes with the render parameters in its header.
+
+The add-on is used if it is enabled (installed extension); otherwise the
+checkout this file belongs to is registered as the package ``sampling_lab``.
+Exit status 0 on success, 2 with one line on stderr for bad arguments, a bad
+file or a failed render.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+import pathlib
+import sys
+
+OVERRIDES = ("sampler", "randomize", "mapping", "spp", "seed", "integrator", "max_depth", "rr_start_depth",
+             "threads")
+
+
+class RunError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise RunError(f"{self.prog}: {message}")
+
+
+def ensure_addon():
+    """The Sampling Lab package with its classes registered (installed one first, else this checkout)."""
+    import addon_utils
+    import bpy
+    for name in bpy.context.preferences.addons.keys():
+        if name == "sampling_lab" or name.endswith(".sampling_lab"):
+            return sys.modules[name]
+    for mod in addon_utils.modules():
+        if mod.__name__.endswith(".sampling_lab"):
+            addon_utils.enable(mod.__name__, default_set=False)
+            if mod.__name__ in sys.modules:
+                return sys.modules[mod.__name__]
+    if "sampling_lab" in sys.modules:
+        pkg = sys.modules["sampling_lab"]
+    else:
+        root = pathlib.Path(__file__).resolve().parents[1]
+        spec = importlib.util.spec_from_file_location("sampling_lab", root / "__init__.py",
+                                                      submodule_search_locations=[str(root)])
+        pkg = importlib.util.module_from_spec(spec)
+        sys.modules["sampling_lab"] = pkg
+        spec.loader.exec_module(pkg)
+    if not hasattr(bpy.types.Scene, "sampling_lab"):
+        pkg.register()
+    return pkg
+
+
+def override_parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog="addon/run.py --", description="Override the scene's Sampling Lab settings")
+    ap.add_argument("--sampler")
+    ap.add_argument("--randomize")
+    ap.add_argument("--mapping")
+    ap.add_argument("--spp", type=int)
+    ap.add_argument("--seed", type=int)
+    ap.add_argument("--integrator")
+    ap.add_argument("--max-depth", dest="max_depth", type=int)
+    ap.add_argument("--rr-start-depth", dest="rr_start_depth", type=int)
+    ap.add_argument("--threads", type=int)
+    ap.add_argument("--frame", type=int, help="frame to render (default: the file's current frame)")
+    ap.add_argument("--scene", help="scene name (default: the active scene)")
+    ap.add_argument("-o", "--output", help="EXR file the engine writes (render parameters in its header)")
+    return ap
+
+
+def blender_parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog="addon/run.py", description="Blender-style arguments for the bpy module")
+    ap.add_argument("blend", help=".blend file to open")
+    ap.add_argument("-E", "--engine", default=None, help="render engine (e.g. SAMPLING_LAB)")
+    ap.add_argument("-o", "--render-output", dest="render_output", help="render output path (as blender -o)")
+    ap.add_argument("-F", "--render-format", dest="render_format", help="image format (as blender -F)")
+    ap.add_argument("-f", "--render-frame", dest="render_frame", type=int,
+                    help="render this frame and save it (as blender -f)")
+    return ap
+
+
+def apply_overrides(scene, args) -> None:
+    """Set ``scene.sampling_lab`` from parsed overrides; unknown enum values give one clear error."""
+    s = scene.sampling_lab
+    for name in OVERRIDES:
+        value = getattr(args, name)
+        if value is None:
+            continue
+        prop = s.bl_rna.properties[name]
+        if prop.type == "ENUM":
+            valid = [item.identifier for item in prop.enum_items]
+            if value not in valid:
+                raise RunError(f"--{name.replace('_', '-')}: unknown value {value!r}; valid: {', '.join(valid)}")
+        elif prop.type == "INT" and not (prop.hard_min <= value <= prop.hard_max):
+            raise RunError(f"--{name.replace('_', '-')}: {value} is outside [{prop.hard_min}, {prop.hard_max}]")
+        setattr(s, name, value)
+    if args.output:
+        s.exr_path = os.path.abspath(args.output)
+
+
+def render_frame(scene, frame=None, save_path=None) -> None:
+    import bpy
+    if frame is not None:
+        scene.frame_set(frame)
+    try:
+        bpy.ops.render.render(write_still=False, scene=scene.name)
+    except RuntimeError as exc:
+        raise RunError(str(exc).strip().splitlines()[-1] if str(exc).strip() else "render failed") from exc
+    if save_path:
+        os.makedirs(os.path.dirname(save_path) or ".", exist_ok=True)
+        bpy.data.images["Render Result"].save_render(save_path, scene=scene)
+        print(f"Saved: '{save_path}'", flush=True)
+
+
+def main(argv=None) -> int:
+    import bpy
+    argv = list(sys.argv[1:] if argv is None else argv)
+    in_blender = bool(bpy.app.binary_path)
+    if in_blender:
+        # blender -b file.blend --python addon/run.py -- OVERRIDES
+        argv = argv[argv.index("--") + 1:] if "--" in argv else []
+        head, tail = [], argv
+    elif "--" in argv:
+        i = argv.index("--")
+        head, tail = argv[:i], argv[i + 1:]
+    else:
+        head, tail = argv, []
+    try:
+        if not in_blender:
+            b = blender_parser().parse_args(head)
+            if not os.path.isfile(b.blend):
+                raise RunError(f"{b.blend}: no such .blend file")
+            try:
+                bpy.ops.wm.open_mainfile(filepath=os.path.abspath(b.blend), load_ui=False)
+            except RuntimeError as exc:
+                raise RunError(f"{b.blend}: cannot open: {exc}") from exc
+        else:
+            b = None
+        ensure_addon()
+        o = override_parser().parse_args(tail)
+        scene = bpy.data.scenes.get(o.scene) if o.scene else bpy.context.scene
+        if scene is None:
+            raise RunError(f"--scene: no scene named {o.scene!r}; scenes: {', '.join(bpy.data.scenes.keys())}")
+        if b is not None and b.engine:
+            scene.render.engine = b.engine
+        elif tail:
+            scene.render.engine = "SAMPLING_LAB"
+        apply_overrides(scene, o)
+        save_path = None
+        frame = o.frame
+        if b is not None and b.render_output is not None:
+            scene.render.filepath = b.render_output
+        if b is not None and b.render_format:
+            scene.render.image_settings.file_format = b.render_format
+        if b is not None and b.render_frame is not None:
+            frame = b.render_frame
+            scene.frame_set(frame)
+            save_path = bpy.path.abspath(scene.render.frame_path(frame=frame))
+        elif b is not None and not tail:
+            raise RunError("nothing to do: give -f FRAME (as blender) or overrides after --")
+        render_frame(scene, frame, save_path)
+    except RunError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    code = main()
+    if code:
+        sys.exit(code)

@@ -1,0 +1,48 @@
+"""The same .blend gives the same picture in Cycles and in Sampling Lab.
+
+For the three scenes of issue 4 -- the diffuse Cornell box with a mesh light;
+sun + point + area lights with a coloured world; glossy and metal -- both
+engines render two seeds at the same bounce limit (Cycles CPU, box filter
+1 px, no clamping, no denoising, Standard view).  Requirements:
+
+* mean radiance per channel within 2 % (and the noise of that comparison well
+  below 2 %, so the test can fail);
+* the images agree within noise: 8x8-pixel block means, z-scored by the
+  variance measured from the seed differences, have a mean z^2 within 4
+  standard deviations of its chi-square expectation (1 +- 4 sqrt(2/dof)).
+"""
+from __future__ import annotations
+
+import math
+
+import bpy
+import pytest
+
+import make_sample_scenes as samples
+from cycles_compare import compare, render_cycles, render_lab
+
+SEEDS = (11, 5003, 91, 77777)
+
+CASES = {
+    # name: (builder, resolution, spp lab, spp cycles, bounces)
+    "cornell": (lambda: samples.build_cornell(resolution=48), 256, 256, 4),
+    "outdoor": (lambda: samples.build_outdoor(resolution=(64, 48), ground=4.0), 128, 128, 3),
+    "glossy": (lambda: samples.build_glossy(resolution=(64, 48), glass=False, dof=True, floor=3.0), 128, 128, 3),
+    # The sample scene's own 30 m ground: a large receiving triangle.
+    "outdoor-large-ground": (lambda: samples.build_outdoor(resolution=(64, 48), ground=30.0), 128, 128, 3),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_matches_cycles(empty_scene, tmp_path, name):
+    build, spp_lab, spp_cycles, bounces = CASES[name]
+    samples.reset()
+    scene = build()
+    lab = [render_lab(scene, tmp_path / f"lab{s}.exr", spp_lab, s, bounces) for s in SEEDS]
+    cyc = [render_cycles(scene, tmp_path / f"cycles{s}.exr", spp_cycles, s, bounces) for s in SEEDS]
+    c = compare(lab, cyc)
+    print(c.summary(name))
+    assert all(c.se_mean < 0.005 * c.mean_cycles), f"comparison too noisy to test 2 %: {c.summary(name)}"
+    assert all(abs(c.rel_diff) <= 0.02), c.summary(name)
+    assert c.exact_blocks_ok, c.summary(name)
+    assert c.chi2_per_dof <= 1 + 4 * math.sqrt(2 / c.dof), c.summary(name)

@@ -1,0 +1,167 @@
+"""The SAMPLING_LAB render engine, its settings, operators and the worker-thread job (real bpy)."""
+from __future__ import annotations
+
+import threading
+
+import bpy
+import numpy as np
+import pytest
+
+import scene_builders as sb
+from sampling_lab import tracer
+from sampling_lab.addon import output, properties
+from sampling_lab.addon.export import export_depsgraph
+from sampling_lab.addon.render_job import RenderJob, stats_line
+
+
+def small_scene(scene, spp=4):
+    """A lit diffuse box in front of the camera, 16x12 pixels."""
+    sb.add_camera(location=(0, -5, 0.5))
+    sb.set_resolution(16, 12)
+    sb.add_box("Floor", (-3, -3, -1.1), (3, 3, -1.0), sb.new_material("Grey", color=(0.5, 0.5, 0.5)))
+    sb.add_box("Block", (-0.5, -0.5, -1.0), (0.5, 0.5, 0.0), sb.new_material("Red", color=(0.8, 0.1, 0.1)))
+    sb.add_light("Key", "AREA", 100.0, (0, -1, 3), size=1.0)
+    sb.set_world((0.2, 0.3, 0.4))
+    s = scene.sampling_lab
+    s.sampler, s.randomize, s.spp, s.seed, s.integrator = "random", "none", spp, 3, "path"
+    return scene
+
+
+def test_settings_enums_have_explicit_unique_ids(addon):
+    for items in (properties.SAMPLERS, properties.RANDOMIZATIONS, properties.MAPPINGS, properties.INTEGRATORS):
+        ids = [item[3] for item in items]
+        assert len(set(ids)) == len(ids) and all(isinstance(i, int) for i in ids)
+        assert all(item[2] and not item[2].endswith(".") for item in items)
+    rna = bpy.types.Scene.bl_rna.properties["sampling_lab"].fixed_type.properties
+    assert {"sampler", "randomize", "mapping", "spp", "seed", "integrator", "max_depth", "rr_start_depth",
+            "threads"} <= set(rna.keys())
+    assert [e.value for e in rna["sampler"].enum_items] == [i[3] for i in properties.SAMPLERS]
+
+
+def test_randomization_table_matches_tracer(addon):
+    table = {d["name"]: tuple(d["randomizations"]) for d in tracer.samplers()}
+    assert {k: set(v) for k, v in table.items()} == \
+        {k: set(v) for k, v in properties.VALID_RANDOMIZATIONS.items()}
+
+
+def test_invalid_combination_is_explained(empty_scene):
+    s = empty_scene.sampling_lab
+    s.sampler, s.randomize = "random", "owen"
+    with pytest.raises(ValueError, match=r"random does not support owen randomization; choose one of: none"):
+        s.render_kwargs()
+    s.randomize, s.rr_start_depth, s.max_depth = "none", 0, 0
+    with pytest.raises(ValueError, match="Russian roulette is off and there is no bounce limit"):
+        s.render_kwargs()
+
+
+def test_register_unregister_register(addon):
+    addon.unregister()
+    assert not hasattr(bpy.types.Scene, "sampling_lab")
+    with pytest.raises(TypeError):
+        bpy.context.scene.render.engine = "SAMPLING_LAB"
+    addon.register()
+    bpy.context.scene.render.engine = "SAMPLING_LAB"
+    assert bpy.data.scenes.new("Fresh").sampling_lab.sampler == "sobol"     # defaults are back
+    from bl_ui.properties_output import RENDER_PT_format
+    from bl_ui.properties_data_camera import DATA_PT_lens
+    assert "SAMPLING_LAB" in RENDER_PT_format.COMPAT_ENGINES and "SAMPLING_LAB" in DATA_PT_lens.COMPAT_ENGINES
+
+
+def test_f12_renders_writes_exr_and_matches_the_tracer(empty_scene, tmp_path, capfd):
+    scene = small_scene(empty_scene, spp=4)
+    scene.sampling_lab.exr_path = str(tmp_path / "ours.exr")
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+    scene.render.filepath = str(tmp_path / "blender.exr")
+    bpy.ops.render.render(write_still=True)
+    ours, header = tracer.read_exr(tmp_path / "ours.exr")
+    blenders, _ = tracer.read_exr(tmp_path / "blender.exr")
+    assert ours.shape == (12, 16, 3) and np.isfinite(ours).all() and ours.max() > 0
+    np.testing.assert_allclose(blenders[..., :3], ours, rtol=1e-6, atol=1e-7)    # Render Result = our image
+    assert (header["sampler"], header["randomize"], int(header["spp"]), int(header["seed"])) == \
+        ("random", "none", 4, 3)
+    assert header["scene"] == "Scene" and "export_seconds" in header
+    assert output.LAST_RENDERS["Scene"] == str(tmp_path / "ours.exr")
+    # The same export rendered directly is bit-identical (deterministic, nothing lost in the hand-off).
+    exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene)
+    direct = tracer.render(exported.scene, **scene.sampling_lab.render_kwargs())
+    assert np.array_equal(direct.image, ours)
+    out = capfd.readouterr().out
+    assert "Sampling Lab | pass 4/4 · random/none ·" in out and "M samples/s" in out
+
+
+def test_errors_surface_as_render_errors(empty_scene):
+    small_scene(empty_scene)
+    empty_scene.sampling_lab.randomize = "owen"
+    with pytest.raises(RuntimeError, match="Sampling Lab: random does not support owen"):
+        bpy.ops.render.render()
+    empty_scene.sampling_lab.randomize = "none"
+    bpy.data.objects.remove(bpy.data.objects["Camera"])
+    empty_scene.camera = None
+    with pytest.raises(RuntimeError, match="no camera"):
+        bpy.ops.render.render()
+
+
+def test_stats_line_format():
+    assert stats_line(12, 64, "sobol", "owen", 1.34e6) == "pass 12/64 · sobol/owen · 1.3 M samples/s"
+
+
+def test_render_job_cancel_keeps_whole_passes(empty_scene):
+    scene = small_scene(empty_scene)
+    sb.set_resolution(64, 48)
+    exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene)
+    kwargs = dict(scene.sampling_lab.render_kwargs(), spp=1 << 16)
+    job = RenderJob(exported.scene, kwargs).start()
+    seen = threading.Event()
+    while job.running:
+        version, done, total, image, _ = job.progress()
+        if done >= 2:
+            seen.set()
+            job.cancel()
+        job.wait(0.01)
+    assert seen.is_set() and job.error is None
+    r = job.result
+    assert r.cancelled and 2 <= r.spp < 1 << 16 and np.isfinite(r.image).all()
+    full = tracer.render(exported.scene, **dict(kwargs, spp=r.spp))
+    assert np.array_equal(full.image, r.image)        # the kept image is exactly the first r.spp samples
+
+
+def test_export_operator_writes_a_scene_the_cli_reads(empty_scene, tmp_path):
+    scene = small_scene(empty_scene)
+    path = tmp_path / "scene.json"
+    assert bpy.ops.sampling_lab.export_scene(filepath=str(path)) == {"FINISHED"}
+    loaded = tracer.load_scene(path)
+    exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene).scene
+    assert loaded.render["sampler"] == "random" and loaded.render["spp"] == 4
+    kwargs = scene.sampling_lab.render_kwargs()
+    assert np.array_equal(tracer.render(loaded, **kwargs).image, tracer.render(exported, **kwargs).image)
+
+
+def test_render_with_sampler_operator_loads_the_image(empty_scene, tmp_path):
+    scene = small_scene(empty_scene, spp=2)
+    scene.sampling_lab.exr_path = str(tmp_path / "op.exr")
+    assert bpy.ops.sampling_lab.render_with_sampler() == {"FINISHED"}
+    image = bpy.data.images[output.IMAGE_NAME]
+    assert image.colorspace_settings.name == "Linear Rec.709" and tuple(image.size) == (16, 12)
+    pixels = np.empty(16 * 12 * 4, dtype=np.float32)
+    image.pixels.foreach_get(pixels)
+    exr, _ = tracer.read_exr(tmp_path / "op.exr")
+    np.testing.assert_allclose(pixels.reshape(12, 16, 4)[::-1, :, :3], exr, rtol=1e-6)
+    assert bpy.ops.sampling_lab.open_last_render() == {"FINISHED"}
+
+
+def test_scene_check_lists_problems_before_rendering(empty_scene):
+    from sampling_lab.addon import ui
+    small_scene(empty_scene)
+    tex = sb.new_material("Toon")
+    nt = tex.node_tree
+    nt.nodes.clear()
+    nt.links.new(nt.nodes.new("ShaderNodeBsdfToon").outputs[0],
+                 nt.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
+    bpy.data.objects["Block"].data.materials[0] = tex
+    assert bpy.ops.sampling_lab.check_scene() == {"FINISHED"}
+    assert ui.scene_warnings("Scene") == [
+        "material 'Toon': node 'Toon BSDF' (Toon BSDF) is not supported: replaced by a grey diffuse (albedo 0.8)"]
+    bpy.data.objects.remove(bpy.data.objects["Camera"])
+    bpy.ops.sampling_lab.check_scene()
+    assert ui.scene_warnings("Scene") == ["error: scene 'Scene' has no active camera (Scene Properties > Camera)"]
