@@ -200,8 +200,7 @@ def test_pbrt_bad_case_collinear_triangle_misses():
                      -1113.45459, -79.2090149, -56.2431908]])
     o = (-1081.47925, 99.9999542, 87.7701111)
     d = (-32.1072998, -183.355865, -144.607635)
-    kx, ky, kz, sx, sy, sz = prepare_ray(d)
-    t, *_ = intersect_triangle(tri, 0, o, kx, ky, kz, sx, sy, sz, math.inf)
+    t, *_ = intersect_triangle(tri, 0, *prepare_ray(o, d), math.inf)
     assert t < 0
 
 
@@ -216,8 +215,8 @@ def test_ray_through_shared_edge_hits_one_of_two_triangles():
             o = np.array([0.3, -0.7, 2.0]) * scale
             d = target - o
             d /= np.linalg.norm(d)
-            kx, ky, kz, sx, sy, sz = prepare_ray(tuple(d))
-            hit = any(intersect_triangle(tri * scale, i, tuple(o), kx, ky, kz, sx, sy, sz, math.inf)[0] > 0
+            ray = prepare_ray(tuple(o), tuple(d))
+            hit = any(intersect_triangle(tri * scale, i, *ray, math.inf)[0] > 0
                       for i in range(2))
             misses += not hit
     assert misses == 0
@@ -225,5 +224,4 @@ def test_ray_through_shared_edge_hits_one_of_two_triangles():
 
 def test_parallel_ray_misses():
     tri = np.array([[0, 0, 0, 1, 0, 0, 0, 1, 0]], dtype=float)
-    kx, ky, kz, sx, sy, sz = prepare_ray((1.0, 0.0, 0.0))
-    assert intersect_triangle(tri, 0, (-1.0, 0.2, 0.0), kx, ky, kz, sx, sy, sz, math.inf)[0] < 0
+    assert intersect_triangle(tri, 0, *prepare_ray((-1.0, 0.2, 0.0), (1.0, 0.0, 0.0)), math.inf)[0] < 0

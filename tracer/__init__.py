@@ -4,7 +4,7 @@ Public API
 ----------
 load_scene(path) -> Scene              read and validate a scene file
 save_scene(scene, path)                write the JSON + NPZ pair
-render(scene, *, sampler="sobol", randomize="owen", spp=16, seed=0,
+render(scene, *, sampler="sobol", randomize=None (sobol: "owen"), spp=16, seed=0,
        integrator="path", max_depth=None, threads=None, progress=None) -> RenderResult
 points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options) -> ndarray
 samplers() -> list of sampler descriptions

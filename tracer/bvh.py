@@ -159,14 +159,19 @@ def intersect_bvh(o, d, t_max, skip, any_hit, tri_v, node_bounds, node_info, sta
     """
     if node_info.shape[0] == 0 or tri_v.shape[0] == 0:
         return -1, t_max, 0.0, 0.0, 0.0
-    kx, ky, kz, sx, sy, sz = prepare_ray(d)
+    kx, ky, kz, sx, sy, sz, okx, oky, okz = prepare_ray(o, d)
     # Reciprocal direction; exact zeros become tiny so that 0 * inf never gives NaN.
     inv0 = 1.0 / (d[0] if d[0] != 0.0 else 1e-300)
     inv1 = 1.0 / (d[1] if d[1] != 0.0 else 1e-300)
     inv2 = 1.0 / (d[2] if d[2] != 0.0 else 1e-300)
-    neg0 = inv0 < 0.0
-    neg1 = inv1 < 0.0
-    neg2 = inv2 < 0.0
+    ox, oy, oz = o[0], o[1], o[2]
+    # Columns of the near and far bound per axis.
+    n0 = 3 if inv0 < 0.0 else 0
+    n1 = 4 if inv1 < 0.0 else 1
+    n2 = 5 if inv2 < 0.0 else 2
+    f0 = 3 - n0
+    f1 = 5 - n1
+    f2 = 7 - n2
     best = -1
     bt = t_max
     bb0 = 0.0
@@ -176,14 +181,10 @@ def intersect_bvh(o, d, t_max, skip, any_hit, tri_v, node_bounds, node_info, sta
     node = 0
     while True:
         # Slab test (Williams et al. 2005), far distance inflated for robustness.
-        lo0 = node_bounds[node, 3] if neg0 else node_bounds[node, 0]
-        hi0 = node_bounds[node, 0] if neg0 else node_bounds[node, 3]
-        lo1 = node_bounds[node, 4] if neg1 else node_bounds[node, 1]
-        hi1 = node_bounds[node, 1] if neg1 else node_bounds[node, 4]
-        lo2 = node_bounds[node, 5] if neg2 else node_bounds[node, 2]
-        hi2 = node_bounds[node, 2] if neg2 else node_bounds[node, 5]
-        t0 = max(0.0, max((lo0 - o[0]) * inv0, max((lo1 - o[1]) * inv1, (lo2 - o[2]) * inv2)))
-        t1 = min(bt, min((hi0 - o[0]) * inv0, min((hi1 - o[1]) * inv1, (hi2 - o[2]) * inv2)))
+        t0 = max(0.0, max((node_bounds[node, n0] - ox) * inv0,
+                          max((node_bounds[node, n1] - oy) * inv1, (node_bounds[node, n2] - oz) * inv2)))
+        t1 = min(bt, min((node_bounds[node, f0] - ox) * inv0,
+                         min((node_bounds[node, f1] - oy) * inv1, (node_bounds[node, f2] - oz) * inv2)))
         if t0 <= t1 * 1.0000000000004:
             count = node_info[node, 1]
             first = node_info[node, 0]
@@ -191,7 +192,7 @@ def intersect_bvh(o, d, t_max, skip, any_hit, tri_v, node_bounds, node_info, sta
                 for i in range(first, first + count):
                     if i == skip:
                         continue
-                    t, b0, b1, b2 = intersect_triangle(tri_v, i, o, kx, ky, kz, sx, sy, sz, bt)
+                    t, b0, b1, b2 = intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, okx, oky, okz, bt)
                     if t > 0.0:
                         best = i
                         bt = t

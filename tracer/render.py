@@ -121,7 +121,7 @@ def _check_int(name, value, lo, hi=None, allow_none=False):
     return int(value)
 
 
-def render(scene: Scene, *, sampler="sobol", randomize="owen", spp=16, seed=0, integrator="path",
+def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, integrator="path",
            max_depth=None, rr_start_depth=1, mapping="per-pixel", threads=None, progress=None, cancel=None,
            record_pixel=None, mis="power", continue_from=None, sampler_options=None) -> RenderResult:
     """Render ``scene`` progressively.
@@ -132,7 +132,9 @@ def render(scene: Scene, *, sampler="sobol", randomize="owen", spp=16, seed=0, i
         A scene from :func:`tracer.load_scene`, the Blender exporter or code.
     sampler, randomize, mapping : str
         The sampler (see :func:`tracer.samplers`), its randomization (``None``:
-        the sampler's default) and pixel mapping ("per-pixel" or "global").
+        the sampler's default, e.g. "owen" for "sobol", so that ``render(scene)``
+        renders with Owen-scrambled Sobol') and pixel mapping ("per-pixel" or
+        "global").
     spp : int >= 1
         Samples per pixel (the total, also when continuing).
     seed : int >= 0

@@ -12,7 +12,10 @@ _JIT = dict(cache=True, nogil=True, inline="always")
 
 
 @njit(**_JIT)
-def prepare_ray(d):
+def prepare_ray(o, d):
+    """Per-ray constants: the axis permutation (kx, ky, kz), the shear (sx, sy,
+    sz) and the permuted origin (ox, oy, oz), as scalars (runtime indexing of a
+    tuple is slow in Numba, so it happens once per ray)."""
     ax, ay, az = abs(d[0]), abs(d[1]), abs(d[2])
     if ax > ay and ax > az:
         kz = 0
@@ -25,24 +28,24 @@ def prepare_ray(d):
     if d[kz] < 0.0:
         kx, ky = ky, kx
     sz = 1.0 / d[kz]
-    return kx, ky, kz, d[kx] * sz, d[ky] * sz, sz
+    return kx, ky, kz, d[kx] * sz, d[ky] * sz, sz, o[kx], o[ky], o[kz]
 
 
 @njit(**_JIT)
-def intersect_triangle(tri_v, i, o, kx, ky, kz, sx, sy, sz, t_max):
+def intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, ox, oy, oz, t_max):
     """Intersect the prepared ray with triangle ``i`` of ``tri_v`` (T, 9).
 
     Returns (t, b0, b1, b2) with t > 0 and t < t_max, or t = -1.0 for a miss.
     b are the barycentric weights of vertices 0, 1, 2."""
-    a0 = tri_v[i, 0 + kx] - o[kx]
-    a1 = tri_v[i, 0 + ky] - o[ky]
-    a2 = tri_v[i, 0 + kz] - o[kz]
-    b0_ = tri_v[i, 3 + kx] - o[kx]
-    b1_ = tri_v[i, 3 + ky] - o[ky]
-    b2_ = tri_v[i, 3 + kz] - o[kz]
-    c0 = tri_v[i, 6 + kx] - o[kx]
-    c1 = tri_v[i, 6 + ky] - o[ky]
-    c2 = tri_v[i, 6 + kz] - o[kz]
+    a0 = tri_v[i, kx] - ox
+    a1 = tri_v[i, ky] - oy
+    a2 = tri_v[i, kz] - oz
+    b0_ = tri_v[i, 3 + kx] - ox
+    b1_ = tri_v[i, 3 + ky] - oy
+    b2_ = tri_v[i, 3 + kz] - oz
+    c0 = tri_v[i, 6 + kx] - ox
+    c1 = tri_v[i, 6 + ky] - oy
+    c2 = tri_v[i, 6 + kz] - oz
     ax = a0 - sx * a2
     ay = a1 - sy * a2
     bx = b0_ - sx * b2_
