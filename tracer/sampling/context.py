@@ -26,6 +26,51 @@ IP_HEIGHT = 6       # image height in pixels
 IP_MAX_DIMS = 7     # dimensions the sampler supports
 IP_USER = 8         # first sampler-specific slot
 
+# Sampler-specific slots (meaning documented per sampler module).
+IP_DECORRELATE = 8  # 1: hash (px, py) into the randomization key (per-pixel mapping)
+IP_TU_SOBOL = 9     # offset of the Sobol' matrices (uint32[dims, 32]) in tu
+IP_TU_PRIMES = 10   # offset of the prime table in tu
+IP_TU_AUX = 11      # offset of a sampler's own uint32 table in tu
+IP_TF_AUX = 12      # offset of a sampler's own float64 table in tf
+IP_A = 13           # sampler parameters A..F
+IP_B = 14
+IP_C = 15
+IP_D = 16
+IP_E = 17
+IP_F = 18
+IP_TU_SOBOL_BYTES = 19  # offset of the Sobol' byte tables (uint32[dims, 4, 256]) in tu
+IP_SIZE = 24
+
+RAND_NONE = 0
+RAND_CRANLEY_PATTERSON = 1
+RAND_DIGIT_SHIFT = 2
+RAND_PERMUTE_DIGITS = 3
+RAND_FAURE = 4
+RAND_OWEN = 5
+RAND_OWEN_EXACT = 6
+RAND_JITTER = 7
+
+RANDOMIZATION_IDS = {
+    "none": RAND_NONE, "cranley-patterson": RAND_CRANLEY_PATTERSON, "digit-shift": RAND_DIGIT_SHIFT,
+    "permute-digits": RAND_PERMUTE_DIGITS, "faure": RAND_FAURE, "owen": RAND_OWEN,
+    "owen-exact": RAND_OWEN_EXACT, "jitter": RAND_JITTER,
+}
+
+S_RANDOM = 0
+S_XORSHIFT = 1
+S_MT19937 = 2
+S_RAND15 = 3
+S_STRATIFIED = 4
+S_LATIN_HYPERCUBE = 5
+S_HALTON = 6
+S_HAMMERSLEY = 7
+S_SOBOL = 8
+S_LATTICE = 9
+S_CMJ = 10
+S_PMJ02 = 11
+S_PADDED = 12
+S_ZSOBOL = 13
+
 MAPPING_PER_PIXEL = 0
 MAPPING_GLOBAL = 1
 

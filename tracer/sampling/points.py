@@ -1,0 +1,122 @@
+"""Python-facing API: ``points`` and ``samplers``, built on the renderer's kernels."""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .kernel import pixel_sample_index, randomization_key, sample_value_keyed
+from .registry import SPECS, get_spec, make_context, _check_int
+
+
+@njit(cache=True, nogil=True)
+def _fill(ip, tu, tf, px, py, start, out):
+    # Same values as calling sample_value(ip, tu, tf, px, py, idx, d); the pixel's
+    # randomization key is hoisted out of the loops.
+    n, dims = out.shape
+    key = randomization_key(ip, px, py)
+    for r in range(n):
+        idx = pixel_sample_index(ip, tu, tf, px, py, np.uint64(start) + np.uint64(r))
+        for d in range(dims):
+            out[r, d] = sample_value_keyed(ip, tu, tf, px, py, idx, d, key)
+
+
+def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
+    """Points of a sampler, computed by the same Numba kernels the renderer calls.
+
+    Parameters
+    ----------
+    sampler : str
+        Sampler name (see :func:`samplers`).
+    n : int
+        Number of points (> 0).
+    dims : int
+        Dimensions per point, 1 <= dims <= the sampler's maximum.
+    seed : int, default 0
+        Non-negative seed of the randomization.
+    randomize : str or None
+        Randomization; None = the sampler's default (see :func:`samplers`).
+    start : int, default 0
+        Index of the first point (like scipy's ``fast_forward``).  For a set,
+        ``start + n`` must not exceed the set size.
+    **options
+        ``pixel=(x, y)`` (default (0, 0)), ``width``, ``height``, ``mapping``
+        reproduce what the renderer consumed for that pixel: row j is the
+        pixel's j-th sample, ``pixel_sample_index`` then ``sample_value``
+        (dimensions 0, 1 are in-pixel offsets).  ``set_size`` (sets; default
+        ``start + n``).  Other options go to :func:`make_context`.
+
+    Returns
+    -------
+    ndarray of shape (n, dims), float64, every value in [0, 1) (and < 1 in float32).
+
+    Raises
+    ------
+    ValueError
+        Bad sampler/randomization/option, n <= 0, dims out of range, negative
+        seed or start, indices beyond the sampler's range or the set size.
+    """
+    spec = get_spec(sampler)
+    n = _check_int("n", n, 1)
+    dims = _check_int("dims", dims, 1)
+    start = _check_int("start", start, 0)
+    pixel = options.pop("pixel", None)
+    mapping = options.pop("mapping", "per-pixel")
+    width = options.pop("width", None)
+    height = options.pop("height", None)
+    if pixel is None:
+        px, py = 0, 0
+    else:
+        try:
+            px, py = (int(pixel[0]), int(pixel[1]))
+        except (TypeError, ValueError, IndexError):
+            raise ValueError(f"pixel must be a pair of integers (x, y), got {pixel!r}") from None
+    if px < 0 or py < 0:
+        raise ValueError(f"pixel coordinates must be >= 0, got {(px, py)}")
+    width = px + 1 if width is None else width
+    height = py + 1 if height is None else height
+    if px >= width or py >= height:
+        raise ValueError(f"pixel {(px, py)} lies outside the {width}x{height} image")
+
+    if spec.name == "mt19937" and pixel is None and mapping == "per-pixel":
+        # The numpy.random.RandomState(seed) stream (see mt19937.py).
+        from .mt19937 import mt19937_fill
+        make_context(sampler, randomize, seed=seed, **options)   # validation only
+        out = np.empty((n, dims), dtype=np.float64)
+        mt19937_fill(np.uint64(seed), start, out)
+        return out
+
+    if dims > spec.max_dims:
+        raise ValueError(f"sampler {spec.name!r} supports at most {spec.max_dims} dimensions, got {dims}")
+    set_n = 0
+    if spec.kind == "set":
+        set_n = _check_int("set_size", options.pop("set_size", start + n), 1)
+        if start + n > set_n:
+            raise ValueError(f"sampler {spec.name!r} is a set of N = {set_n} points: indices "
+                             f"{start}..{start + n - 1} reach beyond N")
+    else:
+        options.pop("set_size", None)
+        if start + n > spec.max_index:
+            raise ValueError(f"sampler {spec.name!r} supports sample indices below {spec.max_index}, "
+                             f"got start + n = {start + n}")
+    ctx = make_context(sampler, randomize, mapping=mapping, seed=seed, n=set_n, width=width,
+                       height=height, **options)
+    out = np.empty((n, dims), dtype=np.float64)
+    _fill(ctx.ip, ctx.tu, ctx.tf, np.int64(px), np.int64(py), np.uint64(start), out)
+    return out
+
+
+def samplers():
+    """Every sampler with its valid randomizations, mappings and limits.
+
+    Returns
+    -------
+    list of dict
+        Keys: ``name``, ``kind`` ("sequence" or "set"), ``randomizations``,
+        ``default_randomization``, ``mappings``, ``max_dims``, ``max_index``
+        (exclusive bound on sample indices; sets: N), ``summary``,
+        ``padding`` (how dimensions beyond the construction are produced).
+    """
+    return [dict(name=s.name, kind=s.kind, is_set=s.kind == "set", randomizations=list(s.randomizations),
+                 default_randomization=s.default, mappings=list(s.mappings), max_dims=s.max_dims,
+                 max_index=s.max_index, summary=s.summary, padding=s.padding)
+            for s in SPECS.values()]

@@ -1,0 +1,137 @@
+"""Radical inverses in base b, plain and digit-scrambled, exact on 64-bit integers.
+
+Phi_b(i) = sum_k d_k(i) b^-(k+1) for the base-b digits d_k of i (the van der
+Corput sequence in base 2; Halton's coordinates in the i-th prime base).
+
+The index is never routed through a float.  Digits are extracted with integer
+division (a float reciprocal only *estimates* the quotient, which is then
+corrected in integers, so the digits are exact).  The digits are accumulated
+into the integer R = sum_k d_k b^(K-1-k) and B = b^K; while B <= 2^53 both are
+exact doubles and R / B is the exact rational rounded once (always the case for
+indices below 2^53 / b, i.e. everything a renderer or test draws).  For larger
+indices (up to 2^64 - 1) the first J digits (b^J <= 2^53) give R exactly and
+the remaining digits give the tail t = Phi_b(i // b^J) < 1, also exact; the
+result (R + t) / B is rounded twice (within one ulp).
+
+Scrambled radical inverses permute each digit position k with a permutation
+pi_k of {0..b-1} and keep permuting the (zero) digits above the index's
+leading digit, because pi_k(0) != 0 in general (pbrt-v2#52): digits are
+generated until b^K would exceed 2^53, so every value is R / B rounded once.
+"""
+import numpy as np
+from numba import njit
+
+from .hashing import M32, hash3, mix64, permutation_element
+from .faure import faure_element
+
+TWO53 = np.uint64(1) << np.uint64(53)
+
+# Digit-permutation modes (shared by halton, hammersley and the base-2 paths).
+PERM_NONE = 0
+PERM_SHIFT = 1      # digit-wise addition of a random digit mod b (XOR in base 2)
+PERM_RANDOM = 2     # an independent random permutation per digit position
+PERM_FAURE = 3      # Faure's sigma_b at every digit
+PERM_OWEN = 4       # nested: permutation chosen by the higher digits
+
+
+@njit(cache=True, nogil=True, inline="always")
+def divmod_u64(a, b, inv_b):
+    """Exact (a // b, a % b) for uint64 a and small b, via a corrected float estimate."""
+    if a < TWO53:
+        q = np.uint64(np.float64(a) * inv_b)
+        # the estimate is off by at most one either way
+        qb = q * b
+        if qb > a:
+            q -= np.uint64(1)
+        elif a - qb >= b:
+            q += np.uint64(1)
+        return q, a - q * b
+    q = a // b
+    return q, a - q * b
+
+
+@njit(cache=True, nogil=True)
+def radical_inverse(base, i):
+    """Phi_base(i) for uint64 ``i`` (see module doc for the rounding)."""
+    b = np.uint64(base)
+    a = np.uint64(i)
+    inv_b = 1.0 / np.float64(base)
+    r = np.uint64(0)
+    B = np.uint64(1)
+    limit = TWO53 // b
+    while a != np.uint64(0) and B <= limit:
+        a, d = divmod_u64(a, b, inv_b)
+        r = r * b + d
+        B = B * b
+    if a == np.uint64(0):
+        return np.float64(r) / np.float64(B)
+    # More digits than fit: value = (r + Phi_b(a)) / B, Phi_b(a) < 1; here
+    # a < 2^64 / b^J < 2^11 b, so the tail's own digits fit exactly.
+    r2 = np.uint64(0)
+    B2 = np.uint64(1)
+    while a != np.uint64(0):
+        a, d = divmod_u64(a, b, inv_b)
+        r2 = r2 * b + d
+        B2 = B2 * b
+    tail = np.float64(r2) / np.float64(B2)
+    return (np.float64(r) + tail) / np.float64(B)
+
+
+@njit(cache=True, nogil=True)
+def inverse_radical_inverse(base, inverse, n_digits):
+    """The index i < base^n_digits whose n_digits-digit radical inverse is
+    inverse / base^n_digits (pbrt-v3 §7.4.2 ``InverseRadicalInverse``)."""
+    b = np.uint64(base)
+    inv = np.uint64(inverse)
+    index = np.uint64(0)
+    for _ in range(n_digits):
+        d = inv % b
+        inv = inv // b
+        index = index * b + d
+    return index
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _permute_digit(mode, d, b, k, prefix, key):
+    if mode == PERM_SHIFT:
+        s = mix64(key ^ (np.uint64(k) * np.uint64(0xD6E8FEB86659FD93))) % b
+        t = d + s
+        return t - b if t >= b else t
+    if mode == PERM_RANDOM:
+        return permutation_element(d, b, key ^ (np.uint64(k) * np.uint64(0xD6E8FEB86659FD93)))
+    if mode == PERM_FAURE:
+        return faure_element(b, d)
+    if mode == PERM_OWEN:
+        return permutation_element(d, b, hash3(key, prefix, np.uint64(k)))
+    return d
+
+
+@njit(cache=True, nogil=True)
+def scrambled_radical_inverse(base, i, mode, key):
+    """Phi_base(i) with each digit position permuted according to ``mode``.
+
+    ``key`` selects the random permutations (derived from seed, dimension and
+    pixel by the caller).  Owen (nested) mode keys digit k's permutation by the
+    already-produced output digits ``prefix`` (pbrt-v4 §8.6.3
+    ``OwenScrambledRadicalInverse``), i.e. by the subtree of the Owen tree.
+    """
+    b = np.uint64(base)
+    a = np.uint64(i)
+    inv_b = 1.0 / np.float64(base)
+    limit = TWO53 // b
+    r = np.uint64(0)
+    B = np.uint64(1)
+    k = 0
+    key = np.uint64(key)
+    while B <= limit:
+        if a != np.uint64(0):
+            a, d = divmod_u64(a, b, inv_b)
+        else:
+            if mode == PERM_FAURE or mode == PERM_NONE:
+                break                       # sigma(0) = 0: the rest is zero
+            d = np.uint64(0)
+        d = _permute_digit(mode, d, b, k, r, key)
+        r = r * b + d
+        B = B * b
+        k += 1
+    return np.float64(r) / np.float64(B)
