@@ -15,7 +15,7 @@ from tracer.experiments import sources, store
 from tracer.experiments.integrands import integrand
 from tracer.experiments.specs import SamplerSpec, parse_sampler_specs
 
-NS = [2 ** k for k in range(6, 14)]        # 64 .. 8192 (catalogue item 49 uses 2^6 .. 2^14)
+NS = [2 ** k for k in range(6, 15)]        # 64 .. 16384, as catalogue item 49
 LEVEL = 0.99
 
 
@@ -32,7 +32,7 @@ def run_cli(argv):
 def slopes(tmp_path_factory):
     outdir = tmp_path_factory.mktemp("slopes")
     specs = parse_sampler_specs("random,sobol:owen,halton:owen")
-    summary = integ.run_integrate("exp-sum", 2, specs, NS, 32, str(outdir), level=LEVEL, plots=False,
+    summary = integ.run_integrate("exp-sum", 2, specs, NS, 64, str(outdir), level=LEVEL, plots=False,
                                   koksma_hlawka=False)
     return summary, outdir
 
@@ -64,7 +64,7 @@ def test_randomized_estimators_unbiased(slopes):
     for r in rows:
         bias, se = float(r["bias"]), float(r["bias_se"])
         assert abs(bias) <= 4 * se, r
-        assert int(r["replicates"]) == 32
+        assert int(r["replicates"]) == 64
     for label in ("random:none", "sobol:owen", "halton:owen"):
         assert summary[label]["unbiased"] is True
 
@@ -79,11 +79,12 @@ def test_results_and_summary_contract(slopes):
         js = json.load(fh)
     for label in ("random:none", "sobol:owen", "halton:owen"):
         assert isinstance(js[label]["slope"], float)
-        assert len(js[label]["slope_ci"]) == 2 and js[label]["slope_ci"][0] < js[label]["slope"] < js[label]["slope_ci"][1]
+        lo, hi = js[label]["slope_ci"]
+        assert lo < js[label]["slope"] < hi
     # rmse of each row equals sqrt(bias^2 + variance-ish): recompute from an independent run of one row
     f = integrand("exp-sum", 2)
     spec = SamplerSpec("sobol", "owen")
-    est = [np.mean(f(tracer.points("sobol", 256, 2, seed=s, randomize="owen"))) for s in range(32)]
+    est = [np.mean(f(tracer.points("sobol", 256, 2, seed=s, randomize="owen"))) for s in range(64)]
     row = next(r for r in csv.DictReader(open(os.path.join(outdir, "results.csv"))) if r["sampler"] == "sobol"
                and int(r["n"]) == 256)
     assert float(row["rmse"]) == pytest.approx(math.sqrt(np.mean((np.array(est) - f.exact) ** 2)), rel=1e-12)
@@ -219,7 +220,7 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path, monkeypatch):
 
 def test_resume_refuses_other_experiment(tmp_path):
     specs = parse_sampler_specs("random")
-    integ.run_integrate("exp-sum", 2, specs, [8], 2, str(tmp_path), plots=False)
+    integ.run_integrate("exp-sum", 2, specs, [8], 2, str(tmp_path), plots=False, koksma_hlawka=False)
     with pytest.raises(ValueError, match=r"holds results of a different experiment \(.*integrand: 'exp-sum' -> "
                                          r"'disk'"):
         integ.run_integrate("disk", 2, specs, [8], 2, str(tmp_path), plots=False)

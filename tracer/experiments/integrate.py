@@ -112,6 +112,8 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
                        "seconds": secs / reps, "mean": float(np.mean(est)), "exact": f.exact,
                        "points_per_s": n * reps / secs if secs > 0 else float("inf")}
                 row.update(stats_row(est, f.exact, level=level))
+                if reps == 1 and not sources.is_randomized(spec):
+                    row["rmse_lo"] = row["rmse_hi"] = row["rmse"]      # deterministic: no spread
                 table.add(row)
                 done += 1
         if do_kh:

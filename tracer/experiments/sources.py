@@ -74,13 +74,21 @@ def max_dims(name):
     return int(v) if v else None
 
 
+@lru_cache(maxsize=None)
+def _seed_changes_points(sampler, randomize):
+    a = _sampling().points(sampler, 8, 2, seed=0, randomize=randomize)
+    b = _sampling().points(sampler, 8, 2, seed=1, randomize=randomize)
+    return not np.array_equal(a, b)
+
+
 def is_randomized(spec):
-    """True when independent seeds give independent randomizations (RQMC / MC)."""
-    if spec.randomize != "none":
-        return True
-    info = sampler_info(spec.sampler)
-    fam = str(info.get("family", ""))
-    return fam in ("random", "pseudo-random", "prng") or spec.sampler in ("random", "xorshift", "mt19937", "rand15")
+    """True when independent seeds give independent randomizations (RQMC / MC).
+
+    Decided by the library itself: the seed changes the points (pseudo-random
+    samplers, random scrambles) or it does not (``none``, Faure's deterministic
+    permutations).
+    """
+    return _seed_changes_points(spec.sampler, spec.randomize)
 
 
 def points(spec, n, dims, *, seed=0, start=0):
