@@ -81,6 +81,8 @@ def override_parser() -> argparse.ArgumentParser:
     ap.add_argument("--frame", type=int, help="frame to render (default: the file's current frame)")
     ap.add_argument("--scene", help="scene name (default: the active scene)")
     ap.add_argument("-o", "--output", help="EXR file the engine writes (render parameters in its header)")
+    ap.add_argument("--export", help="also write the exported scene file (.json + .npz) for python -m tracer")
+    ap.add_argument("--no-render", action="store_true", help="only export (with --export)")
     return ap
 
 
@@ -142,6 +144,7 @@ def main(argv=None) -> int:
     else:
         head, tail = argv, []
     try:
+        ensure_addon()                   # before opening the file: its engine and settings are known
         if not in_blender:
             b = blender_parser().parse_args(head)
             if not os.path.isfile(b.blend):
@@ -152,7 +155,6 @@ def main(argv=None) -> int:
                 raise RunError(f"{b.blend}: cannot open: {exc}") from exc
         else:
             b = None
-        ensure_addon()
         o = override_parser().parse_args(tail)
         scene = bpy.data.scenes.get(o.scene) if o.scene else bpy.context.scene
         if scene is None:
@@ -174,7 +176,14 @@ def main(argv=None) -> int:
             save_path = bpy.path.abspath(scene.render.frame_path(frame=frame))
         elif b is not None and not tail:
             raise RunError("nothing to do: give -f FRAME (as blender) or overrides after --")
-        render_frame(scene, frame, save_path)
+        if o.export:
+            if frame is not None:
+                scene.frame_set(frame)
+            with bpy.context.temp_override(scene=scene):
+                if bpy.ops.sampling_lab.export_scene(filepath=os.path.abspath(o.export)) != {"FINISHED"}:
+                    raise RunError(f"--export: could not export to {o.export}")
+        if not o.no_render:
+            render_frame(scene, frame, save_path)
     except RunError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

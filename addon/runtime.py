@@ -6,7 +6,9 @@ neither Numba nor the tracer.
 """
 from __future__ import annotations
 
+import hashlib
 import os
+import shutil
 import sys
 
 import bpy
@@ -26,30 +28,67 @@ def user_dir(sub: str) -> str:
     return path
 
 
+def tracer_fingerprint() -> str:
+    """Short hash of the tracer's sources.
+
+    Numba's cache checks only the timestamp of the file that defines a kernel,
+    not of the functions it calls in other files, so a cache written by another
+    version of the tracer can hold stale machine code.  Keying the cache folder
+    by the sources makes an updated add-on compile afresh.
+    """
+    root = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "tracer")
+    h = hashlib.sha1()
+    for folder, dirs, files in sorted(os.walk(root)):
+        dirs[:] = sorted(d for d in dirs if d != "__pycache__")
+        for name in sorted(files):
+            if name.endswith(".py"):
+                path = os.path.join(folder, name)
+                h.update(os.path.relpath(path, root).encode())
+                with open(path, "rb") as f:
+                    h.update(f.read())
+    return h.hexdigest()[:12]
+
+
+def numba_cache_dir(base: str) -> str:
+    """``base/<fingerprint>``; sibling folders of older tracer versions are removed."""
+    fp = tracer_fingerprint()
+    path = os.path.join(base, fp)
+    os.makedirs(path, exist_ok=True)
+    for old in os.listdir(base):
+        full = os.path.join(base, old)
+        if old != fp and os.path.isdir(full) and len(old) == len(fp):
+            shutil.rmtree(full, ignore_errors=True)
+    return path
+
+
 def configure_numba_cache() -> str | None:
     """Point Numba's on-disk cache at the add-on's user folder (before Numba is imported).
 
-    Returns the folder, or None when Numba was already imported by someone else
-    (then its cache location cannot change; kernels still work, just cached
-    wherever that process configured).
+    The folder is ``<extension user folder>/numba_cache/<tracer fingerprint>``.
+    Returns it, or the user's own ``NUMBA_CACHE_DIR`` when that is set, or None
+    when Numba was already imported by someone else (then its cache location
+    cannot change; kernels still work, cached wherever that process said).
     """
     if "numba" in sys.modules:
         return None
     if os.environ.get("NUMBA_CACHE_DIR"):       # the user chose a cache: keep it
         return os.environ["NUMBA_CACHE_DIR"]
-    path = user_dir("numba_cache")
+    path = numba_cache_dir(user_dir("numba_cache"))
     os.environ["NUMBA_CACHE_DIR"] = path
     return path
 
 
+def _cache_folder() -> str:
+    return os.environ.get("NUMBA_CACHE_DIR") or numba_cache_dir(user_dir("numba_cache"))
+
+
 def kernels_warm() -> bool:
     """True once a render finished with this cache (later renders load cached kernels)."""
-    return os.path.exists(os.path.join(os.environ.get("NUMBA_CACHE_DIR") or user_dir("numba_cache"),
-                                       WARM_MARKER))
+    return os.path.exists(os.path.join(_cache_folder(), WARM_MARKER))
 
 
 def mark_kernels_warm() -> None:
-    folder = os.environ.get("NUMBA_CACHE_DIR") or user_dir("numba_cache")
+    folder = _cache_folder()
     try:
         with open(os.path.join(folder, WARM_MARKER), "w") as f:
             f.write("compiled\n")

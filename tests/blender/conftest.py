@@ -26,12 +26,16 @@ _LINK_DIR = tempfile.mkdtemp(prefix="sampling_lab_pkg_")
 os.symlink(ROOT, os.path.join(_LINK_DIR, "sampling_lab"))
 sys.path.insert(0, _LINK_DIR)
 
-# Share the tracer test suite's Numba cache (next to the sources) instead of the
-# add-on's user folder: numba is imported first, so register() leaves it alone.
-# The install test (test_install.py) checks the user-folder cache in a fresh process.
-import numba  # noqa: E402,F401
-
 import sampling_lab  # noqa: E402
+from sampling_lab.addon import runtime  # noqa: E402  (imports bpy, not numba)
+
+# One Numba cache for this process and the add-on subprocesses of the tests
+# (module name ``sampling_lab`` in all of them), keyed by the tracer's sources
+# like the add-on's own cache: Numba does not notice changes in called modules,
+# so the cache next to the sources can be stale while the tracer is edited.
+# The install test (test_install.py) checks the add-on's user-folder cache.
+NUMBA_CACHE = runtime.numba_cache_dir(str(ROOT / ".pytest_cache" / "numba_blender"))
+os.environ["NUMBA_CACHE_DIR"] = NUMBA_CACHE
 
 
 @pytest.fixture(scope="session")
