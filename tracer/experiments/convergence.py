@@ -59,7 +59,7 @@ def error_stats(estimates, truth, *, level=0.95, squared_errors=None):
     -------
     ErrorStats
     """
-    from scipy import stats
+    from scipy.special import chdtri, stdtrit   # scipy.special: light import (scipy.stats takes ~0.6 s)
 
     est = np.asarray(estimates, dtype=np.float64).ravel()
     r = est.size
@@ -70,14 +70,15 @@ def error_stats(estimates, truth, *, level=0.95, squared_errors=None):
         # one squared error per replicate: chi-square with R degrees of freedom
         e2 = (est - truth) ** 2
         mse = float(np.mean(e2))
-        lo = math.sqrt(mse * r / stats.chi2.ppf(1 - alpha / 2, r)) if mse > 0 else 0.0
-        hi = math.sqrt(mse * r / stats.chi2.ppf(alpha / 2, r)) if mse > 0 else 0.0
+        # chi2.ppf(q, r) = chdtri(r, 1 - q)
+        lo = math.sqrt(mse * r / chdtri(r, alpha / 2)) if mse > 0 else 0.0
+        hi = math.sqrt(mse * r / chdtri(r, 1 - alpha / 2)) if mse > 0 else 0.0
     else:
         # per-replicate MSEs over many pixels: Student-t interval of their mean
         e2 = np.asarray(squared_errors, np.float64).ravel()
         mse = float(np.mean(e2))
         if r > 1:
-            half = stats.t.ppf(1 - alpha / 2, r - 1) * float(np.std(e2, ddof=1)) / math.sqrt(r)
+            half = stdtrit(r - 1, 1 - alpha / 2) * float(np.std(e2, ddof=1)) / math.sqrt(r)
         else:
             half = float("nan")
         lo = math.sqrt(max(mse - half, 0.0)) if math.isfinite(half) else float("nan")
@@ -155,7 +156,7 @@ def fit_slope(n, err, *, log_se=None, level=0.95):
     ValueError
         Fewer than two usable points, or fewer than two distinct n.
     """
-    from scipy import stats
+    from scipy.special import ndtri, stdtrit
 
     n = np.asarray(n, dtype=np.float64).ravel()
     err = np.asarray(err, dtype=np.float64).ravel()
@@ -184,6 +185,6 @@ def fit_slope(n, err, *, log_se=None, level=0.95):
         se, q = float("nan"), float("nan")
     else:
         se = max(se_candidates)
-        q = stats.t.ppf(0.5 + level / 2, k - 2) if k > 2 else stats.norm.ppf(0.5 + level / 2)
+        q = stdtrit(k - 2, 0.5 + level / 2) if k > 2 else ndtri(0.5 + level / 2)
     ci = (slope - q * se, slope + q * se)
     return SlopeFit(slope, intercept, se, ci, level, int(k), excluded)

@@ -14,8 +14,9 @@ import numpy as np
 def _figure(w=6.4, h=4.6):
     from matplotlib.figure import Figure
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    fig = Figure(figsize=(w, h), dpi=110)
+    fig = Figure(figsize=(w, h), dpi=100)
     FigureCanvasAgg(fig)
+    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.11, top=0.92)   # fixed margins: tight_layout is slow
     return fig
 
 
@@ -76,7 +77,6 @@ def error_plot(summary, path, *, xcol, xlabel, title, use_seconds=False):
     ax.grid(True, which="both", alpha=0.25)
     if firsts:
         ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
     return _save(fig, path)
 
 
@@ -101,7 +101,6 @@ def efficiency_plot(summary, path, *, xcol, title):
     ax.grid(True, which="both", alpha=0.25)
     if drawn:
         ax.legend(fontsize=7)
-    fig.tight_layout()
     return _save(fig, path)
 
 
@@ -129,7 +128,6 @@ def koksma_hlawka_plot(rows, path, *, title):
     ax.set_title(title, fontsize=10)
     ax.grid(True, which="both", alpha=0.25)
     ax.legend(fontsize=7)
-    fig.tight_layout()
     return _save(fig, path)
 
 
@@ -167,7 +165,8 @@ def crop_grid_plot(crops, path, *, title):
         ax.set_xticks([])
         ax.set_yticks([])
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.02, right=0.98, bottom=0.02, top=0.86 if rows == 1 else 0.92, wspace=0.08,
+                        hspace=0.2)
     return _save(fig, path)
 
 
