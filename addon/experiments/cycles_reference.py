@@ -92,8 +92,9 @@ def main(argv=None):
         tmp = os.path.join(tempfile.mkdtemp(prefix="sl_cycles_"), "cycles.exr")
         bpy.data.images["Render Result"].save_render(tmp, scene=scene)
         rgb = _read_exr_rgb(tmp)
-        pkg.tracer.write_exr(os.path.abspath(args.exr), rgb, {"renderer": "cycles", "spp": args.spp,
-                                                               "blend": os.path.abspath(args.blend)})
+        imageio = importlib.import_module(pkg.__name__ + ".tracer.imageio")
+        imageio.write_exr(os.path.abspath(args.exr), rgb, {"renderer": "cycles", "spp": args.spp,
+                                                            "blend": os.path.abspath(args.blend)})
         print(f"wrote {args.exr}")
     return 0
 

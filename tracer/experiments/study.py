@@ -145,10 +145,10 @@ def auto_reference(scene, specs, outdir, spp, opts, progress=None, cancel=None):
     return image, meta
 
 
-def cycles_reference(scene_path, outdir, spp, opts):
+def cycles_reference(scene_path, outdir, spp, opts, width):
     from .cycles import render_cycles_reference
     path = os.path.join(outdir, "reference.exr")
-    render_cycles_reference(scene_path, path, spp=spp, max_depth=opts["max_depth"])
+    render_cycles_reference(scene_path, path, spp=spp, max_depth=opts["max_depth"], width=width)
     return path
 
 
@@ -246,7 +246,7 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
             ref_image, ref_info = auto_reference(scene, specs, outdir, rspp, opts, progress, cancel)
         elif reference == "cycles":
             rspp = reference_spp or max(16 * max(spps), 256)
-            path = cycles_reference(scene_path, outdir, rspp, opts)
+            path = cycles_reference(scene_path, outdir, rspp, opts, scene.camera.width)
             ref_image, _ = load_reference_exr(path, scene)
             ref_info = {"kind": "cycles", "spp": rspp, "path": path}
         else:
