@@ -202,3 +202,22 @@ def test_cli_study_and_errors(scene_file, tmp_path):
     rc, _, stderr = run_cli(["study", str(tmp_path / "nope.json"), "--samplers", "random", "--spp", "1",
                              "--seeds", "1", "-o", str(tmp_path / "f")])
     assert rc == 2 and "nope.json" in stderr
+
+
+def test_same_pattern_option_reaches_the_renderer(scene, tmp_path, monkeypatch):
+    calls = []
+    real = tracer.render
+
+    def spy(*a, **k):
+        calls.append(k.get("sampler_options"))
+        return real(*a, **k)
+
+    monkeypatch.setattr(tracer, "render", spy)
+    specs = parse_sampler_specs("sobol:owen")
+    summary = st.run_study(scene, specs, [1, 2], 1, str(tmp_path), reference="auto", reference_spp=16,
+                           same_pattern=True, plots=False, warmup=False)
+    assert summary["run"]["same_pattern"] is True
+    # 4 decorrelated reference renders, then the study renders with one pattern for all pixels
+    assert calls == [None] * st.REFERENCE_SPLITS + [{"decorrelate": False}] * 2
+    with pytest.raises(ValueError, match="same_pattern: True -> False"):
+        st.run_study(scene, specs, [1, 2], 1, str(tmp_path), reference="auto", reference_spp=16, plots=False)

@@ -126,7 +126,8 @@ Esc stops after the current render and keeps the finished rows"""
             tscene = small_scene(tscene, cs.resolution)
         outdir = _output_dir(scene, cs)
         opts = {"integrator": rs.integrator, "max_depth": rs.max_depth or None, "mapping": rs.mapping,
-                "threads": rs.threads or None, "scene_path": f"blend:{bpy.data.filepath}:{scene.name}"}
+                "threads": rs.threads or None, "same_pattern": cs.same_pattern,
+                "scene_path": f"blend:{bpy.data.filepath}:{scene.name}"}
         self._outdir = outdir
         cs.status = f"running {len(specs)} samplers x {len(spps)} spp x {cs.seeds} seeds"
         cs.running = True

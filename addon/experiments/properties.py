@@ -77,6 +77,9 @@ class SamplingLabCompareSettings(bpy.types.PropertyGroup):
                             description="Render width of the study (film kept); 0 = the scene's resolution")
     reference_spp: IntProperty(name="Reference Samples", default=0, min=0,
                                description="Samples per pixel of the reference (0 = 16 x the largest spp)")
+    same_pattern: BoolProperty(name="Same Pattern in Every Pixel", default=False,
+                               description="Give every pixel the same sample pattern: error shows as structured "
+                                           "aliasing instead of noise")
     output_dir: StringProperty(name="Folder", subtype="DIR_PATH", default="",
                                description="Where results.csv, summary.json and the images go "
                                            "(empty = the add-on's user folder)")

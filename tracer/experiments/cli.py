@@ -76,7 +76,8 @@ def _cmd_study(args):
         scene = small_scene(scene, args.resolution)
     summary = run_study(scene, specs, spps, args.seeds, _out_dir(args.output), reference=args.reference,
                         reference_spp=args.reference_spp, scene_path=args.scene, integrator=args.integrator,
-                        max_depth=args.max_depth, mapping=args.mapping, threads=args.threads, crop=crop,
+                        max_depth=args.max_depth, mapping=args.mapping, same_pattern=args.same_pattern,
+                        threads=args.threads, crop=crop,
                         crop_spp=args.crop_spp, target_rmse=args.target_rmse, level=_level(args.level),
                         plots=not args.no_plots, progress=_progress(args), overwrite=args.overwrite)
     _print_slopes(summary, "spp")
@@ -98,9 +99,9 @@ def _add_study(sub):
     p.add_argument("-o", "--output", required=True, metavar="DIR")
     p.add_argument("--integrator", default="path", choices=("path", "nee"))
     p.add_argument("--max-depth", type=int, default=None)
-    p.add_argument("--mapping", default="per-pixel",
-                   help="per-pixel, global, or another mapping the renderer offers (e.g. the same pattern in "
-                        "every pixel)")
+    p.add_argument("--mapping", default="per-pixel", help="pixel mapping: per-pixel or global")
+    p.add_argument("--same-pattern", action="store_true",
+                   help="the same sample pattern in every pixel (aliasing instead of noise)")
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--resolution", type=int, default=None, help="render at this width (film kept)")
     p.add_argument("--crop", default=None, metavar="X,Y,W,H", help="crop for the image grid")

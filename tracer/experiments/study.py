@@ -88,9 +88,11 @@ class _CancelFlag:
 
 def _render(scene, spec, spp, seed, opts, cancel=None):
     from .. import render
+    extra = {"sampler_options": {"decorrelate": False}} if opts.get("same_pattern") else {}
     return render(scene, sampler=spec.sampler, randomize=spec.randomize, spp=int(spp), seed=int(seed),
                   integrator=opts["integrator"], max_depth=opts["max_depth"], mapping=opts["mapping"],
-                  threads=opts["threads"], cancel=None if cancel is None else _CancelFlag(stop_check(cancel)))
+                  threads=opts["threads"], cancel=None if cancel is None else _CancelFlag(stop_check(cancel)),
+                  **extra)
 
 
 def load_reference_exr(path, scene):
@@ -130,7 +132,7 @@ def auto_reference(scene, specs, outdir, spp, opts, progress=None, cancel=None):
             raise Cancelled
         if progress:
             progress(k, REFERENCE_SPLITS, f"reference {spec.label} {per} spp x {REFERENCE_SPLITS} ({k + 1})")
-        res = _render(scene, spec, per, 7919 + k, opts)
+        res = _render(scene, spec, per, 7919 + k, dict(opts, same_pattern=False))   # reference: decorrelated
         images.append(np.asarray(res.image, np.float64))
         secs += res.seconds
     stack = np.stack(images)
@@ -159,7 +161,8 @@ def default_crop(scene, size=64):
 
 
 def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_spp=None, scene_path=None,
-              integrator="path", max_depth=None, mapping="per-pixel", threads=None, crop=None, crop_spp=None,
+              integrator="path", max_depth=None, mapping="per-pixel", same_pattern=False, threads=None, crop=None,
+              crop_spp=None,
               target_rmse=None, level=0.95, plots=True, progress=None, cancel=None, overwrite=False, warmup=True):
     """Run the render convergence study and write results.csv, summary.json, plots into ``outdir``.
 
@@ -179,6 +182,9 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
         The scene file (identifies the scene for reuse; the .blend for Cycles).
     integrator, max_depth, mapping, threads :
         Passed to ``tracer.render``.
+    same_pattern : bool
+        Give every pixel the same sample pattern (the sampler option
+        ``decorrelate=False``): error shows as structured aliasing instead of noise.
     crop : (x, y, w, h), optional
         Crop for the image grid (default a centred 64 x 64 square).
     crop_spp : int, optional
@@ -218,11 +224,12 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
                 os.unlink(p)
     scene_id = os.path.abspath(scene_path) if scene_path else scene.source
     opts = {"integrator": integrator, "max_depth": max_depth, "mapping": mapping, "threads": threads,
-            "scene_id": scene_id}
+            "scene_id": scene_id, "same_pattern": bool(same_pattern)}
     check_run_config(outdir, {"command": "study",
                               "fixed": {"scene": scene_id, "width": scene.camera.width,
                                         "height": scene.camera.height, "integrator": integrator,
                                         "max_depth": max_depth, "mapping": mapping,
+                                        "same_pattern": bool(same_pattern),
                                         "reference": reference if reference in ("auto", "cycles")
                                         else os.path.abspath(reference)}})
     table = ResultTable(os.path.join(outdir, "results.csv"), RESULT_COLUMNS, ["sampler", "randomize", "spp", "seed"],
@@ -387,7 +394,8 @@ def _summarize(table, specs, spps, seeds, level, ref_info, target_rmse, complete
     run = {"command": "study", "samplers": [s.label for s in specs], "spp": list(spps), "seeds": seeds,
            "level": level, "reference": ref_info, "complete": complete, "rows": len(table.rows),
            "threads": nthreads, "integrator": opts["integrator"], "mapping": opts["mapping"],
-           "max_depth": opts["max_depth"], "scene": opts["scene_id"], "crop": list(crop), "crop_spp": crop_spp,
+           "max_depth": opts["max_depth"], "same_pattern": opts["same_pattern"], "scene": opts["scene_id"],
+           "crop": list(crop), "crop_spp": crop_spp,
            "target_rmse": target}
     out = {"run": run}
     out.update(summary)
