@@ -50,7 +50,7 @@ def randomized_radical_inverse(base, index, randomize, key):
     return clamp_unit(scrambled_radical_inverse(base, index, perm_mode(randomize), key))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def halton_global_index(ip, px, py, j):
     """Index of sample j of pixel (px, py) (pbrt-v3 HaltonSampler::GetIndexForSample)."""
     exp2 = ip[IP_A]
@@ -71,7 +71,7 @@ def halton_global_index(ip, px, py, j):
     return o + np.uint64(j) * stride
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def halton_global_in_pixel(ip, index, dim):
     exp2 = ip[IP_A]
     stride = np.uint64(ip[IP_C])

@@ -23,6 +23,13 @@ from .rand15 import rand15_at
 from .sobol import (gray_code, inverse_gray_code, sobol_global_index, sobol_in_pixel_u32,
                     sobol_u32_tables)
 from .xorshift import xorshift32_at
+from .stratified import latin_hypercube_value, stratified_value
+from .cmj import cmj_value
+from .lattice import lattice_value
+from .hammersley import hammersley_value
+from .padded import padded_value
+from .pmj02 import pmj02_value
+from .zsobol import zsobol_morton_index, zsobol_value
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -73,6 +80,8 @@ def pixel_sample_index(ip, tu, tf, px, py, j):
             return inverse_gray_code(sobol_global_index(ip, tu, px, py, jj))
         if s == S_HALTON:
             return halton_global_index(ip, px, py, jj)
+    if s == S_ZSOBOL:
+        return zsobol_morton_index(ip, px, py, jj)
     return jj
 
 
@@ -87,7 +96,7 @@ def sample_value(ip, tu, tf, px, py, index, dim):
     return sample_value_keyed(ip, tu, tf, px, py, index, dim, randomization_key(ip, px, py))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def sample_value_keyed(ip, tu, tf, px, py, index, dim, key):
     """:func:`sample_value` with the pixel's ``randomization_key`` precomputed."""
     d = np.int64(dim)
@@ -100,15 +109,48 @@ def sample_value_keyed(ip, tu, tf, px, py, index, dim, key):
     s = ip[IP_SAMPLER]
     r = ip[IP_RANDOMIZE]
     if s == S_SOBOL:
-        v = sobol_u32_tables(tu, ip[IP_TU_SOBOL_BYTES], d, gray_code(idx))
-        if ip[IP_MAPPING] == MAPPING_GLOBAL and d < 2:
-            return clamp_unit(u32_to_unit(sobol_in_pixel_u32(v, ip[IP_A])))
-        return finish_u32(v, r, dim_key(key, d))
+        return _sobol_value(ip, tu, idx, d, r, key)
+    return _other_value(ip, tu, tf, px, py, idx, d, key)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _sobol_value(ip, tu, idx, d, r, key):
+    v = sobol_u32_tables(tu, ip[IP_TU_SOBOL_BYTES], d, gray_code(idx))
+    if ip[IP_MAPPING] == MAPPING_GLOBAL and d < 2:
+        return clamp_unit(u32_to_unit(sobol_in_pixel_u32(v, ip[IP_A])))
+    return finish_u32(v, r, dim_key(key, d))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _halton_value(ip, tu, idx, d, r, key):
+    if ip[IP_MAPPING] == MAPPING_GLOBAL and d < 2:
+        return halton_global_in_pixel(ip, idx, d)
+    base = np.uint64(tu[ip[IP_TU_PRIMES] + d])
+    return randomized_radical_inverse(base, idx, r, dim_key(key, d))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _other_value(ip, tu, tf, px, py, idx, d, key):
+    s = ip[IP_SAMPLER]
+    r = ip[IP_RANDOMIZE]
     if s == S_HALTON:
-        if ip[IP_MAPPING] == MAPPING_GLOBAL and d < 2:
-            return halton_global_in_pixel(ip, idx, d)
-        base = np.uint64(tu[ip[IP_TU_PRIMES] + d])
-        return randomized_radical_inverse(base, idx, r, dim_key(key, d))
+        return _halton_value(ip, tu, idx, d, r, key)
+    if s == S_PADDED:
+        return padded_value(ip, tu, idx, d, r, key)
+    if s == S_PMJ02:
+        return pmj02_value(ip, tu, idx, d, r, key)
+    if s == S_ZSOBOL:
+        return zsobol_value(ip, tu, idx, d, r)
+    if s == S_STRATIFIED:
+        return stratified_value(ip, idx, d, r, key)
+    if s == S_LATIN_HYPERCUBE:
+        return latin_hypercube_value(ip, idx, d, r, key)
+    if s == S_CMJ:
+        return cmj_value(ip, idx, d, r, key)
+    if s == S_LATTICE:
+        return lattice_value(ip, tu, idx, d, r, key)
+    if s == S_HAMMERSLEY:
+        return hammersley_value(ip, tu, idx, d, r, key)
     if s == S_RANDOM:
         return clamp_unit(u32_to_unit(pcg32_at(key, (idx << np.uint64(16)) + np.uint64(d))))
     if s == S_XORSHIFT:

@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .kernel import pixel_sample_index, randomization_key, sample_value_keyed
+from .context import IP_MAPPING, IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_SAMPLER, MAPPING_GLOBAL, S_HALTON, S_SOBOL
+from .kernel import _halton_value, _sobol_value, pixel_sample_index, randomization_key, sample_value_keyed
 from .registry import SPECS, get_spec, make_context, _check_int
 
 
@@ -14,6 +15,23 @@ def _fill(ip, tu, tf, px, py, start, out):
     # randomization key is hoisted out of the loops.
     n, dims = out.shape
     key = randomization_key(ip, px, py)
+    if (ip[IP_SAMPLER] == S_SOBOL and ip[IP_MAPPING] != MAPPING_GLOBAL and dims <= ip[IP_MAX_DIMS]
+            and ip[IP_N] == 0):
+        # The dispatch of sample_value_keyed resolved once: the same _sobol_value
+        # per element, in a loop small enough for LLVM to keep in registers.
+        rz = ip[IP_RANDOMIZE]
+        for r in range(n):
+            idx = np.uint64(start) + np.uint64(r)
+            for d in range(dims):
+                out[r, d] = _sobol_value(ip, tu, idx, d, rz, key)
+        return
+    if (ip[IP_SAMPLER] == S_HALTON and ip[IP_MAPPING] != MAPPING_GLOBAL and dims <= ip[IP_MAX_DIMS]):
+        rz = ip[IP_RANDOMIZE]
+        for r in range(n):
+            idx = np.uint64(start) + np.uint64(r)
+            for d in range(dims):
+                out[r, d] = _halton_value(ip, tu, idx, d, rz, key)
+        return
     for r in range(n):
         idx = pixel_sample_index(ip, tu, tf, px, py, np.uint64(start) + np.uint64(r))
         for d in range(dims):
@@ -88,7 +106,7 @@ def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
     if dims > spec.max_dims:
         raise ValueError(f"sampler {spec.name!r} supports at most {spec.max_dims} dimensions, got {dims}")
     set_n = 0
-    if spec.kind == "set":
+    if spec.kind == "set" or (spec.name == "lattice" and options.get("vector") == "fibonacci"):
         set_n = _check_int("set_size", options.pop("set_size", start + n), 1)
         if start + n > set_n:
             raise ValueError(f"sampler {spec.name!r} is a set of N = {set_n} points: indices "

@@ -58,6 +58,37 @@ _add(SamplerSpec("sobol", C.S_SOBOL, "sequence", _BASE2, "owen", _ALL_MAPPINGS, 
                  "Sobol' with Joe–Kuo direction numbers (derived from scipy), Gray-code order like scipy",
                  "native: 1024 dimensions"))
 
+_JIT = ("jitter", "cranley-patterson", "none")
+_add(SamplerSpec("stratified", C.S_STRATIFIED, "set", _JIT, "jitter", _PER_PIXEL, 1 << 16, 1 << 21,
+                 "jittered kx×ky grid per pixel (kx·ky = n, most square)",
+                 "pairs (2p, 2p+1): the same construction on an independent shuffle of the strata"))
+_add(SamplerSpec("latin-hypercube", C.S_LATIN_HYPERCUBE, "set", _JIT, "jitter", _PER_PIXEL, 1 << 16,
+                 1 << 21, "Latin hypercube (N-rooks): each dimension an independent permutation of n strata",
+                 "native: every dimension independently permuted"))
+_add(SamplerSpec("hammersley", C.S_HAMMERSLEY, "set", _BASEB, "permute-digits", _PER_PIXEL, 1001, 1 << 32,
+                 "Hammersley set: i/N then radical inverses in the primes 2, 3, 5, ...",
+                 "native: 1001 dimensions (i/N plus 1000 prime bases)"))
+_add(SamplerSpec("lattice", C.S_LATTICE, "sequence", ("cranley-patterson", "none"), "cranley-patterson",
+                 _PER_PIXEL, 1024, 1 << 32,
+                 "rank-1 lattice: extensible Korobov (a = 233) in radical-inverse order, or Fibonacci set "
+                 "(option vector='fibonacci', n a Fibonacci number)",
+                 "native: generating vector of 1024 components"))
+_add(SamplerSpec("cmj", C.S_CMJ, "set", _JIT, "jitter", _PER_PIXEL, 1 << 16, 1 << 21,
+                 "Kensler's correlated multi-jittered m×n set",
+                 "pairs (2p, 2p+1): independent permutations and jitter per pair"))
+_add(SamplerSpec("pmj02", C.S_PMJ02, "set", ("digit-shift", "owen", "cranley-patterson", "none"),
+                 "digit-shift", _PER_PIXEL, 1 << 16, 1 << 14,
+                 "progressive multi-jittered (0,2) sequence (Christensen et al. 2018), n <= 16384",
+                 "pairs (2p, 2p+1): one of 8 independent tables, index shuffled by a nested scramble"))
+_add(SamplerSpec("padded", C.S_PADDED, "sequence", ("owen", "owen-exact", "digit-shift"), "owen",
+                 _PER_PIXEL, 1 << 16, 1 << 32,
+                 "padded 2D Owen-scrambled Sobol' (Burley 2020; Cycles Sobol-Burley, pbrt PaddedSobol)",
+                 "pairs (2p, 2p+1): Sobol' dims 0/1 at an Owen-shuffled index, per-pair seeds"))
+_add(SamplerSpec("zsobol", C.S_ZSOBOL, "set", ("owen", "owen-exact", "digit-shift", "none"), "owen",
+                 _PER_PIXEL, 1 << 16, 1 << 32,
+                 "ZSobol (Ahmed & Wonka 2020): Morton-ordered Sobol' with per-level base-4 permutations",
+                 "pairs (2p, 2p+1): index permuted per pair, Sobol' dims 0/1 with per-pair seeds"))
+
 # Fill in xorshift's real dimension bound (spec above is a placeholder for kind/index).
 SPECS["xorshift"] = SamplerSpec(**{**SPECS["xorshift"].__dict__, "max_dims": 4096})
 SPECS["mt19937"] = SamplerSpec(**{**SPECS["mt19937"].__dict__, "max_dims": 113})
@@ -174,6 +205,7 @@ def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=
     if tu.size == 0:
         tu = np.zeros(1, np.uint32)
     tf = np.concatenate(tf_parts)
+    is_set = is_set or ip[C.IP_N] > 0      # e.g. the Fibonacci lattice
     return SamplerContext(name=spec.name, randomize=rand, mapping=mapping, ip=ip, tu=tu, tf=tf,
                           max_dims=spec.max_dims, is_set=is_set, n=n if is_set else 0,
                           options=dict(options, decorrelate=decorrelate))

@@ -56,7 +56,7 @@ def sobol_u32(tu, off, dim, index):
     return v
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def sobol_global_index(ip, tu, px, py, j):
     """Index of the j-th sample of pixel (px, py) of the global Sobol' sequence."""
     m = ip[IP_A]
