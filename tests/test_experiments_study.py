@@ -221,3 +221,43 @@ def test_same_pattern_option_reaches_the_renderer(scene, tmp_path, monkeypatch):
     assert calls == [None] * st.REFERENCE_SPLITS + [{"decorrelate": False}] * 2
     with pytest.raises(ValueError, match="same_pattern: True -> False"):
         st.run_study(scene, specs, [1, 2], 1, str(tmp_path), reference="auto", reference_spp=16, plots=False)
+
+
+def test_sigint_then_resume_keeps_rows(tmp_path):
+    # A real interruption: Ctrl-C (SIGINT) to `python -m tracer study`, then the same command again.
+    import signal
+    import subprocess
+    import sys
+    import time
+    scene = st.small_scene(tracer.cornell_box(), 32)
+    scene_path = str(tmp_path / "box32.json")
+    tracer.save_scene(scene, scene_path)
+    ref = tracer.render(scene, sampler="sobol", randomize="owen", spp=32, seed=1)
+    ref_path = str(tmp_path / "ref.exr")
+    tracer.write_exr(ref_path, ref.image, ref.params)
+    out = tmp_path / "run"
+    argv = [sys.executable, "-m", "tracer", "study", scene_path, "--samplers", "random", "--spp", "1..128",
+            "--seeds", "6", "--reference", ref_path, "-o", str(out), "--no-plots"]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    n_rows = 0
+    while time.time() < deadline and proc.poll() is None:
+        if (out / "results.csv").exists():
+            n_rows = sum(1 for _ in open(out / "results.csv")) - 1
+            if n_rows >= 3:
+                break
+        time.sleep(0.05)
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    rows = _rows(str(out))
+    assert 3 <= len(rows) < 48
+    js = json.loads((out / "summary.json").read_text())
+    assert js["run"]["complete"] is False and js["run"]["rows"] == len(rows)
+    assert not [p for p in os.listdir(out) if p.endswith(".tmp")]
+    summary = st.run_study(scene, parse_sampler_specs("random"), [2 ** k for k in range(8)], 6, str(out),
+                           reference=ref_path, scene_path=scene_path, plots=False)
+    assert summary["run"]["complete"] is True
+    again = _rows(str(out))
+    assert len(again) == 48 and again[:len(rows)] == rows

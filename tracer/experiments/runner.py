@@ -30,12 +30,13 @@ class ProgressBar:
         self.stream = stream or sys.stderr
         self.width = width
         self.t0 = time.perf_counter()
-        self._last = 0.0
+        self._last = -1e9
         self._tty = hasattr(self.stream, "isatty") and self.stream.isatty()
 
     def __call__(self, done, total, text=""):
         now = time.perf_counter()
-        if self._tty and done < total and now - self._last < 0.1:
+        # redraw at most 10x/s on a terminal; one line per 5 s in logs (and the final line)
+        if done < total and now - self._last < (0.1 if self._tty else 5.0):
             return
         self._last = now
         frac = done / total if total else 1.0
