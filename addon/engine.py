@@ -56,6 +56,7 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
         from .render_job import RenderJob, stats_line
         from .ui import store_warnings
 
+        t_start = time.perf_counter()
         scene = depsgraph.scene
         settings = scene.sampling_lab
         try:
@@ -77,6 +78,7 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
             cam.width, cam.height = width, height
         warm = runtime.kernels_warm()
         self._stats("rendering" if warm else "compiling kernels (first run only)")
+        t_handoff = time.perf_counter()
         job = RenderJob(exported.scene, kwargs).start()
         result = self.begin_result(0, 0, width, height)
         combined = result.layers[0].passes["Combined"]
@@ -108,6 +110,7 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
             traceback.print_exception(type(err), err, err.__traceback__)
             return self._fail(f"Sampling Lab: render failed: {msg}")
         res = job.result
+        t_done = time.perf_counter()
         runtime.mark_kernels_warm()
         combined.rect.foreach_set(_rgba(res.image).ravel())
         self.end_result(result)
@@ -127,6 +130,11 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
             self.report({"INFO"}, f"Sampling Lab: {done}; EXR: {path}")
         except OSError as exc:
             self.report({"WARNING"}, f"Sampling Lab: could not write the EXR: {exc}")
+        output.LAST_TIMINGS[scene.name] = {
+            "export": exported.seconds, "before_handoff": t_handoff - t_start, "compile": res.compile_seconds,
+            "prepare": res.prepare_seconds, "render": res.seconds, "job": t_done - t_handoff,
+            "after_render": time.perf_counter() - t_done, "wall": time.perf_counter() - t_start,
+            "triangles": exported.triangles}
         self._stats(done)
 
 

@@ -8,6 +8,7 @@ import bpy
 from . import runtime
 
 LAST_RENDERS: dict = {}      # scene name -> path of its last EXR (read by "Open Last Render")
+LAST_TIMINGS: dict = {}      # scene name -> seconds of the last F12's phases (scripts/bench_blender.py)
 IMAGE_NAME = "Sampling Lab Result"
 
 
