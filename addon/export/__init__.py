@@ -12,6 +12,7 @@ from ``depsgraph.object_instances``.  Objects hidden for rendering are skipped.
 """
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -183,7 +184,7 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None) -> 
     meta = {
         "source": "blender",
         "blender_version": bpy.app.version_string,
-        "blend_file": bpy.data.filepath or "",
+        "blend_file": os.path.basename(bpy.data.filepath),
         "scene": scene.name,
         "frame": int(scene.frame_current),
         "exporter_warnings": list(report.warnings),
