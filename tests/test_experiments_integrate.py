@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import tracer
+from tracer.discrepancy import discrepancy
 from tracer.experiments import integrate as integ
 from tracer.experiments import sources, store
 from tracer.experiments.integrands import integrand
@@ -134,7 +135,7 @@ def test_koksma_hlawka_bound_holds(tmp_path):
         # recompute from the library: the deterministic sets give the same D*
         if r["randomize"] == "none" and r["sampler"] != "random":
             x = tracer.points(r["sampler"], int(r["n"]), 2, randomize="none")
-            assert float(r["star_discrepancy"]) == pytest.approx(tracer.discrepancy(x, "star"), rel=1e-12)
+            assert float(r["star_discrepancy"]) == pytest.approx(discrepancy(x, "star"), rel=1e-12)
             assert float(r["abs_error"]) == pytest.approx(abs(f(x).mean() - f.exact), rel=1e-9)
         assert float(r["variation"]) == pytest.approx(f.variation)
         assert float(r["abs_error"]) <= float(r["bound"])

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import tracer
+from tracer.discrepancy import discrepancy
 from tracer.experiments import projection, raster, view
 from tracer.experiments.specs import SamplerSpec
 
@@ -140,7 +141,7 @@ def test_pairs_heat_exposes_correlated_halton_dimensions():
     heat, raw = projection.pair_heat(pts)
     assert heat[0, 1] < -1.0
     assert heat[2, 3] > 1.0
-    assert raw[2, 3] == pytest.approx(tracer.discrepancy(pts[:, [2, 3]], "L2-star"))
+    assert raw[2, 3] == pytest.approx(discrepancy(pts[:, [2, 3]], "L2-star"))
     scrambled = tracer.points("halton", 500, 32, randomize="owen", seed=2)[:, [30, 31]]
     assert projection.pair_heat(scrambled)[0][0, 1] < heat[2, 3] - 1.0
 
