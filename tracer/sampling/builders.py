@@ -79,6 +79,7 @@ def build(spec, rand, mapping, seed, n, width, height, opts, ip, add_tu, tf_part
             raise ValueError(f"zsobol: {width}x{height} pixels x {n} spp needs more than 32 index bits")
         ip[C.IP_A] = log2spp
         ip[C.IP_B] = log2res + (log2spp + 1) // 2
+        ip[C.IP_N] = 0      # indices are image-wide Morton indices; j < n is checked on entry
         ip[C.IP_TU_SOBOL_BYTES] = add_tu(sobol_byte_tables()[:2])
         ip[C.IP_TU_AUX] = add_tu(np.array(list(itertools.permutations(range(4))), dtype=np.uint32))
     elif name == "pmj02":

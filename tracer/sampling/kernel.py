@@ -38,7 +38,14 @@ def _mix64(x):
     return mix64(x)
 
 
-@njit(cache=True, nogil=True)
+# Explicit signatures: the entry points compile once (eagerly, then from the
+# cache), whatever integer types a caller passes; compiled callers convert.
+_SIG_VALUE = "float64(int64[::1], uint32[::1], float64[::1], int64, int64, uint64, int64)"
+_SIG_INDEX = "uint64(int64[::1], uint32[::1], float64[::1], int64, int64, uint64)"
+_SIG_HASH = "float64(int64, int64, int64, uint64, int64)"
+
+
+@njit(_SIG_HASH, cache=True, nogil=True)
 def hashed_uniform(seed, px, py, index, dim):
     """Counter-based uniform in [0, 1) for (seed, pixel, index, dimension).
 
@@ -63,7 +70,7 @@ def randomization_key(ip, px, py):
     return hash2(seed, np.uint64(0x5EED5EED))
 
 
-@njit(cache=True, nogil=True)
+@njit(_SIG_INDEX, cache=True, nogil=True)
 def pixel_sample_index(ip, tu, tf, px, py, j):
     """Sampler-wide index of the j-th sample of pixel (px, py) (uint64).
 
@@ -81,36 +88,10 @@ def pixel_sample_index(ip, tu, tf, px, py, j):
         if s == S_HALTON:
             return halton_global_index(ip, px, py, jj)
     if s == S_ZSOBOL:
+        if jj >> np.uint64(ip[IP_A]) != np.uint64(0):
+            raise ValueError("sample index at or beyond the set size N")
         return zsobol_morton_index(ip, px, py, jj)
     return jj
-
-
-@njit(cache=True, nogil=True)
-def sample_value(ip, tu, tf, px, py, index, dim):
-    """Dimension ``dim`` of sample ``index`` of pixel (px, py), a float64 in [0, 1).
-
-    Dimensions 0 and 1 are the position inside the pixel.  Values are clamped to
-    the largest float32 below 1, so they stay < 1 after a float32 conversion.
-    Dimensions >= max_dims return ``hashed_uniform`` (the renderer counts them).
-    """
-    return sample_value_keyed(ip, tu, tf, px, py, index, dim, randomization_key(ip, px, py))
-
-
-@njit(cache=True, nogil=True, inline="always")
-def sample_value_keyed(ip, tu, tf, px, py, index, dim, key):
-    """:func:`sample_value` with the pixel's ``randomization_key`` precomputed."""
-    d = np.int64(dim)
-    idx = np.uint64(index)
-    if d < 0 or d >= ip[IP_MAX_DIMS]:
-        return hashed_uniform(ip[IP_SEED], px, py, idx, d)
-    n = ip[IP_N]
-    if n > 0 and idx >= np.uint64(n):
-        raise ValueError("sample index at or beyond the set size N")
-    s = ip[IP_SAMPLER]
-    r = ip[IP_RANDOMIZE]
-    if s == S_SOBOL:
-        return _sobol_value(ip, tu, idx, d, r, key)
-    return _other_value(ip, tu, tf, px, py, idx, d, key)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -129,8 +110,10 @@ def _halton_value(ip, tu, idx, d, r, key):
     return randomized_radical_inverse(base, idx, r, dim_key(key, d))
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit("float64(int64[::1], uint32[::1], float64[::1], int64, int64, uint64, int64, uint64)",
+      cache=True, nogil=True)
 def _other_value(ip, tu, tf, px, py, idx, d, key):
+    """Every sampler but sobol and halton (a regular call: keeps sample_value small)."""
     s = ip[IP_SAMPLER]
     r = ip[IP_RANDOMIZE]
     if s == S_HALTON:
@@ -161,3 +144,28 @@ def _other_value(ip, tu, tf, px, py, idx, d, key):
         pos = idx * np.uint64(ip[IP_MAX_DIMS]) + np.uint64(d)
         return np.float64(rand15_at(key & M32, pos)) * (1.0 / 32768.0)
     return hashed_uniform(ip[IP_SEED], px, py, idx, d)
+
+
+@njit(_SIG_VALUE, cache=True, nogil=True)
+def sample_value(ip, tu, tf, px, py, index, dim):
+    """Dimension ``dim`` of sample ``index`` of pixel (px, py), a float64 in [0, 1).
+
+    Dimensions 0 and 1 are the position inside the pixel.  Values are clamped to
+    the largest float32 below 1, so they stay < 1 after a float32 conversion.
+    Dimensions >= max_dims return ``hashed_uniform`` (the renderer counts them).
+    Raises ValueError for an index at or beyond a set's N.
+    """
+    d = np.int64(dim)
+    idx = np.uint64(index)
+    if d < 0 or d >= ip[IP_MAX_DIMS]:
+        return hashed_uniform(ip[IP_SEED], px, py, idx, d)
+    n = ip[IP_N]
+    if n > 0 and idx >= np.uint64(n):
+        raise ValueError("sample index at or beyond the set size N")
+    key = randomization_key(ip, px, py)
+    s = ip[IP_SAMPLER]
+    if s == S_SOBOL:
+        return _sobol_value(ip, tu, idx, d, ip[IP_RANDOMIZE], key)
+    if s == S_HALTON:
+        return _halton_value(ip, tu, idx, d, ip[IP_RANDOMIZE], key)
+    return _other_value(ip, tu, tf, px, py, idx, d, key)

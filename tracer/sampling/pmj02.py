@@ -18,8 +18,12 @@ the square grid.  Coordinates are stored as 32-bit fixed point.
 The sampler (a set: N = spp rounded up to a power of two, at most 65536) keeps
 ``PMJ02_TABLES`` independent tables generated from the seed.  Pair p of
 dimensions of a pixel takes table hash(pixel, p) mod T; pairs p >= 1 also
-shuffle the sample index with a nested (aligned-block preserving) scramble,
-so every pair stays progressive while pairs are decorrelated.  Per pixel and
+shuffle the sample index inside its octave [2^h, 2^(h+1)) (a nested
+scramble of the low bits), so every power-of-two prefix of every pair is the
+same point set as the table's prefix — a (0, m, 2)-net — while pairs are
+decorrelated.  (A nested scramble of the whole index, as padded Sobol' uses,
+would need every aligned block of the table to be a net, which pmj02 does not
+promise beyond prefixes.)  Per pixel and
 pair the values are randomized by ``digit-shift`` (default: random XOR, which
 maps elementary intervals onto elementary intervals), ``owen``,
 ``cranley-patterson`` or ``none`` (table p mod T, unshuffled pair 0).
@@ -206,8 +210,15 @@ def pmj02_value(ip, tu, idx, d, r, key):
     else:
         t = (pk >> np.uint64(40)) % np.uint64(ntab)
     i = np.uint64(idx)
-    if pair != np.uint64(0):
-        i = shuffle_index(i, pk & M32, (np.uint64(1) << np.uint64(log2n)) - np.uint64(1))
+    if pair != np.uint64(0) and i > np.uint64(1):
+        # Shuffle inside the octave [2^h, 2^(h+1)) that holds i: every
+        # power-of-two prefix maps onto itself, so it stays the same net.
+        h = np.uint64(0)
+        while (i >> (h + np.uint64(1))) != np.uint64(0):
+            h += np.uint64(1)
+        top = np.uint64(1) << h
+        low = shuffle_index(i - top, (pk ^ (h * np.uint64(0x9E3779B97F4A7C15))) & M32, top - np.uint64(1))
+        i = top | low
     n = np.uint64(1) << np.uint64(log2n)
     v = np.uint64(tu[ip[IP_TU_AUX] + np.int64(((t * n + i) << np.uint64(1)) + np.uint64(d & 1))])
     return finish_u32(v, r, dim_key(pk, np.uint64(d & 1)))

@@ -5,19 +5,21 @@ import numpy as np
 from numba import njit
 
 from .context import IP_MAPPING, IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_SAMPLER, MAPPING_GLOBAL, S_HALTON, S_SOBOL
-from .kernel import _halton_value, _sobol_value, pixel_sample_index, randomization_key, sample_value_keyed
+from .kernel import _halton_value, _sobol_value, pixel_sample_index, randomization_key, sample_value
 from .registry import SPECS, get_spec, make_context, _check_int
 
 
-@njit(cache=True, nogil=True)
+@njit("void(int64[::1], uint32[::1], float64[::1], int64, int64, uint64, float64[:, ::1])",
+      cache=True, nogil=True)
 def _fill(ip, tu, tf, px, py, start, out):
-    # Same values as calling sample_value(ip, tu, tf, px, py, idx, d); the pixel's
-    # randomization key is hoisted out of the loops.
+    # Exactly sample_value(ip, tu, tf, px, py, idx, d) for every element; for
+    # sobol and halton the dispatch and the pixel's key are hoisted out of the
+    # loops (the same inlined _sobol_value/_halton_value sample_value runs).
     n, dims = out.shape
     key = randomization_key(ip, px, py)
     if (ip[IP_SAMPLER] == S_SOBOL and ip[IP_MAPPING] != MAPPING_GLOBAL and dims <= ip[IP_MAX_DIMS]
             and ip[IP_N] == 0):
-        # The dispatch of sample_value_keyed resolved once: the same _sobol_value
+        # The dispatch of sample_value resolved once: the same _sobol_value
         # per element, in a loop small enough for LLVM to keep in registers.
         rz = ip[IP_RANDOMIZE]
         for r in range(n):
@@ -35,7 +37,7 @@ def _fill(ip, tu, tf, px, py, start, out):
     for r in range(n):
         idx = pixel_sample_index(ip, tu, tf, px, py, np.uint64(start) + np.uint64(r))
         for d in range(dims):
-            out[r, d] = sample_value_keyed(ip, tu, tf, px, py, idx, d, key)
+            out[r, d] = sample_value(ip, tu, tf, px, py, idx, d)
 
 
 def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):

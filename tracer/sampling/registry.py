@@ -79,7 +79,7 @@ _add(SamplerSpec("cmj", C.S_CMJ, "set", _JIT, "jitter", _PER_PIXEL, 1 << 16, 1 <
 _add(SamplerSpec("pmj02", C.S_PMJ02, "set", ("digit-shift", "owen", "cranley-patterson", "none"),
                  "digit-shift", _PER_PIXEL, 1 << 16, 1 << 14,
                  "progressive multi-jittered (0,2) sequence (Christensen et al. 2018), n <= 16384",
-                 "pairs (2p, 2p+1): one of 8 independent tables, index shuffled by a nested scramble"))
+                 "pairs (2p, 2p+1): one of 8 independent tables, index shuffled within octaves [2^h, 2^(h+1))"))
 _add(SamplerSpec("padded", C.S_PADDED, "sequence", ("owen", "owen-exact", "digit-shift"), "owen",
                  _PER_PIXEL, 1 << 16, 1 << 32,
                  "padded 2D Owen-scrambled Sobol' (Burley 2020; Cycles Sobol-Burley, pbrt PaddedSobol)",

@@ -1,0 +1,101 @@
+"""Discrepancy measures: scipy agreement, closed forms, anchors, exact star discrepancy."""
+import numpy as np
+import pytest
+from scipy.stats import qmc
+
+from tracer.discrepancy import (LowerBound, discrepancy, star_discrepancy_2d,
+                                star_discrepancy_brute_force)
+
+
+def _vdc(i):
+    r, f = 0.0, 0.5
+    while i:
+        r += f * (i & 1)
+        i >>= 1
+        f /= 2
+    return r
+
+
+def _hammersley(n):
+    return np.array([[i / n, _vdc(i)] for i in range(n)])
+
+
+@pytest.mark.parametrize("method", ["L2-star", "CD", "WD", "MD"])
+def test_agrees_with_scipy(method):
+    rng = np.random.default_rng(42)
+    for d in range(2, 9):
+        for n in (1, 7, 64, 512):
+            x = rng.random((n, d))
+            assert abs(discrepancy(x, method) - qmc.discrepancy(x, method=method)) <= 1e-12
+
+
+def test_l2_star_warnock_closed_form_1d():
+    for n in (1, 2, 10, 100, 1000):
+        x = (2 * np.arange(1, n + 1) - 1) / (2 * n)
+        t = discrepancy(x[:, None], "L2-star")
+        assert abs(t - 1 / (np.sqrt(12) * n)) <= 1e-9 * (1 / (np.sqrt(12) * n))
+
+
+def test_anchor_values():
+    design = (np.array([[1, 3], [2, 6], [3, 2], [4, 5], [5, 1], [6, 4]]) - 0.5) / 6
+    assert abs(discrepancy(design, "CD") - 0.008142039609053464) < 1e-15
+    assert abs(discrepancy(design, "L2-star") - 0.06833606212558091) < 1e-15
+    h = _hammersley(16)
+    assert abs(discrepancy(h, "L2-star") - 0.06929083896187715) < 1e-15
+    assert abs(discrepancy(h, "CD") - 0.004312939114040626) < 1e-15
+
+
+def test_star_discrepancy_1d_van_der_corput():
+    want = {1: 1.0, 2: 0.5, 3: 0.5, 7: 0.25, 8: 0.125, 100: 0.023125}
+    for n, d in want.items():
+        assert abs(discrepancy(np.array([_vdc(i) for i in range(n)]), "star") - d) < 1e-15
+
+
+def test_star_discrepancy_2d_hammersley():
+    for n, d in {4: 0.5, 8: 0.3125, 16: 0.171875, 64: 0.0537109375}.items():
+        assert discrepancy(_hammersley(n), "star") == d
+
+
+def test_star_discrepancy_2d_equals_brute_force():
+    rng = np.random.default_rng(7)
+    for t in range(200):
+        n = int(rng.integers(1, 65))
+        x = rng.random((n, 2))
+        if t % 3 == 0:                      # ties and points on the grid
+            x = np.floor(x * 8) / 8
+        assert abs(star_discrepancy_2d(x) - star_discrepancy_brute_force(x)) <= 1e-12
+
+
+def test_star_discrepancy_above_2d_is_a_labelled_lower_bound():
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        x = rng.random((12, 3))
+        lb = discrepancy(x, "star")
+        assert isinstance(lb, LowerBound) and lb.is_lower_bound
+        exact = star_discrepancy_brute_force(x)
+        assert lb <= exact + 1e-15
+        assert lb >= 0.5 * exact            # candidates include every point corner
+    assert not isinstance(discrepancy(rng.random((12, 2)), "star"), LowerBound)
+
+
+@pytest.mark.parametrize("pts,msg", [
+    (np.array([[0.5, 1.5]]), "unit hypercube"),
+    (np.array([[0.5, -0.1]]), "unit hypercube"),
+    (np.array([[np.nan, 0.5]]), "NaN"),
+    (np.zeros((0, 2)), "shape"),
+])
+def test_rejects_bad_points(pts, msg):
+    with pytest.raises(ValueError, match=msg):
+        discrepancy(pts, "CD")
+
+
+def test_rejects_unknown_method():
+    with pytest.raises(ValueError, match="unknown discrepancy method 'L3'; valid: L2-star, CD, WD, MD, star"):
+        discrepancy(np.full((3, 2), 0.5), "L3")
+
+
+def test_qmc_beats_random_in_discrepancy():
+    from tracer.sampling import points
+    s = discrepancy(points("sobol", 1024, 2, randomize="owen", seed=1), "star")
+    r = discrepancy(points("random", 1024, 2, seed=1), "star")
+    assert s < 0.01 < r

@@ -1,0 +1,174 @@
+"""Sample values: ranges at the extremes, reference values, bit-exactness with scipy."""
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from scipy.stats import qmc
+
+from tracer.sampling import make_context, points, sample_value, samplers
+from tracer.sampling.faure import faure_element, faure_permutation
+from tracer.sampling.radical_inverse import radical_inverse, scrambled_radical_inverse
+from tracer.sampling.lattice import lattice_point, mulmod
+
+OME32 = float(np.nextafter(np.float32(1), np.float32(0)))
+
+
+def _exact_radical_inverse(b, i):
+    r, f = Fraction(0), Fraction(1, b)
+    while i:
+        i, d = divmod(i, b)
+        r += d * f
+        f /= b
+    return r
+
+
+def test_van_der_corput_base2_course_values():
+    assert points("halton", 8, 1, randomize="none")[:, 0].tolist() == \
+        [0.0, 0.5, 0.25, 0.75, 0.125, 0.625, 0.375, 0.875]
+    assert [radical_inverse(3, i) for i in range(1, 5)] == [1 / 3, 2 / 3, 1 / 9, 4 / 9]
+
+
+def test_faure_permutations():
+    want = {2: [0, 1], 3: [0, 1, 2], 4: [0, 2, 1, 3], 5: [0, 3, 2, 1, 4], 6: [0, 2, 4, 1, 3, 5],
+            7: [0, 2, 5, 3, 1, 4, 6]}
+    for b, w in want.items():
+        assert faure_permutation(b).tolist() == w
+        assert [int(faure_element(b, d)) for d in range(b)] == w
+    for b in (11, 97, 1024, 7919):
+        p = faure_permutation(b)
+        assert sorted(p.tolist()) == list(range(b))
+        assert all(int(faure_element(b, d)) == p[d] for d in range(0, b, 7))
+
+
+def test_radical_inverse_exact_rationals():
+    rng = np.random.default_rng(1)
+    for b in (2, 3, 5, 7919):
+        for i in rng.integers(0, 1 << 40, size=2000, dtype=np.int64).tolist():
+            # below 2^53/b the result is the exact rational rounded once
+            assert radical_inverse(b, np.uint64(i)) == float(_exact_radical_inverse(b, i))
+    for b in (2, 3, 7919):
+        for i in [2 ** 64 - 1, 2 ** 63, 2 ** 63 + 12345, 2 ** 53 + 1, 2 ** 60 - 7]:
+            got = radical_inverse(b, np.uint64(i))
+            assert abs(Fraction(got) - _exact_radical_inverse(b, i)) <= Fraction(2, 2 ** 53)
+
+
+def test_halton_start_up_to_2_64_minus_1_minus_n():
+    n = 5
+    start = 2 ** 64 - 1 - n
+    p = points("halton", n, 3, randomize="none", start=start)
+    for r in range(n):
+        for d, b in enumerate((2, 3, 5)):
+            exact = _exact_radical_inverse(b, start + r)
+            assert abs(Fraction(p[r, d]) - exact) <= Fraction(2, 2 ** 53)
+    assert np.all(p < 1) and np.all(p.astype(np.float32) < 1)
+    q = points("halton", n, 3, randomize="owen", start=start, seed=3)
+    assert np.all((q >= 0) & (q < 1))
+    with pytest.raises(ValueError, match="below"):
+        points("halton", n + 2, 3, start=start)
+
+
+def test_sobol_equals_scipy_bit_for_bit():
+    np.testing.assert_array_equal(points("sobol", 512, 1024, randomize="none"),
+                                  qmc.Sobol(1024, scramble=False).random(512))
+    for start in (1, 300, 2 ** 20 + 3):
+        eng = qmc.Sobol(64, scramble=False)
+        eng.fast_forward(start)
+        np.testing.assert_array_equal(points("sobol", 64, 64, randomize="none", start=start), eng.random(64))
+
+
+def test_sobol_columns_beyond_the_scipy_prefix_all_dims():
+    # columns 16.. come from the recovered recurrence; compare all 1024 dims at 2^17
+    eng = qmc.Sobol(1024, scramble=False, bits=32)
+    eng.fast_forward(2 ** 17 - 2)
+    np.testing.assert_array_equal(points("sobol", 4, 1024, randomize="none", start=2 ** 17 - 2),
+                                  eng.random(4))
+
+
+def test_halton_equals_scipy_within_1e_15():
+    np.testing.assert_allclose(points("halton", 1000, 100, randomize="none"),
+                               qmc.Halton(100, scramble=False).random(1000), rtol=0, atol=1e-15)
+    eng = qmc.Halton(20, scramble=False)
+    eng.fast_forward(123457)
+    np.testing.assert_allclose(points("halton", 500, 20, randomize="none", start=123457),
+                               eng.random(500), rtol=0, atol=1e-15)
+
+
+def _all_configs():
+    for s in samplers():
+        for r in s["randomizations"]:
+            yield s, r
+
+
+def _context(s, r, n):
+    if s["name"] == "zsobol":
+        return make_context("zsobol", r, n=1024, width=64, height=64, seed=5)
+    if s["kind"] == "set":
+        return make_context(s["name"], r, n=n, seed=5)
+    return make_context(s["name"], r, seed=5)
+
+
+@pytest.mark.parametrize("cfg", list(_all_configs()), ids=lambda c: f"{c[0]['name']}-{c[1]}")
+def test_values_in_unit_interval_at_extreme_indices_and_dims(cfg):
+    s, r = cfg
+    if s["kind"] == "set":
+        n = 1024 if s["name"] in ("zsobol", "pmj02") else 4096
+        indices = [0, 1, n // 2, n - 2, n - 1]
+    else:
+        n = 0
+        top = min(s["max_index"], 2 ** 32)
+        indices = [0, 1, 2 ** 31 - 1, 2 ** 31, top - 2, top - 1]
+    ctx = _context(s, r, n)
+    md = s["max_dims"]
+    dims = sorted({0, 1, 2, 3, md - 2, md - 1})
+    vals = np.array([sample_value(*ctx.args, 7, 3, np.uint64(i), d) for i in indices for d in dims])
+    assert np.all(np.isfinite(vals)) and np.all(vals >= 0) and np.all(vals < 1)
+    assert np.all(vals.astype(np.float32) < 1)
+    assert vals.max() <= OME32
+
+
+def test_clamp_keeps_float32_below_one():
+    # the largest Sobol' values (index 2^32 - 1 in dim 0 is 1 - 2^-32 before clamping)
+    p = points("sobol", 1, 4, randomize="none", start=2 ** 32 - 1)
+    assert p.max() == OME32 and np.all(p.astype(np.float32) < 1)
+
+
+def test_lattice_exact_integer_arithmetic():
+    assert abs(lattice_point(np.uint64(2 ** 40 + 12345), np.uint64(2 ** 30 + 1), np.uint64(2 ** 45))
+               - 0.407989502303991) < 1e-15
+    assert mulmod(np.uint64(2 ** 63 + 5), np.uint64(2 ** 62 + 3), np.uint64(2 ** 64 - 59)) == \
+        ((2 ** 63 + 5) * (2 ** 62 + 3)) % (2 ** 64 - 59)
+    p = points("lattice", 987, 2, randomize="none", vector="fibonacci")
+    for d in range(2):
+        assert sorted((p[:, d] * 987).round().astype(int).tolist()) == list(range(987))
+    np.testing.assert_array_equal(p[:, 1], ((np.arange(987) * 610) % 987) / 987)
+    # extensible Korobov: the first 2^m points are the lattice k z / 2^m
+    q = points("lattice", 256, 3, randomize="none")
+    z = np.array([1, 233, 233 ** 2 % 2 ** 32], dtype=np.uint64)
+    want = ((np.arange(256, dtype=np.uint64)[:, None] * (z % 256)) % 256) / 256.0
+    np.testing.assert_array_equal(np.sort(q, axis=0), np.sort(want, axis=0))
+
+
+def test_lattice_character_sums_vanish():
+    n = 987
+    x = points("lattice", n, 2, randomize="none", vector="fibonacci")
+    for h1 in range(-10, 11):
+        for h2 in range(-10, 11):
+            if (h1, h2) != (0, 0) and (h1 + 610 * h2) % n != 0:
+                assert abs(np.mean(np.cos(2 * np.pi * (h1 * x[:, 0] + h2 * x[:, 1])))) < 1e-12
+
+
+def test_scrambled_radical_inverse_completeness():
+    # permutations mapping 0 to non-zero digits must not collapse values (pbrt-v2#52)
+    for mode in (1, 2, 4):
+        for b in (2, 5):
+            k = 4
+            v = np.array([scrambled_radical_inverse(b, i, mode, np.uint64(99)) for i in range(b ** k)])
+            assert len(np.unique(v)) == b ** k
+            cells = np.floor(v * b ** k).astype(int)
+            assert sorted(cells.tolist()) == list(range(b ** k))
+
+
+def test_no_two_sobol_or_halton_dimensions_identical():
+    for name, dims in (("sobol", 1024), ("halton", 1000)):
+        p = points(name, 1024, dims, randomize="none")
+        assert len({p[:, d].tobytes() for d in range(dims)}) == dims
