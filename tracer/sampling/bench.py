@@ -48,12 +48,20 @@ def run(args=None) -> int:
         ("halton/permute-digits", lambda: points("halton", n, d, randomize="permute-digits", seed=1),
          "Halton(scramble=True)", lambda: qmc.Halton(d, scramble=True, seed=1).random(n)),
     ]
-    print(f"{n} points x {d} dims, best of {ns.repeat} (after a warm-up run)")
-    print(f"{'ours':24s} {'s':>8s}   {'scipy.stats.qmc':34s} {'s':>8s}   scipy/ours")
+    import numba
+    threads = numba.get_num_threads()
+    print(f"{n} points x {d} dims, best of {ns.repeat} (after a warm-up run); scipy is single-threaded,")
+    print(f"ours is timed on 1 thread and on all {threads} (points() splits rows over threads)")
+    print(f"{'ours':24s} {'1 thread':>9s} {f'{threads} thr.':>9s}   {'scipy.stats.qmc':34s} {'s':>8s}"
+          f"   scipy/ours (1 thr., {threads} thr.)")
     for name, ours, sname, theirs in cases:
-        t_ours = _best(ours, ns.repeat)
+        numba.set_num_threads(1)
+        t_one = _best(ours, ns.repeat)
+        numba.set_num_threads(threads)
+        t_all = _best(ours, ns.repeat)
         t_scipy = _best(theirs, ns.repeat)
-        print(f"{name:24s} {t_ours:8.3f}   {sname:34s} {t_scipy:8.3f}   {t_scipy / t_ours:6.2f}x")
+        print(f"{name:24s} {t_one:9.3f} {t_all:9.3f}   {sname:34s} {t_scipy:8.3f}   "
+              f"{t_scipy / t_one:6.2f}x {t_scipy / t_all:6.2f}x")
     return 0
 
 

@@ -146,6 +146,28 @@ def _other_value(ip, tu, tf, px, py, idx, d, key):
     return hashed_uniform(ip[IP_SEED], px, py, idx, d)
 
 
+_SIG_VALUE_KEYED = "float64(int64[::1], uint32[::1], float64[::1], int64, int64, uint64, int64, uint64)"
+
+
+@njit(_SIG_VALUE_KEYED, cache=True, nogil=True)
+def sample_value_keyed(ip, tu, tf, px, py, index, dim, key):
+    """:func:`sample_value` with the pixel's ``randomization_key(ip, px, py)``
+    computed once by the caller (the renderer hoists it out of its path loop)."""
+    d = np.int64(dim)
+    idx = np.uint64(index)
+    if d < 0 or d >= ip[IP_MAX_DIMS]:
+        return hashed_uniform(ip[IP_SEED], px, py, idx, d)
+    n = ip[IP_N]
+    if n > 0 and idx >= np.uint64(n):
+        raise ValueError("sample index at or beyond the set size N")
+    s = ip[IP_SAMPLER]
+    if s == S_SOBOL:
+        return _sobol_value(ip, tu, idx, d, ip[IP_RANDOMIZE], key)
+    if s == S_HALTON:
+        return _halton_value(ip, tu, idx, d, ip[IP_RANDOMIZE], key)
+    return _other_value(ip, tu, tf, px, py, idx, d, key)
+
+
 @njit(_SIG_VALUE, cache=True, nogil=True)
 def sample_value(ip, tu, tf, px, py, index, dim):
     """Dimension ``dim`` of sample ``index`` of pixel (px, py), a float64 in [0, 1).
@@ -155,17 +177,4 @@ def sample_value(ip, tu, tf, px, py, index, dim):
     Dimensions >= max_dims return ``hashed_uniform`` (the renderer counts them).
     Raises ValueError for an index at or beyond a set's N.
     """
-    d = np.int64(dim)
-    idx = np.uint64(index)
-    if d < 0 or d >= ip[IP_MAX_DIMS]:
-        return hashed_uniform(ip[IP_SEED], px, py, idx, d)
-    n = ip[IP_N]
-    if n > 0 and idx >= np.uint64(n):
-        raise ValueError("sample index at or beyond the set size N")
-    key = randomization_key(ip, px, py)
-    s = ip[IP_SAMPLER]
-    if s == S_SOBOL:
-        return _sobol_value(ip, tu, idx, d, ip[IP_RANDOMIZE], key)
-    if s == S_HALTON:
-        return _halton_value(ip, tu, idx, d, ip[IP_RANDOMIZE], key)
-    return _other_value(ip, tu, tf, px, py, idx, d, key)
+    return sample_value_keyed(ip, tu, tf, px, py, index, dim, randomization_key(ip, px, py))

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .context import IP_MAPPING, IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_SAMPLER, MAPPING_GLOBAL, S_HALTON, S_SOBOL
 from .kernel import _halton_value, _sobol_value, pixel_sample_index, randomization_key, sample_value
@@ -38,6 +38,39 @@ def _fill(ip, tu, tf, px, py, start, out):
         idx = pixel_sample_index(ip, tu, tf, px, py, np.uint64(start) + np.uint64(r))
         for d in range(dims):
             out[r, d] = sample_value(ip, tu, tf, px, py, idx, d)
+
+
+@njit("void(int64[::1], uint32[::1], float64[::1], int64, int64, uint64, float64[:, ::1])",
+      cache=True, nogil=True, parallel=True)
+def _fill_parallel(ip, tu, tf, px, py, start, out):
+    """:func:`_fill` for per-pixel sobol and halton, rows split over threads
+    (chunks of 4096 rows; every element is computed exactly as in _fill)."""
+    n, dims = out.shape
+    key = randomization_key(ip, px, py)
+    sid = ip[IP_SAMPLER]
+    rz = ip[IP_RANDOMIZE]
+    chunk = 4096
+    nchunks = (n + chunk - 1) // chunk
+    for c in prange(nchunks):
+        r1 = min(n, (c + 1) * chunk)
+        for r in range(c * chunk, r1):
+            idx = np.uint64(start) + np.uint64(r)
+            if sid == S_SOBOL:
+                for d in range(dims):
+                    out[r, d] = _sobol_value(ip, tu, idx, d, rz, key)
+            else:
+                for d in range(dims):
+                    out[r, d] = _halton_value(ip, tu, idx, d, rz, key)
+
+
+def _fill_any(ctx, px, py, start, out):
+    ip = ctx.ip
+    big = out.size >= (1 << 16)
+    if (big and ip[IP_SAMPLER] in (S_SOBOL, S_HALTON) and ip[IP_MAPPING] != MAPPING_GLOBAL
+            and ip[IP_N] == 0 and out.shape[1] <= ip[IP_MAX_DIMS]):
+        _fill_parallel(ctx.ip, ctx.tu, ctx.tf, np.int64(px), np.int64(py), np.uint64(start), out)
+    else:
+        _fill(ctx.ip, ctx.tu, ctx.tf, np.int64(px), np.int64(py), np.uint64(start), out)
 
 
 def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
@@ -121,7 +154,7 @@ def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
     ctx = make_context(sampler, randomize, mapping=mapping, seed=seed, n=set_n, width=width,
                        height=height, **options)
     out = np.empty((n, dims), dtype=np.float64)
-    _fill(ctx.ip, ctx.tu, ctx.tf, np.int64(px), np.int64(py), np.uint64(start), out)
+    _fill_any(ctx, px, py, start, out)
     return out
 
 
