@@ -3,6 +3,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from numba import njit
 from scipy.stats import qmc
 
 from tracer.sampling import make_context, points, sample_value, samplers
@@ -107,6 +108,21 @@ def _context(s, r, n):
     return make_context(s["name"], r, seed=5)
 
 
+@njit
+def _sweep(ip, tu, tf, indices, max_dims):
+    lo, hi, hi32 = 1.0, 0.0, np.float32(0.0)
+    bad = 0
+    for i in indices:
+        for d in range(max_dims):
+            v = sample_value(ip, tu, tf, 7, 3, i, d)
+            if not (v >= 0.0 and v < 1.0):
+                bad += 1
+            lo = min(lo, v)
+            hi = max(hi, v)
+            hi32 = max(hi32, np.float32(v))
+    return bad, lo, hi, hi32
+
+
 @pytest.mark.parametrize("cfg", list(_all_configs()), ids=lambda c: f"{c[0]['name']}-{c[1]}")
 def test_values_in_unit_interval_at_extreme_indices_and_dims(cfg):
     s, r = cfg
@@ -119,6 +135,9 @@ def test_values_in_unit_interval_at_extreme_indices_and_dims(cfg):
         indices = [0, 1, 2 ** 31 - 1, 2 ** 31, top - 2, top - 1]
     ctx = _context(s, r, n)
     md = s["max_dims"]
+    # every dimension the sampler accepts, at the extreme indices
+    bad, lo, hi, hi32 = _sweep(*ctx.args, np.array(indices[:3] + indices[-2:], dtype=np.uint64), md)
+    assert bad == 0 and lo >= 0.0 and hi < 1.0 and hi32 < np.float32(1.0)
     dims = sorted({0, 1, 2, 3, md - 2, md - 1})
     vals = np.array([sample_value(*ctx.args, 7, 3, np.uint64(i), d) for i in indices for d in dims])
     assert np.all(np.isfinite(vals)) and np.all(vals >= 0) and np.all(vals < 1)
@@ -172,3 +191,50 @@ def test_no_two_sobol_or_halton_dimensions_identical():
     for name, dims in (("sobol", 1024), ("halton", 1000)):
         p = points(name, 1024, dims, randomize="none")
         assert len({p[:, d].tobytes() for d in range(dims)}) == dims
+
+
+def test_halton_has_1000_prime_bases():
+    from tracer.sampling.primes import first_primes
+    p = first_primes(1000)
+    assert p[0] == 2 and p[998] == 7907 and p[999] == 7919
+    x = points("halton", 64, 1000, randomize="owen", seed=2)
+    assert np.all((x >= 0) & (x < 1))
+
+
+def _lk_reference(x, seed):
+    m = 0xFFFFFFFF
+    x ^= (x * 0x3D20ADEA) & m
+    x = (x + seed) & m
+    x = (x * ((seed >> 16) | 1)) & m
+    x ^= (x * 0x05526C56) & m
+    x ^= (x * 0x53A22864) & m
+    return x
+
+
+def test_hash_parity_with_masked_python_reference():
+    from tracer.sampling.owen import fast_owen_scramble, lk_hash_vegdahl
+    from tracer.sampling.hashing import reverse_bits32
+    rng = np.random.default_rng(5)
+    vals = [0, 1, 0xFFFFFFFF, 0x80000000] + rng.integers(0, 2 ** 32, 3000).tolist()
+    seeds = [0, 0xFFFFFFFF] + rng.integers(0, 2 ** 32, 3000).tolist()
+    for v, s in zip(vals, seeds):
+        assert lk_hash_vegdahl(np.uint64(v), np.uint64(s)) == _lk_reference(v, s)
+        rv = int(f"{v:032b}"[::-1], 2)
+        assert reverse_bits32(np.uint64(v)) == rv
+        want = int(f"{_lk_reference(rv, s):032b}"[::-1], 2)
+        assert fast_owen_scramble(np.uint64(v), np.uint64(s)) == want
+
+
+@pytest.mark.parametrize("exact", [False, True])
+def test_owen_scrambles_are_nested_bijections(exact):
+    from tracer.sampling.owen import exact_owen_scramble, fast_owen_scramble
+    f = exact_owen_scramble if exact else fast_owen_scramble
+    seed = np.uint64(0x1234567)
+    v = np.arange(0, 2 ** 12, dtype=np.uint64) << np.uint64(20)      # all 12-bit prefixes
+    out = np.array([f(x, seed) for x in v], dtype=np.uint64)
+    assert len(np.unique(out >> np.uint64(20))) == 2 ** 12            # bijective on prefixes
+    for k in (1, 4, 11):
+        # values sharing their top k bits map to values sharing their top k bits
+        for group in np.split(v, 2 ** k):
+            top = {int(f(x, seed)) >> (32 - k) for x in group}
+            assert len(top) == 1
