@@ -35,6 +35,9 @@ RANDOMIZATIONS = (
     ("permute-digits", "Random Digit Permutations", "A random permutation of the digits per dimension and digit", 3),
     ("faure", "Faure Permutations", "Faure's deterministic digit permutations (Halton family)", 4),
     ("owen", "Owen Scrambling", "Nested uniform digit scrambling (Owen 1995, hashed)", 5),
+    ("jitter", "Jitter", "Uniform random offset inside each stratum", 6),
+    ("owen-exact", "Owen Scrambling (Exact)", "Owen scrambling with a random permutation per tree node "
+     "(slower, exact distribution)", 7),
 )
 
 MAPPINGS = (
@@ -48,40 +51,58 @@ INTEGRATORS = (
     ("nee", "Next-Event Estimation", "Light sampling combined with BSDF sampling by multiple importance sampling", 1),
 )
 
-# Randomizations each sampler supports (the tracer's tracer.samplers() is the
-# source of truth; tests/blender/test_properties.py checks this table against it).
-VALID_RANDOMIZATIONS = {
-    "random": ("none",),
-    "xorshift": ("none",),
-    "mt19937": ("none",),
-    "rand15": ("none",),
-    "stratified": ("none",),
-    "latin-hypercube": ("none",),
-    "halton": ("none", "cranley-patterson", "permute-digits", "faure", "owen"),
-    "hammersley": ("none", "cranley-patterson", "permute-digits", "faure", "owen"),
-    "sobol": ("none", "cranley-patterson", "digit-shift", "owen"),
-    "lattice": ("none", "cranley-patterson"),
-    "cmj": ("none",),
-    "pmj02": ("none", "digit-shift", "owen"),
-    "padded": ("none", "cranley-patterson", "owen"),
-    "zsobol": ("none", "digit-shift", "owen"),
+# (randomizations, mappings, default randomization) of each sampler.  The
+# tracer's tracer.samplers() is the source of truth; the enum needs the table at
+# registration (without importing Numba), and tests/blender/test_engine.py
+# checks that it matches the tracer.
+SAMPLER_CAPABILITIES = {
+    "random": (("none",), ("per-pixel",), "none"),
+    "xorshift": (("none",), ("per-pixel",), "none"),
+    "mt19937": (("none",), ("per-pixel",), "none"),
+    "rand15": (("none",), ("per-pixel",), "none"),
+    "halton": (("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen"),
+               ("per-pixel", "global"), "permute-digits"),
+    "sobol": (("none", "cranley-patterson", "digit-shift", "permute-digits", "owen", "owen-exact"),
+              ("per-pixel", "global"), "owen"),
+    "stratified": (("jitter", "cranley-patterson", "none"), ("per-pixel",), "jitter"),
+    "latin-hypercube": (("jitter", "cranley-patterson", "none"), ("per-pixel",), "jitter"),
+    "hammersley": (("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen"),
+                   ("per-pixel",), "permute-digits"),
+    "lattice": (("cranley-patterson", "none"), ("per-pixel",), "cranley-patterson"),
+    "cmj": (("jitter", "cranley-patterson", "none"), ("per-pixel",), "jitter"),
+    "pmj02": (("digit-shift", "owen", "cranley-patterson", "none"), ("per-pixel",), "digit-shift"),
+    "padded": (("owen", "owen-exact", "digit-shift"), ("per-pixel",), "owen"),
+    "zsobol": (("owen", "owen-exact", "digit-shift", "none"), ("per-pixel",), "owen"),
 }
+VALID_RANDOMIZATIONS = {name: cap[0] for name, cap in SAMPLER_CAPABILITIES.items()}
+VALID_MAPPINGS = {name: cap[1] for name, cap in SAMPLER_CAPABILITIES.items()}
 
 
-def combination_problem(sampler: str, randomize: str) -> str | None:
-    """Why ``sampler`` + ``randomize`` cannot be rendered, or None when it can."""
+def combination_problem(sampler: str, randomize: str, mapping: str = "per-pixel") -> str | None:
+    """Why ``sampler`` + ``randomize`` + ``mapping`` cannot be rendered, or None when it can."""
     valid = VALID_RANDOMIZATIONS.get(sampler)
     if valid is None:
         return f"unknown sampler {sampler!r}"
     if randomize not in valid:
         return f"{sampler} does not support {randomize} randomization; choose one of: {', '.join(valid)}"
+    if mapping not in VALID_MAPPINGS[sampler]:
+        return f"{sampler} does not support the {mapping} mapping; choose one of: {', '.join(VALID_MAPPINGS[sampler])}"
     return None
+
+
+def _sampler_changed(self, context):
+    """Switching sampler keeps the randomization when it is valid, else takes the sampler's default."""
+    rands, maps, default = SAMPLER_CAPABILITIES[self.sampler]
+    if self.randomize not in rands:
+        self.randomize = default
+    if self.mapping not in maps:
+        self.mapping = maps[0]
 
 
 class SamplingLabSettings(bpy.types.PropertyGroup):
     """Sampler and integrator of a Sampling Lab render (``scene.sampling_lab``)."""
 
-    sampler: EnumProperty(name="Sampler", items=SAMPLERS, default="sobol",
+    sampler: EnumProperty(name="Sampler", items=SAMPLERS, default="sobol", update=_sampler_changed,
                           description="Point set or sequence that drives every random number of a path")
     randomize: EnumProperty(name="Randomization", items=RANDOMIZATIONS, default="owen",
                             description="How the sampler's points are randomized between pixels and seeds")
@@ -107,7 +128,7 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
 
     def render_kwargs(self) -> dict:
         """Keyword arguments for ``tracer.render`` (validated: raises ValueError)."""
-        problem = combination_problem(self.sampler, self.randomize)
+        problem = combination_problem(self.sampler, self.randomize, self.mapping)
         if problem:
             raise ValueError(problem)
         if self.rr_start_depth == 0 and self.max_depth == 0:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import bpy
 from bpy.app.handlers import persistent
 
-from .properties import VALID_RANDOMIZATIONS, combination_problem
+from .properties import VALID_MAPPINGS, VALID_RANDOMIZATIONS
 
 _WARNINGS: dict = {}          # scene name -> list of warning lines
 _DIRTY = {"flag": True}
@@ -82,16 +82,21 @@ class SAMPLING_LAB_PT_sampling(SamplingLabPanel, bpy.types.Panel):
         row = layout.row()
         valid = VALID_RANDOMIZATIONS.get(s.sampler, ())
         row.active = len(valid) > 1
-        problem = combination_problem(s.sampler, s.randomize)
-        row.alert = problem is not None
+        row.alert = s.randomize not in valid
         row.prop(s, "randomize")
-        if problem:
+        if s.randomize not in valid:
             col = layout.column(align=True)
             col.alert = True
             col.label(text=f"{s.sampler} supports: {', '.join(valid)}", icon="ERROR")
         elif len(valid) == 1:
             layout.label(text=f"{s.sampler} is not randomized", icon="INFO")
-        layout.prop(s, "mapping")
+        maps = VALID_MAPPINGS.get(s.sampler, ())
+        row = layout.row()
+        row.active = len(maps) > 1
+        row.alert = s.mapping not in maps
+        row.prop(s, "mapping")
+        if s.mapping not in maps:
+            layout.label(text=f"{s.sampler} supports the {', '.join(maps)} mapping", icon="ERROR")
         layout.prop(s, "spp")
         layout.prop(s, "seed")
 

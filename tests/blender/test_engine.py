@@ -38,10 +38,26 @@ def test_settings_enums_have_explicit_unique_ids(addon):
     assert [e.value for e in rna["sampler"].enum_items] == [i[3] for i in properties.SAMPLERS]
 
 
-def test_randomization_table_matches_tracer(addon):
-    table = {d["name"]: tuple(d["randomizations"]) for d in tracer.samplers()}
-    assert {k: set(v) for k, v in table.items()} == \
-        {k: set(v) for k, v in properties.VALID_RANDOMIZATIONS.items()}
+def test_sampler_table_matches_tracer(addon):
+    table = {d["name"]: (set(d["randomizations"]), set(d["mappings"]), d["default_randomization"])
+             for d in tracer.samplers()}
+    assert table == {k: (set(r), set(m), d) for k, (r, m, d) in properties.SAMPLER_CAPABILITIES.items()}
+    assert {i[0] for i in properties.SAMPLERS} == set(table)
+    used = {r for rands, _, _ in properties.SAMPLER_CAPABILITIES.values() for r in rands}
+    assert used == {i[0] for i in properties.RANDOMIZATIONS}
+
+
+def test_switching_sampler_keeps_a_valid_randomization(empty_scene):
+    s = empty_scene.sampling_lab
+    s.sampler, s.randomize, s.mapping = "sobol", "owen", "global"
+    s.sampler = "halton"            # owen and global are valid for halton: kept
+    assert (s.randomize, s.mapping) == ("owen", "global")
+    s.sampler = "padded"            # owen valid, global not: mapping falls back to per-pixel
+    assert (s.randomize, s.mapping) == ("owen", "per-pixel")
+    s.sampler = "random"            # owen invalid: the sampler's default
+    assert s.randomize == "none"
+    s.sampler = "padded"            # none invalid for padded: its default
+    assert s.randomize == "owen"
 
 
 def test_invalid_combination_is_explained(empty_scene):
