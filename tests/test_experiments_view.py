@@ -141,7 +141,7 @@ def test_pairs_heat_exposes_correlated_halton_dimensions():
     heat, raw = projection.pair_heat(pts)
     assert heat[0, 1] < -1.0
     assert heat[2, 3] > 1.0
-    assert raw[2, 3] == pytest.approx(discrepancy(pts[:, [2, 3]], "L2-star"))
+    assert raw[2, 3] == pytest.approx(discrepancy(pts[:, [2, 3]], "L2-star"), rel=1e-9)
     scrambled = tracer.points("halton", 500, 32, randomize="owen", seed=2)[:, [30, 31]]
     assert projection.pair_heat(scrambled)[0][0, 1] < heat[2, 3] - 1.0
 
@@ -252,3 +252,24 @@ def test_cli_view_errors(tmp_path, argv, message):
     lines = stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], stderr
     assert not (tmp_path / "x.png").exists()
+
+
+@pytest.mark.parametrize("case", ["random", "ties", "halton", "sobol", "single", "corners"])
+def test_fast_2d_l2_star_equals_library(case):
+    from tracer.experiments.pair_discrepancy import l2_star_2d
+    rng = np.random.default_rng(7)
+    pts = {"random": rng.random((777, 2)),
+           "ties": np.floor(rng.random((600, 2)) * 6) / 6,            # many equal coordinates
+           "halton": tracer.points("halton", 2048, 2, randomize="none"),
+           "sobol": tracer.points("sobol", 1024, 2, randomize="owen", seed=3),
+           "single": np.array([[0.3, 0.8]]),
+           "corners": np.array([[0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 0.0]])}[case]
+    assert l2_star_2d(pts) == pytest.approx(discrepancy(pts, "L2-star"), rel=1e-8, abs=1e-15)
+
+
+def test_fast_2d_l2_star_errors():
+    from tracer.experiments.pair_discrepancy import l2_star_2d
+    with pytest.raises(ValueError, match=r"shape \(n, 2\)"):
+        l2_star_2d(np.zeros((4, 3)))
+    with pytest.raises(ValueError, match=r"must lie in \[0, 1\]\^2"):
+        l2_star_2d(np.array([[0.5, 1.5]]))

@@ -128,9 +128,15 @@ def pair_heat(pts, *, method="L2-star"):
     d = pts.shape[1]
     n = pts.shape[0]
     raw = np.full((d, d), np.nan)
+    if method == "L2-star":
+        from .pair_discrepancy import l2_star_2d      # O(n log n), equals the library's O(n^2) Warnock sum
+        disc = l2_star_2d
+    else:
+        def disc(p):
+            return sources.discrepancy(p, method)
     for i in range(d):
         for j in range(i + 1, d):
-            raw[i, j] = raw[j, i] = sources.discrepancy(pts[:, [i, j]], method)
+            raw[i, j] = raw[j, i] = disc(pts[:, [i, j]])
     if method == "L2-star":
         ref = math.sqrt(5.0 / (36.0 * n))
     else:
