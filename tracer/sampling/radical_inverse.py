@@ -21,7 +21,7 @@ generated until b^K would exceed 2^53, so every value is R / B rounded once.
 import numpy as np
 from numba import njit
 
-from .hashing import M32, hash3, mix64, permutation_element
+from .hashing import M32, hash3, mix64, permutation_element, reverse_bits32
 from .faure import faure_element
 
 TWO53 = np.uint64(1) << np.uint64(53)
@@ -92,7 +92,16 @@ def inverse_radical_inverse(base, inverse, n_digits):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _base2_mask(key):
+    """53 random bits: in base 2 digit k (k = 0 the 1/2 digit) of a shift or a
+    per-digit permutation is "flip iff bit 52 - k of this mask is set"."""
+    return mix64(key ^ np.uint64(0xA0761D6478BD642F)) >> np.uint64(11)
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _permute_digit(mode, d, b, k, prefix, key):
+    if b == np.uint64(2) and (mode == PERM_SHIFT or mode == PERM_RANDOM):
+        return d ^ ((_base2_mask(key) >> np.uint64(52 - k)) & np.uint64(1))
     if mode == PERM_SHIFT:
         s = mix64(key ^ (np.uint64(k) * np.uint64(0xD6E8FEB86659FD93))) % b
         t = d + s
@@ -117,12 +126,17 @@ def scrambled_radical_inverse(base, i, mode, key):
     """
     b = np.uint64(base)
     a = np.uint64(i)
+    key = np.uint64(key)
+    if b == np.uint64(2) and (mode == PERM_SHIFT or mode == PERM_RANDOM):
+        # Same digits as the loop below, all 53 at once: the reversed index
+        # (digit k of i at bit 52 - k) XOR the flip mask.
+        rev = (reverse_bits32(a & M32) << np.uint64(32)) | reverse_bits32(a >> np.uint64(32))
+        return np.float64((rev >> np.uint64(11)) ^ _base2_mask(key)) * (1.0 / 9007199254740992.0)
     inv_b = 1.0 / np.float64(base)
     limit = TWO53 // b
     r = np.uint64(0)
     B = np.uint64(1)
     k = 0
-    key = np.uint64(key)
     while B <= limit:
         if a != np.uint64(0):
             a, d = divmod_u64(a, b, inv_b)
