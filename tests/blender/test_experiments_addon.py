@@ -134,3 +134,60 @@ def test_compare_job_stop_keeps_rows(addon, tmp_path):
     with open(tmp_path / "job" / "results.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert 2 <= len(rows) < 8
+
+
+class _Layout:
+    """Records what a panel draws; prop() checks that the property exists."""
+
+    def __init__(self, log):
+        self.log = log
+        self.use_property_split = self.use_property_decorate = self.active = False
+
+    def _child(self, *a, **k):
+        return _Layout(self.log)
+
+    column = row = box = _child
+
+    def prop(self, data, name, **k):
+        assert name in data.bl_rna.properties, name
+        self.log.append(("prop", name))
+
+    def label(self, text="", **k):
+        self.log.append(("label", text))
+
+    def operator(self, idname, **k):
+        mod, op = idname.split(".")
+        assert hasattr(getattr(bpy.ops, mod), op), idname
+        self.log.append(("operator", idname))
+
+    def progress(self, **k):
+        self.log.append(("progress", k.get("text")))
+
+
+def test_panels_draw(addon, empty_scene):
+    from types import SimpleNamespace
+    from sampling_lab.addon.experiments import operators, panel
+    ctx = SimpleNamespace(scene=empty_scene)
+    for cls in (panel.SAMPLING_LAB_PT_viewer, panel.SAMPLING_LAB_PT_compare):
+        log = []
+        assert cls.poll(ctx)
+        cls.draw(SimpleNamespace(layout=_Layout(log)), ctx)
+        assert any(kind == "operator" for kind, _ in log)
+    cs = empty_scene.sampling_lab_compare
+    row = cs.rows.add()
+    row.label, row.color, row.slope, row.slope_lo, row.slope_hi = "sobol:owen", "blue", -1.4, -1.5, -1.3
+    operators.ACTIVE_JOBS[empty_scene.name] = object()
+    try:
+        log = []
+        panel.SAMPLING_LAB_PT_compare.draw(SimpleNamespace(layout=_Layout(log)), ctx)
+    finally:
+        operators.ACTIVE_JOBS.clear()
+    assert ("operator", "sampling_lab.stop_compare") in log
+    assert ("label", "sobol:owen (blue)") in log and ("label", "-1.40 [-1.50,-1.30]") in log
+    assert any(kind == "progress" for kind, _ in log)
+    v = empty_scene.sampling_lab_viewer
+    v.auto_update = False
+    v.sampler, v.randomize = "random", "owen"
+    log = []
+    panel.SAMPLING_LAB_PT_viewer.draw(SimpleNamespace(layout=_Layout(log)), ctx)
+    assert any(kind == "label" and "does not support owen" in text for kind, text in log)
