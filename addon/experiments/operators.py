@@ -174,6 +174,7 @@ Esc stops after the current render and keeps the finished rows"""
         if event.type == "ESC" and event.value == "PRESS":
             job.stop()
             cs.status = "stopping after the current render (finished rows are kept)"
+            return {"RUNNING_MODAL"}                     # Esc is ours while the comparison runs
         if event.type != "TIMER" and job.running:
             return {"PASS_THROUGH"}
         done, total, text = job.progress()

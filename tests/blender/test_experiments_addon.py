@@ -191,3 +191,34 @@ def test_panels_draw(addon, empty_scene):
     log = []
     panel.SAMPLING_LAB_PT_viewer.draw(SimpleNamespace(layout=_Layout(log)), ctx)
     assert any(kind == "label" and "does not support owen" in text for kind, text in log)
+
+
+def test_modal_esc_stops_and_finishes(addon, empty_scene):
+    from types import SimpleNamespace
+    from sampling_lab.addon.experiments.operators import SAMPLING_LAB_OT_compare_samplers as Op
+
+    class Job:
+        def __init__(self):
+            self.stopped, self.running = False, True
+
+        def stop(self):
+            self.stopped = True
+
+        def progress(self):
+            return 3, 12, "sobol:owen spp=4 seed=1"
+
+    status, progress, removed = [], [], []
+    wm = SimpleNamespace(progress_update=progress.append, event_timer_remove=removed.append,
+                         progress_end=lambda: None)
+    ctx = SimpleNamespace(scene=empty_scene, window_manager=wm, screen=None,
+                          workspace=SimpleNamespace(status_text_set=status.append))
+    job = Job()
+    me = SimpleNamespace(_job=job, _timer="T", _finish=lambda c, j: {"FINISHED"})
+    assert Op.modal(me, ctx, SimpleNamespace(type="MOUSEMOVE", value="NOTHING")) == {"PASS_THROUGH"}
+    assert Op.modal(me, ctx, SimpleNamespace(type="ESC", value="PRESS")) == {"RUNNING_MODAL"}
+    assert job.stopped and "stopping" in empty_scene.sampling_lab_compare.status
+    assert Op.modal(me, ctx, SimpleNamespace(type="TIMER", value="NOTHING")) == {"RUNNING_MODAL"}
+    assert progress[-1] == pytest.approx(0.25) and "3/12" in status[-1] and "stopping" in status[-1]
+    job.running = False
+    assert Op.modal(me, ctx, SimpleNamespace(type="TIMER", value="NOTHING")) == {"FINISHED"}
+    assert removed == ["T"] and status[-1] is None
