@@ -236,3 +236,21 @@ def test_cli_errors_one_line_exit_2(tmp_path, args, msg):
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and msg in lines[0]
+
+
+@pytest.mark.parametrize("rand", ["none", "owen", "owen-exact", "cranley-patterson", "digit-shift"])
+def test_fast_fill_paths_equal_sample_value(rand):
+    # points() walks Sobol' in Gray-code steps over threads in chunks of 4096 rows;
+    # it must give exactly what sample_value gives (chunk boundaries included)
+    n, dims, start = 9000, 8, 4000
+    p = points("sobol", n, dims, randomize=rand, seed=6, start=start, pixel=(2, 1), width=3, height=3)
+    ctx = make_context("sobol", rand, seed=6, width=3, height=3)
+    want = np.empty((start + n, dims))
+    _render_like(ctx.ip, ctx.tu, ctx.tf, 2, 1, start, start + n, dims, want)
+    np.testing.assert_array_equal(p, want[start:])
+    h = points("halton", 9000, 8, randomize=rand if rand != "owen-exact" else "owen", seed=6, pixel=(2, 1),
+               width=3, height=3)
+    hctx = make_context("halton", rand if rand != "owen-exact" else "owen", seed=6, width=3, height=3)
+    hw = np.empty((9000, 8))
+    _render_like(hctx.ip, hctx.tu, hctx.tf, 2, 1, 0, 9000, 8, hw)
+    np.testing.assert_array_equal(h, hw)

@@ -4,9 +4,45 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .context import IP_MAPPING, IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_SAMPLER, MAPPING_GLOBAL, S_HALTON, S_SOBOL
+from .base2 import finish_u32
+from .context import (IP_MAPPING, IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_SAMPLER, IP_TU_SOBOL,
+                      IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, S_HALTON, S_SOBOL)
+from .hashing import dim_key
+from .sobol import gray_code, sobol_u32_tables
 from .kernel import _halton_value, _sobol_value, pixel_sample_index, randomization_key, sample_value
 from .registry import SPECS, get_spec, make_context, _check_int
+
+
+@njit(cache=True, nogil=True)
+def _sobol_rows(ip, tu, start, r0, r1, key, out):
+    """Rows r0..r1-1 of per-pixel Sobol' points: the Gray-code index walk
+    (point i+1 = point i XOR column ctz(i+1), as scipy does) gives the same
+    32-bit integers as ``sobol_u32_tables(gray(i))``, which starts the walk;
+    each is then finished by the same ``finish_u32`` as ``_sobol_value``."""
+    dims = out.shape[1]
+    rz = ip[IP_RANDOMIZE]
+    mat = ip[IP_TU_SOBOL]
+    tab = ip[IP_TU_SOBOL_BYTES]
+    v = np.empty(dims, dtype=np.uint64)
+    keys = np.empty(dims, dtype=np.uint64)
+    i = start + np.uint64(r0)
+    g = gray_code(i)
+    for d in range(dims):
+        v[d] = sobol_u32_tables(tu, tab, d, g)
+        keys[d] = dim_key(key, np.uint64(d))
+    for r in range(r0, r1):
+        for d in range(dims):
+            out[r, d] = finish_u32(v[d], rz, keys[d])
+        # advance to index i + 1
+        i += np.uint64(1)
+        if r + 1 < r1:
+            c = 0
+            t = i
+            while (t & np.uint64(1)) == np.uint64(0):
+                t >>= np.uint64(1)
+                c += 1
+            for d in range(dims):
+                v[d] ^= np.uint64(tu[mat + d * 32 + c])
 
 
 @njit("void(int64[::1], uint32[::1], float64[::1], int64, int64, uint64, float64[:, ::1])",
@@ -19,13 +55,9 @@ def _fill(ip, tu, tf, px, py, start, out):
     key = randomization_key(ip, px, py)
     if (ip[IP_SAMPLER] == S_SOBOL and ip[IP_MAPPING] != MAPPING_GLOBAL and dims <= ip[IP_MAX_DIMS]
             and ip[IP_N] == 0):
-        # The dispatch of sample_value resolved once: the same _sobol_value
-        # per element, in a loop small enough for LLVM to keep in registers.
-        rz = ip[IP_RANDOMIZE]
-        for r in range(n):
-            idx = np.uint64(start) + np.uint64(r)
-            for d in range(dims):
-                out[r, d] = _sobol_value(ip, tu, idx, d, rz, key)
+        # The dispatch of sample_value resolved once; the Gray-code walk gives the
+        # same integers as _sobol_value (tested), finished by the same finish_u32.
+        _sobol_rows(ip, tu, np.uint64(start), 0, n, key, out)
         return
     if (ip[IP_SAMPLER] == S_HALTON and ip[IP_MAPPING] != MAPPING_GLOBAL and dims <= ip[IP_MAX_DIMS]):
         rz = ip[IP_RANDOMIZE]
@@ -56,8 +88,8 @@ def _fill_parallel(ip, tu, tf, px, py, start, out):
         for r in range(c * chunk, r1):
             idx = np.uint64(start) + np.uint64(r)
             if sid == S_SOBOL:
-                for d in range(dims):
-                    out[r, d] = _sobol_value(ip, tu, idx, d, rz, key)
+                if r == c * chunk:
+                    _sobol_rows(ip, tu, np.uint64(start), c * chunk, r1, key, out)
             else:
                 for d in range(dims):
                     out[r, d] = _halton_value(ip, tu, idx, d, rz, key)

@@ -13,9 +13,9 @@ polynomial) we recover from m_0..m_15: for each candidate degree the a_i are
 determined bit by bit from m_s, and the smallest degree that reproduces all the
 known m_k is taken (dimensions < 1111 have degree <= 13, so at least three
 known m_k check every recovered polynomial; a test also compares with scipy at
-indices up to 2^20).  The result is cached in ``$XDG_CACHE_HOME/sampling_lab``
-(or ``~/.cache/sampling_lab``) as .npy; without a writable cache it is rebuilt
-once per process (~0.3 s).
+indices up to 2^20).  The result is cached as .npy in ``$SAMPLING_LAB_TABLES_DIR``
+or ``$XDG_CACHE_HOME/sampling-lab/tables`` (default ``~/.cache/sampling-lab/tables``);
+without a writable cache it is rebuilt once per process (~1 s).
 
 Layout: ``uint32[dims, 32]``, row ``d`` holds v_0..v_31 of dimension ``d`` with
 bit 31 the most significant output digit.
@@ -35,8 +35,10 @@ _matrices = None
 
 
 def _cache_dir() -> Path:
+    if os.environ.get("SAMPLING_LAB_TABLES_DIR"):
+        return Path(os.environ["SAMPLING_LAB_TABLES_DIR"])
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "sampling_lab"
+    return Path(base) / "sampling-lab" / "tables"
 
 
 def _known_columns(dims: int) -> np.ndarray:
