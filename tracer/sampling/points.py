@@ -6,11 +6,22 @@ from numba import njit, prange
 
 from .base2 import finish_u32
 from .context import (IP_MAPPING, IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_SAMPLER, IP_TU_SOBOL,
-                      IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, S_HALTON, S_SOBOL)
-from .hashing import dim_key
+                      IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, RAND_OWEN, S_HALTON, S_SOBOL)
+from .hashing import M32, clamp_unit, dim_key, reverse_bits32, u32_to_unit
+from .owen import lk_hash_vegdahl
 from .sobol import gray_code, sobol_u32_tables
 from .kernel import _halton_value, _sobol_value, pixel_sample_index, randomization_key, sample_value
 from .registry import SPECS, get_spec, make_context, _check_int
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _ctz(i):
+    c = 0
+    t = np.uint64(i)
+    while (t & np.uint64(1)) == np.uint64(0):
+        t >>= np.uint64(1)
+        c += 1
+    return c
 
 
 @njit(cache=True, nogil=True)
@@ -30,17 +41,31 @@ def _sobol_rows(ip, tu, start, r0, r1, key, out):
     for d in range(dims):
         v[d] = sobol_u32_tables(tu, tab, d, g)
         keys[d] = dim_key(key, np.uint64(d))
+    if rz == RAND_OWEN:
+        # Walk the bit-reversed integers (reversal commutes with XOR), so the
+        # scramble rev(LK(rev(v))) needs one reversal per value instead of two.
+        rcols = np.empty(dims * 32, dtype=np.uint64)
+        for d in range(dims):
+            v[d] = reverse_bits32(v[d])
+            keys[d] = keys[d] & M32
+            for k in range(32):
+                rcols[d * 32 + k] = reverse_bits32(np.uint64(tu[mat + d * 32 + k]))
+        for r in range(r0, r1):
+            for d in range(dims):
+                out[r, d] = clamp_unit(u32_to_unit(reverse_bits32(lk_hash_vegdahl(v[d], keys[d]))))
+            i += np.uint64(1)
+            if r + 1 < r1:
+                c = _ctz(i)
+                for d in range(dims):
+                    v[d] ^= rcols[d * 32 + c]
+        return
     for r in range(r0, r1):
         for d in range(dims):
             out[r, d] = finish_u32(v[d], rz, keys[d])
         # advance to index i + 1
         i += np.uint64(1)
         if r + 1 < r1:
-            c = 0
-            t = i
-            while (t & np.uint64(1)) == np.uint64(0):
-                t >>= np.uint64(1)
-                c += 1
+            c = _ctz(i)
             for d in range(dims):
                 v[d] ^= np.uint64(tu[mat + d * 32 + c])
 
