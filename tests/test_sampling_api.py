@@ -254,3 +254,31 @@ def test_fast_fill_paths_equal_sample_value(rand):
     hw = np.empty((9000, 8))
     _render_like(hctx.ip, hctx.tu, hctx.tf, 2, 1, 0, 9000, 8, hw)
     np.testing.assert_array_equal(h, hw)
+
+
+@pytest.mark.parametrize("sampler", ["random", "xorshift", "mt19937"])
+def test_pseudo_random_streams_are_uncorrelated(sampler):
+    n = 1 << 14
+    a = points(sampler, n, 2, seed=1, pixel=(0, 0), width=2, height=1)
+    b = points(sampler, n, 2, seed=1, pixel=(1, 0), width=2, height=1)
+    lim = 4 / np.sqrt(n)          # 4 standard errors of a correlation of independent streams
+    assert abs(np.corrcoef(a[:, 0], b[:, 0])[0, 1]) < lim      # adjacent pixels
+    assert abs(np.corrcoef(a[:, 0], a[:, 1])[0, 1]) < lim      # consecutive dimensions
+    assert abs(np.corrcoef(a[:-1, 0], a[1:, 0])[0, 1]) < lim   # consecutive samples
+    assert abs(a.mean() - 0.5) < 4 * np.sqrt(1 / 12 / a.size)
+
+
+def test_rand15_low_bit_has_a_short_period():
+    # the deliberate defect: output bit 0 is LCG state bit 16, whose period is 2^17
+    bits = np.array([int(rand15_at(np.uint64(7), np.uint64(k))) & 1 for k in range(1 << 18)])
+    assert np.array_equal(bits[: 1 << 17], bits[1 << 17:])
+
+
+@pytest.mark.parametrize("info", samplers(), ids=lambda s: s["name"])
+def test_max_dims_is_exactly_what_points_accepts(info):
+    name, md = info["name"], info["max_dims"]
+    kw = dict(width=4, height=4, set_size=4) if info["kind"] == "set" else {}
+    p = points(name, 4 if info["kind"] == "set" else 1, md, seed=1, pixel=(1, 1), **kw)
+    assert p.shape[1] == md and np.all((p >= 0) & (p < 1))
+    with pytest.raises(ValueError, match=f"at most {md} dimensions"):
+        points(name, 1, md + 1, pixel=(1, 1), **kw)
