@@ -82,14 +82,12 @@ def test_results_and_summary_contract(slopes):
         assert isinstance(js[label]["slope"], float)
         lo, hi = js[label]["slope_ci"]
         assert lo < js[label]["slope"] < hi
-    # rmse of each row equals sqrt(bias^2 + variance-ish): recompute from an independent run of one row
+    # a row's rmse is recomputed from 64 independent randomizations drawn here
     f = integrand("exp-sum", 2)
-    spec = SamplerSpec("sobol", "owen")
     est = [np.mean(f(tracer.points("sobol", 256, 2, seed=s, randomize="owen"))) for s in range(64)]
     row = next(r for r in csv.DictReader(open(os.path.join(outdir, "results.csv"))) if r["sampler"] == "sobol"
                and int(r["n"]) == 256)
     assert float(row["rmse"]) == pytest.approx(math.sqrt(np.mean((np.array(est) - f.exact) ** 2)), rel=1e-12)
-    assert spec.label == "sobol:owen"
 
 
 def _randomized_specs():

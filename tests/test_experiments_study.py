@@ -11,7 +11,7 @@ import pytest
 import tracer
 from tracer.experiments import study as st
 from tracer.experiments.metrics import image_errors
-from tracer.experiments.specs import SamplerSpec, parse_sampler_specs
+from tracer.experiments.specs import parse_sampler_specs
 
 SPP = [1, 2, 4, 8]
 SEEDS = 3

@@ -1,7 +1,6 @@
 """Blender half of the experiments: viewer panel/image, Compare samplers operator, register cycles."""
 import csv
 import json
-import os
 
 import numpy as np
 import pytest

@@ -7,7 +7,6 @@ exit status 2).  Runs interrupted with Ctrl-C keep every finished row.
 from __future__ import annotations
 
 import os
-import sys
 
 from .specs import parse_int_list, parse_pair, parse_range_upper, parse_sampler_specs
 

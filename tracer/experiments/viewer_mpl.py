@@ -146,7 +146,6 @@ class InteractiveState:
         return (int(s["dim I"].val), int(s["dim J"].val)), 2 ** int(s["log2 n"].val), int(s["seed"].val)
 
     def update(self, _):
-        from . import sources
         dims, n, seed = self.values()
         pts = projection.projection_points(self.spec, dims, n, seed=seed, start=self.start)
         grid = projection.make_grid(self.spec.sampler, dims, n, self.grid_arg)
