@@ -30,7 +30,15 @@ CASES = {
     "glossy": (lambda: samples.build_glossy(resolution=(64, 48), glass=False, dof=True, floor=3.0), 128, 128, 3),
     # The sample scene's own 30 m ground: a large receiving triangle.
     "outdoor-large-ground": (lambda: samples.build_outdoor(resolution=(64, 48), ground=30.0), 128, 128, 3),
+    # Mesh light 2 cm below the ceiling: its back side (Cycles mesh emission is two-sided) lights the ceiling.
+    "cornell-light-lowered": (lambda: _lowered(samples.build_cornell(resolution=48)), 256, 256, 4),
 }
+
+
+def _lowered(scene, drop=0.02):
+    bpy.data.objects["light"].location.z -= drop
+    bpy.context.view_layer.update()
+    return scene
 
 
 @pytest.mark.parametrize("name", list(CASES))
