@@ -70,8 +70,7 @@ def _sobol_rows(ip, tu, start, r0, r1, key, out):
                 v[d] ^= np.uint64(tu[mat + d * 32 + c])
 
 
-@njit("void(int64[::1], uint32[::1], float64[::1], int64, int64, uint64, float64[:, ::1])",
-      cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _fill(ip, tu, tf, px, py, start, out):
     # Exactly sample_value(ip, tu, tf, px, py, idx, d) for every element; for
     # sobol and halton the dispatch and the pixel's key are hoisted out of the
@@ -97,8 +96,7 @@ def _fill(ip, tu, tf, px, py, start, out):
             out[r, d] = sample_value(ip, tu, tf, px, py, idx, d)
 
 
-@njit("void(int64[::1], uint32[::1], float64[::1], int64, int64, uint64, float64[:, ::1])",
-      cache=True, nogil=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def _fill_parallel(ip, tu, tf, px, py, start, out):
     """:func:`_fill` for per-pixel sobol and halton, rows split over threads
     (chunks of 4096 rows; every element is computed exactly as in _fill)."""
