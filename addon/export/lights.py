@@ -89,6 +89,12 @@ def triangles_area(v: np.ndarray, t: np.ndarray) -> float:
     return float(0.5 * np.linalg.norm(np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]), axis=1).sum())
 
 
+def _camera_visibility(ob, owner, report):
+    if not getattr(ob, "visible_camera", True):
+        report.add(owner, "visible to camera rays as emissive geometry (Cycles hides it: "
+                          "Object Properties > Visibility > Camera is off)")
+
+
 def export_light(ob, matrix, report: ExportReport):
     """Convert one light instance.
 
@@ -121,6 +127,7 @@ def export_light(ob, matrix, report: ExportReport):
             scale = float(np.cbrt(abs(np.linalg.det(m[:3, :3])))) or 1.0
             vw = v * radius * scale + m[:3, 3]
             area = triangles_area(vw, t)
+            _camera_visibility(ob, owner, report)
             return [], [(ob.name, vw, t, power / (math.pi * area))]
         return [Light(type="point", name=ob.name, position=pos,
                       intensity=tuple(float(x) for x in power / (4.0 * math.pi)))], []
@@ -150,6 +157,7 @@ def export_light(ob, matrix, report: ExportReport):
             radiance = power / math.pi
         if np.linalg.det(m[:3, :3]) < 0:
             t = t[:, [0, 2, 1]]
+        _camera_visibility(ob, owner, report)
         return [], [(ob.name, vw, t, radiance)]
     report.add(owner, f"light type {light.type} is not supported: skipped")
     return [], []

@@ -270,6 +270,10 @@ def test_area_light_becomes_one_sided_emitter(cam_scene, shape, size, size_y, ar
     assert mat.emission == pytest.approx((200 / (math.pi * mesh_area),) * 3)
     facing = -np.array(ob.matrix_world)[:3, 2]
     assert np.all(cross @ facing > 0)
+    assert r.warnings == ["light 'A': visible to camera rays as emissive geometry (Cycles hides it: "
+                          "Object Properties > Visibility > Camera is off)"]
+    ob.visible_camera = True
+    assert export().warnings == []
 
 
 def test_point_light_with_radius_is_a_sphere_of_equal_power(cam_scene):

@@ -47,7 +47,9 @@ def _same_scene(a, b):
 def test_committed_sample_scenes_are_reproducible(addon, name):
     bpy.ops.wm.open_mainfile(filepath=str(ROOT / "sample_scenes" / f"{name}.blend"))
     from_blend = export_depsgraph(bpy.context.evaluated_depsgraph_get())
-    assert from_blend.warnings == []
+    lights = [o.name for o in bpy.data.objects if o.type == "LIGHT" and o.data.type == "AREA"]
+    assert from_blend.warnings == [f"light '{n}': visible to camera rays as emissive geometry (Cycles hides it: "
+                                   "Object Properties > Visibility > Camera is off)" for n in lights]
     samples.reset()
     samples.SCENES[name]()
     rebuilt = export_depsgraph(bpy.context.evaluated_depsgraph_get()).scene
