@@ -42,10 +42,10 @@ _BASEB = ("none", "cranley-patterson", "digit-shift", "permute-digits", "faure",
 _add(SamplerSpec("random", C.S_RANDOM, "sequence", ("none",), "none", _PER_PIXEL, 65536, 1 << 48,
                  "PCG32 (O'Neill 2014); stream = hash(seed, pixel), position = index * 65536 + dim",
                  "native: 65536 dimensions per sample"))
-_add(SamplerSpec("xorshift", C.S_XORSHIFT, "sequence", ("none",), "none", _PER_PIXEL, 1 << 64, 1 << 64,
+_add(SamplerSpec("xorshift", C.S_XORSHIFT, "sequence", ("none",), "none", _PER_PIXEL, 4096, 1 << 64,
                  "Marsaglia xorshift32 (13, 17, 5), seeded per (pixel, sample); zero state remapped",
                  "native: dimension d = output d + 1 of the sample's stream (4096 at most)"))
-_add(SamplerSpec("mt19937", C.S_MT19937, "sequence", ("none",), "none", _PER_PIXEL, 1 << 64, 1 << 64,
+_add(SamplerSpec("mt19937", C.S_MT19937, "sequence", ("none",), "none", _PER_PIXEL, 113, 1 << 64,
                  "Mersenne Twister; points() without pixel= is numpy.random.RandomState(seed)'s stream",
                  "native: renderer mode seeds one generator per (pixel, sample), 113 dimensions"))
 _add(SamplerSpec("rand15", C.S_RAND15, "sequence", ("none",), "none", _PER_PIXEL, 256, 1 << 24,
@@ -89,9 +89,6 @@ _add(SamplerSpec("zsobol", C.S_ZSOBOL, "set", ("owen", "owen-exact", "digit-shif
                  "ZSobol (Ahmed & Wonka 2020): Morton-ordered Sobol' with per-level base-4 permutations",
                  "pairs (2p, 2p+1): index permuted per pair, Sobol' dims 0/1 with per-pair seeds"))
 
-# Fill in xorshift's real dimension bound (spec above is a placeholder for kind/index).
-SPECS["xorshift"] = SamplerSpec(**{**SPECS["xorshift"].__dict__, "max_dims": 4096})
-SPECS["mt19937"] = SamplerSpec(**{**SPECS["mt19937"].__dict__, "max_dims": 113})
 
 
 def sampler_names():
