@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import tracer
-from conftest import REPO
+from tracer_scenes import REPO
 
 
 def run_cli(*args):

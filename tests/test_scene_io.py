@@ -21,7 +21,7 @@ def test_round_trip_renders_identically(saved):
 
 
 def test_bundled_cornell_file_matches_builder():
-    from conftest import REPO
+    from tracer_scenes import REPO
     s = load_scene(REPO / "sample_scenes" / "cornell_box.json")
     ref = tracer.cornell_box()
     assert (s.camera.width, s.camera.height) == (256, 256)

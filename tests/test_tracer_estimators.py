@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import tracer
-from conftest import furnace_scene, rectangle_irradiance, sky_scene, small_light_scene
+from tracer_scenes import furnace_scene, rectangle_irradiance, sky_scene, small_light_scene
 
 
 def mean_and_se(image):

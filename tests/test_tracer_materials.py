@@ -7,7 +7,7 @@ import pytest
 
 import tracer
 from tracer.scene import Camera, Component, Light, Material
-from conftest import cube_quads, furnace_scene, sky_scene, small_light_scene
+from tracer_scenes import cube_quads, furnace_scene, sky_scene, small_light_scene
 from tracer.scenes import quads_to_mesh
 
 

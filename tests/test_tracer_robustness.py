@@ -13,7 +13,7 @@ from tracer.scene import Light
 from tracer.triangle import intersect_triangle, prepare_ray
 from tracer.warps import sample_cosine_hemisphere, sample_uniform_cone, sample_uniform_disk_concentric, \
     sample_uniform_triangle
-from conftest import small_light_scene
+from tracer_scenes import small_light_scene
 
 OME = float(np.nextafter(1.0, 0.0))
 

@@ -12,6 +12,12 @@ discrepancy(points, method) -> float
 """
 __version__ = "0.1.0"
 
+import sys as _sys
+
+if "bpy" not in _sys.modules:       # inside Blender the add-on chooses the cache folder
+    from . import jit_cache as _jit_cache
+    _jit_cache.configure()
+
 _LAZY = {
     "load_scene": ".scene_io", "save_scene": ".scene_io", "SceneError": ".scene_io",
     "Scene": ".scene", "Camera": ".scene", "Material": ".scene", "Component": ".scene",

@@ -15,7 +15,7 @@ from numba import njit
 from .triangle import intersect_triangle, prepare_ray
 
 N_BINS = 12
-MAX_LEAF = 4
+MAX_LEAF = 2
 
 
 @njit(cache=True, nogil=True)

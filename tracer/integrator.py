@@ -26,7 +26,7 @@ from .layout import LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_
 from .lights import L_TWO_SIDED, LIGHT_SUN, L_TYPE, choose_light, sample_light, sun_pdf, triangle_light_pdf, L_DIR, \
     L_COS_MAX, L_RGB
 from .sampling.context import IP_MAX_DIMS, IP_SEED
-from .sampling.kernel import hashed_uniform, pixel_sample_index, sample_value
+from .sampling.kernel import hashed_uniform, pixel_sample_index, randomization_key, sample_value_keyed
 from .scene_arrays import M_COUNT, M_EMIT, M_FIRST, M_TWO_SIDED
 from .warps import sample_uniform_disk_concentric
 
@@ -39,9 +39,9 @@ N_STATS = 5
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _draw(ip, tu, tf, x, y, idx, dim, rec, rec_row):
+def _draw(ip, tu, tf, x, y, idx, dim, key, rec, rec_row):
     if dim < ip[IP_MAX_DIMS]:
-        u = sample_value(ip, tu, tf, x, y, idx, dim)
+        u = sample_value_keyed(ip, tu, tf, x, y, idx, dim, key)
     else:
         u = hashed_uniform(ip[IP_SEED], x, y, idx, dim)
     if rec_row >= 0 and dim < rec.shape[1]:
@@ -72,19 +72,20 @@ def _offset(p, ng, eps, w):
 
 
 @njit(cache=True, nogil=True)
-def trace_path(x, y, idx, ip, tu, tf, layout, opts,
+def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
                tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info,
                mat, comp, lights, light_cdf, suns, background, cam, width, height,
                stack, rec, rec_row):
-    """Radiance of one camera path.  Returns (r, g, b, dims_used, truncated, rays)."""
+    """Radiance of one camera path.  ``key`` is the pixel's randomization key
+    (computed once per pixel).  Returns (r, g, b, dims_used, truncated, rays)."""
     nee = opts[O_NEE] != 0
     max_depth = opts[O_MAX_DEPTH]        # < 0: unlimited
     power = opts[O_POWER] != 0
     n_lights = lights.shape[0]
     top = 2
     # ---- camera ray (pixel, lens, time)
-    ux = _draw(ip, tu, tf, x, y, idx, 0, rec, rec_row)
-    uy = _draw(ip, tu, tf, x, y, idx, 1, rec, rec_row)
+    ux = _draw(ip, tu, tf, x, y, idx, 0, key, rec, rec_row)
+    uy = _draw(ip, tu, tf, x, y, idx, 1, key, rec, rec_row)
     fx = cam[12] + (x + ux) / width * (cam[13] - cam[12])
     fy = cam[15] - (y + uy) / height * (cam[15] - cam[14])
     ox = 0.0
@@ -94,8 +95,8 @@ def trace_path(x, y, idx, ip, tu, tf, layout, opts,
     dz = -1.0
     lens = layout[LY_LENS]
     if lens >= 0:
-        lu = _draw(ip, tu, tf, x, y, idx, lens, rec, rec_row)
-        lv = _draw(ip, tu, tf, x, y, idx, lens + 1, rec, rec_row)
+        lu = _draw(ip, tu, tf, x, y, idx, lens, key, rec, rec_row)
+        lv = _draw(ip, tu, tf, x, y, idx, lens + 1, key, rec, rec_row)
         top = max(top, lens + 2)
         lx, ly = sample_uniform_disk_concentric(lu, lv)
         ox = lx * cam[16]
@@ -106,7 +107,7 @@ def trace_path(x, y, idx, ip, tu, tf, layout, opts,
         dz = -f
     if layout[LY_TIME] >= 0:
         # The ray time is drawn (and recorded) but nothing in a scene moves yet.
-        _draw(ip, tu, tf, x, y, idx, layout[LY_TIME], rec, rec_row)
+        _draw(ip, tu, tf, x, y, idx, layout[LY_TIME], key, rec, rec_row)
         top = max(top, layout[LY_TIME] + 1)
     o = (cam[0] * ox + cam[1] * oy + cam[3], cam[4] * ox + cam[5] * oy + cam[7],
          cam[8] * ox + cam[9] * oy + cam[11])
@@ -201,12 +202,12 @@ def trace_path(x, y, idx, ip, tu, tf, layout, opts,
         if nee and n_lights > 0 and n_smooth > 0:
             l = 0
             if layout[LY_CHOICE] >= 0:
-                l = choose_light(light_cdf, _draw(ip, tu, tf, x, y, idx, base + layout[LY_CHOICE], rec, rec_row))
+                l = choose_light(light_cdf, _draw(ip, tu, tf, x, y, idx, base + layout[LY_CHOICE], key, rec, rec_row))
             u0 = 0.5
             u1 = 0.5
             if layout[LY_LIGHT] >= 0:
-                u0 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_LIGHT], rec, rec_row)
-                u1 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_LIGHT] + 1, rec, rec_row)
+                u0 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_LIGHT], key, rec, rec_row)
+                u1 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_LIGHT] + 1, key, rec, rec_row)
             wi, dist, li, pdf_l, delta_l, ok = sample_light(lights, l, tri_v, tri_ng, p, u0, u1)
             if ok and pdf_l > 0.0 and (wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]) > 0.0:
                 wl = to_local(wi, fs, ft, ns)
@@ -241,15 +242,15 @@ def trace_path(x, y, idx, ip, tu, tf, layout, opts,
         # ---- choose a lobe and sample a direction
         c = first
         if layout[LY_COMP] >= 0:
-            uc = _draw(ip, tu, tf, x, y, idx, base + layout[LY_COMP], rec, rec_row) * w_total
+            uc = _draw(ip, tu, tf, x, y, idx, base + layout[LY_COMP], key, rec, rec_row) * w_total
             acc = 0.0
             for cc in range(first, first + n_comp):
                 acc += comp[cc, C_WEIGHT]
                 c = cc
                 if uc < acc:
                     break
-        u0 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_BSDF], rec, rec_row)
-        u1 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_BSDF] + 1, rec, rec_row)
+        u0 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_BSDF], key, rec, rec_row)
+        u1 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_BSDF] + 1, key, rec, rec_row)
         eta = 1.0
         if comp[c, C_TYPE] == DIELECTRIC:
             eta = comp[c, C_IOR] if front else 1.0 / comp[c, C_IOR]
@@ -282,7 +283,7 @@ def trace_path(x, y, idx, ip, tu, tf, layout, opts,
         if rr_start > 0 and k >= rr_start:
             rr_dim = base + layout[LY_BLOCK]
             top = max(top, rr_dim + 1)
-            u = _draw(ip, tu, tf, x, y, idx, rr_dim, rec, rec_row)
+            u = _draw(ip, tu, tf, x, y, idx, rr_dim, key, rec, rec_row)
             q = min(1.0, max(br, max(bg, bb)))
             if not u < q:
                 break
@@ -314,11 +315,12 @@ def render_rows(y0, y1, j0, j1, ip, tu, tf, layout, opts,
         stack = np.empty(stack_size, dtype=np.int64)
         for x in range(width):
             recording = x == rec_x and y == rec_y
+            key = randomization_key(ip, x, y)
             for j in range(j0, j1):
                 idx = pixel_sample_index(ip, tu, tf, x, y, j)
                 rec_row = j if recording and j < rec.shape[0] else -1
                 r, g, b, top, trunc, rays = trace_path(
-                    x, y, idx, ip, tu, tf, layout, opts, tri_v, tri_n, tri_ng, tri_i, tri_eps,
+                    x, y, idx, key, ip, tu, tf, layout, opts, tri_v, tri_n, tri_ng, tri_i, tri_eps,
                     node_bounds, node_info, mat, comp, lights, light_cdf, suns, background, cam,
                     width, height, stack, rec, rec_row)
                 stats[y, S_RAYS] += rays

@@ -1,0 +1,67 @@
+"""Where Numba keeps compiled kernels.
+
+Numba's on-disk cache checks only the source file that defines a kernel, not
+the files of the functions it calls, so after an update of (say) the sampler
+library a cached render kernel would still run the old samplers.  The tracer
+therefore keeps its cache in a folder keyed by a fingerprint of all its
+sources: ``$SAMPLING_LAB_CACHE_DIR`` or ``$XDG_CACHE_HOME/sampling-lab/numba``
+(default ``~/.cache/sampling-lab/numba``) ``/<fingerprint>``.  A user's own
+``NUMBA_CACHE_DIR`` is respected; inside Blender the add-on chooses the folder.
+This module must not import Numba: it runs before Numba reads its config.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import sys
+
+_ROOT = os.path.dirname(os.path.abspath(__file__))
+
+
+def source_fingerprint(root: str = _ROOT) -> str:
+    """Short SHA-1 of the names and contents of every ``.py`` file under ``root``."""
+    h = hashlib.sha1()
+    for folder, dirs, files in sorted(os.walk(root)):
+        dirs[:] = sorted(d for d in dirs if d != "__pycache__")
+        for name in sorted(files):
+            if name.endswith(".py"):
+                path = os.path.join(folder, name)
+                h.update(os.path.relpath(path, root).replace(os.sep, "/").encode())
+                with open(path, "rb") as f:
+                    h.update(f.read())
+    return h.hexdigest()[:12]
+
+
+def keyed_cache_dir(base: str) -> str:
+    """``base/<fingerprint>``, created; sibling folders of other versions are removed."""
+    fp = source_fingerprint()
+    path = os.path.join(base, fp)
+    os.makedirs(path, exist_ok=True)
+    for old in os.listdir(base):
+        full = os.path.join(base, old)
+        if old != fp and len(old) == len(fp) and os.path.isdir(full):
+            shutil.rmtree(full, ignore_errors=True)
+    return path
+
+
+def default_base() -> str:
+    if os.environ.get("SAMPLING_LAB_CACHE_DIR"):
+        return os.environ["SAMPLING_LAB_CACHE_DIR"]
+    xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(xdg, "sampling-lab", "numba")
+
+
+def configure() -> str | None:
+    """Set ``NUMBA_CACHE_DIR`` to the keyed folder unless the user set it or Numba
+    is already imported.  Returns the folder in use (None if unknown)."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return os.environ["NUMBA_CACHE_DIR"]
+    if "numba" in sys.modules:
+        return None
+    try:
+        path = keyed_cache_dir(default_base())
+    except OSError:
+        return None                 # unwritable home: Numba falls back to __pycache__
+    os.environ["NUMBA_CACHE_DIR"] = path
+    return path
