@@ -20,7 +20,7 @@ def small_scene(scene, spp=4):
     sb.set_resolution(16, 12)
     sb.add_box("Floor", (-3, -3, -1.1), (3, 3, -1.0), sb.new_material("Grey", color=(0.5, 0.5, 0.5)))
     sb.add_box("Block", (-0.5, -0.5, -1.0), (0.5, 0.5, 0.0), sb.new_material("Red", color=(0.8, 0.1, 0.1)))
-    sb.add_light("Key", "AREA", 100.0, (0, -1, 3), size=1.0)
+    sb.add_light("Key", "AREA", 100.0, (0, -1, 3), size=1.0).visible_camera = True   # as Sampling Lab renders it
     sb.set_world((0.2, 0.3, 0.4))
     s = scene.sampling_lab
     s.sampler, s.randomize, s.spp, s.seed, s.integrator = "random", "none", spp, 3, "path"
