@@ -6,9 +6,7 @@ neither Numba nor the tracer.
 """
 from __future__ import annotations
 
-import hashlib
 import os
-import shutil
 import sys
 
 import bpy
@@ -28,37 +26,15 @@ def user_dir(sub: str) -> str:
     return path
 
 
-def tracer_fingerprint() -> str:
-    """Short hash of the tracer's sources.
-
-    Numba's cache checks only the timestamp of the file that defines a kernel,
-    not of the functions it calls in other files, so a cache written by another
-    version of the tracer can hold stale machine code.  Keying the cache folder
-    by the sources makes an updated add-on compile afresh.
-    """
-    root = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "tracer")
-    h = hashlib.sha1()
-    for folder, dirs, files in sorted(os.walk(root)):
-        dirs[:] = sorted(d for d in dirs if d != "__pycache__")
-        for name in sorted(files):
-            if name.endswith(".py"):
-                path = os.path.join(folder, name)
-                h.update(os.path.relpath(path, root).encode())
-                with open(path, "rb") as f:
-                    h.update(f.read())
-    return h.hexdigest()[:12]
-
-
 def numba_cache_dir(base: str) -> str:
-    """``base/<fingerprint>``; sibling folders of older tracer versions are removed."""
-    fp = tracer_fingerprint()
-    path = os.path.join(base, fp)
-    os.makedirs(path, exist_ok=True)
-    for old in os.listdir(base):
-        full = os.path.join(base, old)
-        if old != fp and os.path.isdir(full) and len(old) == len(fp):
-            shutil.rmtree(full, ignore_errors=True)
-    return path
+    """``base/<fingerprint of the tracer sources>`` (created; folders of other versions removed).
+
+    Numba's cache checks only the file that defines a kernel, not the files of
+    the functions it calls, so the folder is keyed by all tracer sources
+    (:mod:`tracer.jit_cache`, which does not import Numba).
+    """
+    from ..tracer.jit_cache import keyed_cache_dir
+    return keyed_cache_dir(base)
 
 
 def configure_numba_cache() -> str | None:
