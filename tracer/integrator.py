@@ -22,11 +22,12 @@ from numba import njit, prange
 from .bsdf import C_TYPE, C_WEIGHT, C_IOR, DIELECTRIC, eval_lobe, is_delta, sample_lobe
 from .bvh import intersect_bvh
 from .frame import orthonormal_basis, to_local, to_world
-from .layout import LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT, LY_RR_START, LY_TIME
+from .layout import LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT, LY_RR_START
 from .lights import L_TWO_SIDED, LIGHT_SUN, L_TYPE, choose_light, sample_light, sun_pdf, triangle_light_pdf, L_DIR, \
     L_COS_MAX, L_RGB
-from .sampling.context import IP_MAX_DIMS, IP_SEED
-from .sampling.kernel import hashed_uniform, pixel_sample_index, randomization_key, sample_value_keyed
+from .sampling.context import IP_MAX_DIMS
+from .sampling.block import sample_block
+from .sampling.kernel import pixel_sample_index, randomization_key
 from .scene_arrays import M_COUNT, M_EMIT, M_FIRST, M_TWO_SIDED
 from .warps import sample_uniform_disk_concentric
 
@@ -39,14 +40,14 @@ N_STATS = 5
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _draw(ip, tu, tf, x, y, idx, dim, key, rec, rec_row):
-    if dim < ip[IP_MAX_DIMS]:
-        u = sample_value_keyed(ip, tu, tf, x, y, idx, dim, key)
-    else:
-        u = hashed_uniform(ip[IP_SEED], x, y, idx, dim)
-    if rec_row >= 0 and dim < rec.shape[1]:
-        rec[rec_row, dim] = u
-    return u
+def _fill(ip, tu, tf, x, y, idx, d0, count, key, ubuf, rec, rec_row):
+    """Draw dimensions d0 .. d0+count-1 of this path into ubuf[:count] (one
+    sampler call per block) and record them for the watched pixel."""
+    sample_block(ip, tu, tf, x, y, idx, d0, count, key, ubuf)
+    if rec_row >= 0:
+        for k in range(count):
+            if d0 + k < rec.shape[1]:
+                rec[rec_row, d0 + k] = ubuf[k]
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -75,17 +76,19 @@ def _offset(p, ng, eps, w):
 def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
                tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info,
                mat, comp, lights, light_cdf, suns, background, cam, width, height,
-               stack, rec, rec_row):
+               stack, ubuf, rec, rec_row):
     """Radiance of one camera path.  ``key`` is the pixel's randomization key
     (computed once per pixel).  Returns (r, g, b, dims_used, truncated, rays)."""
     nee = opts[O_NEE] != 0
     max_depth = opts[O_MAX_DEPTH]        # < 0: unlimited
     power = opts[O_POWER] != 0
     n_lights = lights.shape[0]
-    top = 2
+    n_base = layout[LY_BASE]
+    _fill(ip, tu, tf, x, y, idx, 0, n_base, key, ubuf, rec, rec_row)
+    top = n_base
     # ---- camera ray (pixel, lens, time)
-    ux = _draw(ip, tu, tf, x, y, idx, 0, key, rec, rec_row)
-    uy = _draw(ip, tu, tf, x, y, idx, 1, key, rec, rec_row)
+    ux = ubuf[0]
+    uy = ubuf[1]
     fx = cam[12] + (x + ux) / width * (cam[13] - cam[12])
     fy = cam[15] - (y + uy) / height * (cam[15] - cam[14])
     ox = 0.0
@@ -95,20 +98,14 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
     dz = -1.0
     lens = layout[LY_LENS]
     if lens >= 0:
-        lu = _draw(ip, tu, tf, x, y, idx, lens, key, rec, rec_row)
-        lv = _draw(ip, tu, tf, x, y, idx, lens + 1, key, rec, rec_row)
-        top = max(top, lens + 2)
-        lx, ly = sample_uniform_disk_concentric(lu, lv)
+        lx, ly = sample_uniform_disk_concentric(ubuf[lens], ubuf[lens + 1])
         ox = lx * cam[16]
         oy = ly * cam[16]
         f = cam[17]
         dx = fx * f - ox
         dy = fy * f - oy
         dz = -f
-    if layout[LY_TIME] >= 0:
-        # The ray time is drawn (and recorded) but nothing in a scene moves yet.
-        _draw(ip, tu, tf, x, y, idx, layout[LY_TIME], key, rec, rec_row)
-        top = max(top, layout[LY_TIME] + 1)
+    # A shutter adds the time dimension (drawn and recorded), but nothing in a scene moves yet.
     o = (cam[0] * ox + cam[1] * oy + cam[3], cam[4] * ox + cam[5] * oy + cam[7],
          cam[8] * ox + cam[9] * oy + cam[11])
     d = (cam[0] * dx + cam[1] * dy + cam[2] * dz, cam[4] * dx + cam[5] * dy + cam[6] * dz,
@@ -197,17 +194,20 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
             w_total += comp[c, C_WEIGHT]
             if not is_delta(comp[c, C_TYPE]):
                 n_smooth += 1
-        top = max(top, base + layout[LY_BLOCK])
+        rr_start = layout[LY_RR_START]
+        count = layout[LY_BLOCK] + (1 if rr_start > 0 and k >= rr_start else 0)
+        _fill(ip, tu, tf, x, y, idx, base, count, key, ubuf, rec, rec_row)
+        top = base + count
         # ---- next-event estimation
         if nee and n_lights > 0 and n_smooth > 0:
             l = 0
             if layout[LY_CHOICE] >= 0:
-                l = choose_light(light_cdf, _draw(ip, tu, tf, x, y, idx, base + layout[LY_CHOICE], key, rec, rec_row))
+                l = choose_light(light_cdf, ubuf[layout[LY_CHOICE]])
             u0 = 0.5
             u1 = 0.5
             if layout[LY_LIGHT] >= 0:
-                u0 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_LIGHT], key, rec, rec_row)
-                u1 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_LIGHT] + 1, key, rec, rec_row)
+                u0 = ubuf[layout[LY_LIGHT]]
+                u1 = ubuf[layout[LY_LIGHT] + 1]
             wi, dist, li, pdf_l, delta_l, ok = sample_light(lights, l, tri_v, tri_ng, p, u0, u1)
             if ok and pdf_l > 0.0 and (wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]) > 0.0:
                 wl = to_local(wi, fs, ft, ns)
@@ -242,15 +242,15 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
         # ---- choose a lobe and sample a direction
         c = first
         if layout[LY_COMP] >= 0:
-            uc = _draw(ip, tu, tf, x, y, idx, base + layout[LY_COMP], key, rec, rec_row) * w_total
+            uc = ubuf[layout[LY_COMP]] * w_total
             acc = 0.0
             for cc in range(first, first + n_comp):
                 acc += comp[cc, C_WEIGHT]
                 c = cc
                 if uc < acc:
                     break
-        u0 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_BSDF], key, rec, rec_row)
-        u1 = _draw(ip, tu, tf, x, y, idx, base + layout[LY_BSDF] + 1, key, rec, rec_row)
+        u0 = ubuf[layout[LY_BSDF]]
+        u1 = ubuf[layout[LY_BSDF] + 1]
         eta = 1.0
         if comp[c, C_TYPE] == DIELECTRIC:
             eta = comp[c, C_IOR] if front else 1.0 / comp[c, C_IOR]
@@ -279,11 +279,8 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
         bb *= wgt[2] * scale
         prev_delta = delta
         # ---- Russian roulette
-        rr_start = layout[LY_RR_START]
         if rr_start > 0 and k >= rr_start:
-            rr_dim = base + layout[LY_BLOCK]
-            top = max(top, rr_dim + 1)
-            u = _draw(ip, tu, tf, x, y, idx, rr_dim, key, rec, rec_row)
+            u = ubuf[layout[LY_BLOCK]]
             q = min(1.0, max(br, max(bg, bb)))
             if not u < q:
                 break
@@ -313,6 +310,7 @@ def render_rows(y0, y1, j0, j1, ip, tu, tf, layout, opts,
     consumed by pixel (rec_x, rec_y)."""
     for y in prange(y0, y1):
         stack = np.empty(stack_size, dtype=np.int64)
+        ubuf = np.empty(max(layout[LY_BASE], layout[LY_BLOCK] + 1), dtype=np.float64)
         for x in range(width):
             recording = x == rec_x and y == rec_y
             key = randomization_key(ip, x, y)
@@ -322,7 +320,7 @@ def render_rows(y0, y1, j0, j1, ip, tu, tf, layout, opts,
                 r, g, b, top, trunc, rays = trace_path(
                     x, y, idx, key, ip, tu, tf, layout, opts, tri_v, tri_n, tri_ng, tri_i, tri_eps,
                     node_bounds, node_info, mat, comp, lights, light_cdf, suns, background, cam,
-                    width, height, stack, rec, rec_row)
+                    width, height, stack, ubuf, rec, rec_row)
                 stats[y, S_RAYS] += rays
                 stats[y, S_TRUNCATED] += trunc
                 if top > stats[y, S_DIMS]:
