@@ -85,3 +85,26 @@ def test_path_and_nee_agree_on_cornell_box():
     assert np.all(np.abs(mp - mn) < 4 * np.sqrt(sp ** 2 + sn ** 2)), (mp, mn, sp, sn)
     # And NEE really is the lower-variance estimator here.
     assert np.all(sn < sp)
+
+
+@pytest.mark.parametrize("floor_size", [5.0, 50.0])
+@pytest.mark.parametrize("integrator", ["nee", "path"])
+def test_oblique_light_on_one_large_floor_triangle(floor_size, integrator):
+    # Regression: shadow rays from an offset origin must not hit the light itself.
+    # A point 1.5 away from below the centre of a square emitter at height 1 sees it
+    # at ~56 degrees; the floor is one big triangle.
+    from tracer.scene import Mesh
+    from tracer.scenes import look_at
+    half, h, le, albedo, x0 = 0.25, 1.0, 50.0, 0.5, 1.5
+    s = small_light_scene(half, h, le, albedo, size=4)
+    L = floor_size
+    s.meshes[0] = Mesh("floor", np.array([[-L, -L, 0], [L, -L, 0], [0, L, 0]], float), np.array([[0, 1, 2]]),
+                       np.array([0]))
+    s.camera.to_world = look_at([x0, 0, 0.5], [x0, 0, 0], [0, 1, 0])
+    F = lambda a, b: math.copysign(1, a) * math.copysign(1, b) * rectangle_irradiance(abs(a), abs(b), h)
+    e = le * (F(half - x0, half) - F(-half - x0, half) - F(half - x0, -half) + F(-half - x0, -half))
+    expected = albedo / math.pi * e
+    spp = 64 if integrator == "nee" else 8192
+    r = tracer.render(s, sampler="random", spp=spp, seed=9, integrator=integrator, max_depth=1, rr_start_depth=0)
+    m, se = mean_and_se(r.image)
+    assert abs(m - expected) < 4 * se + 1e-4 * expected, (m, se, expected)

@@ -23,8 +23,8 @@ from .bsdf import C_TYPE, C_WEIGHT, C_IOR, DIELECTRIC, eval_lobe, is_delta, samp
 from .bvh import intersect_bvh
 from .frame import orthonormal_basis, to_local, to_world
 from .layout import LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT, LY_RR_START
-from .lights import L_TWO_SIDED, LIGHT_SUN, L_TYPE, choose_light, sample_light, sun_pdf, triangle_light_pdf, L_DIR, \
-    L_COS_MAX, L_RGB
+from .lights import L_COS_MAX, L_DIR, L_RGB, L_TRI, L_TYPE, LIGHT_TRIANGLE, choose_light, sample_light, sun_pdf, \
+    triangle_light_pdf
 from .sampling.context import IP_MAX_DIMS
 from .sampling.block import sample_block
 from .sampling.kernel import pixel_sample_index, randomization_key
@@ -226,12 +226,26 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
                     pdf_b += wc / w_total * pc
                 if fr + fg + fb > 0.0:
                     q = _offset(p, ngo, eps, wi)
-                    # Distance to the light point from the offset origin, kept short of it.
+                    rays += 1
+                    sdir = wi
                     t_shadow = math.inf
                     if dist < math.inf:
-                        t_shadow = (dist - eps * (wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2])) * (1.0 - 1e-9)
-                    rays += 1
-                    blocker, _t, _b0, _b1, _b2 = intersect_bvh(q, wi, t_shadow, tri, True, tri_v,
+                        # Aim the shadow ray from the offset origin at the light point, itself
+                        # moved off the light's surface towards p, and stop just short of it.
+                        tx = (p[0] + wi[0] * dist, p[1] + wi[1] * dist, p[2] + wi[2] * dist)
+                        if lights[l, L_TYPE] == LIGHT_TRIANGLE:
+                            lt = int(lights[l, L_TRI])
+                            nl = (tri_ng[lt, 0], tri_ng[lt, 1], tri_ng[lt, 2])
+                            el = tri_eps[lt] if ((p[0] - tx[0]) * nl[0] + (p[1] - tx[1]) * nl[1]
+                                                 + (p[2] - tx[2]) * nl[2]) > 0.0 else -tri_eps[lt]
+                            tx = (tx[0] + nl[0] * el, tx[1] + nl[1] * el, tx[2] + nl[2] * el)
+                        sx_ = tx[0] - q[0]
+                        sy_ = tx[1] - q[1]
+                        sz_ = tx[2] - q[2]
+                        sl = math.sqrt(sx_ * sx_ + sy_ * sy_ + sz_ * sz_)
+                        sdir = (sx_ / sl, sy_ / sl, sz_ / sl)
+                        t_shadow = sl * (1.0 - 1e-9)
+                    blocker, _t, _b0, _b1, _b2 = intersect_bvh(q, sdir, t_shadow, tri, True, tri_v,
                                                                node_bounds, node_info, stack)
                     if blocker < 0:
                         w = 1.0 if delta_l else _mis(pdf_l, pdf_b, power)

@@ -12,8 +12,9 @@ import numpy as np
 from numba import njit
 
 from .base2 import finish_u32
-from .context import (IP_A, IP_MAPPING, IP_MAX_DIMS, IP_RANDOMIZE, IP_SAMPLER, IP_SEED,
-                      IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, S_RANDOM, S_SOBOL, S_XORSHIFT)
+from .context import (IP_A, IP_MAPPING, IP_MAX_DIMS, IP_RANDOMIZE, IP_SAMPLER, IP_SEED, IP_TU_PRIMES,
+                      IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, S_HALTON, S_RANDOM, S_SOBOL, S_XORSHIFT)
+from .halton import randomized_radical_inverse
 from .hashing import clamp_unit, dim_key, mix64, u32_to_unit
 from .kernel import hashed_uniform, sample_value_keyed
 from .pcg32 import pcg32_advance, pcg32_output, pcg32_seed, pcg32_step
@@ -37,6 +38,15 @@ def _sobol_block(ip, tu, idx, d0, count, key, out):
             out[k] = clamp_unit(u32_to_unit(sobol_in_pixel_u32(v, a)))
         else:
             out[k] = finish_u32(v, r, dim_key(key, d))
+
+
+@njit(cache=True, nogil=True)
+def _halton_block(ip, tu, idx, d0, count, key, out):
+    r = ip[IP_RANDOMIZE]
+    primes = ip[IP_TU_PRIMES]
+    for k in range(count):
+        d = d0 + k
+        out[k] = randomized_radical_inverse(np.uint64(tu[primes + d]), idx, r, dim_key(key, d))
 
 
 @njit(cache=True, nogil=True)
@@ -73,6 +83,8 @@ def sample_block(ip, tu, tf, px, py, index, d0, count, key, out):
     s = ip[IP_SAMPLER]
     if s == S_SOBOL:
         _sobol_block(ip, tu, idx, d0, n_own, key, out)
+    elif s == S_HALTON and (ip[IP_MAPPING] != MAPPING_GLOBAL or d0 >= 2):
+        _halton_block(ip, tu, idx, d0, n_own, key, out)
     elif s == S_RANDOM:
         _pcg32_block(idx, d0, n_own, key, out)
     elif s == S_XORSHIFT:
