@@ -47,11 +47,10 @@ def configure_numba_cache() -> str | None:
     """
     if "numba" in sys.modules:
         return None
-    if os.environ.get("NUMBA_CACHE_DIR"):       # the user chose a cache: keep it
-        return os.environ["NUMBA_CACHE_DIR"]
-    path = numba_cache_dir(user_dir("numba_cache"))
-    os.environ["NUMBA_CACHE_DIR"] = path
-    return path
+    from ..tracer import jit_cache
+    if os.environ.get("NUMBA_CACHE_DIR") and os.environ.get(jit_cache.OWNER_VARIABLE) in (None, jit_cache.PACKAGE):
+        return os.environ["NUMBA_CACHE_DIR"]      # the user's cache, or ours already: keep it
+    return jit_cache.claim(numba_cache_dir(user_dir("numba_cache")))
 
 
 def _cache_folder() -> str:

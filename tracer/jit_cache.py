@@ -7,6 +7,14 @@ therefore keeps its cache in a folder keyed by a fingerprint of all its
 sources: ``$SAMPLING_LAB_CACHE_DIR`` or ``$XDG_CACHE_HOME/sampling-lab/numba``
 (default ``~/.cache/sampling-lab/numba``) ``/<fingerprint>``.  A user's own
 ``NUMBA_CACHE_DIR`` is respected; inside Blender the add-on chooses the folder.
+
+The same sources imported under another package name (``sampling_lab.tracer``
+in Blender and its tests, ``tracer`` on the command line) must not share cache
+files: Numba locates them by the source path and would load kernels that refer
+to the other package.  The fingerprint therefore includes the package name, and
+whoever sets ``NUMBA_CACHE_DIR`` for a Sampling Lab package records that
+package in ``SAMPLING_LAB_NUMBA_PACKAGE``; a process of another package (e.g. a
+``python -m tracer`` subprocess of Blender) then uses its own folder.
 This module must not import Numba: it runs before Numba reads its config.
 """
 from __future__ import annotations
@@ -17,11 +25,14 @@ import shutil
 import sys
 
 _ROOT = os.path.dirname(os.path.abspath(__file__))
+PACKAGE = __package__ or "tracer"
+OWNER_VARIABLE = "SAMPLING_LAB_NUMBA_PACKAGE"
 
 
 def source_fingerprint(root: str = _ROOT) -> str:
-    """Short SHA-1 of the names and contents of every ``.py`` file under ``root``."""
-    h = hashlib.sha1()
+    """Short SHA-1 of the package name and of the names and contents of every
+    ``.py`` file under ``root``."""
+    h = hashlib.sha1(PACKAGE.encode())
     for folder, dirs, files in sorted(os.walk(root)):
         dirs[:] = sorted(d for d in dirs if d != "__pycache__")
         for name in sorted(files):
@@ -52,16 +63,24 @@ def default_base() -> str:
     return os.path.join(xdg, "sampling-lab", "numba")
 
 
+def claim(path: str) -> str:
+    """Use ``path`` as this process's Numba cache, recorded as this package's."""
+    os.environ["NUMBA_CACHE_DIR"] = path
+    os.environ[OWNER_VARIABLE] = PACKAGE
+    return path
+
+
 def configure() -> str | None:
     """Set ``NUMBA_CACHE_DIR`` to the keyed folder unless the user set it or Numba
     is already imported.  Returns the folder in use (None if unknown)."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return os.environ["NUMBA_CACHE_DIR"]
+    inherited = os.environ.get("NUMBA_CACHE_DIR")
+    owner = os.environ.get(OWNER_VARIABLE)
+    if inherited and (owner is None or owner == PACKAGE):
+        return inherited            # the user's choice, or ours already
     if "numba" in sys.modules:
-        return None
+        return inherited
     try:
         path = keyed_cache_dir(default_base())
     except OSError:
         return None                 # unwritable home: Numba falls back to __pycache__
-    os.environ["NUMBA_CACHE_DIR"] = path
-    return path
+    return claim(path)
