@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy.stats import qmc
 
-from tracer.discrepancy import (LowerBound, discrepancy, star_discrepancy_2d,
+from tracer.discrepancies import (LowerBound, discrepancy, star_discrepancy_2d,
                                 star_discrepancy_brute_force)
 
 

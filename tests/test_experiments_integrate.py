@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import tracer
-from tracer.discrepancy import discrepancy
+from tracer.discrepancies import discrepancy
 from tracer.experiments import integrate as integ
 from tracer.experiments import sources, store
 from tracer.experiments.integrands import integrand

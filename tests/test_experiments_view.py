@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import tracer
-from tracer.discrepancy import discrepancy
+from tracer.discrepancies import discrepancy
 from tracer.experiments import projection, raster, view
 from tracer.experiments.specs import SamplerSpec
 

@@ -26,7 +26,7 @@ _LAZY = {
     "cornell_box": ".scenes",
     "write_exr": ".imageio", "read_exr": ".imageio", "write_png": ".imageio",
     "points": ".sampling", "samplers": ".sampling",
-    "discrepancy": ".discrepancy",
+    "discrepancy": ".discrepancies",
 }
 
 

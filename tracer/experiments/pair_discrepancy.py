@@ -13,7 +13,7 @@ y_i <= y_j, contributing (1 - y_j) each, and those with y_i > y_j,
 contributing (1 - y_i) -- a count and a sum kept in a Fenwick tree over the
 ranks of y.  Ties are harmless: for equal coordinates both branches give the
 same value.  The result equals the O(n^2) formula to rounding (tested against
-``tracer.discrepancy.discrepancy(points, "L2-star")``).
+``tracer.discrepancies.discrepancy(points, "L2-star")``).
 """
 from __future__ import annotations
 

@@ -99,7 +99,7 @@ def points(spec, n, dims, *, seed=0, start=0):
 
 
 def discrepancy(pts, method):
-    from ..discrepancy import discrepancy as _disc
+    from ..discrepancies import discrepancy as _disc
     return float(_disc(np.asarray(pts, dtype=np.float64), method))
 
 

@@ -7,7 +7,7 @@
 
 ``discrepancy FILE [--method M]``
     reads a .npy or .csv point file and prints the discrepancy (see
-    :func:`tracer.discrepancy.discrepancy`; which methods are squared is printed).
+    :func:`tracer.discrepancies.discrepancy`; which methods are squared is printed).
 """
 from __future__ import annotations
 
@@ -108,7 +108,7 @@ def _is_number(tok: str) -> bool:
 
 
 def _discrepancy(args) -> int:
-    from ..discrepancy import discrepancy
+    from ..discrepancies import discrepancy
     x = load_points(args.file)
     try:
         value = discrepancy(x, args.method)

@@ -276,18 +276,3 @@ def discrepancy(points, method="CD"):
     _rows_md(x, rows, single)
     return math.fsum([(19.0 / 12.0) ** d, -2.0 / n * math.fsum(single), math.fsum(rows) / n ** 2])
 
-
-# ``tracer.discrepancy`` is both this module (once imported) and, through the
-# package's lazy attribute, the function.  Importing the submodule rebinds the
-# package attribute to the module, so make the module itself callable: then
-# ``tracer.discrepancy(points, method)`` works either way.
-import sys as _sys
-import types as _types
-
-
-class _CallableModule(_types.ModuleType):
-    def __call__(self, points, method="CD"):
-        return discrepancy(points, method)
-
-
-_sys.modules[__name__].__class__ = _CallableModule
