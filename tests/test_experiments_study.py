@@ -125,7 +125,7 @@ def test_reference_reused_and_rows_kept(done_study, scene):
 
     st._render = counting
     try:
-        summary = st.run_study(scene, specs, SPP + [16], SEEDS, outdir, reference="auto", reference_spp=512,
+        st.run_study(scene, specs, SPP + [16], SEEDS, outdir, reference="auto", reference_spp=512,
                                crop=(4, 4, 8, 8), plots=False)
     finally:
         st._render = real

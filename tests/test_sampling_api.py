@@ -9,7 +9,6 @@ from numba import njit
 
 from tracer.sampling import (SamplerContext, hashed_uniform, make_context, pixel_sample_index, points,
                              sample_value, samplers)
-from tracer.sampling.mt19937 import mt19937_fill
 from tracer.sampling.pcg32 import pcg32_advance, pcg32_output, pcg32_seed, pcg32_step
 from tracer.sampling.rand15 import rand15_at
 from tracer.sampling.xorshift import ZERO_STATE_REMAP, xorshift32_seed, xorshift32_step

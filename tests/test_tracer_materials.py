@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 import tracer
-from tracer.scene import Camera, Component, Light, Material
-from tracer_scenes import cube_quads, furnace_scene, sky_scene, small_light_scene
-from tracer.scenes import quads_to_mesh
+from tracer.scene import Component, Light, Material
+from tracer_scenes import furnace_scene, sky_scene, small_light_scene
 
 
 def sky_object(components, sky=2.0, size=16):

@@ -9,7 +9,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from tracer.scene import Camera, Component, Light, Material, Mesh, Scene  # noqa: E402
+from tracer.scene import Camera, Component, Material, Scene  # noqa: E402
 from tracer.scenes import look_at, quads_to_mesh  # noqa: E402
 
 

@@ -22,7 +22,7 @@ _LAZY = {
     "load_scene": ".scene_io", "save_scene": ".scene_io", "SceneError": ".scene_io",
     "Scene": ".scene", "Camera": ".scene", "Material": ".scene", "Component": ".scene",
     "Mesh": ".scene", "Light": ".scene",
-    "render": ".render", "RenderResult": ".render", "RenderCancelled": ".render",
+    "render": ".render", "RenderResult": ".render",
     "cornell_box": ".scenes",
     "write_exr": ".imageio", "read_exr": ".imageio", "write_png": ".imageio",
     "points": ".sampling", "samplers": ".sampling",

@@ -7,8 +7,6 @@ axis)``: a leaf has ``count > 0`` triangles starting at ``first`` (triangles are
 reordered to leaf order); an interior node has ``count == 0`` and children
 ``first`` and ``first + 1``.
 """
-import math
-
 import numpy as np
 from numba import njit
 

@@ -8,7 +8,6 @@ rolled back, so the returned image is always the mean of whole passes.
 """
 from __future__ import annotations
 
-import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -28,10 +27,6 @@ MAX_PASS_SPP = 16
 SAFETY_DEPTH = 1024           # paths longer than this are cut and counted (albedo-1 enclosures)
 BLOCK_SAMPLES = 1 << 17       # samples per kernel call within a pass (cancel latency)
 RECORD_DIMS = 256
-
-
-class RenderCancelled(Exception):
-    """Raised by nothing; kept for callers that want to signal cancellation themselves."""
 
 
 @dataclass

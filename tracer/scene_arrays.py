@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bsdf import (C_ALPHA, C_B, C_G, C_IOR, C_R, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX,
+from .bsdf import (C_ALPHA, C_B, C_IOR, C_R, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX,
                    MIRROR, N_COMP_COLS, SMOOTH_ALPHA)
 from .bvh import build_bvh
 from .layout import DimensionLayout
@@ -65,7 +65,7 @@ class SceneArrays:
 def flatten_scene(scene) -> SceneArrays:
     """Build the kernel arrays for a validated scene."""
     # ---- triangles
-    vs, ns, ts, mids, smooth_flags = [], [], [], [], []
+    vs, ns, mids, smooth_flags = [], [], [], []
     for mesh in scene.meshes:
         if len(mesh.triangles) == 0:
             continue

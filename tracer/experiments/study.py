@@ -32,7 +32,6 @@ import numpy as np
 from . import sources
 from .metrics import image_errors
 from .runner import Cancelled, add_predictions, series_summary, stats_row, stop_check
-from .specs import SamplerSpec
 from .store import ResultTable, atomic_write_bytes, check_run_config, read_json, write_json
 
 RESULT_COLUMNS = ["sampler", "randomize", "spp", "seed", "seconds", "rmse", "relmse", "bias", "samples_per_s",
@@ -260,7 +259,6 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
             ref_image = given_ref
             ref_info = {"kind": "file", "path": os.path.abspath(reference)}
         timings["reference"] = time.perf_counter() - t0
-        ref_mse = ref_info.get("mse_estimate")
         todo = [(spec, spp, seed) for spec in specs for spp in spps for seed in range(seeds)]
         total = len(todo)
         if warmup:

@@ -16,7 +16,7 @@ Phi_3(i // 3^k); dimensions 0 and 1 stay unscrambled under global mapping
 import numpy as np
 from numba import njit
 
-from .context import (IP_A, IP_B, IP_C, IP_D, IP_E, IP_TU_PRIMES, RAND_CRANLEY_PATTERSON,
+from .context import (IP_A, IP_B, IP_C, IP_D, IP_E, RAND_CRANLEY_PATTERSON,
                       RAND_DIGIT_SHIFT, RAND_FAURE, RAND_NONE, RAND_OWEN, RAND_OWEN_EXACT,
                       RAND_PERMUTE_DIGITS)
 from .base2 import cp_shift_float

@@ -12,7 +12,7 @@ from numba import njit
 
 from .base2 import finish_u32
 from .context import (IP_A, IP_DECORRELATE, IP_MAPPING, IP_MAX_DIMS, IP_N, IP_RANDOMIZE,
-                      IP_SAMPLER, IP_SEED, IP_TU_PRIMES, IP_TU_SOBOL, IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, S_CMJ,
+                      IP_SAMPLER, IP_SEED, IP_TU_PRIMES, IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, S_CMJ,
                       S_HALTON, S_HAMMERSLEY, S_LATIN_HYPERCUBE, S_LATTICE, S_MT19937, S_PADDED,
                       S_PMJ02, S_RAND15, S_RANDOM, S_SOBOL, S_STRATIFIED, S_XORSHIFT, S_ZSOBOL)
 from .halton import (halton_global_in_pixel, halton_global_index, randomized_radical_inverse)

@@ -10,7 +10,7 @@ from .context import (IP_MAPPING, IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_SAMPLER, I
 from .hashing import M32, clamp_unit, dim_key, reverse_bits32, u32_to_unit
 from .owen import lk_hash_vegdahl
 from .sobol import gray_code, sobol_u32_tables
-from .kernel import _halton_value, _sobol_value, pixel_sample_index, randomization_key, sample_value
+from .kernel import _halton_value, pixel_sample_index, randomization_key, sample_value
 from .registry import SPECS, get_spec, make_context, _check_int
 
 

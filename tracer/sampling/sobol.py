@@ -22,7 +22,7 @@ taken exactly on the 32-bit integer.
 import numpy as np
 from numba import njit
 
-from .context import IP_A, IP_B, IP_TU_AUX, IP_TU_SOBOL
+from .context import IP_A, IP_TU_AUX, IP_TU_SOBOL
 from .hashing import M32
 
 SOBOL_ORDER_NATURAL = 0
