@@ -139,15 +139,21 @@ class ResultTable:
         k = self.row_key(row)
         if k in self._keys:
             raise ValueError(f"duplicate result row {dict(zip(self.key, k))}")
-        self.rows.append(row)
+        # The file first, the memory after: an interruption (Ctrl-C) during the write
+        # leaves both without the row, so a summary written then counts what is on disk.
+        rows = self.rows + [row]
+        self._write(rows)
+        self.rows = rows
         self._keys.add(k)
-        self.flush()
 
     def flush(self):
+        self._write(self.rows)
+
+    def _write(self, rows):
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(self.columns)
-        for row in self.rows:
+        for row in rows:
             w.writerow([_format(row[c]) for c in self.columns])
         atomic_write_text(self.path, buf.getvalue())
 
