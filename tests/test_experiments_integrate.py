@@ -1,13 +1,12 @@
 """Integrand test bed: expected convergence slopes, unbiasedness, Koksma-Hlawka, resume, atomic files, CLI."""
 import csv
-import io
 import json
 import math
 import os
-from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 
 import tracer
 from tracer.discrepancies import discrepancy
@@ -18,15 +17,6 @@ from tracer.experiments.specs import SamplerSpec, parse_sampler_specs
 
 NS = [2 ** k for k in range(6, 15)]        # 64 .. 16384, as catalogue item 49
 LEVEL = 0.99
-
-
-def run_cli(argv):
-    """tracer's CLI in-process: (exit status, stdout, stderr)."""
-    from tracer.cli import main
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        rc = main(argv)
-    return rc, out.getvalue(), err.getvalue()
 
 
 @pytest.fixture(scope="module")

@@ -1,12 +1,11 @@
 """Render convergence study on a tiny Cornell box: rows, slopes, reference reuse, resume, CLI errors."""
 import csv
-import io
 import json
 import os
-from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 
 import tracer
 from tracer.experiments import study as st
@@ -16,14 +15,6 @@ from tracer.experiments.specs import parse_sampler_specs
 SPP = [1, 2, 4, 8]
 SEEDS = 3
 WIDTH = 16
-
-
-def run_cli(argv):
-    from tracer.cli import main
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        rc = main(argv)
-    return rc, out.getvalue(), err.getvalue()
 
 
 @pytest.fixture(scope="module")

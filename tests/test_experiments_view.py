@@ -1,10 +1,9 @@
 """Projection viewer: numpy rasteriser content, elementary-interval grids, pairs heat map, PNGs, CLI."""
-import io
 import os
-from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 
 import tracer
 from tracer.discrepancies import discrepancy
@@ -15,14 +14,6 @@ SOBOL = SamplerSpec("sobol", "none")
 SOBOL_OWEN = SamplerSpec("sobol", "owen")
 HALTON = SamplerSpec("halton", "none")
 RANDOM = SamplerSpec("random", "none")
-
-
-def run_cli(argv):
-    from tracer.cli import main
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        rc = main(argv)
-    return rc, out.getvalue(), err.getvalue()
 
 
 def _drawn_pixels(canvas, area):

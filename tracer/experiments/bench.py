@@ -13,17 +13,8 @@ from __future__ import annotations
 import argparse
 import os
 import tempfile
-import time
 
-
-def _best(fn, repeat):
-    fn()
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+from ..timing import best_of
 
 
 def bench_projection(repeat=3):
@@ -31,16 +22,16 @@ def bench_projection(repeat=3):
     spec = sources.resolve("sobol", "owen")
     n = 1 << 16
     out = {}
-    out["points"] = _best(lambda: projection.projection_points(spec, (0, 1), n), repeat)
+    out["points"] = best_of(lambda: projection.projection_points(spec, (0, 1), n), repeat)
     pts = projection.projection_points(spec, (0, 1), n)
     grid = projection.make_grid("sobol", (0, 1), n, "auto")
-    out["raster draw"] = _best(lambda: projection.draw_projection(pts, grid=grid), repeat)
+    out["raster draw"] = best_of(lambda: projection.draw_projection(pts, grid=grid), repeat)
     with tempfile.TemporaryDirectory() as d:
         data = view.ViewData(pts, "dimension 0", "dimension 1", "bench", grid)
-        out["raster draw + PNG"] = _best(lambda: view.write_view(data, os.path.join(d, "a.png"), backend="raster"),
+        out["raster draw + PNG"] = best_of(lambda: view.write_view(data, os.path.join(d, "a.png"), backend="raster"),
                                          repeat)
         if view.matplotlib_available():
-            out["matplotlib figure + PNG"] = _best(
+            out["matplotlib figure + PNG"] = best_of(
                 lambda: view.write_view(data, os.path.join(d, "b.png"), backend="matplotlib"), repeat)
     return out
 
@@ -50,18 +41,18 @@ def bench_pairs(repeat=2):
     spec = sources.resolve("halton", "none")
     n, d = 4096, 16
     out = {}
-    out["points"] = _best(lambda: sources.points(spec, n, d), repeat)
+    out["points"] = best_of(lambda: sources.points(spec, n, d), repeat)
     pts = sources.points(spec, n, d)
-    out["120 pair discrepancies (L2-star)"] = _best(lambda: projection.pair_heat(pts), repeat)
+    out["120 pair discrepancies (L2-star)"] = best_of(lambda: projection.pair_heat(pts), repeat)
     heat, _ = projection.pair_heat(pts)
-    out["raster matrix"] = _best(lambda: projection.draw_pairs(pts, heat), repeat)
+    out["raster matrix"] = best_of(lambda: projection.draw_pairs(pts, heat), repeat)
     with tempfile.TemporaryDirectory() as dd:
         data = view.pairs_view(spec, d - 1, n)
-        out["total raster (points+heat+PNG)"] = _best(
+        out["total raster (points+heat+PNG)"] = best_of(
             lambda: view.write_view(view.pairs_view(spec, d - 1, n), os.path.join(dd, "a.png"), backend="raster"),
             repeat)
         if view.matplotlib_available():
-            out["total matplotlib (points+heat+PNG)"] = _best(
+            out["total matplotlib (points+heat+PNG)"] = best_of(
                 lambda: view.write_view(view.pairs_view(spec, d - 1, n), os.path.join(dd, "b.png"),
                                         backend="matplotlib"), repeat)
         del data

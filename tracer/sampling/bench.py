@@ -9,18 +9,8 @@ and scipy's first-call costs are excluded).
 from __future__ import annotations
 
 import argparse
-import time
 
-
-
-def _best(fn, repeat):
-    fn()
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+from ..timing import best_of
 
 
 def run(args=None) -> int:
@@ -55,10 +45,10 @@ def run(args=None) -> int:
           f"   scipy/ours (1 thr., {threads} thr.)")
     for name, ours, sname, theirs in cases:
         numba.set_num_threads(1)
-        t_one = _best(ours, ns.repeat)
+        t_one = best_of(ours, ns.repeat)
         numba.set_num_threads(threads)
-        t_all = _best(ours, ns.repeat)
-        t_scipy = _best(theirs, ns.repeat)
+        t_all = best_of(ours, ns.repeat)
+        t_scipy = best_of(theirs, ns.repeat)
         print(f"{name:24s} {t_one:9.3f} {t_all:9.3f}   {sname:34s} {t_scipy:8.3f}   "
               f"{t_scipy / t_one:6.2f}x {t_scipy / t_all:6.2f}x")
     return 0
