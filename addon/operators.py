@@ -7,6 +7,8 @@ import time
 import bpy
 from bpy.props import StringProperty
 
+from .modal_job import WorkerJobOperator
+
 
 def _report_warnings(op, warnings, limit=5):
     for w in warnings[:limit]:
@@ -67,7 +69,7 @@ class SAMPLING_LAB_OT_export_scene(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class SAMPLING_LAB_OT_render_with_sampler(bpy.types.Operator):
+class SAMPLING_LAB_OT_render_with_sampler(WorkerJobOperator, bpy.types.Operator):
     """Export the scene, render it with the chosen sampler, write the EXR and open it as an image"""
 
     bl_idname = "sampling_lab.render_with_sampler"
@@ -136,15 +138,7 @@ class SAMPLING_LAB_OT_render_with_sampler(bpy.types.Operator):
         job = self._start(context)
         if job is None:
             return {"CANCELLED"}
-        wm = context.window_manager
-        if context.window is None or bpy.app.background:
-            job.join()                      # scripted use: block
-            return self._finish(context, job)
-        self._job = job
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.progress_begin(0, 1)
-        wm.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
+        return self._launch(context, job, 0.1)
 
     def modal(self, context, event):
         from .render_job import stats_line
@@ -161,10 +155,7 @@ class SAMPLING_LAB_OT_render_with_sampler(bpy.types.Operator):
                                           if done else "Sampling Lab: compiling kernels / first pass")
         if job.running:
             return {"RUNNING_MODAL"}
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
-        context.workspace.status_text_set(None)
-        return self._finish(context, job)
+        return self._end_modal(context)
 
 
 class SAMPLING_LAB_OT_open_last_render(bpy.types.Operator):

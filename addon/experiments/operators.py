@@ -5,6 +5,7 @@ import os
 
 import bpy
 
+from ..modal_job import WorkerJobOperator
 from .images import canvas_to_image, show
 
 # Running comparisons by scene name (the worker jobs; not stored in the .blend).
@@ -84,7 +85,7 @@ def publish_results(context, scene, summary, outdir):
     return images
 
 
-class SAMPLING_LAB_OT_compare_samplers(bpy.types.Operator):
+class SAMPLING_LAB_OT_compare_samplers(WorkerJobOperator, bpy.types.Operator):
     """Render the scene with each sampler at each spp and seed and compare error per sample and per second.
 Esc stops after the current render and keeps the finished rows"""
 
@@ -158,15 +159,7 @@ Esc stops after the current render and keeps the finished rows"""
         if job is None:
             return {"CANCELLED"}
         ACTIVE_JOBS[context.scene.name] = job
-        if context.window is None or bpy.app.background:
-            job.join()                      # scripted use (-b): block
-            return self._finish(context, job)
-        wm = context.window_manager
-        self._job = job
-        self._timer = wm.event_timer_add(0.2, window=context.window)
-        wm.progress_begin(0, 1)
-        wm.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
+        return self._launch(context, job, 0.2)
 
     def modal(self, context, event):
         job = self._job
@@ -188,10 +181,7 @@ Esc stops after the current render and keeps the finished rows"""
                 area.tag_redraw()
         if job.running:
             return {"RUNNING_MODAL"}
-        context.window_manager.event_timer_remove(self._timer)
-        context.window_manager.progress_end()
-        context.workspace.status_text_set(None)
-        return self._finish(context, job)
+        return self._end_modal(context)
 
 
 class SAMPLING_LAB_OT_stop_compare(bpy.types.Operator):

@@ -213,6 +213,7 @@ def test_modal_esc_stops_and_finishes(addon, empty_scene):
                           workspace=SimpleNamespace(status_text_set=status.append))
     job = Job()
     me = SimpleNamespace(_job=job, _timer="T", _finish=lambda c, j: {"FINISHED"})
+    me._end_modal = lambda c: Op._end_modal(me, c)      # the mix-in's shared end of a modal job
     assert Op.modal(me, ctx, SimpleNamespace(type="MOUSEMOVE", value="NOTHING")) == {"PASS_THROUGH"}
     assert Op.modal(me, ctx, SimpleNamespace(type="ESC", value="PRESS")) == {"RUNNING_MODAL"}
     assert job.stopped and "stopping" in empty_scene.sampling_lab_compare.status
