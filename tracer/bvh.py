@@ -148,14 +148,17 @@ def _half_area(lo, hi):
 
 
 @njit(cache=True, nogil=True)
-def intersect_bvh(o, d, t_max, skip, any_hit, tri_v, node_bounds, node_info, stack):
+def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, node_info, stack):
     """Closest (or, with ``any_hit``, any) intersection of the ray o + t d,
-    0 < t < t_max, ignoring triangle ``skip`` (the one the ray leaves).
+    t_min < t < t_max (t_min >= 0), ignoring triangle ``skip`` (the one the ray
+    leaves), in the tree whose root node is ``root`` (-1: an empty tree).
 
-    ``stack`` is a caller-owned int64 work array with at least the tree's
-    depth entries (no allocation here).  Returns (triangle, t, b0, b1, b2); triangle = -1 on a miss.
+    Several trees can share ``node_bounds``/``node_info`` (the scene's solid
+    geometry and its light objects, :mod:`tracer.scene_arrays`).  ``stack`` is
+    a caller-owned int64 work array with at least the tree's depth entries (no
+    allocation here).  Returns (triangle, t, b0, b1, b2); triangle = -1 on a miss.
     """
-    if node_info.shape[0] == 0 or tri_v.shape[0] == 0:
+    if root < 0:
         return -1, t_max, 0.0, 0.0, 0.0
     kx, ky, kz, sx, sy, sz, okx, oky, okz = prepare_ray(o, d)
     # Reciprocal direction; exact zeros become tiny so that 0 * inf never gives NaN.
@@ -176,10 +179,10 @@ def intersect_bvh(o, d, t_max, skip, any_hit, tri_v, node_bounds, node_info, sta
     bb1 = 0.0
     bb2 = 0.0
     sp = 0
-    node = 0
+    node = root
     while True:
         # Slab test (Williams et al. 2005), far distance inflated for robustness.
-        t0 = max(0.0, max((node_bounds[node, n0] - ox) * inv0,
+        t0 = max(t_min, max((node_bounds[node, n0] - ox) * inv0,
                           max((node_bounds[node, n1] - oy) * inv1, (node_bounds[node, n2] - oz) * inv2)))
         t1 = min(bt, min((node_bounds[node, f0] - ox) * inv0,
                          min((node_bounds[node, f1] - oy) * inv1, (node_bounds[node, f2] - oz) * inv2)))
@@ -190,8 +193,8 @@ def intersect_bvh(o, d, t_max, skip, any_hit, tri_v, node_bounds, node_info, sta
                 for i in range(first, first + count):
                     if i == skip:
                         continue
-                    t, b0, b1, b2 = intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, okx, oky, okz, bt)
-                    if t > 0.0:
+                    t, b0, b1, b2 = intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, okx, oky, okz, t_min, bt)
+                    if t > t_min:
                         best = i
                         bt = t
                         bb0 = b0

@@ -28,12 +28,12 @@ from .lights import L_COS_MAX, L_DIR, L_RGB, L_TRI, L_TYPE, LIGHT_TRIANGLE, choo
 from .sampling.context import IP_MAX_DIMS
 from .sampling.block import sample_block
 from .sampling.kernel import pixel_sample_index, randomization_key
-from .scene_arrays import M_COUNT, M_EMIT, M_FIRST, M_TWO_SIDED
+from .scene_arrays import M_CAMERA_VISIBLE, M_COUNT, M_EMIT, M_FIRST, M_TWO_SIDED
 from .warps import sample_uniform_disk_concentric
 
 # Integer settings (``opts``).
-O_NEE, O_MAX_DEPTH, O_POWER, O_SAFETY_DEPTH = 0, 1, 2, 3
-N_OPTS = 4
+O_NEE, O_MAX_DEPTH, O_POWER, O_SAFETY_DEPTH, O_ROOT, O_LIGHT_ROOT = 0, 1, 2, 3, 4, 5
+N_OPTS = 6
 # Per-row statistics.
 S_OVERFLOW, S_DIMS, S_NONFINITE, S_TRUNCATED, S_RAYS = 0, 1, 2, 3, 4
 N_STATS = 5
@@ -66,6 +66,26 @@ def _bounce_base(layout, k):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _emitted(tri, t, d, camera_ray, nee, prev_delta, prev_pdf, power, tri_i, tri_ng, mat, lights):
+    """Radiance emitted by triangle ``tri`` towards the ray o + t d that hit it,
+    times the MIS weight of the BSDF strategy; zero for a non-emitter, for the
+    back of a one-sided emitter and for a light object hidden from the camera."""
+    m = tri_i[tri, 0]
+    er = mat[m, M_EMIT]
+    eg = mat[m, M_EMIT + 1]
+    eb = mat[m, M_EMIT + 2]
+    if not er + eg + eb > 0.0 or (camera_ray and mat[m, M_CAMERA_VISIBLE] == 0.0):
+        return 0.0, 0.0, 0.0
+    cos_o = -(d[0] * tri_ng[tri, 0] + d[1] * tri_ng[tri, 1] + d[2] * tri_ng[tri, 2])
+    if not (cos_o > 0.0 or mat[m, M_TWO_SIDED] != 0.0):
+        return 0.0, 0.0, 0.0
+    w = 1.0
+    if nee and not prev_delta:
+        w = _mis(prev_pdf, triangle_light_pdf(lights, tri_i[tri, 2], abs(cos_o), t * t), power)
+    return er * w, eg * w, eb * w
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _offset(p, ng, eps, w):
     """Move p off its surface by eps along the side of ng that w leaves into."""
     s = eps if (w[0] * ng[0] + w[1] * ng[1] + w[2] * ng[2]) > 0.0 else -eps
@@ -82,6 +102,8 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
     nee = opts[O_NEE] != 0
     max_depth = opts[O_MAX_DEPTH]        # < 0: unlimited
     power = opts[O_POWER] != 0
+    root = opts[O_ROOT]
+    light_root = opts[O_LIGHT_ROOT]
     n_lights = lights.shape[0]
     n_base = layout[LY_BASE]
     _fill(ip, tu, tf, x, y, idx, 0, n_base, key, ubuf, rec, rec_row)
@@ -127,7 +149,21 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
     truncated = 0
     while True:
         rays += 1
-        tri, t, b0, b1, b2 = intersect_bvh(o, d, math.inf, skip, False, tri_v, node_bounds, node_info, stack)
+        tri, t, b0, b1, b2 = intersect_bvh(o, d, 0.0, math.inf, skip, False, root, tri_v, node_bounds,
+                                           node_info, stack)
+        # ---- light objects in front of the hit (or of the sky): collect their emission, pass through
+        t_lo = 0.0
+        while light_root >= 0:
+            lt, tl, _b0, _b1, _b2 = intersect_bvh(o, d, t_lo, t, -1, False, light_root, tri_v, node_bounds,
+                                                  node_info, stack)
+            if lt < 0:
+                break
+            er, eg, eb = _emitted(lt, tl, d, depth == 0, nee, prev_delta, prev_pdf, power, tri_i, tri_ng,
+                                  mat, lights)
+            lr += br * er
+            lg += bg * eg
+            lb += bb * eb
+            t_lo = tl
         if tri < 0:
             lr += br * background[0]
             lg += bg * background[1]
@@ -147,14 +183,10 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
         ng = (tri_ng[tri, 0], tri_ng[tri, 1], tri_ng[tri, 2])
         cos_o = -(d[0] * ng[0] + d[1] * ng[1] + d[2] * ng[2])   # > 0: arriving on the front side
         # ---- emission picked up by hitting a light
-        if mat[m, M_EMIT] + mat[m, M_EMIT + 1] + mat[m, M_EMIT + 2] > 0.0 and \
-                (cos_o > 0.0 or mat[m, M_TWO_SIDED] != 0.0):
-            w = 1.0
-            if nee and not prev_delta:
-                w = _mis(prev_pdf, triangle_light_pdf(lights, tri_i[tri, 2], abs(cos_o), t * t), power)
-            lr += br * mat[m, M_EMIT] * w
-            lg += bg * mat[m, M_EMIT + 1] * w
-            lb += bb * mat[m, M_EMIT + 2] * w
+        er, eg, eb = _emitted(tri, t, d, False, nee, prev_delta, prev_pdf, power, tri_i, tri_ng, mat, lights)
+        lr += br * er
+        lg += bg * eg
+        lb += bb * eb
         if depth == max_depth:
             break
         if depth >= opts[O_SAFETY_DEPTH]:
@@ -245,8 +277,8 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
                         sl = math.sqrt(sx_ * sx_ + sy_ * sy_ + sz_ * sz_)
                         sdir = (sx_ / sl, sy_ / sl, sz_ / sl)
                         t_shadow = sl * (1.0 - 1e-9)
-                    blocker, _t, _b0, _b1, _b2 = intersect_bvh(q, sdir, t_shadow, tri, True, tri_v,
-                                                               node_bounds, node_info, stack)
+                    blocker, _t, _b0, _b1, _b2 = intersect_bvh(q, sdir, 0.0, t_shadow, tri, True, root,
+                                                               tri_v, node_bounds, node_info, stack)
                     if blocker < 0:
                         w = 1.0 if delta_l else _mis(pdf_l, pdf_b, power)
                         s = w / pdf_l

@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import __version__
-from .integrator import N_OPTS, N_STATS, O_MAX_DEPTH, O_NEE, O_POWER, O_SAFETY_DEPTH, S_DIMS, S_NONFINITE, \
-    S_OVERFLOW, S_RAYS, S_TRUNCATED, render_rows
+from .integrator import (N_OPTS, N_STATS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT, O_SAFETY_DEPTH,
+                         S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS, S_TRUNCATED, render_rows)
 from .scene import Scene
 from .scene_arrays import flatten_scene
 from .scene_io import validate_scene
@@ -216,6 +216,8 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     opts[O_MAX_DEPTH] = -1 if max_depth is None else max_depth
     opts[O_POWER] = mis == "power"
     opts[O_SAFETY_DEPTH] = SAFETY_DEPTH
+    opts[O_ROOT] = arrays.root
+    opts[O_LIGHT_ROOT] = arrays.light_root
 
     if record_pixel is not None:
         rx, ry = (int(v) for v in record_pixel)

@@ -66,6 +66,11 @@ class Material:
     components: list = field(default_factory=list)   # list[Component]
     emission: tuple = (0.0, 0.0, 0.0)                 # emitted radiance (W / m^2 / sr)
     emission_two_sided: bool = True                   # Cycles mesh lights emit on both sides
+    # A light object (Blender's area and sphere lights): its triangles emit but
+    # neither scatter nor block any ray -- camera and bounce rays pass through,
+    # collecting the emission; shadow rays ignore them (Cycles' lights).
+    light_object: bool = False
+    camera_visible: bool = True                       # light objects only: seen by camera rays
 
 
 @dataclass

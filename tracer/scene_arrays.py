@@ -15,9 +15,9 @@ from .layout import DimensionLayout
 from .lights import (L_AREA, L_COS_MAX, L_DIR, L_PMF, L_POS, L_RGB, L_SMOOTH, L_TRI, L_TWO_SIDED, L_TYPE,
                      LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE, N_LIGHT_COLS)
 
-# Columns of the material table (M, 6).
-M_EMIT, M_TWO_SIDED, M_FIRST, M_COUNT = 0, 3, 4, 5
-N_MAT_COLS = 6
+# Columns of the material table (M, 8).
+M_EMIT, M_TWO_SIDED, M_FIRST, M_COUNT, M_LIGHT_OBJECT, M_CAMERA_VISIBLE = 0, 3, 4, 5, 6, 7
+N_MAT_COLS = 8
 
 # Relative offset of spawned ray origins (times the triangle's largest |coordinate|):
 # far above float64 rounding of the hit point (~1e-16) and far below any feature
@@ -35,9 +35,11 @@ class SceneArrays:
     tri_i: np.ndarray        # (T, 3) int64: material, smooth flag, light index (-1)
     tri_eps: np.ndarray      # (T,) origin offset
     tri_area: np.ndarray     # (T,)
-    node_bounds: np.ndarray
+    node_bounds: np.ndarray  # both trees: solid geometry, then light objects
     node_info: np.ndarray
-    bvh_depth: int
+    bvh_depth: int           # the deeper of the two trees
+    root: int                # root node of the solid geometry's tree (-1: none)
+    light_root: int          # root node of the light objects' tree (-1: none)
     mat: np.ndarray          # (M, 6)
     comp: np.ndarray         # (C, 8)
     lights: np.ndarray       # (L, N_LIGHT_COLS)
@@ -60,6 +62,35 @@ class SceneArrays:
                                light_choice=nee and n_lights > 1,
                                light_uv=nee and self.has_area_lights,
                                component=self.has_mixtures, rr_start=rr_start)
+
+
+def _build_trees(tri_v, is_light):
+    """Two BVHs in one node table: the solid triangles (first in the returned
+    order) and the light objects' triangles (last), which only camera and bounce
+    rays test, for their emission, and which nothing else sees.
+
+    Returns (order, node_bounds, node_info, depth, root, light_root)."""
+    order, bounds, info, depth, roots = [], [], [], 1, []
+    n_nodes = n_tris = 0
+    for subset in (np.nonzero(~is_light)[0], np.nonzero(is_light)[0]):
+        if len(subset) == 0:
+            roots.append(-1)
+            continue
+        o, nb, ni, d = build_bvh(np.ascontiguousarray(tri_v[subset]))
+        ni = ni.copy()
+        leaf = ni[:, 1] > 0
+        ni[leaf, 0] += n_tris          # leaves index triangles, interior nodes their children
+        ni[~leaf, 0] += n_nodes
+        roots.append(n_nodes)
+        order.append(subset[o])
+        bounds.append(nb)
+        info.append(ni)
+        depth = max(depth, int(d))
+        n_nodes += len(nb)
+        n_tris += len(subset)
+    if not order:
+        return np.zeros(0, np.int64), np.zeros((0, 6)), np.zeros((0, 3), np.int64), 1, -1, -1
+    return (np.concatenate(order), np.concatenate(bounds), np.concatenate(info), depth, roots[0], roots[1])
 
 
 def flatten_scene(scene) -> SceneArrays:
@@ -90,8 +121,9 @@ def flatten_scene(scene) -> SceneArrays:
         tri_n = np.zeros((0, 9))
         tri_mat = np.zeros(0, dtype=np.int64)
         tri_smooth = np.zeros(0, dtype=bool)
-    order, node_bounds, node_info, depth = build_bvh(tri_v) if len(tri_v) else (
-        np.zeros(0, np.int64), np.zeros((0, 6)), np.zeros((0, 3), np.int64), 1)
+    light_object = np.array([m.light_object for m in scene.materials], dtype=bool)
+    is_light = light_object[tri_mat] if len(tri_mat) else np.zeros(0, dtype=bool)
+    order, node_bounds, node_info, depth, root, light_root = _build_trees(tri_v, is_light)
     tri_v = np.ascontiguousarray(tri_v[order])
     tri_n = np.ascontiguousarray(tri_n[order])
     tri_mat = tri_mat[order]
@@ -110,6 +142,8 @@ def flatten_scene(scene) -> SceneArrays:
     for i, m in enumerate(scene.materials):
         mat[i, M_EMIT:M_EMIT + 3] = m.emission
         mat[i, M_TWO_SIDED] = 1.0 if m.emission_two_sided else 0.0
+        mat[i, M_LIGHT_OBJECT] = 1.0 if m.light_object else 0.0
+        mat[i, M_CAMERA_VISIBLE] = 1.0 if m.camera_visible else 0.0
         mat[i, M_FIRST] = len(comps)
         active = [c for c in m.components if c.weight > 0]
         mat[i, M_COUNT] = len(active)
@@ -213,6 +247,7 @@ def flatten_scene(scene) -> SceneArrays:
         cam[18], cam[19] = c.shutter
     return SceneArrays(tri_v=tri_v, tri_n=tri_n, tri_ng=np.ascontiguousarray(tri_ng), tri_i=tri_i,
                        tri_eps=tri_eps, tri_area=tri_area, node_bounds=node_bounds, node_info=node_info,
+                       root=root, light_root=light_root,
                        bvh_depth=int(depth), mat=mat, comp=comp, lights=lights, light_cdf=cdf,
                        suns=np.array(suns, dtype=np.int64), background=np.array(scene.background, dtype=np.float64),
                        cam=cam, width=c.width, height=c.height, has_mixtures=has_mixtures,

@@ -142,8 +142,16 @@ def _validate_material(c, m, field):
     m.emission = c.vector(m.emission, f"{field}.emission", lo=0.0)
     if not isinstance(m.emission_two_sided, bool):
         c.fail(f"{field}.emission_two_sided", f"expected true/false, got {m.emission_two_sided!r}")
+    for flag in ("light_object", "camera_visible"):
+        if not isinstance(getattr(m, flag), bool):
+            c.fail(f"{field}.{flag}", f"expected true/false, got {getattr(m, flag)!r}")
     if not isinstance(m.components, (list, tuple)):
         c.fail(f"{field}.components", "expected a list")
+    if m.light_object and len(m.components):
+        c.fail(f"{field}.components", "a light object does not scatter light: expected no components, "
+                                      f"got {len(m.components)}")
+    if not m.camera_visible and not m.light_object:
+        c.fail(f"{field}.camera_visible", "only light objects (light_object: true) can be hidden from the camera")
     total = 0.0
     for j, comp in enumerate(m.components):
         f = f"{field}.components[{j}]"
@@ -301,11 +309,14 @@ def load_scene(path) -> Scene:
                 roughness=c.get(cd, "roughness", cf, 0.5, required=False),
                 ior=c.get(cd, "ior", cf, 1.5, required=False),
                 fresnel=c.get(cd, "fresnel", cf, "none", required=False)))
-        _no_unknown(c, m, f, {"name", "components", "emission", "emission_two_sided"})
+        _no_unknown(c, m, f, {"name", "components", "emission", "emission_two_sided", "light_object",
+                              "camera_visible"})
         materials.append(Material(name=c.get(m, "name", f, f"material{i}", required=False),
                                   components=components,
                                   emission=c.get(m, "emission", f, (0.0, 0.0, 0.0), required=False),
-                                  emission_two_sided=c.get(m, "emission_two_sided", f, True, required=False)))
+                                  emission_two_sided=c.get(m, "emission_two_sided", f, True, required=False),
+                                  light_object=c.get(m, "light_object", f, False, required=False),
+                                  camera_visible=c.get(m, "camera_visible", f, True, required=False)))
 
     lights = []
     for i, ld in enumerate(c.get(doc, "lights", "", [], required=False) or []):
@@ -397,6 +408,7 @@ def save_scene(scene: Scene, path) -> Path:
                    "focus_distance": cam.focus_distance,
                    "shutter": list(cam.shutter) if cam.shutter is not None else None},
         "materials": [{"name": m.name, "emission": list(m.emission), "emission_two_sided": m.emission_two_sided,
+                       "light_object": m.light_object, "camera_visible": m.camera_visible,
                        "components": [{"type": k.type, "color": list(k.color), "weight": k.weight,
                                        "roughness": k.roughness, "ior": k.ior, "fresnel": k.fresnel}
                                       for k in m.components]} for m in scene.materials],

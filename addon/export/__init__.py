@@ -62,10 +62,12 @@ class _MaterialTable:
             self.materials.append(export_material(mat, self.report))
         return self.index[key]
 
-    def emitter(self, name, radiance) -> int:
+    def emitter(self, name, radiance, camera_visible) -> int:
+        """A light object's material: one-sided emission, transparent to every ray."""
         from ...tracer.scene import Material
         self.materials.append(Material(name=f"light '{name}'", components=[],
-                                       emission=tuple(float(x) for x in radiance), emission_two_sided=False))
+                                       emission=tuple(float(x) for x in radiance), emission_two_sided=False,
+                                       light_object=True, camera_visible=bool(camera_visible)))
         return len(self.materials) - 1
 
 
@@ -132,8 +134,8 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None) -> 
         if ob.type == "LIGHT":
             ls, emitters = export_light(ob, matrix, report)
             lights += ls
-            for name, v, t, radiance in emitters:
-                mid = table.emitter(name, radiance)
+            for name, v, t, radiance, camera_visible in emitters:
+                mid = table.emitter(name, radiance, camera_visible)
                 if geometry:
                     meshes.append(Mesh(name=f"light '{name}'", vertices=v, triangles=t,
                                        material_ids=np.full(len(t), mid, dtype=np.int64)))

@@ -12,6 +12,11 @@ Checked against Cycles renders of a white diffuse plane (tests/blender):
   world-space area (object scale included); with "Normalize" off, L = P / pi.
   It becomes emissive triangles facing the light's -Z axis.
 
+Area and sphere lights become *light objects* (``Material.light_object``): like
+Cycles' lights they emit but block nothing -- rays pass through them and shadow
+rays ignore them -- and camera rays see them only with Object > Visibility >
+Camera on (off by default for lights).
+
 Colour = ``color`` (times the blackbody colour with "Use Temperature") and
 power times ``2 ** exposure`` where Blender has an exposure control.
 """
@@ -89,10 +94,13 @@ def triangles_area(v: np.ndarray, t: np.ndarray) -> float:
     return float(0.5 * np.linalg.norm(np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]), axis=1).sum())
 
 
-def _camera_visibility(ob, owner, report):
-    if not getattr(ob, "visible_camera", True):
-        report.add(owner, "visible to camera rays as emissive geometry (Cycles hides it: "
-                          "Object Properties > Visibility > Camera is off)")
+def _ray_visibility(ob, owner, report) -> bool:
+    """Camera visibility of a light object; the other ray types always see it."""
+    hidden = [kind for kind in ("diffuse", "glossy", "transmission") if not getattr(ob, f"visible_{kind}", True)]
+    if hidden:
+        report.add(owner, f"Visibility > {', '.join(k.capitalize() for k in hidden)} off ignored: "
+                          "bounce rays see the light")
+    return bool(getattr(ob, "visible_camera", False))
 
 
 def export_light(ob, matrix, report: ExportReport):
@@ -102,7 +110,8 @@ def export_light(ob, matrix, report: ExportReport):
     -------
     (lights, emitters)
         ``lights``: list of tracer :class:`Light`; ``emitters``: list of
-        (name, vertices, triangles, radiance) for lights that are geometry.
+        (name, vertices, triangles, radiance, camera_visible) for lights that
+        are geometry (light objects).
     """
     from ...tracer.scene import Light
 
@@ -127,8 +136,7 @@ def export_light(ob, matrix, report: ExportReport):
             scale = float(np.cbrt(abs(np.linalg.det(m[:3, :3])))) or 1.0
             vw = v * radius * scale + m[:3, 3]
             area = triangles_area(vw, t)
-            _camera_visibility(ob, owner, report)
-            return [], [(ob.name, vw, t, power / (math.pi * area))]
+            return [], [(ob.name, vw, t, power / (math.pi * area), _ray_visibility(ob, owner, report))]
         return [Light(type="point", name=ob.name, position=pos,
                       intensity=tuple(float(x) for x in power / (4.0 * math.pi)))], []
     if light.type == "SPOT":
@@ -157,7 +165,6 @@ def export_light(ob, matrix, report: ExportReport):
             radiance = power / math.pi
         if np.linalg.det(m[:3, :3]) < 0:
             t = t[:, [0, 2, 1]]
-        _camera_visibility(ob, owner, report)
-        return [], [(ob.name, vw, t, radiance)]
+        return [], [(ob.name, vw, t, radiance, _ray_visibility(ob, owner, report))]
     report.add(owner, f"light type {light.type} is not supported: skipped")
     return [], []

@@ -35,7 +35,21 @@ CASES = {
     "outdoor-large-ground": (lambda: samples.build_outdoor(resolution=(64, 48), ground=30.0), 128, 128, 3),
     # Mesh light 2 cm below the ceiling: its back side (Cycles mesh emission is two-sided) lights the ceiling.
     "cornell-light-lowered": (lambda: _lowered(samples.build_cornell(resolution=48)), 256, 256, 4),
+    # The area light in the frame, facing the camera and visible to it: Cycles' lights are transparent,
+    # so the ground and the post behind it show through its emission.
+    "outdoor-visible-light": (lambda: _panel_in_view(samples.build_outdoor(resolution=(64, 48), ground=4.0)),
+                              128, 128, 3),
 }
+
+
+def _panel_in_view(scene):
+    panel = bpy.data.objects["Panel"]
+    panel.visible_camera = True
+    panel.location = (1.2, -1.5, 1.3)
+    panel.rotation_euler = (math.radians(-70), 0.0, math.radians(15))
+    panel.data.energy = 3.0
+    bpy.context.view_layer.update()
+    return scene
 
 
 def _lowered(scene, drop=0.02):
@@ -43,17 +57,6 @@ def _lowered(scene, drop=0.02):
     bpy.context.view_layer.update()
     return scene
 
-
-# Scenes whose block test still fails: a small, localised systematic difference
-# remains (means agree to 0.1-0.5 %).  Tracked as strict xfails so that the day
-# they pass the marker must go; the mean test above still applies to them.
-#   outdoor: smooth-shaded spheres; with flat shading chi2/dof drops 1.60 -> 1.52
-#            (shading-normal handling at grazing angles differs from Cycles').
-#   glossy:  GGX metals/glossy (chi2/dof 2.3-2.5, also without depth of field).
-BLOCK_TEST_KNOWN_DIFFERENCES = {
-    "outdoor": "shading normals at grazing angles differ from Cycles (0.1 % localised)",
-    "glossy": "GGX metal/glossy lobes differ from Cycles by up to 0.5 % (localised)",
-}
 
 _RESULTS = {}
 
@@ -78,9 +81,7 @@ def test_mean_radiance_matches_cycles(empty_scene, tmp_path, name):
     assert c.exact_blocks_ok, c.summary(name)
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(
-    strict=True, reason=BLOCK_TEST_KNOWN_DIFFERENCES[n])) if n in BLOCK_TEST_KNOWN_DIFFERENCES else n
-    for n in CASES])
+@pytest.mark.parametrize("name", list(CASES))
 def test_images_match_cycles_within_noise(empty_scene, tmp_path, name):
     c = _comparison(empty_scene, tmp_path, name)
     assert c.chi2_per_dof <= 1 + 4 * math.sqrt(2 / c.dof), c.summary(name)

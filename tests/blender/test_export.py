@@ -270,10 +270,15 @@ def test_area_light_becomes_one_sided_emitter(cam_scene, shape, size, size_y, ar
     assert mat.emission == pytest.approx((200 / (math.pi * mesh_area),) * 3)
     facing = -np.array(ob.matrix_world)[:3, 2]
     assert np.all(cross @ facing > 0)
-    assert r.warnings == ["light 'A': visible to camera rays as emissive geometry (Cycles hides it: "
-                          "Object Properties > Visibility > Camera is off)"]
+    # A light object, hidden from the camera like Blender's default for lights.
+    assert (mat.light_object, mat.camera_visible) == (True, False)
+    assert r.warnings == []
     ob.visible_camera = True
-    assert export().warnings == []
+    ob.visible_glossy = False
+    r = export()
+    mat = r.scene.materials[int(mesh_named(r, "light 'A'").material_ids[0])]
+    assert (mat.light_object, mat.camera_visible) == (True, True)
+    assert r.warnings == ["light 'A': Visibility > Glossy off ignored: bounce rays see the light"]
 
 
 def test_point_light_with_radius_is_a_sphere_of_equal_power(cam_scene):
@@ -289,6 +294,7 @@ def test_point_light_with_radius_is_a_sphere_of_equal_power(cam_scene):
     mat = r.scene.materials[int(m.material_ids[0])]
     # one-sided Lambertian emitter: power = pi * L * A
     assert math.pi * mat.emission[0] * mesh_area == pytest.approx(100.0)
+    assert (mat.light_object, mat.camera_visible, mat.emission_two_sided) == (True, False, False)
 
 
 def test_world_background(cam_scene):

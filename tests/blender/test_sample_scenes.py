@@ -26,9 +26,10 @@ def _same_scene(a, b):
     np.testing.assert_allclose(a.camera.film_rect, b.camera.film_rect, atol=1e-12)
     assert (a.camera.aperture_radius, a.camera.focus_distance) == pytest.approx(
         (b.camera.aperture_radius, b.camera.focus_distance))
-    assert [(m.name, m.emission, m.emission_two_sided, [(c.type, c.color, c.weight, c.roughness, c.ior, c.fresnel)
-                                                         for c in m.components]) for m in a.materials] == \
-        [(m.name, pytest.approx(m.emission), m.emission_two_sided,
+    assert [(m.name, m.emission, m.emission_two_sided, m.light_object, m.camera_visible,
+             [(c.type, c.color, c.weight, c.roughness, c.ior, c.fresnel)
+              for c in m.components]) for m in a.materials] == \
+        [(m.name, pytest.approx(m.emission), m.emission_two_sided, m.light_object, m.camera_visible,
           [(c.type, pytest.approx(c.color), pytest.approx(c.weight), pytest.approx(c.roughness),
             pytest.approx(c.ior), c.fresnel) for c in m.components]) for m in b.materials]
     assert len(a.meshes) == len(b.meshes)
@@ -47,9 +48,7 @@ def _same_scene(a, b):
 def test_committed_sample_scenes_are_reproducible(addon, name):
     bpy.ops.wm.open_mainfile(filepath=str(ROOT / "sample_scenes" / f"{name}.blend"))
     from_blend = export_depsgraph(bpy.context.evaluated_depsgraph_get())
-    lights = [o.name for o in bpy.data.objects if o.type == "LIGHT" and o.data.type == "AREA"]
-    assert from_blend.warnings == [f"light '{n}': visible to camera rays as emissive geometry (Cycles hides it: "
-                                   "Object Properties > Visibility > Camera is off)" for n in lights]
+    assert from_blend.warnings == []
     samples.reset()
     samples.SCENES[name]()
     rebuilt = export_depsgraph(bpy.context.evaluated_depsgraph_get()).scene

@@ -1,0 +1,90 @@
+"""Light objects (Blender's area and sphere lights): emitters that block nothing.
+
+Like Cycles' lights they add their emission to the camera and bounce rays that
+cross them and are invisible to shadow rays; camera rays see them only when
+``camera_visible``.  Each test has a twin with an ordinary (opaque) emitter in
+the same place that gives a different answer, so the tests can fail.
+"""
+import math
+
+import numpy as np
+import pytest
+
+import tracer
+from tracer.scene import Camera, Material
+from tracer.scenes import look_at, quads_to_mesh
+from tracer_scenes import rectangle_irradiance, sky_scene, small_light_scene
+
+from test_tracer_estimators import mean_and_se
+
+
+def _with_light_panel(scene, height, facing_up, radiance=5.0, light_object=True, camera_visible=True):
+    """Add a 4 x 4 emitting square at ``height`` (y) above the origin."""
+    a = 2.0
+    quad = [[-a, height, -a], [a, height, -a], [a, height, a], [-a, height, a]]   # normal -y (down)
+    if facing_up:
+        quad = quad[::-1]
+    scene.materials.append(Material("panel", [], emission=(radiance,) * 3, emission_two_sided=False,
+                                    light_object=light_object, camera_visible=camera_visible))
+    scene.meshes.append(quads_to_mesh("panel", [quad], len(scene.materials) - 1))
+    return scene
+
+
+@pytest.mark.parametrize("integrator", ["path", "nee"])
+def test_light_object_casts_no_shadow(integrator):
+    # A plane under a uniform sky, a light panel above it emitting upwards: the plane
+    # still sees the whole sky, so every pixel is exactly albedo * sky.
+    a, sky = 0.6, 2.0
+    kw = dict(sampler="random", spp=16, integrator=integrator, max_depth=1, rr_start_depth=0)
+    transparent = tracer.render(_with_light_panel(sky_scene(a, sky, kind="plane"), 2.0, True), **kw)
+    np.testing.assert_allclose(transparent.image, a * sky, rtol=1e-6)
+    # The same panel as an ordinary emitter hides part of the sky.
+    opaque = tracer.render(_with_light_panel(sky_scene(a, sky, kind="plane"), 2.0, True, light_object=False), **kw)
+    assert opaque.image.mean() < 0.9 * a * sky
+
+
+@pytest.mark.parametrize("integrator", ["path", "nee"])
+def test_light_object_lights_like_an_emitter(integrator):
+    # The small square light of test_tracer_estimators as a light object: same irradiance.
+    half, h, le, albedo = 0.05, 1.0, 100.0, 0.5
+    s = small_light_scene(half, h, le, albedo, size=8)
+    s.materials[1].light_object = True
+    expected = albedo / math.pi * le * 4 * rectangle_irradiance(half, half, h)
+    spp = 4096 if integrator == "path" else 64
+    r = tracer.render(s, sampler="random", spp=spp, seed=5, integrator=integrator, max_depth=1, rr_start_depth=0)
+    m, se = mean_and_se(r.image)
+    assert abs(m - expected) < 4 * se + 1e-5 * expected, (m, se, expected)
+
+
+def _looking_up_at_panel(facing_up, camera_visible, light_object=True):
+    """Camera at the origin looking up (+y) through a light panel at y = 1 into a sky of 0.5."""
+    cam = Camera(to_world=look_at([0, 0, 0], [0, 1, 0], [0, 0, 1]), width=4, height=4,
+                 film_rect=(-0.5, 0.5, -0.5, 0.5))
+    from tracer.scene import Scene
+    s = Scene(camera=cam, materials=[], meshes=[], background=(0.5, 0.5, 0.5), source="<panel>")
+    return _with_light_panel(s, 1.0, facing_up, radiance=5.0, light_object=light_object,
+                             camera_visible=camera_visible)
+
+
+@pytest.mark.parametrize("facing_up,camera_visible,expected", [
+    (False, True, 5.5),     # front seen: emission plus the sky behind it
+    (False, False, 0.5),    # hidden from the camera: only the sky
+    (True, True, 0.5),      # back seen: one-sided, nothing emitted, the sky shows through
+])
+def test_camera_rays_pass_through_light_objects(facing_up, camera_visible, expected):
+    r = tracer.render(_looking_up_at_panel(facing_up, camera_visible), sampler="random", spp=4)
+    np.testing.assert_allclose(r.image, expected, rtol=1e-6)
+
+
+def test_opaque_emitter_hides_what_is_behind_it():
+    r = tracer.render(_looking_up_at_panel(False, True, light_object=False), sampler="random", spp=4)
+    np.testing.assert_allclose(r.image, 5.0, rtol=1e-6)
+
+
+def test_light_object_round_trips_through_the_scene_file(tmp_path):
+    s = _looking_up_at_panel(False, False)
+    path = tracer.save_scene(s, tmp_path / "panel.json")
+    back = tracer.load_scene(path)
+    m = back.materials[0]
+    assert (m.light_object, m.camera_visible, m.emission_two_sided) == (True, False, False)
+    np.testing.assert_array_equal(tracer.render(back, sampler="random", spp=2).image, 0.5)
