@@ -1,8 +1,10 @@
 """The same .blend gives the same picture in Cycles and in Sampling Lab.
 
 For the three scenes of issue 4 -- the diffuse Cornell box with a mesh light;
-sun + point + area lights with a coloured world; glossy and metal -- both
-engines render two seeds at the same bounce limit (Cycles CPU, box filter
+sun + point + area lights with a coloured world; glossy and metal -- and
+variants that stress one convention each (glass, a large receiver, a light
+close to a wall, an area light in the frame), both engines render four seeds
+at the same bounce limit (Cycles CPU, box filter
 1 px, no clamping, no denoising, Standard view).  Requirements:
 
 * mean radiance per channel within 2 % (and the noise of that comparison well
@@ -31,6 +33,8 @@ CASES = {
     "cornell": (lambda: samples.build_cornell(resolution=48), 256, 256, 4),
     "outdoor": (lambda: samples.build_outdoor(resolution=(64, 48), ground=4.0), 128, 128, 3),
     "glossy": (lambda: samples.build_glossy(resolution=(64, 48), glass=False, dof=True, floor=3.0), 128, 128, 3),
+    # As the sample scene: glass sphere too (caustics through smooth glass, refraction).
+    "glossy-glass": (lambda: samples.build_glossy(resolution=(64, 48), glass=True, dof=True, floor=3.0), 128, 128, 3),
     # The sample scene's own 30 m ground: a large receiving triangle.
     "outdoor-large-ground": (lambda: samples.build_outdoor(resolution=(64, 48), ground=30.0), 128, 128, 3),
     # Mesh light 2 cm below the ceiling: its back side (Cycles mesh emission is two-sided) lights the ceiling.
