@@ -88,3 +88,11 @@ def test_light_object_round_trips_through_the_scene_file(tmp_path):
     m = back.materials[0]
     assert (m.light_object, m.camera_visible, m.emission_two_sided) == (True, False, False)
     np.testing.assert_array_equal(tracer.render(back, sampler="random", spp=2).image, 0.5)
+
+
+def test_every_light_object_along_a_ray_adds_its_emission():
+    # Two panels facing the camera, one behind the other, in front of the sky: 5 + 5 + 0.5.
+    s = _looking_up_at_panel(False, True)
+    _with_light_panel(s, 2.0, False, radiance=5.0)
+    r = tracer.render(s, sampler="random", spp=4)
+    np.testing.assert_allclose(r.image, 10.5, rtol=1e-6)

@@ -200,7 +200,7 @@ def test_pbrt_bad_case_collinear_triangle_misses():
                      -1113.45459, -79.2090149, -56.2431908]])
     o = (-1081.47925, 99.9999542, 87.7701111)
     d = (-32.1072998, -183.355865, -144.607635)
-    t, *_ = intersect_triangle(tri, 0, *prepare_ray(o, d), 0.0, math.inf)
+    t, *_ = intersect_triangle(tri, 0, *prepare_ray(o, d), math.inf)
     assert t < 0
 
 
@@ -216,7 +216,7 @@ def test_ray_through_shared_edge_hits_one_of_two_triangles():
             d = target - o
             d /= np.linalg.norm(d)
             ray = prepare_ray(tuple(o), tuple(d))
-            hit = any(intersect_triangle(tri * scale, i, *ray, 0.0, math.inf)[0] > 0
+            hit = any(intersect_triangle(tri * scale, i, *ray, math.inf)[0] > 0
                       for i in range(2))
             misses += not hit
     assert misses == 0
@@ -224,4 +224,4 @@ def test_ray_through_shared_edge_hits_one_of_two_triangles():
 
 def test_parallel_ray_misses():
     tri = np.array([[0, 0, 0, 1, 0, 0, 0, 1, 0]], dtype=float)
-    assert intersect_triangle(tri, 0, *prepare_ray((-1.0, 0.2, 0.0), (1.0, 0.0, 0.0)), 0.0, math.inf)[0] < 0
+    assert intersect_triangle(tri, 0, *prepare_ray((-1.0, 0.2, 0.0), (1.0, 0.0, 0.0)), math.inf)[0] < 0

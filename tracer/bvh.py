@@ -147,6 +147,23 @@ def _half_area(lo, hi):
     return dx * dy + dy * dz + dz * dx
 
 
+@njit(cache=True, nogil=True, inline="always")
+def ray_meets_node(o, d, t_max, node_bounds, node):
+    """Whether the ray o + t d, 0 <= t < t_max, meets the bounds of ``node``: the
+    cheap test that lets a caller skip a tree the ray misses altogether."""
+    t0 = 0.0
+    t1 = t_max
+    for a in range(3):
+        inv = 1.0 / (d[a] if d[a] != 0.0 else 1e-300)
+        near = (node_bounds[node, a] - o[a]) * inv
+        far = (node_bounds[node, 3 + a] - o[a]) * inv
+        if inv < 0.0:
+            near, far = far, near
+        t0 = max(t0, near)
+        t1 = min(t1, far)
+    return t0 <= t1 * 1.0000000000004
+
+
 @njit(cache=True, nogil=True)
 def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, node_info, stack):
     """Closest (or, with ``any_hit``, any) intersection of the ray o + t d,
@@ -193,7 +210,7 @@ def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, n
                 for i in range(first, first + count):
                     if i == skip:
                         continue
-                    t, b0, b1, b2 = intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, okx, oky, okz, t_min, bt)
+                    t, b0, b1, b2 = intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, okx, oky, okz, bt)
                     if t > t_min:
                         best = i
                         bt = t

@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit, prange
 
 from .bsdf import C_TYPE, C_WEIGHT, C_IOR, DIELECTRIC, eval_lobe, is_delta, sample_lobe
-from .bvh import intersect_bvh
+from .bvh import intersect_bvh, ray_meets_node
 from .frame import orthonormal_basis, to_local, to_world
 from .layout import LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT, LY_RR_START
 from .lights import L_COS_MAX, L_DIR, L_RGB, L_TRI, L_TYPE, LIGHT_TRIANGLE, choose_light, sample_light, sun_pdf, \
@@ -83,6 +83,27 @@ def _emitted(tri, t, d, camera_ray, nee, prev_delta, prev_pdf, power, tri_i, tri
     if nee and not prev_delta:
         w = _mis(prev_pdf, triangle_light_pdf(lights, tri_i[tri, 2], abs(cos_o), t * t), power)
     return er * w, eg * w, eb * w
+
+
+@njit(cache=True, nogil=True)
+def _light_objects_emission(o, d, t_max, camera_ray, nee, prev_delta, prev_pdf, power, light_root,
+                            tri_v, tri_i, tri_ng, node_bounds, node_info, mat, lights, stack):
+    """Summed emission (MIS-weighted) of the light objects the ray o + t d
+    crosses before t_max, nearest first; each is passed through."""
+    er = 0.0
+    eg = 0.0
+    eb = 0.0
+    t_lo = 0.0
+    while True:
+        lt, tl, _b0, _b1, _b2 = intersect_bvh(o, d, t_lo, t_max, -1, False, light_root, tri_v, node_bounds,
+                                              node_info, stack)
+        if lt < 0:
+            return er, eg, eb
+        r, g, b = _emitted(lt, tl, d, camera_ray, nee, prev_delta, prev_pdf, power, tri_i, tri_ng, mat, lights)
+        er += r
+        eg += g
+        eb += b
+        t_lo = tl
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -152,18 +173,13 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
         tri, t, b0, b1, b2 = intersect_bvh(o, d, 0.0, math.inf, skip, False, root, tri_v, node_bounds,
                                            node_info, stack)
         # ---- light objects in front of the hit (or of the sky): collect their emission, pass through
-        t_lo = 0.0
-        while light_root >= 0:
-            lt, tl, _b0, _b1, _b2 = intersect_bvh(o, d, t_lo, t, -1, False, light_root, tri_v, node_bounds,
-                                                  node_info, stack)
-            if lt < 0:
-                break
-            er, eg, eb = _emitted(lt, tl, d, depth == 0, nee, prev_delta, prev_pdf, power, tri_i, tri_ng,
-                                  mat, lights)
+        if light_root >= 0 and ray_meets_node(o, d, t, node_bounds, light_root):
+            er, eg, eb = _light_objects_emission(o, d, t, depth == 0, nee, prev_delta, prev_pdf, power,
+                                                 light_root, tri_v, tri_i, tri_ng, node_bounds, node_info,
+                                                 mat, lights, stack)
             lr += br * er
             lg += bg * eg
             lb += bb * eb
-            t_lo = tl
         if tri < 0:
             lr += br * background[0]
             lg += bg * background[1]

@@ -32,10 +32,10 @@ def prepare_ray(o, d):
 
 
 @njit(**_JIT)
-def intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, ox, oy, oz, t_min, t_max):
+def intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, ox, oy, oz, t_max):
     """Intersect the prepared ray with triangle ``i`` of ``tri_v`` (T, 9).
 
-    Returns (t, b0, b1, b2) with t_min < t < t_max (t_min >= 0), or t = -1.0 for a miss.
+    Returns (t, b0, b1, b2) with t > 0 and t < t_max, or t = -1.0 for a miss.
     b are the barycentric weights of vertices 0, 1, 2."""
     a0 = tri_v[i, kx] - ox
     a1 = tri_v[i, ky] - oy
@@ -61,9 +61,9 @@ def intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, ox, oy, oz, t_min, t_ma
     if det == 0.0:
         return -1.0, 0.0, 0.0, 0.0
     t_scaled = e0 * (sz * a2) + e1 * (sz * b2_) + e2 * (sz * c2)
-    if det < 0.0 and (t_scaled >= t_min * det or t_scaled < t_max * det):
+    if det < 0.0 and (t_scaled >= 0.0 or t_scaled < t_max * det):
         return -1.0, 0.0, 0.0, 0.0
-    if det > 0.0 and (t_scaled <= t_min * det or t_scaled > t_max * det):
+    if det > 0.0 and (t_scaled <= 0.0 or t_scaled > t_max * det):
         return -1.0, 0.0, 0.0, 0.0
     inv = 1.0 / det
     return t_scaled * inv, e0 * inv, e1 * inv, e2 * inv
