@@ -20,7 +20,7 @@ def small_scene(scene, spp=4):
     sb.set_resolution(16, 12)
     sb.add_box("Floor", (-3, -3, -1.1), (3, 3, -1.0), sb.new_material("Grey", color=(0.5, 0.5, 0.5)))
     sb.add_box("Block", (-0.5, -0.5, -1.0), (0.5, 0.5, 0.0), sb.new_material("Red", color=(0.8, 0.1, 0.1)))
-    sb.add_light("Key", "AREA", 100.0, (0, -1, 3), size=1.0).visible_camera = True   # as Sampling Lab renders it
+    sb.add_light("Key", "AREA", 100.0, (0, -1, 3), size=1.0).visible_camera = True   # camera rays see its emission
     sb.set_world((0.2, 0.3, 0.4))
     s = scene.sampling_lab
     s.sampler, s.randomize, s.spp, s.seed, s.integrator = "random", "none", spp, 3, "path"
@@ -140,6 +140,72 @@ def test_render_job_cancel_keeps_whole_passes(empty_scene):
     assert r.cancelled and 2 <= r.spp < 1 << 16 and np.isfinite(r.image).all()
     full = tracer.render(exported.scene, **dict(kwargs, spp=r.spp))
     assert np.array_equal(full.image, r.image)        # the kept image is exactly the first r.spp samples
+
+
+class _EscEngine:
+    """Stands in for Blender's side of a RenderEngine during an interactive F12 (which a
+    headless bpy cannot run): ``test_break`` turns true, as when the user presses Esc,
+    once the stats line has shown ``break_after`` samples per pixel done."""
+    from sampling_lab.addon.engine import SamplingLabRenderEngine as _Engine
+    _stats = _Engine._stats
+    _fail = _Engine._fail
+    _render = _Engine._render
+
+    def __init__(self, scene, break_after):
+        self.resolution_x = scene.render.resolution_x * scene.render.resolution_percentage // 100
+        self.resolution_y = scene.render.resolution_y * scene.render.resolution_percentage // 100
+        self.break_after = break_after
+        self.stats, self.reports, self.shown, self.ended, self.breaks = [], [], [], None, 0
+
+    def test_break(self):
+        self.breaks += 1
+        return any(line.startswith("pass ") and int(line[5:line.index("/")]) >= self.break_after
+                   for line in self.stats)
+
+    def update_stats(self, _a, text):
+        self.stats.append(text)
+
+    def report(self, kind, message):
+        self.reports.append((next(iter(kind)), message))
+
+    def error_set(self, message):
+        self.reports.append(("ERROR_SET", message))
+
+    def update_progress(self, _f):
+        pass
+
+    def begin_result(self, _x, _y, w, h):
+        from types import SimpleNamespace
+        self._rect = SimpleNamespace(foreach_set=lambda values: self.shown.append(np.array(values)))
+        return SimpleNamespace(layers=[SimpleNamespace(passes={"Combined": SimpleNamespace(rect=self._rect)})])
+
+    def update_result(self, _result):
+        pass
+
+    def end_result(self, result, cancel=False):
+        self.ended = cancel
+
+
+def test_esc_during_f12_cancels_and_keeps_the_samples_done(empty_scene, tmp_path):
+    scene = small_scene(empty_scene, spp=1 << 16)
+    sb.set_resolution(64, 48)
+    scene.sampling_lab.exr_path = str(tmp_path / "esc.exr")
+    fake = _EscEngine(scene, break_after=2)
+    fake._render(bpy.context.evaluated_depsgraph_get())
+    assert ("ERROR_SET" not in [k for k, _ in fake.reports]), fake.reports
+    assert fake.ended is False                              # the result is kept, not discarded
+    assert "cancelling (keeping the samples done so far)" in fake.stats
+    assert fake.stats[-1].startswith("cancelled: kept ")
+    image, header = tracer.read_exr(tmp_path / "esc.exr")
+    spp = int(header["spp"])
+    assert 2 <= spp < 1 << 16                                # stopped early, whole passes kept
+    # The picture shown and written is exactly the first `spp` samples, rendered directly.
+    exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene)
+    direct = tracer.render(exported.scene, **dict(scene.sampling_lab.render_kwargs(), spp=spp))
+    np.testing.assert_array_equal(image, direct.image)
+    final = fake.shown[-1].reshape(48, 64, 4)
+    np.testing.assert_array_equal(final[..., 3], 1.0)
+    np.testing.assert_allclose(final[::-1, :, :3], direct.image, rtol=1e-6)     # passes are stored bottom-up
 
 
 def test_export_operator_writes_a_scene_the_cli_reads(empty_scene, tmp_path):
