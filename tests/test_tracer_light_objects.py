@@ -96,3 +96,20 @@ def test_every_light_object_along_a_ray_adds_its_emission():
     _with_light_panel(s, 2.0, False, radiance=5.0)
     r = tracer.render(s, sampler="random", spp=4)
     np.testing.assert_allclose(r.image, 10.5, rtol=1e-6)
+
+
+@pytest.mark.parametrize("scale", [1e-4, 1.0, 1e4])
+def test_light_object_flush_with_a_ceiling_still_shines(scale):
+    # A panel in the plane of a solid ceiling (a common way to place an area light): a tie
+    # in distance counts the light as in front of the surface, for every camera sample
+    # (and bounce ray: the same query).  Without the tie rule 1 sample in 8 missed it here.
+    from tracer.scene import Component, Mesh
+    s = _looking_up_at_panel(False, True)
+    s.background = (0.0, 0.0, 0.0)
+    s.materials.append(Material("ceiling", [Component("diffuse", (0.5, 0.5, 0.5))]))
+    panel = s.meshes[0]
+    panel.vertices = panel.vertices * scale        # the camera sits at the origin: same picture
+    s.meshes.append(Mesh("ceiling", panel.vertices.copy(), panel.triangles[:, ::-1].copy(),
+                         np.full(len(panel.triangles), len(s.materials) - 1)))
+    r = tracer.render(s, sampler="random", spp=16, integrator="path", max_depth=0)
+    np.testing.assert_allclose(r.image, 5.0, rtol=1e-6)

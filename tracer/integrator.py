@@ -172,9 +172,12 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
         rays += 1
         tri, t, b0, b1, b2 = intersect_bvh(o, d, 0.0, math.inf, skip, False, root, tri_v, node_bounds,
                                            node_info, stack)
-        # ---- light objects in front of the hit (or of the sky): collect their emission, pass through
-        if light_root >= 0 and ray_meets_node(o, d, t, node_bounds, light_root):
-            er, eg, eb = _light_objects_emission(o, d, t, depth == 0, nee, prev_delta, prev_pdf, power,
+        # ---- light objects in front of the hit (or of the sky): collect their emission, pass through.
+        # A light in the plane of the surface hit (an area light flush with a ceiling) counts as in
+        # front: ties within the surface's ray-offset scale go to the light, for NEE and BSDF rays alike.
+        t_light = t + 4.0 * tri_eps[tri] if tri >= 0 else t
+        if light_root >= 0 and ray_meets_node(o, d, t_light, node_bounds, light_root):
+            er, eg, eb = _light_objects_emission(o, d, t_light, depth == 0, nee, prev_delta, prev_pdf, power,
                                                  light_root, tri_v, tri_i, tri_ng, node_bounds, node_info,
                                                  mat, lights, stack)
             lr += br * er
