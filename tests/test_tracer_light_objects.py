@@ -1,4 +1,5 @@
-"""Light objects (Blender's area and sphere lights): emitters that block nothing.
+"""Lights that block nothing: light objects (Blender's area and sphere lights)
+and point/spot lights with a radius (Cycles' Soft Falloff disks).
 
 Like Cycles' lights they add their emission to the camera and bounce rays that
 cross them and are invisible to shadow rays; camera rays see them only when
@@ -113,3 +114,52 @@ def test_light_object_flush_with_a_ceiling_still_shines(scale):
                          np.full(len(panel.triangles), len(s.materials) - 1)))
     r = tracer.render(s, sampler="random", spp=16, integrator="path", max_depth=0)
     np.testing.assert_allclose(r.image, 5.0, rtol=1e-6)
+
+
+# ----------------------------------------------------------------- point and spot lights with a radius
+
+def _floor_under_disk_light(radius, height, intensity, albedo, kind="point"):
+    from tracer.scene import Light
+    s = small_light_scene(0.05, 5.0, 0.0, albedo, size=8)        # the floor and the camera only
+    s.meshes = s.meshes[:1]
+    s.lights = [Light(type=kind, position=(0.0, 0.0, height), intensity=(intensity,) * 3, radius=radius,
+                      direction=(0.0, 0.0, -1.0), cone_angle=0.6, blend=0.0)]
+    return s
+
+
+@pytest.mark.parametrize("integrator", ["nee", "path"])
+@pytest.mark.parametrize("kind", ["point", "spot"])
+def test_light_with_radius_gives_the_facing_disk_irradiance(integrator, kind):
+    # Cycles' Soft Falloff light: a disk of radius r facing the shaded point, radiance
+    # I / (pi r^2).  On its axis at distance h it gives E = I / (h^2 + r^2) (not I / h^2).
+    r, h, inten, albedo = 0.4, 1.0, 20.0, 0.5
+    expected = albedo / math.pi * inten / (h * h + r * r)
+    spp = 2048 if integrator == "path" else 64
+    scene = _floor_under_disk_light(r, h, inten, albedo, kind)
+    res = tracer.render(scene, sampler="random", spp=spp, seed=4, integrator=integrator, max_depth=1,
+                        rr_start_depth=0)
+    m, se = mean_and_se(res.image)
+    assert abs(m - expected) < 4 * se + 1e-5 * expected, (m, se, expected)
+    assert abs(m - albedo / math.pi * inten / (h * h)) > 10 * se          # not a point light's I / h^2
+    assert res.warnings == [] or all("cannot hit" not in w for w in res.warnings)
+
+
+@pytest.mark.parametrize("camera_visible,expected", [(True, 20.0 / (math.pi * 0.4 ** 2) + 0.5), (False, 0.5)])
+def test_camera_sees_a_light_with_radius_only_when_visible(camera_visible, expected):
+    from tracer.scene import Light, Scene
+    cam = Camera(to_world=look_at([0, 0, 0], [0, 1, 0], [0, 0, 1]), width=4, height=4,
+                 film_rect=(-0.05, 0.05, -0.05, 0.05))
+    s = Scene(camera=cam, background=(0.5, 0.5, 0.5), source="<disk>", materials=[Material("unused")],
+              lights=[Light(type="point", position=(0.0, 2.0, 0.0), intensity=(20.0,) * 3, radius=0.4,
+                            camera_visible=camera_visible)])
+    r = tracer.render(s, sampler="random", spp=4, integrator="nee")
+    np.testing.assert_allclose(r.image, expected, rtol=1e-6)
+
+
+def test_light_radius_round_trips_through_the_scene_file(tmp_path):
+    s = _floor_under_disk_light(0.4, 1.0, 20.0, 0.5, "spot")
+    s.lights[0].camera_visible = True
+    back = tracer.load_scene(tracer.save_scene(s, tmp_path / "disk.json"))
+    assert (back.lights[0].radius, back.lights[0].camera_visible) == (0.4, True)
+    kw = dict(sampler="random", spp=4, integrator="nee", max_depth=1, rr_start_depth=0)
+    np.testing.assert_array_equal(tracer.render(back, **kw).image, tracer.render(s, **kw).image)

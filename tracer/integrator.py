@@ -23,8 +23,9 @@ from .bsdf import C_TYPE, C_WEIGHT, C_IOR, DIELECTRIC, eval_lobe, is_delta, samp
 from .bvh import intersect_bvh, ray_meets_node
 from .frame import orthonormal_basis, to_local, to_world
 from .layout import LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT, LY_RR_START
-from .lights import L_COS_MAX, L_DIR, L_RGB, L_TRI, L_TYPE, LIGHT_TRIANGLE, choose_light, sample_light, sun_pdf, \
-    triangle_light_pdf
+from .lights import (L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_RADIUS, L_RGB, L_TRI, L_TYPE, LIGHT_SUN, LIGHT_TRIANGLE,
+                     choose_light, disk_light_falloff, disk_light_hit, disk_light_pdf, sample_light, sun_pdf,
+                     triangle_light_pdf)
 from .sampling.context import IP_MAX_DIMS
 from .sampling.block import sample_block
 from .sampling.kernel import pixel_sample_index, randomization_key
@@ -116,7 +117,7 @@ def _offset(p, ng, eps, w):
 @njit(cache=True, nogil=True)
 def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
                tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info,
-               mat, comp, lights, light_cdf, suns, background, cam, width, height,
+               mat, comp, lights, light_cdf, hittable, background, cam, width, height,
                stack, ubuf, rec, rec_row):
     """Radiance of one camera path.  ``key`` is the pixel's randomization key
     (computed once per pixel).  Returns (r, g, b, dims_used, truncated, rays)."""
@@ -183,14 +184,28 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
             lr += br * er
             lg += bg * eg
             lb += bb * eb
+        # ---- point and spot lights with a radius (disks facing the ray's origin), also transparent
+        for s in range(hittable.shape[0]):
+            l = hittable[s]
+            if lights[l, L_TYPE] == LIGHT_SUN or (depth == 0 and lights[l, L_CAMERA_VISIBLE] == 0.0):
+                continue
+            th, cos_d = disk_light_hit(lights, l, o, d, t_light)
+            if th > 0.0:
+                k = disk_light_falloff(lights, l, d) / (math.pi * lights[l, L_RADIUS] * lights[l, L_RADIUS])
+                w = 1.0
+                if nee and not prev_delta:
+                    w = _mis(prev_pdf, disk_light_pdf(lights, l, cos_d, th), power)
+                lr += br * lights[l, L_RGB] * k * w
+                lg += bg * lights[l, L_RGB + 1] * k * w
+                lb += bb * lights[l, L_RGB + 2] * k * w
         if tri < 0:
             lr += br * background[0]
             lg += bg * background[1]
             lb += bb * background[2]
-            for s in range(suns.shape[0]):
-                l = suns[s]
-                if d[0] * lights[l, L_DIR] + d[1] * lights[l, L_DIR + 1] + d[2] * lights[l, L_DIR + 2] \
-                        >= lights[l, L_COS_MAX]:
+            for s in range(hittable.shape[0]):
+                l = hittable[s]
+                if lights[l, L_TYPE] == LIGHT_SUN and d[0] * lights[l, L_DIR] + d[1] * lights[l, L_DIR + 1] \
+                        + d[2] * lights[l, L_DIR + 2] >= lights[l, L_COS_MAX]:
                     w = 1.0
                     if nee and not prev_delta:
                         w = _mis(prev_pdf, sun_pdf(lights, l), power)
@@ -364,7 +379,7 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
 @njit(cache=True, nogil=True, parallel=True)
 def render_rows(y0, y1, j0, j1, ip, tu, tf, layout, opts,
                 tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info, stack_size,
-                mat, comp, lights, light_cdf, suns, background, cam, width, height,
+                mat, comp, lights, light_cdf, hittable, background, cam, width, height,
                 accum, stats, rec, rec_x, rec_y):
     """Add samples j0..j1-1 of every pixel in rows y0..y1-1 to ``accum`` (H, W, 3).
 
@@ -384,7 +399,7 @@ def render_rows(y0, y1, j0, j1, ip, tu, tf, layout, opts,
                 rec_row = j if recording and j < rec.shape[0] else -1
                 r, g, b, top, trunc, rays = trace_path(
                     x, y, idx, key, ip, tu, tf, layout, opts, tri_v, tri_n, tri_ng, tri_i, tri_eps,
-                    node_bounds, node_info, mat, comp, lights, light_cdf, suns, background, cam,
+                    node_bounds, node_info, mat, comp, lights, light_cdf, hittable, background, cam,
                     width, height, stack, ubuf, rec, rec_row)
                 stats[y, S_RAYS] += rays
                 stats[y, S_TRUNCATED] += trunc

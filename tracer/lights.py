@@ -2,7 +2,10 @@
 
 One table holds every light: emissive triangles (uniform area sampling,
 converted to solid angle), point and spot lights (delta positions; spot falloff
-is Cycles' smoothstep over the outer ``blend`` part of the cone), and
+is Cycles' smoothstep over the outer ``blend`` part of the cone; with a radius,
+Cycles' *Soft Falloff* light: a disk centred at the light that always faces the
+shaded point, sampled uniformly by area -- Cycles' ``point_light_sample`` for
+non-sphere lights -- and hit by rays as a disk facing their origin), and
 directional lights (delta direction, or a uniformly sampled cone for a sun of
 non-zero angular diameter).  A light is chosen with probability proportional to
 an estimate of its power (``L_PMF``), by inverting the CDF with one number.
@@ -11,13 +14,14 @@ import math
 
 from numba import njit
 
-from .warps import sample_uniform_cone, sample_uniform_triangle
+from .warps import sample_uniform_cone, sample_uniform_disk_concentric, sample_uniform_triangle
 from .frame import orthonormal_basis, to_world
 
 LIGHT_TRIANGLE, LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN = 0, 1, 2, 3
 # Columns of the light table.
 L_TYPE, L_TRI, L_RGB, L_POS, L_DIR, L_COS_MAX, L_SMOOTH, L_AREA, L_TWO_SIDED, L_PMF = 0, 1, 2, 5, 8, 11, 12, 13, 14, 15
-N_LIGHT_COLS = 16
+L_RADIUS, L_CAMERA_VISIBLE = 16, 17
+N_LIGHT_COLS = 18
 
 _JIT = dict(cache=True, nogil=True, inline="always")
 
@@ -92,6 +96,7 @@ def sample_light(lights, l, tri_v, tri_ng, p, u0, u1):
         pdf = pmf / (2.0 * math.pi * (1.0 - cos_max))
         return wi, math.inf, rgb, pdf, False, True
     # point or spot
+    radius = lights[l, L_RADIUS]
     dx = lights[l, L_POS] - p[0]
     dy = lights[l, L_POS + 1] - p[1]
     dz = lights[l, L_POS + 2] - p[2]
@@ -99,6 +104,26 @@ def sample_light(lights, l, tri_v, tri_ng, p, u0, u1):
     if not d2 > 0.0:
         return zero, 0.0, zero, 0.0, True, False
     dist = math.sqrt(d2)
+    if radius > 0.0:
+        # A point of the disk facing p: n points from the light's centre towards p.
+        n = (-dx / dist, -dy / dist, -dz / dist)
+        s, tt = orthonormal_basis(n)
+        ux, uy = sample_uniform_disk_concentric(u0, u1)
+        qx = dx + radius * (ux * s[0] + uy * tt[0])
+        qy = dy + radius * (ux * s[1] + uy * tt[1])
+        qz = dz + radius * (ux * s[2] + uy * tt[2])
+        q2 = qx * qx + qy * qy + qz * qz
+        ql = math.sqrt(q2)
+        wi = (qx / ql, qy / ql, qz / ql)
+        cos_d = -(wi[0] * n[0] + wi[1] * n[1] + wi[2] * n[2])
+        if not cos_d > 0.0:
+            return wi, ql, zero, 0.0, False, False
+        k = disk_light_falloff(lights, l, wi)
+        if k <= 0.0:
+            return wi, ql, zero, 0.0, False, False
+        k /= math.pi * radius * radius
+        pdf = pmf * q2 / (math.pi * radius * radius * cos_d)
+        return wi, ql, (lights[l, L_RGB] * k, lights[l, L_RGB + 1] * k, lights[l, L_RGB + 2] * k), pdf, False, True
     wi = (dx / dist, dy / dist, dz / dist)
     k = 1.0 / d2
     if ltype == LIGHT_SPOT:
@@ -120,3 +145,44 @@ def triangle_light_pdf(lights, l, cos_l, d2):
 @njit(**_JIT)
 def sun_pdf(lights, l):
     return lights[l, L_PMF] / (2.0 * math.pi * (1.0 - lights[l, L_COS_MAX]))
+
+
+@njit(**_JIT)
+def disk_light_falloff(lights, l, wi):
+    """Spot cone factor (1 for a point light) towards a point that sees the light in direction wi."""
+    if lights[l, L_TYPE] != LIGHT_SPOT:
+        return 1.0
+    cos_axis = -(wi[0] * lights[l, L_DIR] + wi[1] * lights[l, L_DIR + 1] + wi[2] * lights[l, L_DIR + 2])
+    return spot_falloff(lights, l, cos_axis)
+
+
+@njit(**_JIT)
+def disk_light_hit(lights, l, o, d, t_max):
+    """Where the ray o + t d (t < t_max) meets the disk of point/spot light l
+    (radius > 0) facing the ray's origin.  Returns (t, cos at the disk); t < 0: a miss."""
+    cx = lights[l, L_POS] - o[0]
+    cy = lights[l, L_POS + 1] - o[1]
+    cz = lights[l, L_POS + 2] - o[2]
+    dc = math.sqrt(cx * cx + cy * cy + cz * cz)
+    if not dc > 0.0:
+        return -1.0, 0.0
+    cos_d = (d[0] * cx + d[1] * cy + d[2] * cz) / dc      # the disk's normal is -c / dc
+    if not cos_d > 0.0:
+        return -1.0, 0.0
+    t = dc / cos_d
+    if not t < t_max:
+        return -1.0, 0.0
+    hx = d[0] * t - cx
+    hy = d[1] * t - cy
+    hz = d[2] * t - cz
+    r = lights[l, L_RADIUS]
+    if hx * hx + hy * hy + hz * hz > r * r:
+        return -1.0, 0.0
+    return t, cos_d
+
+
+@njit(**_JIT)
+def disk_light_pdf(lights, l, cos_d, t):
+    """Solid-angle pdf (with selection) that NEE gives a point of disk light l at distance t."""
+    r = lights[l, L_RADIUS]
+    return lights[l, L_PMF] * t * t / (math.pi * r * r * cos_d)

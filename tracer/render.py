@@ -134,8 +134,9 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
         Samples per pixel (the total, also when continuing).
     seed : int >= 0
     integrator : {"path", "nee"}
-        "path": BSDF sampling only (the lecture's estimator; point, spot and
-        zero-angle sun lights cannot be hit and contribute nothing).  "nee":
+        "path": BSDF sampling only (the lecture's estimator; point and spot
+        lights without a radius and zero-angle sun lights cannot be hit and
+        contribute nothing).  "nee":
         next-event estimation with MIS (heuristic ``mis``: "power" or "balance").
     max_depth : int >= 0 or None
         Maximum number of scattering events; None = unlimited (Russian roulette
@@ -238,7 +239,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
         render_rows(y0, y1, j0, j1, ctx.ip, ctx.tu, ctx.tf, layout_arr, opts,
                     arrays.tri_v, arrays.tri_n, arrays.tri_ng, arrays.tri_i, arrays.tri_eps,
                     arrays.node_bounds, arrays.node_info, stack_size, arrays.mat, arrays.comp,
-                    arrays.lights, arrays.light_cdf, arrays.suns, arrays.background, arrays.cam,
+                    arrays.lights, arrays.light_cdf, arrays.hittable, arrays.background, arrays.cam,
                     w, h, film.accum, stats, rec, rx, ry)
 
     old_threads = numba.get_num_threads()
@@ -298,9 +299,10 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
         warnings.append(f"{int(totals[S_NONFINITE])} non-finite samples were dropped")
     if totals[S_TRUNCATED]:
         warnings.append(f"{int(totals[S_TRUNCATED])} paths were cut at the safety depth {SAFETY_DEPTH}")
-    if integrator == "path" and any(l.type in ("point", "spot") or (l.type == "directional" and l.angle == 0)
-                                    for l in scene.lights):
-        warnings.append("integrator 'path' cannot hit point, spot or zero-angle sun lights; use 'nee'")
+    if integrator == "path" and any((l.type in ("point", "spot") and l.radius == 0) or
+                                    (l.type == "directional" and l.angle == 0) for l in scene.lights):
+        warnings.append("integrator 'path' cannot hit point or spot lights without a radius or zero-angle sun "
+                        "lights; use 'nee'")
     new_state = {"scene": scene, "settings": settings, "arrays": arrays, "film": film, "stats": stats,
                  "n": ctx.n if ctx.is_set else spp, "rec": rec if record_pixel is not None else None,
                  "seconds": seconds}

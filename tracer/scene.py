@@ -91,7 +91,13 @@ class Mesh:
 class Light:
     """A light that is not geometry.
 
-    point:       ``position``, ``intensity`` (W/sr, RGB).
+    point:       ``position``, ``intensity`` (W/sr, RGB); ``radius`` > 0 makes it
+                 Cycles' point light with *Soft Falloff*: a disk of that radius,
+                 centred at ``position`` and always facing the shaded point, of
+                 radiance intensity / (pi radius^2) -- soft shadows, and the
+                 irradiance I / (d^2 + r^2) of a facing disk instead of I / d^2.
+                 Such a light is transparent (rays pass through it, collecting its
+                 emission); camera rays see it only when ``camera_visible``.
     spot:        as point plus ``direction`` (where it shines), ``cone_angle``
                  (half angle, radians) and ``blend`` in [0, 1] (Cycles' smoothstep
                  falloff over the outer part of the cone).
@@ -109,6 +115,8 @@ class Light:
     cone_angle: float = 0.5
     blend: float = 0.0
     angle: float = 0.0
+    radius: float = 0.0                  # point and spot lights: the facing disk's radius
+    camera_visible: bool = False         # a light with a radius: seen by camera rays
 
 
 @dataclass

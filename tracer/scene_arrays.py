@@ -12,8 +12,8 @@ from .bsdf import (C_ALPHA, C_B, C_IOR, C_R, C_SCHLICK, C_TYPE, C_WEIGHT, DIELEC
                    MIRROR, N_COMP_COLS, SMOOTH_ALPHA)
 from .bvh import build_bvh
 from .layout import DimensionLayout
-from .lights import (L_AREA, L_COS_MAX, L_DIR, L_PMF, L_POS, L_RGB, L_SMOOTH, L_TRI, L_TWO_SIDED, L_TYPE,
-                     LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE, N_LIGHT_COLS)
+from .lights import (L_AREA, L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_PMF, L_POS, L_RADIUS, L_RGB, L_SMOOTH, L_TRI,
+                     L_TWO_SIDED, L_TYPE, LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE, N_LIGHT_COLS)
 
 # Columns of the material table (M, 8).
 M_EMIT, M_TWO_SIDED, M_FIRST, M_COUNT, M_LIGHT_OBJECT, M_CAMERA_VISIBLE = 0, 3, 4, 5, 6, 7
@@ -44,7 +44,7 @@ class SceneArrays:
     comp: np.ndarray         # (C, 8)
     lights: np.ndarray       # (L, N_LIGHT_COLS)
     light_cdf: np.ndarray    # (L + 1,)
-    suns: np.ndarray         # (S,) int64 indices of directional lights with angle > 0
+    hittable: np.ndarray     # (S,) int64: lights rays can hit (suns with an angle, point/spot with a radius)
     background: np.ndarray   # (3,)
     cam: np.ndarray          # (20,)
     width: int
@@ -188,7 +188,7 @@ def flatten_scene(scene) -> SceneArrays:
         rows.append(row)
         power.append(lum[t] * tri_area[t] * math.pi * (2.0 if two else 1.0))
     has_area = bool(rows)
-    suns = []
+    hittable = []
     w_lum = np.array([0.2126, 0.7152, 0.0722])
     for light in scene.lights:
         row = np.zeros(N_LIGHT_COLS)
@@ -197,6 +197,9 @@ def flatten_scene(scene) -> SceneArrays:
             row[L_POS:L_POS + 3] = light.position
             row[L_RGB:L_RGB + 3] = light.intensity
             p = 4.0 * math.pi * float(w_lum @ np.array(light.intensity))
+            if light.radius > 0.0:
+                row[L_RADIUS] = light.radius
+                row[L_CAMERA_VISIBLE] = 1.0 if light.camera_visible else 0.0
             if light.type == "spot":
                 row[L_DIR:L_DIR + 3] = light.direction
                 cos_outer = math.cos(light.cone_angle)
@@ -211,14 +214,15 @@ def flatten_scene(scene) -> SceneArrays:
                 # A disk of uniform radiance L subtending half-angle h gives E = L pi sin^2 h.
                 row[L_COS_MAX] = math.cos(half)
                 row[L_RGB:L_RGB + 3] = e / (math.pi * math.sin(half) ** 2)
-                suns.append(len(rows))
-                has_area = True
             else:
                 row[L_COS_MAX] = 1.0
                 row[L_RGB:L_RGB + 3] = e
             p = math.pi * radius * radius * float(w_lum @ e)
         if p <= 0.0:
             continue
+        if row[L_RADIUS] > 0.0 or (row[L_TYPE] == LIGHT_SUN and row[L_COS_MAX] < 1.0):
+            hittable.append(len(rows))        # rays can hit it: suns with an angle, lights with a radius
+            has_area = True                   # and NEE samples it with two numbers
         rows.append(row)
         power.append(p)
     lights = np.array(rows) if rows else np.zeros((0, N_LIGHT_COLS))
@@ -249,7 +253,7 @@ def flatten_scene(scene) -> SceneArrays:
                        tri_eps=tri_eps, tri_area=tri_area, node_bounds=node_bounds, node_info=node_info,
                        root=root, light_root=light_root,
                        bvh_depth=int(depth), mat=mat, comp=comp, lights=lights, light_cdf=cdf,
-                       suns=np.array(suns, dtype=np.int64), background=np.array(scene.background, dtype=np.float64),
+                       hittable=np.array(hittable, dtype=np.int64), background=np.array(scene.background, dtype=np.float64),
                        cam=cam, width=c.width, height=c.height, has_mixtures=has_mixtures,
                        has_lens=c.aperture_radius > 0.0, has_shutter=c.shutter is not None,
                        has_area_lights=has_area, scene_radius=radius)

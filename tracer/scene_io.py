@@ -234,6 +234,11 @@ def _validate_light(c, light, field):
     light.cone_angle = c.number(light.cone_angle, f"{field}.cone_angle", lo=0.0, hi=math.pi)
     light.blend = c.number(light.blend, f"{field}.blend", lo=0.0, hi=1.0)
     light.angle = c.number(light.angle, f"{field}.angle", lo=0.0, hi=math.pi)
+    light.radius = c.number(light.radius, f"{field}.radius", lo=0.0)
+    if light.radius > 0.0 and light.type == "directional":
+        c.fail(f"{field}.radius", "only point and spot lights have a radius (a directional light has an angle)")
+    if not isinstance(light.camera_visible, bool):
+        c.fail(f"{field}.camera_visible", f"expected true/false, got {light.camera_visible!r}")
 
 
 # --------------------------------------------------------------------------- reading
@@ -322,7 +327,7 @@ def load_scene(path) -> Scene:
     for i, ld in enumerate(c.get(doc, "lights", "", [], required=False) or []):
         f = f"lights[{i}]"
         _no_unknown(c, ld, f, {"type", "name", "position", "direction", "intensity", "irradiance",
-                                "cone_angle", "blend", "angle"})
+                                "cone_angle", "blend", "angle", "radius", "camera_visible"})
         kw = {k: ld[k] for k in ld if k != "type"}
         lights.append(Light(type=c.get(ld, "type", f), **kw))
 
@@ -438,6 +443,8 @@ def _light_doc(light):
     d = {"type": light.type, "name": light.name}
     if light.type in ("point", "spot"):
         d["position"], d["intensity"] = list(light.position), list(light.intensity)
+        if light.radius > 0.0:
+            d["radius"], d["camera_visible"] = light.radius, light.camera_visible
     if light.type in ("spot", "directional"):
         d["direction"] = list(light.direction)
     if light.type == "spot":
