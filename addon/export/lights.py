@@ -3,16 +3,20 @@
 Checked against Cycles renders of a white diffuse plane (tests/blender):
 
 * point, spot: ``energy`` is radiant power P [W]; intensity I = P / (4 pi) [W/sr].
-  A point light with a radius is a sphere light in Cycles: it becomes an
-  emissive icosphere (one-sided, outward) with radiance P / (pi * A_mesh), the
-  radiance that gives the same intensity as a point light of the same power.
+  With a radius and *Soft Falloff* on (Blender's default), Cycles renders the
+  light as a disk of that radius facing the shaded point (``point_light_sample``
+  for non-sphere lights): the tracer's point/spot light with ``radius``.  With
+  Soft Falloff off, a point light is a true sphere light: an emissive icosphere
+  (one-sided, outward) with radiance P / (pi * A_mesh), the radiance that gives
+  the same intensity as a point light of the same power.
 * sun: ``energy`` is the irradiance E [W/m^2] on a surface facing it; ``angle``
   is the angular diameter.
 * area: one-sided Lambertian emitter of power P: radiance L = P / (pi * A), A the
   world-space area (object scale included); with "Normalize" off, L = P / pi.
   It becomes emissive triangles facing the light's -Z axis.
 
-Area and sphere lights become *light objects* (``Material.light_object``): like
+Area and sphere lights become *light objects* (``Material.light_object``) and
+soft-falloff lights keep their radius (``Light.radius``): like
 Cycles' lights they emit but block nothing -- rays pass through them and shadow
 rays ignore them -- and camera rays see them only with Object > Visibility >
 Camera on (off by default for lights).
@@ -129,23 +133,25 @@ def export_light(ob, matrix, report: ExportReport):
         report.add(owner, "light node tree ignored")
     if not power.any():
         return [], []
+    intensity = tuple(float(x) for x in power / (4.0 * math.pi))
+    radius = float(getattr(light, "shadow_soft_size", 0.0)) * (float(np.cbrt(abs(np.linalg.det(m[:3, :3])))) or 1.0)
+    soft = bool(getattr(light, "use_soft_falloff", True))
     if light.type == "POINT":
-        radius = float(light.shadow_soft_size)
-        if radius > 0.0:
+        if radius > 0.0 and not soft:
             v, t = icosphere()
-            scale = float(np.cbrt(abs(np.linalg.det(m[:3, :3])))) or 1.0
-            vw = v * radius * scale + m[:3, 3]
+            vw = v * radius + m[:3, 3]
             area = triangles_area(vw, t)
             return [], [(ob.name, vw, t, power / (math.pi * area), _ray_visibility(ob, owner, report))]
-        return [Light(type="point", name=ob.name, position=pos,
-                      intensity=tuple(float(x) for x in power / (4.0 * math.pi)))], []
+        return [Light(type="point", name=ob.name, position=pos, intensity=intensity, radius=radius,
+                      camera_visible=_ray_visibility(ob, owner, report) if radius > 0.0 else False)], []
     if light.type == "SPOT":
-        if light.shadow_soft_size > 0.0:
-            report.add(owner, f"spot radius {light.shadow_soft_size:g} ignored: rendered as a point spot "
-                              "(sharp shadows)")
-        return [Light(type="spot", name=ob.name, position=pos, direction=direction,
-                      intensity=tuple(float(x) for x in power / (4.0 * math.pi)),
-                      cone_angle=float(light.spot_size) * 0.5, blend=float(np.clip(light.spot_blend, 0, 1)))], []
+        if radius > 0.0 and not soft:
+            report.add(owner, "Soft Falloff off ignored: the spot's radius is a disk facing the shaded point "
+                              "(as with Soft Falloff on)")
+        return [Light(type="spot", name=ob.name, position=pos, direction=direction, intensity=intensity,
+                      cone_angle=float(light.spot_size) * 0.5, blend=float(np.clip(light.spot_blend, 0, 1)),
+                      radius=radius,
+                      camera_visible=_ray_visibility(ob, owner, report) if radius > 0.0 else False)], []
     if light.type == "SUN":
         return [Light(type="directional", name=ob.name, direction=direction,
                       irradiance=tuple(float(x) for x in power), angle=float(light.angle))], []

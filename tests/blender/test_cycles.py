@@ -43,7 +43,19 @@ CASES = {
     # so the ground and the post behind it show through its emission.
     "outdoor-visible-light": (lambda: _panel_in_view(samples.build_outdoor(resolution=(64, 48), ground=4.0)),
                               128, 128, 3),
+    # Blender's default point light with a radius (Soft Falloff on): a disk facing the shaded point,
+    # here near the block and seen by the camera.
+    "outdoor-soft-lamp": (lambda: _soft_lamp(samples.build_outdoor(resolution=(64, 48), ground=4.0)), 128, 128, 3),
 }
+
+
+def _soft_lamp(scene):
+    lamp = bpy.data.objects["Lamp"]
+    lamp.data.shadow_soft_size = 0.4
+    lamp.location = (-1.0, -1.2, 1.0)
+    lamp.visible_camera = True
+    bpy.context.view_layer.update()
+    return scene
 
 
 def _panel_in_view(scene):

@@ -281,9 +281,23 @@ def test_area_light_becomes_one_sided_emitter(cam_scene, shape, size, size_y, ar
     assert r.warnings == ["light 'A': Visibility > Glossy off ignored: bounce rays see the light"]
 
 
-def test_point_light_with_radius_is_a_sphere_of_equal_power(cam_scene):
+@pytest.mark.parametrize("kind", ["POINT", "SPOT"])
+def test_light_with_radius_and_soft_falloff_is_a_facing_disk(cam_scene, kind):
     sb.add_box("Floor", (-5, -5, -1), (5, 5, -0.9))
-    sb.add_light("P", "POINT", 100.0, (0, 0, 2), shadow_soft_size=0.25)
+    ob = sb.add_light("P", kind, 100.0, (0, 0, 2), shadow_soft_size=0.25)
+    assert ob.data.use_soft_falloff                       # Blender's default
+    r = export()
+    (light,) = r.scene.lights
+    assert (light.type, light.radius, light.camera_visible) == (kind.lower(), pytest.approx(0.25), False)
+    assert light.intensity == pytest.approx((100.0 / (4 * math.pi),) * 3)
+    assert not any(m.name == "light 'P'" for m in r.scene.meshes) and r.warnings == []
+    ob.visible_camera = True
+    assert export().scene.lights[0].camera_visible is True
+
+
+def test_point_light_with_radius_without_soft_falloff_is_a_sphere_of_equal_power(cam_scene):
+    sb.add_box("Floor", (-5, -5, -1), (5, 5, -0.9))
+    sb.add_light("P", "POINT", 100.0, (0, 0, 2), shadow_soft_size=0.25).data.use_soft_falloff = False
     r = export()
     m = mesh_named(r, "light 'P'")
     np.testing.assert_allclose(np.linalg.norm(m.vertices - (0, 0, 2), axis=1), 0.25, rtol=1e-9)
