@@ -45,7 +45,7 @@ CASES = {
                               128, 128, 3),
     # Blender's default point light with a radius (Soft Falloff on): a disk facing the shaded point,
     # here near the block and seen by the camera.
-    "outdoor-soft-lamp": (lambda: _soft_lamp(samples.build_outdoor(resolution=(64, 48), ground=4.0)), 128, 128, 3),
+    "outdoor-soft-lamp": (lambda: _soft_lamp(samples.build_outdoor(resolution=(64, 48), ground=4.0)), 256, 256, 3),
 }
 
 
