@@ -23,9 +23,8 @@ from .bsdf import C_TYPE, C_WEIGHT, C_IOR, DIELECTRIC, eval_lobe, is_delta, samp
 from .bvh import intersect_bvh, ray_meets_node
 from .frame import orthonormal_basis, to_local, to_world
 from .layout import LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT, LY_RR_START
-from .lights import (L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_RADIUS, L_RGB, L_TRI, L_TYPE, LIGHT_SUN, LIGHT_TRIANGLE,
-                     choose_light, disk_light_falloff, disk_light_hit, disk_light_pdf, sample_light, sun_pdf,
-                     triangle_light_pdf)
+from .lights import (L_CAMERA_VISIBLE, L_RGB, L_TRI, L_TYPE, LIGHT_TRIANGLE, choose_light, hittable_light_emission,
+                     sample_light, triangle_light_pdf)
 from .sampling.context import IP_MAX_DIMS
 from .sampling.block import sample_block
 from .sampling.kernel import pixel_sample_index, randomization_key
@@ -184,17 +183,17 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
             lr += br * er
             lg += bg * eg
             lb += bb * eb
-        # ---- point and spot lights with a radius (disks facing the ray's origin), also transparent
+        # ---- lights rays can hit: point and spot lights with a radius (disks facing the ray's origin,
+        # transparent) in front of the hit, and suns of non-zero angle seen by a ray that escaped
         for s in range(hittable.shape[0]):
             l = hittable[s]
-            if lights[l, L_TYPE] == LIGHT_SUN or (depth == 0 and lights[l, L_CAMERA_VISIBLE] == 0.0):
+            if depth == 0 and lights[l, L_CAMERA_VISIBLE] == 0.0:
                 continue
-            th, cos_d = disk_light_hit(lights, l, o, d, t_light)
-            if th > 0.0:
-                k = disk_light_falloff(lights, l, d) / (math.pi * lights[l, L_RADIUS] * lights[l, L_RADIUS])
+            k, pdf_l = hittable_light_emission(lights, l, o, d, t_light, tri < 0)
+            if k > 0.0:
                 w = 1.0
                 if nee and not prev_delta:
-                    w = _mis(prev_pdf, disk_light_pdf(lights, l, cos_d, th), power)
+                    w = _mis(prev_pdf, pdf_l, power)
                 lr += br * lights[l, L_RGB] * k * w
                 lg += bg * lights[l, L_RGB + 1] * k * w
                 lb += bb * lights[l, L_RGB + 2] * k * w
@@ -202,16 +201,6 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
             lr += br * background[0]
             lg += bg * background[1]
             lb += bb * background[2]
-            for s in range(hittable.shape[0]):
-                l = hittable[s]
-                if lights[l, L_TYPE] == LIGHT_SUN and d[0] * lights[l, L_DIR] + d[1] * lights[l, L_DIR + 1] \
-                        + d[2] * lights[l, L_DIR + 2] >= lights[l, L_COS_MAX]:
-                    w = 1.0
-                    if nee and not prev_delta:
-                        w = _mis(prev_pdf, sun_pdf(lights, l), power)
-                    lr += br * lights[l, L_RGB] * w
-                    lg += bg * lights[l, L_RGB + 1] * w
-                    lb += bb * lights[l, L_RGB + 2] * w
             break
         m = tri_i[tri, 0]
         ng = (tri_ng[tri, 0], tri_ng[tri, 1], tri_ng[tri, 2])

@@ -186,3 +186,21 @@ def disk_light_pdf(lights, l, cos_d, t):
     """Solid-angle pdf (with selection) that NEE gives a point of disk light l at distance t."""
     r = lights[l, L_RADIUS]
     return lights[l, L_PMF] * t * t / (math.pi * r * r * cos_d)
+
+
+@njit(**_JIT)
+def hittable_light_emission(lights, l, o, d, t_max, escaped):
+    """What a ray o + t d (t < t_max) receives from hittable light l -- a sun of
+    non-zero angle (only for a ray that ``escaped`` the scene) or a point/spot
+    light with a radius.  Returns (k, pdf): radiance = the light's RGB * k (0: not
+    hit) and the solid-angle pdf NEE gives that direction (for MIS)."""
+    if lights[l, L_TYPE] == LIGHT_SUN:
+        if escaped and d[0] * lights[l, L_DIR] + d[1] * lights[l, L_DIR + 1] + d[2] * lights[l, L_DIR + 2] \
+                >= lights[l, L_COS_MAX]:
+            return 1.0, sun_pdf(lights, l)
+        return 0.0, 0.0
+    th, cos_d = disk_light_hit(lights, l, o, d, t_max)
+    if not th > 0.0:
+        return 0.0, 0.0
+    r = lights[l, L_RADIUS]
+    return disk_light_falloff(lights, l, d) / (math.pi * r * r), disk_light_pdf(lights, l, cos_d, th)

@@ -207,6 +207,7 @@ def flatten_scene(scene) -> SceneArrays:
                 row[L_SMOOTH] = (1.0 - cos_outer) * light.blend
         else:
             row[L_TYPE] = LIGHT_SUN
+            row[L_CAMERA_VISIBLE] = 1.0          # a sun's disk is seen by camera rays too
             row[L_DIR:L_DIR + 3] = [-c for c in light.direction]     # towards the light
             half = 0.5 * light.angle
             e = np.array(light.irradiance, dtype=np.float64)
@@ -253,7 +254,8 @@ def flatten_scene(scene) -> SceneArrays:
                        tri_eps=tri_eps, tri_area=tri_area, node_bounds=node_bounds, node_info=node_info,
                        root=root, light_root=light_root,
                        bvh_depth=int(depth), mat=mat, comp=comp, lights=lights, light_cdf=cdf,
-                       hittable=np.array(hittable, dtype=np.int64), background=np.array(scene.background, dtype=np.float64),
+                       hittable=np.array(hittable, dtype=np.int64),
+                       background=np.array(scene.background, dtype=np.float64),
                        cam=cam, width=c.width, height=c.height, has_mixtures=has_mixtures,
                        has_lens=c.aperture_radius > 0.0, has_shutter=c.shutter is not None,
                        has_area_lights=has_area, scene_radius=radius)

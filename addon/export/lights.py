@@ -136,14 +136,17 @@ def export_light(ob, matrix, report: ExportReport):
     intensity = tuple(float(x) for x in power / (4.0 * math.pi))
     radius = float(getattr(light, "shadow_soft_size", 0.0)) * (float(np.cbrt(abs(np.linalg.det(m[:3, :3])))) or 1.0)
     soft = bool(getattr(light, "use_soft_falloff", True))
+    # Lights with an extent (area, point/spot with a radius) can be hit, and seen by the camera.
+    has_extent = light.type == "AREA" or (light.type in ("POINT", "SPOT") and radius > 0.0)
+    camera_visible = _ray_visibility(ob, owner, report) if has_extent else False
     if light.type == "POINT":
         if radius > 0.0 and not soft:
             v, t = icosphere()
             vw = v * radius + m[:3, 3]
             area = triangles_area(vw, t)
-            return [], [(ob.name, vw, t, power / (math.pi * area), _ray_visibility(ob, owner, report))]
+            return [], [(ob.name, vw, t, power / (math.pi * area), camera_visible)]
         return [Light(type="point", name=ob.name, position=pos, intensity=intensity, radius=radius,
-                      camera_visible=_ray_visibility(ob, owner, report) if radius > 0.0 else False)], []
+                      camera_visible=camera_visible)], []
     if light.type == "SPOT":
         if radius > 0.0 and not soft:
             report.add(owner, "Soft Falloff off ignored: the spot's radius is a disk facing the shaded point "
@@ -151,7 +154,7 @@ def export_light(ob, matrix, report: ExportReport):
         return [Light(type="spot", name=ob.name, position=pos, direction=direction, intensity=intensity,
                       cone_angle=float(light.spot_size) * 0.5, blend=float(np.clip(light.spot_blend, 0, 1)),
                       radius=radius,
-                      camera_visible=_ray_visibility(ob, owner, report) if radius > 0.0 else False)], []
+                      camera_visible=camera_visible)], []
     if light.type == "SUN":
         return [Light(type="directional", name=ob.name, direction=direction,
                       irradiance=tuple(float(x) for x in power), angle=float(light.angle))], []
@@ -171,6 +174,6 @@ def export_light(ob, matrix, report: ExportReport):
             radiance = power / math.pi
         if np.linalg.det(m[:3, :3]) < 0:
             t = t[:, [0, 2, 1]]
-        return [], [(ob.name, vw, t, radiance, _ray_visibility(ob, owner, report))]
+        return [], [(ob.name, vw, t, radiance, camera_visible)]
     report.add(owner, f"light type {light.type} is not supported: skipped")
     return [], []
