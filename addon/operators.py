@@ -209,12 +209,4 @@ class SAMPLING_LAB_OT_check_scene(bpy.types.Operator):
 CLASSES = (SAMPLING_LAB_OT_export_scene, SAMPLING_LAB_OT_render_with_sampler, SAMPLING_LAB_OT_open_last_render,
            SAMPLING_LAB_OT_check_scene)
 
-
-def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(CLASSES)

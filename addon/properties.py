@@ -151,14 +151,15 @@ def settings_kwargs(s) -> dict:
 CLASSES = (SamplingLabSettings,)
 
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
 def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.Scene.sampling_lab = PointerProperty(type=SamplingLabSettings, name="Sampling Lab",
                                                    description="Sampling Lab render settings")
 
 
 def unregister():
     del bpy.types.Scene.sampling_lab
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()

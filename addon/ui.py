@@ -181,9 +181,11 @@ CLASSES = (SAMPLING_LAB_PT_sampling, SAMPLING_LAB_PT_light_paths, SAMPLING_LAB_P
            SAMPLING_LAB_PT_output, SAMPLING_LAB_PT_warnings)
 
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
 def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
+    _register_classes()
     if _on_depsgraph_update not in bpy.app.handlers.depsgraph_update_post:
         bpy.app.handlers.depsgraph_update_post.append(_on_depsgraph_update)
 
@@ -194,5 +196,4 @@ def unregister():
     if bpy.app.timers.is_registered(_recheck):
         bpy.app.timers.unregister(_recheck)
     _DIRTY["flag"] = True
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()

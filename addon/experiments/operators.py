@@ -205,12 +205,4 @@ class SAMPLING_LAB_OT_stop_compare(bpy.types.Operator):
 
 CLASSES = (SAMPLING_LAB_OT_draw_projection, SAMPLING_LAB_OT_compare_samplers, SAMPLING_LAB_OT_stop_compare)
 
-
-def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(CLASSES)

@@ -120,12 +120,4 @@ def _wrap(text, width):
 
 CLASSES = (SAMPLING_LAB_PT_viewer, SAMPLING_LAB_PT_compare)
 
-
-def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(CLASSES)

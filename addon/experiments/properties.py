@@ -93,9 +93,11 @@ class SamplingLabCompareSettings(bpy.types.PropertyGroup):
 CLASSES = (SamplingLabViewerSettings, SamplingLabCompareRow, SamplingLabCompareSettings)
 
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
 def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.Scene.sampling_lab_viewer = PointerProperty(type=SamplingLabViewerSettings,
                                                           name="Sampling Lab Viewer")
     bpy.types.Scene.sampling_lab_compare = PointerProperty(type=SamplingLabCompareSettings,
@@ -105,5 +107,4 @@ def register():
 def unregister():
     del bpy.types.Scene.sampling_lab_compare
     del bpy.types.Scene.sampling_lab_viewer
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()
