@@ -9,8 +9,12 @@ exit status 2 -- never a traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import os
+import signal
 import sys
+import threading
 
 COMMAND_MODULES = (
     ".commands.render_cmd",      # render, bench
@@ -21,6 +25,84 @@ COMMAND_MODULES = (
 
 class CLIError(Exception):
     """A user error: printed as one line, exit status 2."""
+
+
+MAX_SIDE = 65536          # the scene format's limit on camera.resolution
+
+
+def parse_resolution(text, flag="--resolution"):
+    """``"WxH"`` or a bare width ``"W"`` -> ``(W, H)`` or ``(W, None)`` (None: keep the
+    film's aspect ratio).  Both sides in [1, MAX_SIDE]; one parser for every command."""
+    parts = str(text).strip().lower().split("x")
+    try:
+        if len(parts) not in (1, 2):
+            raise ValueError
+        sides = [int(p) for p in parts]
+    except ValueError:
+        raise CLIError(f"{flag}: expected WxH or a width, e.g. 128x96 or 128, got {text!r}") from None
+    if any(not 1 <= v <= MAX_SIDE for v in sides):
+        raise CLIError(f"{flag} {text}: width and height must be in [1, {MAX_SIDE}]")
+    return sides[0], (sides[1] if len(sides) == 2 else None)
+
+
+def fit_resolution(parsed, width, height):
+    """The (W, H) of ``parse_resolution``'s result for a film of ``width`` x ``height``:
+    a bare width keeps the aspect ratio."""
+    w, h = parsed
+    return w, (h if h is not None else max(1, round(w * height / width)))
+
+
+def available_memory():
+    """Bytes of memory available to a new allocation (Linux: MemAvailable), or None if unknown."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def check_render_memory(width, height, what):
+    """Refuse a render whose film buffers do not fit in the available memory."""
+    from .render import memory_estimate
+    need = memory_estimate(width, height)
+    have = available_memory()
+    if have is not None and need > have:
+        raise CLIError(f"{what} {width}x{height}: the render needs about {_gib(need)} of memory for its film "
+                       f"buffers, more than the {_gib(have)} available")
+
+
+def _gib(n):
+    return f"{n / 2**30:.1f} GiB"
+
+
+@contextlib.contextmanager
+def cancel_on_signals(signums=(signal.SIGINT, signal.SIGTERM)):
+    """While the block runs, the first SIGINT/SIGTERM sets the yielded event (a
+    render stops after its current block and keeps the finished passes); a second
+    one raises KeyboardInterrupt.  ``event.signum`` records the first signal."""
+    event = threading.Event()
+    event.signum = None
+    if threading.current_thread() is not threading.main_thread():
+        yield event
+        return
+
+    def handler(signum, frame):
+        if event.is_set():
+            raise KeyboardInterrupt
+        event.signum = signum
+        event.set()
+    old = {s: signal.signal(s, handler) for s in signums}
+    try:
+        yield event
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -37,19 +119,43 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM: unwinds like Ctrl-C (``finally`` blocks run, temporary files go), exit status 143."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated
+
+
+@contextlib.contextmanager
+def _sigterm_unwinds():
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
 def main(argv=None) -> int:
     from .scene_io import SceneError
     try:
-        parser = build_parser()
-        args = parser.parse_args(argv)
-        if not getattr(args, "func", None):
-            parser.print_help()
-            return 2
-        return int(args.func(args) or 0)
+        with _sigterm_unwinds():
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            if not getattr(args, "func", None):
+                parser.print_help()
+                return 2
+            return int(args.func(args) or 0)
     except (CLIError, SceneError, ValueError, OSError, KeyError) as exc:
         msg = str(exc) if not isinstance(exc, KeyError) else f"unknown name {exc}"
         print(f"error: {msg}", file=sys.stderr)
         return 2
+    except Terminated:
+        print("terminated", file=sys.stderr)
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

@@ -19,10 +19,18 @@ This module must not import Numba: it runs before Numba reads its config.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import shutil
 import sys
+import tempfile
+import time
+
+try:
+    import fcntl
+except ImportError:               # Windows: stamps and an O_EXCL lock file only
+    fcntl = None
 
 _ROOT = os.path.dirname(os.path.abspath(__file__))
 PACKAGE = __package__ or "tracer"
@@ -44,16 +52,130 @@ def source_fingerprint(root: str = _ROOT) -> str:
     return h.hexdigest()[:12]
 
 
-def keyed_cache_dir(base: str) -> str:
-    """``base/<fingerprint>``, created; sibling folders of other versions are removed."""
-    fp = source_fingerprint()
+STAMP = "last-used"           # touched on every use of a keyed folder (its mtime is the last use)
+IN_USE = "in-use.lock"        # every process using a folder holds a shared lock on this file
+LOCK = ".prune.lock"          # in the base folder: one pruner at a time
+MAX_UNUSED_DAYS = 14          # folders of other versions unused this long are removed
+_held = {}                    # folder -> open file holding this process's shared lock
+
+
+def keyed_cache_dir(base: str, fingerprint: str | None = None, max_unused_days: float = MAX_UNUSED_DAYS) -> str:
+    """``base/<fingerprint>``, created and marked as used by this process.
+
+    Folders of other versions are removed only when unused for ``max_unused_days``
+    (their stamp file's age) and not in use by a running process (none holds
+    the lock on their ``in-use.lock``), one pruner at a time (a lock on the base
+    folder): two versions running side by side never delete each other's cache.
+    """
+    fp = fingerprint or source_fingerprint()
     path = os.path.join(base, fp)
     os.makedirs(path, exist_ok=True)
-    for old in os.listdir(base):
-        full = os.path.join(base, old)
-        if old != fp and len(old) == len(fp) and os.path.isdir(full):
-            shutil.rmtree(full, ignore_errors=True)
+    _mark_used(path)
+    _prune(base, fp, max_unused_days)
     return path
+
+
+def _mark_used(path):
+    with open(os.path.join(path, STAMP), "a"):
+        pass
+    os.utime(os.path.join(path, STAMP))
+    if fcntl is not None and path not in _held:
+        fh = open(os.path.join(path, IN_USE), "a")
+        fcntl.flock(fh, fcntl.LOCK_SH)
+        _held[path] = fh                  # released when the process ends
+
+
+def _last_use(path):
+    try:
+        return os.path.getmtime(os.path.join(path, STAMP))
+    except OSError:
+        return os.path.getmtime(path)
+
+
+def _in_use(path):
+    """True if a running process holds the folder's lock (unknown without fcntl: no)."""
+    if fcntl is None:
+        return False
+    try:
+        fh = open(os.path.join(path, IN_USE), "a")
+    except OSError:
+        return True
+    with fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            return True
+        fcntl.flock(fh, fcntl.LOCK_UN)
+        return False
+
+
+def _prune(base, keep, max_unused_days):
+    limit = time.time() - max_unused_days * 86400.0
+    with _base_lock(base) as locked:
+        if not locked:
+            return                        # another process prunes now
+        for name in os.listdir(base):
+            full = os.path.join(base, name)
+            if name == keep or not _is_fingerprint(name) or not os.path.isdir(full):
+                continue
+            try:
+                if _last_use(full) < limit and not _in_use(full):
+                    shutil.rmtree(full, ignore_errors=True)
+            except OSError:
+                continue
+
+
+def _is_fingerprint(name):
+    return len(name) == 12 and all(ch in "0123456789abcdef" for ch in name)
+
+
+@contextlib.contextmanager
+def _base_lock(base):
+    """Exclusive, non-blocking lock of ``base`` (flock, else an O_EXCL lock file);
+    yields whether it was obtained."""
+    lock_path = os.path.join(base, LOCK)
+    if fcntl is not None:
+        with open(lock_path, "a") as fh:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                yield False
+                return
+            try:
+                yield True
+            finally:
+                fcntl.flock(fh, fcntl.LOCK_UN)
+        return
+    try:
+        fd = os.open(lock_path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    except FileExistsError:
+        # A lock file older than an hour was left by a process that died while pruning.
+        with contextlib.suppress(OSError):
+            if time.time() - os.path.getmtime(lock_path) > 3600:
+                os.unlink(lock_path)
+        yield False
+        return
+    os.close(fd)
+    try:
+        yield True
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(lock_path)
+
+
+def fallback_dir() -> str:
+    """A per-user folder in the temporary directory, for when the default base
+    cannot be written (never the source tree, where Numba would fall back to)."""
+    user = getattr(os, "getuid", lambda: os.environ.get("USERNAME", "user"))()
+    return os.path.join(tempfile.gettempdir(), f"sampling-lab-numba-{user}")
+
+
+def _writable(path):
+    try:
+        tempfile.TemporaryFile(dir=path).close()       # Numba's own test of a cache folder
+        return True
+    except OSError:
+        return False
 
 
 def default_base() -> str:
@@ -71,16 +193,31 @@ def claim(path: str) -> str:
 
 
 def configure() -> str | None:
-    """Set ``NUMBA_CACHE_DIR`` to the keyed folder unless the user set it or Numba
-    is already imported.  Returns the folder in use (None if unknown)."""
+    """Set Numba's cache folder to the keyed folder unless the user set
+    ``NUMBA_CACHE_DIR``.  Returns the folder in use.
+
+    The keyed folder is under :func:`default_base`, else (not writable) under
+    :func:`fallback_dir`, else a new temporary folder: never None, since Numba
+    would then write its cache next to the sources.  If Numba is already
+    imported, its configuration is updated too (it reads the folder when the
+    tracer's kernels are defined, which happens after this)."""
     inherited = os.environ.get("NUMBA_CACHE_DIR")
     owner = os.environ.get(OWNER_VARIABLE)
     if inherited and (owner is None or owner == PACKAGE):
         return inherited            # the user's choice, or ours already
-    if "numba" in sys.modules:
-        return inherited
-    try:
-        path = keyed_cache_dir(default_base())
-    except OSError:
-        return None                 # unwritable home: Numba falls back to __pycache__
-    return claim(path)
+    path = None
+    for base in (default_base(), fallback_dir()):
+        try:
+            candidate = keyed_cache_dir(base)
+        except OSError:
+            continue
+        if _writable(candidate):
+            path = candidate
+            break
+    if path is None:
+        path = tempfile.mkdtemp(prefix="sampling-lab-numba-")
+    claim(path)
+    numba = sys.modules.get("numba")
+    if numba is not None:
+        numba.config.CACHE_DIR = path
+    return path

@@ -27,6 +27,10 @@ MAX_PASS_SPP = 16
 SAFETY_DEPTH = 1024           # paths longer than this are cut and counted (albedo-1 enclosures)
 BLOCK_SAMPLES = 1 << 17       # samples per kernel call within a pass (cancel latency)
 RECORD_DIMS = 256
+# Film memory per pixel: the float64 RGB accumulator, its pass snapshot (kept for a
+# cancel/progress roll-back) and the float64 mean (24 bytes each), the float32 image
+# and the EXR writer's copy of it (12 bytes each).
+FILM_BYTES_PER_PIXEL = 96
 
 
 @dataclass
@@ -103,6 +107,11 @@ class _Film:
 
 _compiled = {"done": False, "seconds": 0.0}
 _compile_lock = threading.Lock()
+
+
+def memory_estimate(width, height):
+    """Bytes of film buffers a ``width`` x ``height`` render needs (scene arrays excluded)."""
+    return FILM_BYTES_PER_PIXEL * int(width) * int(height)
 
 
 def _check_int(name, value, lo, hi=None, allow_none=False):

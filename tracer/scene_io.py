@@ -10,6 +10,8 @@ from __future__ import annotations
 import json
 import math
 import os
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -269,6 +271,9 @@ def load_scene(path) -> Scene:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise SceneError(f"{source}: cannot read scene file: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"{source}: not a UTF-8 text file (byte 0x{exc.object[exc.start]:02x} at offset "
+                         f"{exc.start}); scene files are UTF-8 JSON") from None
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -355,6 +360,13 @@ def _json_array(c, value, field):
     return arr
 
 
+def _not_a_zip(path):
+    try:
+        return not zipfile.is_zipfile(path)
+    except OSError:
+        return True
+
+
 def _load_arrays(c, path, doc):
     arrays_name = c.get(doc, "arrays", "", None, required=False)
     mesh_docs = c.get(doc, "meshes", "", [], required=False) or []
@@ -370,8 +382,11 @@ def _load_arrays(c, path, doc):
             data = {k: npz[k] for k in npz.files}
     except FileNotFoundError:
         raise SceneError(f"{c.source}: arrays: file {str(npz_path)!r} not found") from None
-    except (OSError, ValueError) as exc:
-        raise SceneError(f"{npz_path}: cannot read arrays: {exc}") from None
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+        # numpy reports a file that is not a zip archive as "pickled data".
+        why = "not a .npz (zip) archive: truncated or another format" if _not_a_zip(npz_path) \
+            else f"corrupt archive ({exc})"
+        raise SceneError(f"{npz_path}: cannot read arrays: {why}") from None
     ac = _Checker(str(npz_path))
     meshes = []
     for i, md in enumerate(mesh_docs):

@@ -25,16 +25,19 @@ def _startup_seconds(cache_dir):
 
 
 def run(args):
+    from ..cli import check_render_memory, fit_resolution, parse_resolution
     from ..render import render
     from ..scenes import cornell_box
-    res, spp, depth = args.resolution, args.spp, args.max_depth
-    print(f"Cornell box {res}x{res}, {spp} spp, max depth {depth}, integrator {args.integrator}, "
+    w, h = fit_resolution(parse_resolution(args.resolution), 1, 1)     # a bare width: square, as the box
+    check_render_memory(w, h, "--resolution")
+    spp, depth = args.spp, args.max_depth
+    print(f"Cornell box {w}x{h}, {spp} spp, max depth {depth}, integrator {args.integrator}, "
           f"sampler {args.sampler}/{args.randomize or 'default'}")
     with tempfile.TemporaryDirectory() as cache:
         cold = _startup_seconds(cache)
         warm = _startup_seconds(cache)
     print(f"start-up (import + compile + 1 spp of 8x8): cold cache {cold:.2f} s, cached {warm:.2f} s")
-    scene = cornell_box(res, res)
+    scene = cornell_box(w, h)
     render(scene, spp=1, sampler=args.sampler, randomize=args.randomize, integrator=args.integrator,
            max_depth=depth)                                                  # warm up
     r = render(scene, spp=spp, sampler=args.sampler, randomize=args.randomize, integrator=args.integrator,

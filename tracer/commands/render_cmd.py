@@ -9,7 +9,7 @@ def register(sub):
     p = sub.add_parser("render", help="render a scene file (default: the bundled Cornell box)",
                        description="Render SCENE (a scene .json; default: the bundled Cornell box) to an EXR.")
     p.add_argument("scene", nargs="?", help="scene file (.json); omitted: the bundled Cornell box")
-    p.add_argument("-o", "--output", required=True, help="output EXR path")
+    p.add_argument("-o", "--output", required=True, help="output EXR path (must end in .exr)")
     p.add_argument("--sampler", default=None, help="sampler name (default: the scene's, else sobol)")
     p.add_argument("--randomize", default=None, help="randomization (default: the sampler's default)")
     p.add_argument("--mapping", default=None, choices=["per-pixel", "global"])
@@ -21,8 +21,9 @@ def register(sub):
                    help="first bounce with Russian roulette (default 1; 0 = off, needs --max-depth)")
     p.add_argument("--mis", default="power", choices=["power", "balance"])
     p.add_argument("--threads", type=int, default=None)
-    p.add_argument("--resolution", default=None, metavar="WxH", help="override the film resolution")
-    p.add_argument("--png", default=None, metavar="PATH", help="also write an sRGB PNG preview")
+    p.add_argument("--resolution", default=None, metavar="WxH",
+                   help="override the film resolution: WxH, or a width (the film's aspect ratio kept)")
+    p.add_argument("--png", default=None, metavar="PATH", help="also write an sRGB PNG preview (.png)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_render)
 
@@ -30,7 +31,7 @@ def register(sub):
                        description="Performance benchmarks; they print numbers and ratios, they do not fail.")
     b.add_argument("what", nargs="?", default="cornell", choices=["cornell", "samplers"])
     b.add_argument("--spp", type=int, default=64)
-    b.add_argument("--resolution", type=int, default=256)
+    b.add_argument("--resolution", default="256", metavar="WxH", help="film size, WxH or a width (default 256)")
     b.add_argument("--max-depth", type=int, default=16)
     b.add_argument("--sampler", default="sobol")
     b.add_argument("--randomize", default=None)
@@ -43,17 +44,6 @@ def _load(path):
     from ..scene_io import load_scene
     from ..scenes import cornell_box
     return cornell_box() if path is None else load_scene(path)
-
-
-def _parse_resolution(text):
-    try:
-        w, h = text.lower().split("x")
-        w, h = int(w), int(h)
-    except ValueError:
-        raise ValueError(f"--resolution: expected WxH, e.g. 128x128, got {text!r}") from None
-    if w < 1 or h < 1:
-        raise ValueError(f"--resolution: width and height must be >= 1, got {text!r}")
-    return w, h
 
 
 def progress_bar(stream=sys.stderr, label=""):
@@ -69,17 +59,34 @@ def progress_bar(stream=sys.stderr, label=""):
     return show
 
 
-def cmd_render(args):
-    from ..imageio import write_exr, write_png
-    from ..render import render
-    scene = _load(args.scene)
-    if args.resolution:
-        w, h = _parse_resolution(args.resolution)
-        _rescale_film(scene, w, h)
-    defaults = scene.render
-    settings = dict(
-        sampler=args.sampler or defaults.get("sampler", "sobol"),
-        randomize=args.randomize if args.randomize is not None else defaults.get("randomize"),
+def progress_lines(stream=sys.stderr, every=10.0):
+    """Progress for a log (stderr not a terminal): one line after the first pass, then
+    at most one every ``every`` seconds; none for the last pass (the summary says it)."""
+    state = {"last": None}
+
+    def show(p):
+        if p.done_spp >= p.total_spp or (state["last"] is not None and p.elapsed - state["last"] < every):
+            return
+        state["last"] = p.elapsed
+        stream.write(f"render: {p.done_spp}/{p.total_spp} spp done ({p.elapsed:.1f} s)\n")
+        stream.flush()
+    return show
+
+
+def render_settings(defaults, args):
+    """The render() settings: each flag given, else the scene file's ``render`` value, else
+    the tracer's default.  The scene's randomization only goes with the scene's sampler: an
+    explicit ``--sampler`` without ``--randomize`` gets that sampler's default (None)."""
+    sampler_given = args.sampler is not None
+    if args.randomize is not None:
+        randomize = args.randomize
+    elif sampler_given:
+        randomize = None
+    else:
+        randomize = defaults.get("randomize")
+    return dict(
+        sampler=args.sampler if sampler_given else defaults.get("sampler", "sobol"),
+        randomize=randomize,
         mapping=args.mapping or defaults.get("mapping", "per-pixel"),
         spp=args.spp if args.spp is not None else defaults.get("spp", 16),
         seed=args.seed if args.seed is not None else defaults.get("seed", 0),
@@ -87,23 +94,46 @@ def cmd_render(args):
         max_depth=args.max_depth if args.max_depth is not None else defaults.get("max_depth"),
         rr_start_depth=args.rr_start_depth if args.rr_start_depth is not None else defaults.get("rr_start_depth", 1),
         mis=args.mis, threads=args.threads)
-    if not args.quiet and sys.stderr.isatty():
-        settings["progress"] = progress_bar()
-    t0 = time.perf_counter()
-    result = render(scene, **settings)
-    write_exr(args.output, result.image, result.params)
+
+
+def cmd_render(args):
+    from ..cli import cancel_on_signals, check_render_memory, fit_resolution, parse_resolution
+    from ..imageio import check_output_path, write_exr, write_png
+    from ..render import render
+    # Everything that can be refused is checked before the render starts.
+    check_output_path(args.output, ".exr", "-o")
     if args.png:
-        write_png(args.png, result.image)
+        check_output_path(args.png, ".png", "--png")
+    parsed = parse_resolution(args.resolution) if args.resolution else None
+    scene = _load(args.scene)
+    cam = scene.camera
+    if parsed:
+        cam.width, cam.height = fit_resolution(parsed, cam.width, cam.height)
+    check_render_memory(cam.width, cam.height, "--resolution" if parsed else f"{scene.source}: camera.resolution")
+    settings = render_settings(scene.render, args)
+    if not args.quiet:
+        settings["progress"] = progress_bar() if sys.stderr.isatty() else progress_lines()
+    t0 = time.perf_counter()
+    with cancel_on_signals() as stop:
+        result = render(scene, cancel=stop, **settings)
+        if result.cancelled and result.spp == 0:
+            print("interrupted before the first pass finished: nothing written", file=sys.stderr)
+            return 128 + stop.signum
+        params = dict(result.params)
+        if result.cancelled:
+            params.update(cancelled=True, requested_spp=settings["spp"])
+        write_exr(args.output, result.image, params)
+        if args.png:
+            write_png(args.png, result.image)
     for w in result.warnings:
         print(f"warning: {w}", file=sys.stderr)
+    if result.cancelled:
+        print(f"interrupted: kept the {result.spp} of {settings['spp']} spp finished in {args.output}",
+              file=sys.stderr)
     print(f"{args.output}: {result.spp} spp · {result.params['sampler']}/{result.params['randomize']} · "
           f"{result.seconds:.2f} s ({time.perf_counter() - t0:.2f} s with start-up) · "
           f"{result.samples_per_second / 1e6:.2f} M samples/s · {result.dims_used} dimensions used")
-    return 0
-
-
-def _rescale_film(scene, w, h):
-    scene.camera.width, scene.camera.height = w, h
+    return 128 + stop.signum if result.cancelled else 0
 
 
 def cmd_bench(args):

@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import os
 
+from ..cli import available_memory, check_render_memory, fit_resolution, parse_resolution
 from .specs import parse_int_list, parse_pair, parse_range_upper, parse_sampler_specs
+
+VIEW_SIZES = (64, 8192)       # --size: the raster backend's smallest legible plot .. a sane largest
 
 
 def _level(text):
@@ -50,6 +53,7 @@ def _cmd_study(args):
     from .study import run_study
     specs = parse_sampler_specs(args.samplers)
     spps = parse_int_list(args.spp, flag="--spp")
+    resolution = parse_resolution(args.resolution) if args.resolution is not None else None
     crop = None
     if args.crop:
         parts = args.crop.split(",")
@@ -70,9 +74,11 @@ def _cmd_study(args):
     else:
         from .. import load_scene
         scene = load_scene(scene_file)
-    if args.resolution:
+    if resolution is not None:
         from .study import small_scene
-        scene = small_scene(scene, args.resolution)
+        scene = small_scene(scene, *fit_resolution(resolution, scene.camera.width, scene.camera.height))
+    check_render_memory(scene.camera.width, scene.camera.height,
+                        "--resolution" if resolution else f"{scene_file}: camera.resolution")
     summary = run_study(scene, specs, spps, args.seeds, _out_dir(args.output), reference=args.reference,
                         reference_spp=args.reference_spp, scene_path=args.scene, integrator=args.integrator,
                         max_depth=args.max_depth, mapping=args.mapping, same_pattern=args.same_pattern,
@@ -102,7 +108,8 @@ def _add_study(sub):
     p.add_argument("--same-pattern", action="store_true",
                    help="the same sample pattern in every pixel (aliasing instead of noise)")
     p.add_argument("--threads", type=int, default=None)
-    p.add_argument("--resolution", type=int, default=None, help="render at this width (film kept)")
+    p.add_argument("--resolution", default=None, metavar="WxH",
+                   help="render at WxH, or at this width with the film's aspect ratio (film rectangle kept)")
     p.add_argument("--crop", default=None, metavar="X,Y,W,H", help="crop for the image grid")
     p.add_argument("--crop-spp", type=int, default=None, help="spp shown in the crop grid")
     p.add_argument("--target-rmse", type=float, default=None, help="RMSE for the predicted spp/seconds")
@@ -128,8 +135,7 @@ def _cmd_integrate(args):
     from .integrate import run_integrate
     specs = parse_sampler_specs(args.samplers)
     ns = parse_int_list(args.n, flag="--n")
-    if args.dims < 1:
-        raise ValueError(f"--dims must be >= 1, got {args.dims}")
+    _check_dims(args.dims, specs, max(ns))
     summary = run_integrate(args.integrand, args.dims, specs, ns, args.randomizations, _out_dir(args.output),
                             seed=args.seed, level=_level(args.level), a=_floats(args.a, "--a"),
                             u=_floats(args.u, "--u"), plots=not args.no_plots,
@@ -142,6 +148,26 @@ def _cmd_integrate(args):
               f"(max |error| / bound = {kh['max_ratio']:.3g})")
     print(f"wrote {os.path.join(args.output, 'results.csv')} and summary.json")
     return 0
+
+
+# Bytes per point coordinate while integrating: the float64 points and two
+# float64 temporaries of the integrand's evaluation.
+_BYTES_PER_COORDINATE = 24
+
+
+def _check_dims(dims, specs, n_max):
+    """--dims within every sampler's dimensions and the memory of the largest point set."""
+    from . import sources
+    if dims < 1:
+        raise ValueError(f"--dims must be >= 1, got {dims}")
+    for spec in specs:
+        upper = sources.max_dims(spec.sampler)
+        if upper is not None and dims > upper:
+            raise ValueError(f"--dims {dims}: sampler {spec.sampler!r} has at most {upper} dimensions")
+    need, have = _BYTES_PER_COORDINATE * dims * n_max, available_memory()
+    if have is not None and need > have:
+        raise ValueError(f"--dims {dims} with --n up to {n_max}: the point sets need about "
+                         f"{need / 2**30:.1f} GiB of memory, more than the {have / 2**30:.1f} GiB available")
 
 
 def _add_integrate(sub):
@@ -175,6 +201,8 @@ def _cmd_view(args):
     spec = sources.resolve(name, args.randomize or (rnd or None))
     if args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    if not VIEW_SIZES[0] <= args.size <= VIEW_SIZES[1]:
+        raise ValueError(f"--size must be in [{VIEW_SIZES[0]}, {VIEW_SIZES[1]}] pixels, got {args.size}")
     if args.start < 0:
         raise ValueError(f"--start must be >= 0, got {args.start}")
     grid = None
@@ -246,7 +274,8 @@ def _add_view(sub):
     p.add_argument("--max-depth", type=int, default=None)
     p.add_argument("--interactive", action="store_true", help="matplotlib window with sliders")
     p.add_argument("--backend", default="auto", choices=("auto", "matplotlib", "raster"))
-    p.add_argument("--size", type=int, default=640, help="image size in pixels")
+    p.add_argument("--size", type=int, default=640,
+                   help=f"image size in pixels, {VIEW_SIZES[0]}..{VIEW_SIZES[1]} (default 640)")
     p.add_argument("-o", "--output", default=None, metavar="proj.png")
     p.set_defaults(func=_cmd_view)
 
