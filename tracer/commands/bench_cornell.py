@@ -26,7 +26,7 @@ def _startup_seconds(cache_dir):
 
 def run(args):
     from ..cli import check_render_memory, fit_resolution, parse_resolution
-    from ..render import render
+    from .. import render          # the package's function (importing ..render first would rebind it)
     from ..scenes import cornell_box
     w, h = fit_resolution(parse_resolution(args.resolution), 1, 1)     # a bare width: square, as the box
     check_render_memory(w, h, "--resolution")

@@ -99,7 +99,7 @@ def render_settings(defaults, args):
 def cmd_render(args):
     from ..cli import cancel_on_signals, check_render_memory, fit_resolution, parse_resolution
     from ..imageio import check_output_path, write_exr, write_png
-    from ..render import render
+    from .. import render          # the package's function (importing ..render first would rebind it)
     # Everything that can be refused is checked before the render starts.
     check_output_path(args.output, ".exr", "-o")
     if args.png:
