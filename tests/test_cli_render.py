@@ -23,7 +23,8 @@ def test_render_default_cornell_box(tmp_path):
     img, header = tracer.read_exr(out)
     assert img.shape == (16, 16, 3) and img.dtype == np.float32
     assert header["sampler"] == "random" and header["spp"] == 2 and header["seed"] == 3
-    assert header["integrator"] == "nee"  # the scene file's default and header["tracer_version"] == tracer.__version__
+    assert header["integrator"] == "nee"  # the bundled box's own default (no --integrator given)
+    assert header["tracer_version"] == tracer.__version__
     assert float(header["seconds"]) > 0
     assert png.stat().st_size > 100
     # The same render through the API is bit-identical.
@@ -42,7 +43,8 @@ def test_render_default_cornell_box(tmp_path):
 ])
 def test_bad_arguments_exit_2_with_one_line(tmp_path, args, message):
     p = subprocess.run([sys.executable, "-m", "tracer", *args], cwd=tmp_path, capture_output=True, text=True,
-                       env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"}, timeout=600)
+                       env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin",
+                            "SAMPLING_LAB_CACHE_DIR": str(tmp_path / "numba")}, timeout=600)
     assert p.returncode == 2
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1, p.stderr

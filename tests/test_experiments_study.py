@@ -1,6 +1,7 @@
 """Render convergence study on a tiny Cornell box: rows, slopes, reference reuse, resume, CLI errors."""
 import csv
 import json
+import math
 import os
 
 import numpy as np
@@ -68,12 +69,52 @@ def test_row_errors_match_an_independent_render(done_study, scene):
     assert float(row["bias"]) == pytest.approx(want["bias"], rel=1e-5, abs=1e-9)
 
 
-def test_random_sampler_slope_and_summary(done_study):
-    summary, outdir, _ = done_study
-    js = json.loads(open(os.path.join(outdir, "summary.json")).read())
-    e = js["random:none"]
+@pytest.fixture(scope="module")
+def slope_study(tmp_path_factory):
+    """A study whose truth is a closed form, so that its errors have no reference noise:
+    a floor patch seen from above, lit only by a square emitter of half-size 0.5 at
+    height 1 (path integrator, one bounce, albedo 1 so Russian roulette never ends a
+    path).  A sample is radiance R if its cosine-sampled direction hits the emitter
+    (probability p = the form factor) and 0 otherwise: pixel value R p, and the MC
+    error of n samples sqrt(R^2 p (1 - p) / n) -- slope -1/2 exactly."""
+    from tracer_scenes import rectangle_irradiance, small_light_scene
+    radiance, size = 2.0, 8
+    scene = small_light_scene(half=0.5, height=1.0, radiance=radiance, albedo=1.0, size=size)
+    p = 4 * rectangle_irradiance(0.5, 0.5, 1.0) / math.pi
+    outdir = tmp_path_factory.mktemp("slopes")
+    truth = str(outdir / "truth.exr")
+    tracer.write_exr(truth, np.full((size, size, 3), radiance * p, np.float32))
+    specs = parse_sampler_specs("random,sobol:owen")
+    return st.run_study(scene, specs, [1 << k for k in range(9)], 4, str(outdir / "study"), reference=truth,
+                        integrator="path", max_depth=1, plots=False)
+
+
+def test_mc_slope_is_one_half(slope_study):
+    """Theory: -1/2 inside the fitted slope's 95 % CI, and the CI narrow enough (half-width
+    <= 0.05) that a slope of -0.45 or -0.55 would fail.  Before: the CI of a 1..8 spp study
+    with a rendered reference, [-0.71, -0.22], accepted nearly anything."""
+    e = slope_study["random:none"]
     lo, hi = e["slope_ci"]
     assert lo <= -0.5 <= hi, (e["slope"], e["slope_ci"])
+    assert hi - lo <= 0.1, e["slope_ci"]
+
+
+def test_qmc_slope_between_mc_and_the_smooth_rate(slope_study):
+    """Owen-scrambled Sobol' (a (t, s)-net in base 2) on a square-integrable integrand:
+    variance o(1/n), so the error falls faster than MC's n^-1/2, and no faster than the
+    n^-3/2 of smooth integrands (Owen 1997, "Scrambled net variance for integrals of smooth
+    functions"); an indicator of a region with a smooth boundary, as here, lies in
+    between (n^-3/4).  The fitted slope's whole 95 % CI must lie in (-1.5, -0.5): an
+    unrandomized or MC-like sequence fails."""
+    e = slope_study["sobol:owen"]
+    lo, hi = e["slope_ci"]
+    assert -1.5 < lo and hi < -0.5, (e["slope"], e["slope_ci"])
+    assert hi - lo <= 0.3, e["slope_ci"]
+
+
+def test_study_summary_fields(done_study):
+    summary, outdir, _ = done_study
+    js = json.loads(open(os.path.join(outdir, "summary.json")).read())
     for label in ("random:none", "sobol:owen"):
         x = js[label]
         assert [p["spp"] for p in x["per_spp"]] == SPP

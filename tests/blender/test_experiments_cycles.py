@@ -1,4 +1,10 @@
-"""``study SCENE.blend --reference cycles``: export + Cycles reference through the bpy subprocess."""
+"""``study SCENE.blend --reference cycles``: export + Cycles reference through the bpy subprocess.
+
+The Cycles reference (one render, 256 spp) and the mean of four of our renders
+(256 spp each) must agree within their noise: per channel, the image mean of
+the pixel differences d = reference - ours is z-tested against its standard
+error std(d) / sqrt(pixels) -- pixel noises are independent in both engines,
+so the spread of d over the pixels measures the noise of both renders."""
 import csv
 import importlib
 import io
@@ -34,10 +40,17 @@ def test_study_blend_with_cycles_reference(addon, empty_scene, tmp_path):
     assert ref.shape == (16, 16, 3)
     scene = tracer.load_scene(str(out / "scene" / "scene.json"))
     st = importlib.import_module("sampling_lab.tracer.experiments.study")
-    ours = tracer.render(st.small_scene(scene, 16), sampler="random", spp=256, seed=3, integrator="nee",
-                         max_depth=6).image
-    # Same .blend, same size, linear radiance: the image means agree (exporter follows Cycles' units).
-    assert np.mean(ours) == pytest.approx(np.mean(ref), rel=0.1)
+    small = st.small_scene(scene, 16)
+    ours = np.mean([tracer.render(small, sampler="random", spp=256, seed=s, integrator="nee", max_depth=6).image
+                    for s in (3, 4, 5, 6)], axis=0)
+    # Same .blend, same size, linear radiance: the image means agree within noise (the exporter follows
+    # Cycles' units).  Before: within 10 %.
+    d = (np.asarray(ref, np.float64) - ours).reshape(-1, 3)
+    se = d.std(axis=0, ddof=1) / np.sqrt(d.shape[0])
+    mean = ours.reshape(-1, 3).mean(axis=0)
+    print(f"cycles reference - ours: {np.round(100 * d.mean(axis=0) / mean, 2)} % (se {np.round(100 * se / mean, 2)} %)")
+    assert np.all(4 * se < 0.03 * mean), f"comparison too noisy to test 3 %: se {se / mean}"
+    assert np.all(np.abs(d.mean(axis=0)) <= 4 * se), (d.mean(axis=0) / mean, se / mean)
     with open(out / "results.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 4
