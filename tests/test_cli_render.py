@@ -1,4 +1,5 @@
 """`python -m tracer render` as a user runs it."""
+import os
 import subprocess
 import sys
 
@@ -32,6 +33,13 @@ def test_render_default_cornell_box(tmp_path):
     np.testing.assert_array_equal(img, ref)
 
 
+def _minimal_env():
+    # No user settings, but this session's kernel cache (building the parser loads kernels).
+    env = {"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"}
+    env.update({k: os.environ[k] for k in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_PACKAGE") if k in os.environ})
+    return env
+
+
 @pytest.mark.parametrize("args,message", [
     (["render"], "the following arguments are required: -o/--output"),
     (["render", "missing.json", "-o", "x.exr"], "missing.json: cannot read scene file"),
@@ -43,8 +51,7 @@ def test_render_default_cornell_box(tmp_path):
 ])
 def test_bad_arguments_exit_2_with_one_line(tmp_path, args, message):
     p = subprocess.run([sys.executable, "-m", "tracer", *args], cwd=tmp_path, capture_output=True, text=True,
-                       env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin",
-                            "SAMPLING_LAB_CACHE_DIR": str(tmp_path / "numba")}, timeout=600)
+                       env=_minimal_env(), timeout=600)
     assert p.returncode == 2
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1, p.stderr
