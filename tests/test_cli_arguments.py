@@ -204,3 +204,16 @@ def test_python_render_explicit_sampler_ignores_the_scene_defaults():
     r = tracer.render(scene, sampler="halton", spp=1)
     assert r.params["randomize"] == CATALOGUE["halton"]["default_randomization"]
     assert np.all(np.isfinite(r.image))
+
+
+def test_samples_written_whole_and_huge_sets_refused(tmp_path):
+    out = tmp_path / "p.npy"
+    rc, _, err = run_cli(["samples", "sobol", "-n", "8", "--dims", "3", "--randomize", "none", "-o", str(out)])
+    assert rc == 0, err
+    assert os.listdir(tmp_path) == ["p.npy"]
+    # Unscrambled Sobol' (Joe-Kuo): the first points of dimension 0 are the van der Corput sequence.
+    np.testing.assert_array_equal(np.load(out)[:4, 0], [0.0, 0.5, 0.75, 0.25])
+    rc, _, err = run_cli(["samples", "random", "-n", "100000000", "--dims", "60000", "-o", str(tmp_path / "q.npy")])
+    # 10^8 x 60000 float64 = 44703.5 GiB, more than any machine here.
+    assert "samples: -n 100000000 --dims 60000 needs 44703.5 GiB of memory" in _one_line(rc, err)
+    assert os.listdir(tmp_path) == ["p.npy"]

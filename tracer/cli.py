@@ -98,6 +98,8 @@ def cancel_on_signals(signums=(signal.SIGINT, signal.SIGTERM)):
             raise KeyboardInterrupt
         event.signum = signum
         event.set()
+        print("stopping after the current block (keeping the finished passes); again to abort",
+              file=sys.stderr, flush=True)
     old = {s: signal.signal(s, handler) for s in signums}
     try:
         yield event

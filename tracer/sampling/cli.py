@@ -42,6 +42,7 @@ def register(sub):
 
 
 def _samples(args) -> int:
+    from ..imageio import atomic_output
     from . import points, samplers
     if args.list:
         for s in samplers():
@@ -64,17 +65,29 @@ def _samples(args) -> int:
         opts["width"] = args.width
     if args.height is not None:
         opts["height"] = args.height
-    pts = points(args.sampler, args.n, args.dims, seed=args.seed, randomize=args.randomize,
-                 start=args.start, mapping=args.mapping, **opts)
     if out.parent and not out.parent.exists():
         raise ValueError(f"samples: directory {str(out.parent)!r} does not exist")
-    if out.suffix.lower() == ".npy":
-        np.save(out, pts)
-    else:
-        header = ",".join(f"d{k}" for k in range(pts.shape[1]))
-        np.savetxt(out, pts, delimiter=",", header=header, comments="", fmt="%.17g")
+    _check_memory(args.n, args.dims)
+    pts = points(args.sampler, args.n, args.dims, seed=args.seed, randomize=args.randomize,
+                 start=args.start, mapping=args.mapping, **opts)
+    with atomic_output(out) as tmp, open(tmp, "wb") as fh:       # never a half-written file
+        if out.suffix.lower() == ".npy":
+            np.save(fh, pts)
+        else:
+            header = ",".join(f"d{k}" for k in range(pts.shape[1]))
+            np.savetxt(fh, pts, delimiter=",", header=header, comments="", fmt="%.17g")
     print(f"wrote {pts.shape[0]} x {pts.shape[1]} points of {args.sampler} to {out}")
     return 0
+
+
+def _check_memory(n, dims):
+    from ..cli import available_memory
+    if not isinstance(n, int) or not isinstance(dims, int) or n < 1 or dims < 1:
+        return                                    # points() names the bad value
+    need, have = 8 * n * dims, available_memory()
+    if have is not None and need > have:
+        raise ValueError(f"samples: -n {n} --dims {dims} needs {need / 2**30:.1f} GiB of memory, more than "
+                         f"the {have / 2**30:.1f} GiB available")
 
 
 def load_points(path) -> np.ndarray:
