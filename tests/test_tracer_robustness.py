@@ -69,12 +69,19 @@ def test_progress_returning_true_cancels():
 
 
 def test_nonfinite_samples_are_dropped_and_counted():
+    # The largest intensity a scene may hold (1e30) a micrometre above the floor: every sample
+    # is 0.5 / pi * 1e30 / 1e-12 ~ 1.6e41, finite in float64 but beyond float32's 3.4e38.
     scene = small_light_scene(size=4)
-    scene.lights.append(Light("point", position=(0, 0, 0.5), intensity=(1e308, 1e308, 1e308)))
+    scene.camera.film_rect = (-1e-9, 1e-9, -1e-9, 1e-9)      # a patch of floor 1e-9 wide below the light
+    scene.lights.append(Light("point", position=(0, 0, 1e-6), intensity=(1e30, 1e30, 1e30)))
     r = tracer.render(scene, sampler="random", spp=4, integrator="nee", max_depth=1, rr_start_depth=0)
     assert r.nonfinite == 4 * 4 * 4
     assert np.all(np.isfinite(r.image))
     assert any("non-finite" in w for w in r.warnings)
+    # An intensity beyond that is refused when the scene is checked, naming the field.
+    scene.lights[-1].intensity = (1e308, 1e308, 1e308)
+    with pytest.raises(tracer.SceneError, match=r"lights\[0\]\.intensity\[0\]: 1e\+308 is too large"):
+        tracer.render(scene, sampler="random", spp=1)
 
 
 def test_render_argument_errors():
@@ -139,9 +146,11 @@ def test_warps_at_extremes(u):
     assert np.all(np.isfinite(w)) and abs(np.linalg.norm(w) - 1) < 1e-12 and w[2] > 0
     x, y = sample_uniform_disk_concentric(*u)
     assert x * x + y * y <= 1 + 1e-12
-    for cos_max in (0.0, 0.5, 1 - 1e-7, 1.0):
-        c = np.array(sample_uniform_cone(u[0], u[1], cos_max))
-        assert abs(np.linalg.norm(c) - 1) < 1e-12 and c[2] >= cos_max - 1e-12
+    for omc in (1.0, 0.5, 1e-7, 1e-20, 0.0):          # 1 - cos of the cone's half angle
+        c = np.array(sample_uniform_cone(u[0], u[1], omc))
+        # inside the cone: |c - z|^2 = 2 (1 - cos) <= 2 omc, to rounding
+        chord2 = c[0] ** 2 + c[1] ** 2 + (c[2] - 1) ** 2
+        assert abs(np.linalg.norm(c) - 1) < 1e-12 and chord2 <= 2 * omc * (1 + 1e-12) + 1e-300
     b = sample_uniform_triangle(*u)
     assert min(b) >= 0 and abs(sum(b) - 1) < 1e-15
 

@@ -7,6 +7,8 @@ axis)``: a leaf has ``count > 0`` triangles starting at ``first`` (triangles are
 reordered to leaf order); an interior node has ``count == 0`` and children
 ``first`` and ``first + 1``.
 """
+import math
+
 import numpy as np
 from numba import njit
 
@@ -14,6 +16,9 @@ from .triangle import intersect_triangle, prepare_ray
 
 N_BINS = 12
 MAX_LEAF = 2
+# Far slab distances are scaled by 1 + 2 gamma(3) (pbrt-v4 §6.1.2, Bounds3::IntersectP), so
+# that rounding in the distances never rejects a ray that meets a box's corner or face.
+SLAB_INFLATE = 1.0000000000004
 
 
 @njit(cache=True, nogil=True)
@@ -148,20 +153,48 @@ def _half_area(lo, hi):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def safe_inverse(x):
+    """1 / x, with an exact zero (either sign) mapped to the infinity of its sign.
+
+    With an infinite reciprocal, a slab distance (bound - o) * inv is -inf/+inf
+    for an origin strictly inside/outside the slab and NaN (0 * inf) for one
+    exactly on a face; the slab updates below ignore NaN, so a ray lying in a
+    face of a box is inside that slab: the test is inclusive on both faces, like
+    the triangle test, which accepts rays through edges (pbrt-v4 §6.1.2,
+    Bounds3::IntersectP; Williams et al. 2005)."""
+    if x == 0.0:
+        return math.copysign(math.inf, x)
+    return 1.0 / x
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _slab_near(t0, near):
+    """max(t0, near), ignoring a NaN ``near`` (a ray in the slab's face)."""
+    return near if near > t0 else t0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _slab_far(t1, far):
+    """min(t1, far), ignoring a NaN ``far``."""
+    return far if far < t1 else t1
+
+
+@njit(cache=True, nogil=True, inline="always")
 def ray_meets_node(o, d, t_max, node_bounds, node):
-    """Whether the ray o + t d, 0 <= t < t_max, meets the bounds of ``node``: the
-    cheap test that lets a caller skip a tree the ray misses altogether."""
+    """Whether the ray o + t d, 0 <= t < t_max, meets the bounds of ``node``
+    (faces included): the cheap test that lets a caller skip a tree the ray
+    misses altogether."""
     t0 = 0.0
     t1 = t_max
     for a in range(3):
-        inv = 1.0 / (d[a] if d[a] != 0.0 else 1e-300)
+        inv = safe_inverse(d[a])
         near = (node_bounds[node, a] - o[a]) * inv
         far = (node_bounds[node, 3 + a] - o[a]) * inv
         if inv < 0.0:
             near, far = far, near
-        t0 = max(t0, near)
-        t1 = min(t1, far)
-    return t0 <= t1 * 1.0000000000004
+        t0 = _slab_near(t0, near)
+        t1 = _slab_far(t1, far)
+    return t0 <= t1 * SLAB_INFLATE
 
 
 @njit(cache=True, nogil=True)
@@ -178,10 +211,10 @@ def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, n
     if root < 0:
         return -1, t_max, 0.0, 0.0, 0.0
     kx, ky, kz, sx, sy, sz, okx, oky, okz = prepare_ray(o, d)
-    # Reciprocal direction; exact zeros become tiny so that 0 * inf never gives NaN.
-    inv0 = 1.0 / (d[0] if d[0] != 0.0 else 1e-300)
-    inv1 = 1.0 / (d[1] if d[1] != 0.0 else 1e-300)
-    inv2 = 1.0 / (d[2] if d[2] != 0.0 else 1e-300)
+    # Reciprocal direction; an exact zero becomes an infinity (see safe_inverse).
+    inv0 = safe_inverse(d[0])
+    inv1 = safe_inverse(d[1])
+    inv2 = safe_inverse(d[2])
     ox, oy, oz = o[0], o[1], o[2]
     # Columns of the near and far bound per axis.
     n0 = 3 if inv0 < 0.0 else 0
@@ -198,12 +231,13 @@ def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, n
     sp = 0
     node = root
     while True:
-        # Slab test (Williams et al. 2005), far distance inflated for robustness.
-        t0 = max(t_min, max((node_bounds[node, n0] - ox) * inv0,
-                          max((node_bounds[node, n1] - oy) * inv1, (node_bounds[node, n2] - oz) * inv2)))
-        t1 = min(bt, min((node_bounds[node, f0] - ox) * inv0,
-                         min((node_bounds[node, f1] - oy) * inv1, (node_bounds[node, f2] - oz) * inv2)))
-        if t0 <= t1 * 1.0000000000004:
+        # Slab test (Williams et al. 2005), inclusive on both faces (NaN from a ray in a
+        # face is ignored), far distance inflated for robustness.
+        t0 = _slab_near(_slab_near(_slab_near(t_min, (node_bounds[node, n0] - ox) * inv0),
+                                   (node_bounds[node, n1] - oy) * inv1), (node_bounds[node, n2] - oz) * inv2)
+        t1 = _slab_far(_slab_far(_slab_far(bt, (node_bounds[node, f0] - ox) * inv0),
+                                 (node_bounds[node, f1] - oy) * inv1), (node_bounds[node, f2] - oz) * inv2)
+        if t0 <= t1 * SLAB_INFLATE:
             count = node_info[node, 1]
             first = node_info[node, 0]
             if count > 0:

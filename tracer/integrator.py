@@ -3,16 +3,23 @@
 
 ``path`` is the estimator of the lecture slides: BSDF sampling only, emission
 picked up when a path happens to hit a light or leaves to the background,
-Russian roulette with survival probability min(1, max component of the
-throughput).  ``nee`` adds next-event estimation at every non-delta vertex and
+Russian roulette with survival probability q = min(1, max component of the
+throughput), the weight divided by q (unbiased for any q > 0).  At albedo
+a < 1 paths then last 1 / (1 - a) bounces on average, which is unbounded as
+a -> 1; from bounce ``O_RR_CAP_DEPTH`` = D on, q is also capped at 1 - 1/D
+(still unbiased: only the variance grows), so even an albedo-1 enclosure ends
+after about 2 D bounces on average, and the hard cut at ``O_SAFETY_DEPTH``
+(counted as truncated) is reached with probability below (1 - 1/D)^(S - D) --
+e^-15 for the defaults D = 2^12, S = 2^16 -- instead of a^1024 (36 % at
+a = 0.999 for the former cut at 1024, a bias of -36 %).  ``nee`` adds next-event estimation at every non-delta vertex and
 combines it with BSDF sampling by multiple importance sampling (Veach 1997,
 §9.2; power heuristic with beta = 2 by default, balance heuristic on request).
 
 Every random number comes from the sampler as a function of (pixel, sample
 index, dimension) -- see :mod:`tracer.layout` for which dimension is which.
 Dimensions beyond the sampler's limit come from a hashed PRNG and the path is
-counted.  Non-finite sample values are dropped (counted as zero radiance) and
-counted.
+counted.  Non-finite sample values (and values beyond the float32 range) are
+dropped (counted as zero radiance) and counted.
 """
 import math
 
@@ -32,11 +39,12 @@ from .scene_arrays import M_CAMERA_VISIBLE, M_COUNT, M_EMIT, M_FIRST, M_TWO_SIDE
 from .warps import sample_uniform_disk_concentric
 
 # Integer settings (``opts``).
-O_NEE, O_MAX_DEPTH, O_POWER, O_SAFETY_DEPTH, O_ROOT, O_LIGHT_ROOT = 0, 1, 2, 3, 4, 5
-N_OPTS = 6
+O_NEE, O_MAX_DEPTH, O_POWER, O_SAFETY_DEPTH, O_ROOT, O_LIGHT_ROOT, O_RR_CAP_DEPTH = 0, 1, 2, 3, 4, 5, 6
+N_OPTS = 7
 # Per-row statistics.
 S_OVERFLOW, S_DIMS, S_NONFINITE, S_TRUNCATED, S_RAYS = 0, 1, 2, 3, 4
 N_STATS = 5
+FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -351,6 +359,9 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
         if rr_start > 0 and k >= rr_start:
             u = ubuf[layout[LY_BLOCK]]
             q = min(1.0, max(br, max(bg, bb)))
+            cap_depth = opts[O_RR_CAP_DEPTH]
+            if k >= cap_depth:
+                q = min(q, 1.0 - 1.0 / cap_depth)
             if not u < q:
                 break
             br /= q
@@ -374,7 +385,9 @@ def render_rows(y0, y1, j0, j1, ip, tu, tf, layout, opts,
 
     Rows run in parallel; each pixel sums its samples in index order, so the
     image is bit-identical whatever the thread count or pass split.  Samples
-    with a non-finite value are dropped (they add zero) and counted.
+    with a non-finite value, or one beyond the float32 range of the image (a
+    point light almost touching a surface), are dropped (they add zero) and
+    counted: the mean of the samples kept always fits the float32 film.
     ``stats`` (H, N_STATS) receives per-row counters; ``rec`` (spp, D) the values
     consumed by pixel (rec_x, rec_y)."""
     for y in prange(y0, y1):
@@ -398,7 +411,7 @@ def render_rows(y0, y1, j0, j1, ip, tu, tf, layout, opts,
                     stats[y, S_OVERFLOW] += 1
                 # Summed straight into the film in sample order: a render continued
                 # in more passes is bit-identical to one done in a single pass.
-                if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
+                if abs(r) <= FLOAT32_MAX and abs(g) <= FLOAT32_MAX and abs(b) <= FLOAT32_MAX:
                     accum[y, x, 0] += r
                     accum[y, x, 1] += g
                     accum[y, x, 2] += b

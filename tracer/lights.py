@@ -7,7 +7,9 @@ Cycles' *Soft Falloff* light: a disk centred at the light that always faces the
 shaded point, sampled uniformly by area -- Cycles' ``point_light_sample`` for
 non-sphere lights -- and hit by rays as a disk facing their origin), and
 directional lights (delta direction, or a uniformly sampled cone for a sun of
-non-zero angular diameter).  A light is chosen with probability proportional to
+non-zero angular diameter, described by 1 - cos of its half angle so that a
+narrow sun's solid angle has no cancellation; a sun becomes a delta light only
+where its disk cannot be represented, with the same irradiance).  A light is chosen with probability proportional to
 an estimate of its power (``L_PMF``), by inverting the CDF with one number.
 """
 import math
@@ -21,7 +23,10 @@ LIGHT_TRIANGLE, LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN = 0, 1, 2, 3
 # Columns of the light table.
 L_TYPE, L_TRI, L_RGB, L_POS, L_DIR, L_COS_MAX, L_SMOOTH, L_AREA, L_TWO_SIDED, L_PMF = 0, 1, 2, 5, 8, 11, 12, 13, 14, 15
 L_RADIUS, L_CAMERA_VISIBLE = 16, 17
-N_LIGHT_COLS = 18
+# A sun's cone: 1 - cos(half angle), stored without cancellation (warps.cone_one_minus_cos);
+# 0 for a delta sun.
+L_SUN_OMC = 18
+N_LIGHT_COLS = 19
 
 _JIT = dict(cache=True, nogil=True, inline="always")
 
@@ -88,13 +93,12 @@ def sample_light(lights, l, tri_v, tri_ng, p, u0, u1):
     if ltype == LIGHT_SUN:
         axis = (lights[l, L_DIR], lights[l, L_DIR + 1], lights[l, L_DIR + 2])
         rgb = (lights[l, L_RGB], lights[l, L_RGB + 1], lights[l, L_RGB + 2])
-        cos_max = lights[l, L_COS_MAX]
-        if cos_max >= 1.0:
+        omc = lights[l, L_SUN_OMC]
+        if omc <= 0.0:
             return axis, math.inf, rgb, pmf, True, True
         s, tt = orthonormal_basis(axis)
-        wi = to_world(sample_uniform_cone(u0, u1, cos_max), s, tt, axis)
-        pdf = pmf / (2.0 * math.pi * (1.0 - cos_max))
-        return wi, math.inf, rgb, pdf, False, True
+        wi = to_world(sample_uniform_cone(u0, u1, omc), s, tt, axis)
+        return wi, math.inf, rgb, sun_pdf(lights, l), False, True
     # point or spot
     radius = lights[l, L_RADIUS]
     dx = lights[l, L_POS] - p[0]
@@ -144,7 +148,19 @@ def triangle_light_pdf(lights, l, cos_l, d2):
 
 @njit(**_JIT)
 def sun_pdf(lights, l):
-    return lights[l, L_PMF] / (2.0 * math.pi * (1.0 - lights[l, L_COS_MAX]))
+    """Solid-angle pdf (with selection) of a direction in the cone of sun l (not a delta sun)."""
+    return lights[l, L_PMF] / (2.0 * math.pi * lights[l, L_SUN_OMC])
+
+
+@njit(**_JIT)
+def in_sun_cone(lights, l, d):
+    """Whether the unit direction d lies in the cone of sun l: |d - axis|^2 =
+    2 (1 - cos) <= 2 omc, a chord test that stays accurate for narrow cones
+    (d . axis >= cos_max rounds to an empty or a wrong cone below 1e-8 rad)."""
+    ex = d[0] - lights[l, L_DIR]
+    ey = d[1] - lights[l, L_DIR + 1]
+    ez = d[2] - lights[l, L_DIR + 2]
+    return ex * ex + ey * ey + ez * ez <= 2.0 * lights[l, L_SUN_OMC]
 
 
 @njit(**_JIT)
@@ -195,8 +211,7 @@ def hittable_light_emission(lights, l, o, d, t_max, escaped):
     light with a radius.  Returns (k, pdf): radiance = the light's RGB * k (0: not
     hit) and the solid-angle pdf NEE gives that direction (for MIS)."""
     if lights[l, L_TYPE] == LIGHT_SUN:
-        if escaped and d[0] * lights[l, L_DIR] + d[1] * lights[l, L_DIR + 1] + d[2] * lights[l, L_DIR + 2] \
-                >= lights[l, L_COS_MAX]:
+        if escaped and in_sun_cone(lights, l, d):
             return 1.0, sun_pdf(lights, l)
         return 0.0, 0.0
     th, cos_d = disk_light_hit(lights, l, o, d, t_max)

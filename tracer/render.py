@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import __version__
-from .integrator import (N_OPTS, N_STATS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT, O_SAFETY_DEPTH,
-                         S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS, S_TRUNCATED, render_rows)
+from .integrator import (N_OPTS, N_STATS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT, O_RR_CAP_DEPTH,
+                         O_SAFETY_DEPTH, S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS, S_TRUNCATED, render_rows)
 from .scene import Scene
 from .scene_arrays import flatten_scene
 from .scene_io import validate_scene
@@ -24,7 +24,12 @@ from .scene_io import validate_scene
 INTEGRATORS = ("path", "nee")
 MIS_HEURISTICS = ("power", "balance")
 MAX_PASS_SPP = 16
-SAFETY_DEPTH = 1024           # paths longer than this are cut and counted (albedo-1 enclosures)
+# Hard limit on the bounces of a path: paths reaching it are cut (biased) and counted in
+# ``truncated_paths``.  Russian roulette is capped from RR_CAP_DEPTH on (survival <= 1 - 1 /
+# RR_CAP_DEPTH, unbiased), so a path reaches SAFETY_DEPTH with probability < e^-15 whatever the
+# albedo; with plain roulette a path at albedo a reaches it with probability a^SAFETY_DEPTH.
+SAFETY_DEPTH = 1 << 16
+RR_CAP_DEPTH = 1 << 12
 BLOCK_SAMPLES = 1 << 17       # samples per kernel call within a pass (cancel latency)
 RECORD_DIMS = 256
 
@@ -63,8 +68,8 @@ class RenderResult:
     layout: object                  # DimensionLayout
     dims_used: int                  # most dimensions any path consumed
     overflow_paths: int             # paths that ran past the sampler's dimensions (hashed PRNG there)
-    nonfinite: int                  # samples dropped because they were NaN/Inf
-    truncated_paths: int            # paths cut at SAFETY_DEPTH
+    nonfinite: int                  # samples dropped because they were NaN/Inf or beyond float32's range
+    truncated_paths: int            # paths cut at SAFETY_DEPTH (the one hard limit on a path)
     cancelled: bool
     params: dict                    # render parameters (also written to the EXR header)
     recorded: np.ndarray = None     # (spp, D) values consumed by record_pixel (NaN = not reached)
@@ -140,8 +145,8 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
         next-event estimation with MIS (heuristic ``mis``: "power" or "balance").
     max_depth : int >= 0 or None
         Maximum number of scattering events; None = unlimited (Russian roulette
-        ends paths; a safety cut at 1024 bounces is counted in
-        ``truncated_paths``).
+        ends paths, unbiased; a safety cut at SAFETY_DEPTH = 65536 bounces,
+        reached with negligible probability, is counted in ``truncated_paths``).
     rr_start_depth : int >= 0
         First bounce at which Russian roulette runs (1 = from the first
         bounce, as in the lecture); 0 switches it off (then ``max_depth`` is
@@ -217,6 +222,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     opts[O_MAX_DEPTH] = -1 if max_depth is None else max_depth
     opts[O_POWER] = mis == "power"
     opts[O_SAFETY_DEPTH] = SAFETY_DEPTH
+    opts[O_RR_CAP_DEPTH] = RR_CAP_DEPTH
     opts[O_ROOT] = arrays.root
     opts[O_LIGHT_ROOT] = arrays.light_root
 
@@ -290,19 +296,21 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
               "mis": mis, "seconds": round(seconds, 6), "samples_per_second": film.spp * w * h / seconds
               if seconds > 0 else 0.0, "tracer_version": __version__, "dims_used": dims_used,
               "overflow_paths": int(totals[S_OVERFLOW]), "nonfinite": int(totals[S_NONFINITE]),
+              "truncated_paths": int(totals[S_TRUNCATED]),
               "threads": threads or max_threads, "scene": scene.source}
     warnings = list(scene.warnings)
     if totals[S_OVERFLOW]:
         warnings.append(f"{int(totals[S_OVERFLOW])} paths used more than the {ctx.max_dims} dimensions of "
                         f"{ctx.name!r}; those dimensions came from a hashed PRNG")
     if totals[S_NONFINITE]:
-        warnings.append(f"{int(totals[S_NONFINITE])} non-finite samples were dropped")
+        warnings.append(f"{int(totals[S_NONFINITE])} non-finite samples (or samples beyond the float32 range) "
+                        f"were dropped")
     if totals[S_TRUNCATED]:
-        warnings.append(f"{int(totals[S_TRUNCATED])} paths were cut at the safety depth {SAFETY_DEPTH}")
-    if integrator == "path" and any((l.type in ("point", "spot") and l.radius == 0) or
-                                    (l.type == "directional" and l.angle == 0) for l in scene.lights):
+        warnings.append(f"{int(totals[S_TRUNCATED])} paths were cut at the safety depth of {SAFETY_DEPTH} bounces "
+                        f"(their light beyond it is missing: the image is biased low)")
+    if integrator == "path" and arrays.n_delta_lights:
         warnings.append("integrator 'path' cannot hit point or spot lights without a radius or zero-angle sun "
-                        "lights; use 'nee'")
+                        "lights (or suns too narrow for a disk); use 'nee'")
     new_state = {"scene": scene, "settings": settings, "arrays": arrays, "film": film, "stats": stats,
                  "n": ctx.n if ctx.is_set else spp, "rec": rec if record_pixel is not None else None,
                  "seconds": seconds}

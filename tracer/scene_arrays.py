@@ -12,8 +12,10 @@ from .bsdf import (C_ALPHA, C_B, C_IOR, C_R, C_SCHLICK, C_TYPE, C_WEIGHT, DIELEC
                    MIRROR, N_COMP_COLS, SMOOTH_ALPHA)
 from .bvh import build_bvh
 from .layout import DimensionLayout
-from .lights import (L_AREA, L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_PMF, L_POS, L_RADIUS, L_RGB, L_SMOOTH, L_TRI,
-                     L_TWO_SIDED, L_TYPE, LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE, N_LIGHT_COLS)
+from .scene_io import MAX_RADIANCE
+from .warps import cone_one_minus_cos
+from .lights import (L_AREA, L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_PMF, L_POS, L_RADIUS, L_RGB, L_SMOOTH, L_SUN_OMC,
+                     L_TRI, L_TWO_SIDED, L_TYPE, LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE, N_LIGHT_COLS)
 
 # Columns of the material table (M, 8).
 M_EMIT, M_TWO_SIDED, M_FIRST, M_COUNT, M_LIGHT_OBJECT, M_CAMERA_VISIBLE = 0, 3, 4, 5, 6, 7
@@ -55,6 +57,11 @@ class SceneArrays:
     has_area_lights: bool
     scene_radius: float
 
+    @property
+    def n_delta_lights(self) -> int:
+        """Lights no ray can hit: point/spot lights without a radius and delta suns."""
+        return int(np.sum(self.lights[:, L_TYPE] != LIGHT_TRIANGLE)) - len(self.hittable) if len(self.lights) else 0
+
     def layout(self, integrator: str, rr_start: int) -> DimensionLayout:
         nee = integrator == "nee"
         n_lights = len(self.lights)
@@ -91,6 +98,28 @@ def _build_trees(tri_v, is_light):
     if not order:
         return np.zeros(0, np.int64), np.zeros((0, 6)), np.zeros((0, 3), np.int64), 1, -1, -1
     return (np.concatenate(order), np.concatenate(bounds), np.concatenate(info), depth, roots[0], roots[1])
+
+
+def sun_cone(angle, irradiance):
+    """The cone of a sun of angular diameter ``angle`` and ``irradiance`` E (RGB):
+    (1 - cos of the half angle h, radiance of its disk).
+
+    A disk of uniform radiance L subtending the half angle h gives the irradiance
+    E = L pi sin^2 h on a surface facing it, so L = E / (pi sin^2 h), with
+    sin^2 h = omc (2 - omc) and omc = 1 - cos h = 2 sin^2(h / 2) free of
+    cancellation.  Where the disk cannot be represented -- omc underflows to 0,
+    or L would exceed MAX_RADIANCE (h of order sqrt(E / MAX_RADIANCE)) -- the sun
+    is a delta light of the same irradiance E (omc = 0, the returned "radiance"
+    is E): the irradiance is continuous in the angle down to 0 (the cone's
+    irradiance differs from the delta's by the variation of cos over the disk,
+    O(h^2))."""
+    e = np.asarray(irradiance, dtype=np.float64)
+    omc = cone_one_minus_cos(0.5 * angle)
+    if omc > 0.0:
+        radiance = e / (math.pi * omc * (2.0 - omc))
+        if np.all(np.isfinite(radiance)) and radiance.max() <= MAX_RADIANCE:
+            return omc, radiance
+    return 0.0, e
 
 
 def flatten_scene(scene) -> SceneArrays:
@@ -209,19 +238,14 @@ def flatten_scene(scene) -> SceneArrays:
             row[L_TYPE] = LIGHT_SUN
             row[L_CAMERA_VISIBLE] = 1.0          # a sun's disk is seen by camera rays too
             row[L_DIR:L_DIR + 3] = [-c for c in light.direction]     # towards the light
-            half = 0.5 * light.angle
             e = np.array(light.irradiance, dtype=np.float64)
-            if half > 0.0:
-                # A disk of uniform radiance L subtending half-angle h gives E = L pi sin^2 h.
-                row[L_COS_MAX] = math.cos(half)
-                row[L_RGB:L_RGB + 3] = e / (math.pi * math.sin(half) ** 2)
-            else:
-                row[L_COS_MAX] = 1.0
-                row[L_RGB:L_RGB + 3] = e
+            omc, rgb = sun_cone(light.angle, e)
+            row[L_SUN_OMC] = omc
+            row[L_RGB:L_RGB + 3] = rgb
             p = math.pi * radius * radius * float(w_lum @ e)
         if p <= 0.0:
             continue
-        if row[L_RADIUS] > 0.0 or (row[L_TYPE] == LIGHT_SUN and row[L_COS_MAX] < 1.0):
+        if row[L_RADIUS] > 0.0 or (row[L_TYPE] == LIGHT_SUN and row[L_SUN_OMC] > 0.0):
             hittable.append(len(rows))        # rays can hit it: suns with an angle, lights with a radius
             has_area = True                   # and NEE samples it with two numbers
         rows.append(row)

@@ -18,6 +18,20 @@ from .scene import (COMPONENT_TYPES, LIGHT_TYPES, SCENE_FORMAT, SCENE_VERSION, C
                     Light, Material, Mesh, Scene)
 
 
+# Largest radiance-like input (emission, background, light intensity and irradiance, and the
+# radiance of a point light's disk): the image is float32 (largest value 3.4e38), and a pixel is
+# the radiance times weights of order 1, so 1e30 leaves eight orders of magnitude of headroom.
+MAX_RADIANCE = 1e30
+# Largest |coordinate| or length (vertices, positions, camera matrix entries, film rectangle,
+# lens): the kernels square distances and multiply coordinates in float64 (largest 1.8e308),
+# so squares of sums of such values (up to ~1e61) stay far from overflow.
+MAX_COORDINATE = 1e30
+# A triangle is degenerate when its doubled area |e1 x e2| is below this fraction of the
+# square of its longest edge (the height / longest-edge ratio), judged on its own size so that
+# a small triangle far from the origin is kept.
+DEGENERATE_FLATNESS = 1e-14
+
+
 class SceneError(ValueError):
     """A scene file (or an in-memory Scene) is invalid.  The message names the file and field."""
 
@@ -104,10 +118,38 @@ def validate_scene(scene: Scene) -> Scene:
         _validate_mesh(ac, mesh, f"meshes[{i}]", len(scene.materials), scene.warnings)
     for i, light in enumerate(scene.lights):
         _validate_light(c, light, f"lights[{i}]")
-    scene.background = c.vector(scene.background, "background", lo=0.0)
+    scene.background = _radiance(c, scene.background, "background")
     if not isinstance(scene.render, dict):
         c.fail("render", "expected an object")
     return scene
+
+
+def _radiance(c, value, field):
+    """Three radiance-like numbers in [0, MAX_RADIANCE]."""
+    v = c.vector(value, field, lo=0.0)
+    for i, x in enumerate(v):
+        if x > MAX_RADIANCE:
+            c.fail(f"{field}[{i}]", f"{value[i]!r} is too large: at most {MAX_RADIANCE:g} (the image is float32, "
+                                    f"largest 3.4e38, and light is multiplied by weights on its way)")
+    return v
+
+
+def _coordinates(c, value, field, n=3):
+    """n finite numbers of magnitude at most MAX_COORDINATE."""
+    v = c.vector(value, field, n=n)
+    for i, x in enumerate(v):
+        if abs(x) > MAX_COORDINATE:
+            c.fail(f"{field}[{i}]", f"{value[i]!r} is too large: coordinates must be within +-{MAX_COORDINATE:g} "
+                                    f"(products of coordinates would overflow)")
+    return v
+
+
+def _check_magnitude(c, arr, field):
+    """Every entry of ``arr`` (finite, checked by the caller) within +-MAX_COORDINATE."""
+    if arr.size and np.abs(arr).max() > MAX_COORDINATE:
+        bad = np.unravel_index(int(np.argmax(np.abs(arr))), arr.shape)
+        c.fail(field, f"value {arr[bad]!r} at index {tuple(int(b) for b in bad)} is too large: coordinates must be "
+                      f"within +-{MAX_COORDINATE:g} (products of coordinates would overflow)")
 
 
 def _validate_camera(c, cam):
@@ -115,18 +157,28 @@ def _validate_camera(c, cam):
         c.fail("camera", "missing or not a camera")
     m = c.array(np.asarray(cam.to_world, dtype=float) if not isinstance(cam.to_world, np.ndarray)
                 else cam.to_world, "camera.to_world", (4, 4), "f")
+    _check_magnitude(c, m, "camera.to_world")
     r = m[:3, :3]
-    if abs(np.linalg.det(r)) < 1e-12:
+    lengths = np.linalg.norm(r, axis=0)
+    # Singular (or nearly so) relative to the scale of its columns.
+    if not np.all(lengths > 0.0) or abs(np.linalg.det(r / lengths)) < 1e-12:
         c.fail("camera.to_world", "degenerate (singular) rotation/scale part")
+    if lengths.min() < 1.0 / MAX_COORDINATE:
+        c.fail("camera.to_world", f"scale {lengths.min():.3g} of the rotation/scale part is too small: at least "
+                                  f"{1.0 / MAX_COORDINATE:g} (ray directions would underflow)")
     cam.to_world = m
     cam.width = c.number(cam.width, "camera.resolution[0]", lo=1, hi=65536, integer=True)
     cam.height = c.number(cam.height, "camera.resolution[1]", lo=1, hi=65536, integer=True)
-    fr = c.vector(cam.film_rect, "camera.film_rect", n=4)
+    fr = _coordinates(c, cam.film_rect, "camera.film_rect", n=4)
     if not (fr[1] > fr[0] and fr[3] > fr[2]):
         c.fail("camera.film_rect", f"needs x_min < x_max and y_min < y_max, got {list(fr)}")
     cam.film_rect = fr
-    cam.aperture_radius = c.number(cam.aperture_radius, "camera.aperture_radius", lo=0.0)
-    cam.focus_distance = c.number(cam.focus_distance, "camera.focus_distance", lo=0.0, lo_open=True)
+    cam.aperture_radius = c.number(cam.aperture_radius, "camera.aperture_radius", lo=0.0, hi=MAX_COORDINATE)
+    cam.focus_distance = c.number(cam.focus_distance, "camera.focus_distance", lo=0.0, lo_open=True,
+                                  hi=MAX_COORDINATE)
+    if cam.focus_distance < 1.0 / MAX_COORDINATE:
+        c.fail("camera.focus_distance", f"{cam.focus_distance!r} is too small: at least {1.0 / MAX_COORDINATE:g} "
+                                        f"(ray directions would underflow)")
     if cam.shutter is not None:
         s = c.vector(cam.shutter, "camera.shutter", n=2)
         if s[1] < s[0]:
@@ -139,7 +191,7 @@ def _validate_material(c, m, field):
         c.fail(field, "not a material")
     if not isinstance(m.name, str):
         c.fail(f"{field}.name", f"expected a string, got {m.name!r}")
-    m.emission = c.vector(m.emission, f"{field}.emission", lo=0.0)
+    m.emission = _radiance(c, m.emission, f"{field}.emission")
     if not isinstance(m.emission_two_sided, bool):
         c.fail(f"{field}.emission_two_sided", f"expected true/false, got {m.emission_two_sided!r}")
     for flag in ("light_object", "camera_visible"):
@@ -174,6 +226,7 @@ def _validate_mesh(c, mesh, field, n_materials, warnings):
     if not isinstance(mesh, Mesh):
         c.fail(field, "not a mesh")
     v = c.array(np.asarray(mesh.vertices), f"{field}.vertices", (-1, 3), "f")
+    _check_magnitude(c, v, f"{field}.vertices")
     t = c.array(np.asarray(mesh.triangles), f"{field}.triangles", (-1, 3), "i")
     mid = np.asarray(mesh.material_ids)
     if mid.ndim == 0:
@@ -202,11 +255,7 @@ def _validate_mesh(c, mesh, field, n_materials, warnings):
         smooth = smooth.astype(bool)
     # Drop zero-area / degenerate triangles (they cannot be hit and would give infinite light pdfs).
     if len(t):
-        p0, p1, p2 = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
-        cross = np.cross(p1 - p0, p2 - p0)
-        area2 = np.linalg.norm(cross, axis=1)
-        scale = np.maximum(np.abs(np.stack([p0, p1, p2])).max(axis=(0, 2)), 1e-300)
-        keep = area2 > 1e-14 * scale * scale
+        keep = ~degenerate_triangles(v[t[:, 0]], v[t[:, 1]], v[t[:, 2]])
         dropped = int((~keep).sum())
         if dropped:
             warnings.append(f"{c.source}: {field} ({mesh.name}): dropped {dropped} degenerate "
@@ -218,15 +267,30 @@ def _validate_mesh(c, mesh, field, n_materials, warnings):
     mesh.normals, mesh.smooth = n, smooth
 
 
+def degenerate_triangles(p0, p1, p2):
+    """Which triangles (corner arrays (T, 3)) are degenerate: zero or non-finite
+    area, or a height below DEGENERATE_FLATNESS times the longest edge -- a test
+    on the triangle's own shape, independent of where it lies (a 2 mm triangle
+    2 km from the origin is as good as one at the origin)."""
+    e1, e2, e3 = p1 - p0, p2 - p0, p2 - p1
+    area2 = np.linalg.norm(np.cross(e1, e2), axis=1)
+    longest2 = np.max([np.einsum("ij,ij->i", e, e) for e in (e1, e2, e3)], axis=0)
+    ok = np.isfinite(area2) & (area2 > 0.0) & (area2 > DEGENERATE_FLATNESS * longest2)
+    return ~ok
+
+
 def _validate_light(c, light, field):
     if not isinstance(light, Light):
         c.fail(field, "not a light")
     if light.type not in LIGHT_TYPES:
         c.fail(f"{field}.type", f"unknown light type {light.type!r}; valid: {', '.join(LIGHT_TYPES)}")
-    light.position = c.vector(light.position, f"{field}.position")
-    light.intensity = c.vector(light.intensity, f"{field}.intensity", lo=0.0)
-    light.irradiance = c.vector(light.irradiance, f"{field}.irradiance", lo=0.0)
+    light.position = _coordinates(c, light.position, f"{field}.position")
+    light.intensity = _radiance(c, light.intensity, f"{field}.intensity")
+    light.irradiance = _radiance(c, light.irradiance, f"{field}.irradiance")
     d = np.array(c.vector(light.direction, f"{field}.direction"))
+    big = float(np.abs(d).max())
+    if big > 0.0:
+        d = d / big                      # no overflow or underflow in the norm
     norm = float(np.linalg.norm(d))
     if light.type != "point" and norm < 1e-12:
         c.fail(f"{field}.direction", "must not be the zero vector")
@@ -234,9 +298,15 @@ def _validate_light(c, light, field):
     light.cone_angle = c.number(light.cone_angle, f"{field}.cone_angle", lo=0.0, hi=math.pi)
     light.blend = c.number(light.blend, f"{field}.blend", lo=0.0, hi=1.0)
     light.angle = c.number(light.angle, f"{field}.angle", lo=0.0, hi=math.pi)
-    light.radius = c.number(light.radius, f"{field}.radius", lo=0.0)
+    light.radius = c.number(light.radius, f"{field}.radius", lo=0.0, hi=MAX_COORDINATE)
     if light.radius > 0.0 and light.type == "directional":
         c.fail(f"{field}.radius", "only point and spot lights have a radius (a directional light has an angle)")
+    if light.radius > 0.0:
+        disk = max(light.intensity) / (math.pi * light.radius * light.radius)
+        if not disk <= MAX_RADIANCE:
+            c.fail(f"{field}.radius", f"{light.radius!r} is too small for intensity {max(light.intensity):g}: the "
+                                      f"disk's radiance intensity / (pi radius^2) = {disk:.3g} exceeds {MAX_RADIANCE:g}"
+                                      f" (use radius 0 for a point light)")
     if not isinstance(light.camera_visible, bool):
         c.fail(f"{field}.camera_visible", f"expected true/false, got {light.camera_visible!r}")
 

@@ -39,13 +39,24 @@ def sample_cosine_hemisphere(u0, u1):
 
 
 @njit(**_JIT)
-def sample_uniform_cone(u0, u1, cos_max):
-    """Uniform direction in the cone about +z with cos(theta) >= cos_max.
-    pdf = 1 / (2 pi (1 - cos_max))."""
-    cos_t = 1.0 - u0 * (1.0 - cos_max)
-    sin_t = math.sqrt(max(0.0, 1.0 - cos_t * cos_t))
+def sample_uniform_cone(u0, u1, one_minus_cos):
+    """Uniform direction in the cone about +z with 1 - cos(theta) <= ``one_minus_cos``
+    (pbrt-v4 §A.5.4, written in 1 - cos so that narrow cones lose nothing to
+    cancellation: 1 - cos = 2 sin^2(theta / 2) is exact to rounding for any
+    angle, where cos(theta) rounds to 1 below 1e-8 rad).
+    pdf = 1 / (2 pi one_minus_cos)."""
+    v = u0 * one_minus_cos                       # 1 - cos(theta)
+    cos_t = 1.0 - v
+    sin_t = math.sqrt(max(0.0, v * (2.0 - v)))   # sin^2 = (1 - cos)(1 + cos)
     phi = 2.0 * math.pi * u1
     return (sin_t * math.cos(phi), sin_t * math.sin(phi), cos_t)
+
+
+def cone_one_minus_cos(half_angle):
+    """1 - cos(half_angle) = 2 sin^2(half_angle / 2), without cancellation; the
+    cone's solid angle is 2 pi times it."""
+    s = math.sin(0.5 * half_angle)
+    return 2.0 * s * s
 
 
 @njit(**_JIT)
