@@ -159,9 +159,11 @@ def _validate_camera(c, cam):
                 else cam.to_world, "camera.to_world", (4, 4), "f")
     _check_magnitude(c, m, "camera.to_world")
     r = m[:3, :3]
-    lengths = np.linalg.norm(r, axis=0)
+    big = float(np.abs(r).max())
+    unit = np.linalg.norm(r / big, axis=0) if big > 0.0 else np.zeros(3)     # no under/overflow
+    lengths = unit * big
     # Singular (or nearly so) relative to the scale of its columns.
-    if not np.all(lengths > 0.0) or abs(np.linalg.det(r / lengths)) < 1e-12:
+    if not np.all(unit > 0.0) or abs(np.linalg.det(r / big / unit)) < 1e-12:
         c.fail("camera.to_world", "degenerate (singular) rotation/scale part")
     if lengths.min() < 1.0 / MAX_COORDINATE:
         c.fail("camera.to_world", f"scale {lengths.min():.3g} of the rotation/scale part is too small: at least "
