@@ -192,3 +192,51 @@ def sample_lobe(comp, k, wo, u0, u1, eta):
     inv_eta = 1.0 / eta
     wi = (-wo[0] * inv_eta, -wo[1] * inv_eta, -cos_t)
     return wi, tint, 1.0 - f, True, True
+
+
+@njit(**_JIT)
+def choose_component(comp, first, n_comp, w_total, u):
+    """The lobe of a material (rows first .. first + n_comp - 1, weights > 0 summing
+    to w_total) chosen with probability weight / w_total by inverting the CDF with
+    u in [0, 1)."""
+    uc = u * w_total
+    acc = 0.0
+    c = first
+    for cc in range(first, first + n_comp):
+        acc += comp[cc, C_WEIGHT]
+        c = cc
+        if uc < acc:
+            break
+    return c
+
+
+@njit(**_JIT)
+def sample_material(comp, first, n_comp, w_total, wo, uc, u0, u1, front):
+    """Sample the material's lobes: one is chosen with probability weight / w_total
+    (``uc``), then sampled (``u0``, ``u1``); ``front``: wo is on the front side
+    (the dielectric's outside).
+
+    Returns (wi, weight, pdf, delta, valid).  weight = w_total f_c cos / pdf_c is
+    the one-sample estimate of the whole material's f cos / pdf.  For a non-delta
+    lobe ``pdf`` is the density with which the material's non-delta lobes together
+    produce wi, sum_c (w_c / w_total) pdf_c(wi) (the BSDF strategy's pdf for MIS);
+    for a delta lobe it is that lobe's own discrete probability."""
+    c = choose_component(comp, first, n_comp, w_total, uc)
+    eta = 1.0
+    if comp[c, C_TYPE] == DIELECTRIC:
+        eta = comp[c, C_IOR] if front else 1.0 / comp[c, C_IOR]
+    wi, wgt, pdf, delta, ok = sample_lobe(comp, c, wo, u0, u1, eta)
+    if not ok:
+        return wi, wgt, 0.0, delta, False
+    if not delta:
+        pmix = 0.0
+        for cc in range(first, first + n_comp):
+            if is_delta(comp[cc, C_TYPE]):
+                continue
+            if cc == c:
+                pmix += comp[cc, C_WEIGHT] / w_total * pdf
+            else:
+                _f, pc = eval_lobe(comp, cc, wo, wi)
+                pmix += comp[cc, C_WEIGHT] / w_total * pc
+        pdf = pmix
+    return wi, (wgt[0] * w_total, wgt[1] * w_total, wgt[2] * w_total), pdf, delta, True

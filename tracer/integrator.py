@@ -26,7 +26,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .bsdf import C_TYPE, C_WEIGHT, C_IOR, DIELECTRIC, eval_lobe, is_delta, sample_lobe
+from .bsdf import C_TYPE, C_WEIGHT, eval_lobe, is_delta, sample_material
 from .bvh import intersect_bvh, ray_meets_node
 from .frame import orthonormal_basis, to_local, to_world
 from .layout import LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT, LY_RR_START
@@ -317,43 +317,20 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
                         lg += bg * fg * li[1] * s
                         lb += bb * fb * li[2] * s
         # ---- choose a lobe and sample a direction
-        c = first
-        if layout[LY_COMP] >= 0:
-            uc = ubuf[layout[LY_COMP]] * w_total
-            acc = 0.0
-            for cc in range(first, first + n_comp):
-                acc += comp[cc, C_WEIGHT]
-                c = cc
-                if uc < acc:
-                    break
-        u0 = ubuf[layout[LY_BSDF]]
-        u1 = ubuf[layout[LY_BSDF] + 1]
-        eta = 1.0
-        if comp[c, C_TYPE] == DIELECTRIC:
-            eta = comp[c, C_IOR] if front else 1.0 / comp[c, C_IOR]
-        wl, wgt, pdf, delta, ok = sample_lobe(comp, c, wo, u0, u1, eta)
+        uc = ubuf[layout[LY_COMP]] if layout[LY_COMP] >= 0 else 0.0
+        wl, wgt, pdf, delta, ok = sample_material(comp, first, n_comp, w_total, wo, uc, ubuf[layout[LY_BSDF]],
+                                                  ubuf[layout[LY_BSDF] + 1], front)
         if not ok:
             break
         wi = to_world(wl, fs, ft, ns)
         side = wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]
         if (wl[2] > 0.0) != (side > 0.0) or side == 0.0:
             break                       # shading normal sent the ray through the geometry
-        scale = w_total
         if not delta:
-            # Effective pdf of the BSDF strategy (over the non-delta lobes) for MIS.
-            pmix = 0.0
-            for cc in range(first, first + n_comp):
-                if is_delta(comp[cc, C_TYPE]):
-                    continue
-                if cc == c:
-                    pmix += comp[cc, C_WEIGHT] / w_total * pdf
-                else:
-                    _f, pc = eval_lobe(comp, cc, wo, wl)
-                    pmix += comp[cc, C_WEIGHT] / w_total * pc
-            prev_pdf = pmix
-        br *= wgt[0] * scale
-        bg *= wgt[1] * scale
-        bb *= wgt[2] * scale
+            prev_pdf = pdf              # the BSDF strategy's pdf of wi (for MIS)
+        br *= wgt[0]
+        bg *= wgt[1]
+        bb *= wgt[2]
         prev_delta = delta
         # ---- Russian roulette
         if rr_start > 0 and k >= rr_start:
