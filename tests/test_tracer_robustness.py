@@ -6,7 +6,8 @@ import threading
 import numpy as np
 import pytest
 
-import tracer
+import tracer  # (first: it chooses Numba's cache folder before Numba is imported)
+from numba import njit  # noqa: E402
 from tracer.bsdf import C_ALPHA, C_TYPE, GGX, N_COMP_COLS, sample_lobe, eval_lobe
 from tracer.frame import orthonormal_basis
 from tracer.scene import Light
@@ -111,30 +112,60 @@ def test_recorded_pixel_uses_layout_dimensions():
 # ---------------------------------------------------------------- building blocks
 
 DUFF_BAD = [(0.00038527316, 0.00038460016, -0.99999988079), (-0.00019813581, -0.00008946839, -0.99999988079)]
+AXES = [(1, 0, 0), (0, 1, 0), (0, 0, 1), (-1, 0, 0), (0, -1, 0), (0, 0, -1), (0.0, -0.0, -1.0), (1, 0, -0.0),
+        (0.0, 0.0, -0.0 + 1.0)]
 
 
-@pytest.mark.parametrize("n", DUFF_BAD + [(1, 0, 0), (0, 1, 0), (0, 0, 1), (-1, 0, 0), (0, -1, 0), (0, 0, -1),
-                                          (0.0, -0.0, -1.0), (1, 0, -0.0)])
+@njit(cache=True)
+def _bases(ns):
+    out = np.empty((ns.shape[0], 2, 3))
+    for i in range(ns.shape[0]):
+        s, t = orthonormal_basis((ns[i, 0], ns[i, 1], ns[i, 2]))
+        for k in range(3):
+            out[i, 0, k] = s[k]
+            out[i, 1, k] = t[k]
+    return out
+
+
+def _orthonormality_error(n, s, t):
+    """Duff et al. 2017's measure: [sum (|v| - 1)^2 + sum of squared dot products] / 6, per basis."""
+    def dot(a, b):
+        return np.einsum("ij,ij->i", a, b)
+    return ((np.sqrt(dot(s, s)) - 1) ** 2 + (np.sqrt(dot(t, t)) - 1) ** 2 + (np.sqrt(dot(n, n)) - 1) ** 2
+            + dot(s, t) ** 2 + dot(s, n) ** 2 + dot(t, n) ** 2) / 6
+
+
+@pytest.mark.parametrize("n", DUFF_BAD + AXES)
 def test_orthonormal_basis(n):
+    # Duff et al.'s "bad vectors" (where Frisvad's 2012 basis scores 0.084), the axes and -0.0:
+    # error ~1e-32 (float64 rounding squared), right-handed, and for an axis the tangents are
+    # exactly 0 along it (pbrt-v4's CoordinateSystem test).
     n = np.array(n, dtype=float)
     n = n / np.linalg.norm(n)
-    s, t = (np.array(v) for v in orthonormal_basis(tuple(n)))
-    err = ((np.linalg.norm(s) - 1) ** 2 + (np.linalg.norm(t) - 1) ** 2 + s @ t ** 2 + (s @ n) ** 2 + (t @ n) ** 2)
-    assert np.all(np.isfinite(s)) and np.all(np.isfinite(t))
-    assert err < 1e-20
-    np.testing.assert_allclose(np.cross(s, t), n, atol=1e-12)
+    st = _bases(n[None, :])
+    s, t = st[:, 0], st[:, 1]
+    assert np.all(np.isfinite(st))
+    assert _orthonormality_error(n[None, :], s, t)[0] < 1e-30
+    np.testing.assert_allclose(np.cross(s[0], t[0]), n, atol=1e-15)
+    if np.count_nonzero(n) == 1:
+        axis = int(np.flatnonzero(n)[0])
+        assert s[0, axis] == 0.0 and t[0, axis] == 0.0
 
 
-def test_orthonormal_basis_random_near_minus_z():
+def test_orthonormal_basis_random_and_near_minus_z():
+    # 10^5 random unit vectors, half of them within 1e-3 rad of -z (Frisvad's basis loses
+    # orthonormality there: error up to 1.24); numerics-pitfalls test 38.
     rng = np.random.default_rng(0)
-    v = rng.normal(size=(2000, 3)) * [1e-3, 1e-3, 1]
-    v[:, 2] = -np.abs(v[:, 2])
+    v = rng.normal(size=(100_000, 3))
+    v[50_000:] *= [1e-3, 1e-3, 1]
+    v[50_000:, 2] = -np.abs(v[50_000:, 2])
     v /= np.linalg.norm(v, axis=1)[:, None]
-    worst = 0.0
-    for n in v:
-        s, t = (np.array(x) for x in orthonormal_basis(tuple(n)))
-        worst = max(worst, abs(s @ t), abs(s @ n), abs(t @ n), abs(np.linalg.norm(s) - 1))
-    assert worst < 1e-12
+    st = _bases(v)
+    s, t = st[:, 0], st[:, 1]
+    err = _orthonormality_error(v, s, t)
+    assert np.all(np.isfinite(err)) and err.max() < 1e-30, err.max()
+    # right-handed: det[s, t, n] = +1
+    np.testing.assert_allclose(np.einsum("ij,ij->i", np.cross(s, t), v), 1.0, atol=1e-14)
 
 
 EXTREME_U = [(0.0, 0.0), (0.0, 0.5), (0.5, 0.0), (0.0, OME), (OME, 0.0), (OME, OME), (0.5, 0.5)]
