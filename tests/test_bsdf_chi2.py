@@ -19,6 +19,7 @@ Cells: v = 1 - cos(theta) about an axis (cell solid angle dv dphi), v edges
 phi; cell integrals by adaptive Gauss-Legendre cubature (or in closed form).
 """
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -102,7 +103,9 @@ def ggx_albedo(cos_o, alpha, f0=1.0, schlick=False):
         fc = ggx_f_cos(wo, wi, alpha, f0, schlick)
         return float(np.mean(fc * 4 * np.maximum(cos_h, 0) / (ggx_d(hz, alpha) * hz)))
 
-    value, _err = integrate.quad(inner, 0.0, 1.0, limit=200, epsabs=1e-9, epsrel=1e-8)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", integrate.IntegrationWarning)     # roundoff near 1e-9
+        value, _err = integrate.quad(inner, 0.0, 1.0, limit=200, epsabs=1e-9, epsrel=1e-8)
     return value
 
 

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 import tracer
-from tracer.scene import Component, Light, Material
+from test_bsdf_chi2 import ggx_albedo
+from tracer.scene import Camera, Component, Light, Material, Scene
+from tracer.scenes import look_at, quads_to_mesh
 from tracer_scenes import furnace_scene, sky_scene, small_light_scene
 
 
@@ -55,14 +57,49 @@ def test_tinted_glass_multiplies_by_its_colour():
     assert img[on][:, 2].max() < 2.0 * 0.9 * 0.6
 
 
-@pytest.mark.parametrize("roughness", [0.3, 0.8])
-def test_rough_conductor_loses_energy_but_never_gains(roughness):
-    s = sky_object([Component("conductor", (1, 1, 1), roughness=roughness)], size=8)
-    r = tracer.render(s, sampler="random", spp=64, integrator="nee", max_depth=8, rr_start_depth=0)
-    v = r.image[..., 0]
-    assert np.all(v <= 2.0 * (1 + 1e-6))
-    assert v.min() < 1.99        # single-scattering GGX loses energy on the object
-    assert np.all(np.isfinite(v))
+def conductor_plane(component, theta_deg, sky=2.0, size=8):
+    """A large conductor plane z = 0 under a uniform sky, seen by a camera at angle theta from
+    the normal through a tiny film: with one bounce every pixel is sky x the directional
+    albedo at theta (the reflected ray always escapes)."""
+    th = math.radians(theta_deg)
+    plane = quads_to_mesh("plane", [[[-1e3, -1e3, 0], [1e3, -1e3, 0], [1e3, 1e3, 0], [-1e3, 1e3, 0]]], 0)
+    eye = [math.sin(th), 0.0, math.cos(th)]
+    cam = Camera(to_world=look_at(eye, [0, 0, 0], [0, 0, 1] if theta_deg > 1 else [0, 1, 0]), width=size,
+                 height=size, film_rect=(-1e-9, 1e-9, -1e-9, 1e-9))
+    return Scene(camera=cam, materials=[Material("metal", [component])], meshes=[plane], background=(sky,) * 3)
+
+
+@pytest.mark.parametrize("roughness,theta,fresnel", [(0.3, 0.0, "none"), (0.3, 60.0, "none"), (0.8, 75.0, "none"),
+                                                     (0.5, 45.0, "schlick")])
+def test_rough_conductor_albedo_matches_quadrature_of_the_microfacet_brdf(roughness, theta, fresnel):
+    # Independent value: the directional albedo of the closed-form GGX BRDF (height-correlated
+    # Smith G2, alpha = roughness^2) by numerical quadrature (scipy).  A black, a mis-scaled or
+    # an energy-gaining conductor fails; single scattering loses energy, more when rougher.
+    color = np.array([0.9, 0.6, 0.3])
+    s = conductor_plane(Component("conductor", tuple(color), roughness=roughness, fresnel=fresnel), theta)
+    r = tracer.render(s, sampler="random", spp=64, integrator="path", max_depth=1, rr_start_depth=0, seed=9)
+    alpha = roughness ** 2
+    if fresnel == "none":
+        expected = 2.0 * color * ggx_albedo(math.cos(math.radians(theta)), alpha)
+    else:
+        expected = 2.0 * np.array([ggx_albedo(math.cos(math.radians(theta)), alpha, f0=c, schlick=True)
+                                   for c in color])
+    v = r.image.reshape(-1, 3).astype(np.float64)
+    se = v.std(axis=0, ddof=1) / math.sqrt(len(v))
+    assert np.all(np.abs(v.mean(axis=0) - expected) < 4 * se + 1e-6), (v.mean(axis=0), expected, se)
+    assert np.all(expected < 2.0 * color)
+
+
+@pytest.mark.parametrize("theta,fresnel", [(0.0, "none"), (60.0, "none"), (60.0, "schlick"), (85.0, "schlick")])
+def test_smooth_conductor_reflects_its_fresnel_value(theta, fresnel):
+    # A mirror under a uniform sky (white furnace): every pixel is sky x F(cos theta) exactly,
+    # F = f0 (none) or Schlick's f0 + (1 - f0)(1 - cos)^5.
+    f0 = np.array([0.5, 0.7, 0.2])
+    s = conductor_plane(Component("conductor", tuple(f0), roughness=0.0, fresnel=fresnel), theta)
+    r = tracer.render(s, sampler="random", spp=4, integrator="path", max_depth=1, rr_start_depth=0)
+    c = math.cos(math.radians(theta))
+    fr = f0 if fresnel == "none" else f0 + (1 - f0) * (1 - c) ** 5
+    np.testing.assert_allclose(r.image.reshape(-1, 3), np.broadcast_to(2.0 * fr, (64, 3)), rtol=1e-6)
 
 
 @pytest.mark.parametrize("integrator", ["path", "nee"])

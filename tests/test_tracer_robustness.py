@@ -14,6 +14,7 @@ from tracer.scene import Light
 from tracer.triangle import intersect_triangle, prepare_ray
 from tracer.warps import sample_cosine_hemisphere, sample_uniform_cone, sample_uniform_disk_concentric, \
     sample_uniform_triangle
+from test_bsdf_chi2 import ggx_albedo
 from tracer_scenes import small_light_scene
 
 OME = float(np.nextafter(1.0, 0.0))
@@ -212,27 +213,23 @@ def test_ggx_sampling_is_finite_and_consistent(alpha, cos_o):
             np.testing.assert_allclose(np.array(f) / pdf, wgt, rtol=1e-6)
 
 
-@pytest.mark.parametrize("alpha,cos_o", [(0.5, 1.0), (0.2, 0.3), (0.9, 0.7)])
+@pytest.mark.parametrize("alpha,cos_o", [(0.5, 1.0), (0.2, 0.3), (0.9, 0.7), (0.05, 0.9)])
 def test_ggx_importance_sampling_is_unbiased(alpha, cos_o):
-    # The directional albedo estimated with visible-normal sampling equals the one
-    # estimated with uniform hemisphere sampling of eval_lobe (two independent
-    # estimators), and is <= 1 (single scattering loses energy).
+    # The directional albedo estimated with visible-normal sampling (mean of the sample
+    # weights G2 / G1) equals the albedo of the closed-form microfacet BRDF computed by
+    # numerical quadrature (an independent estimator), and is < 1 (single scattering).
     comp = _ggx(alpha)
     wo = (math.sqrt(1 - cos_o * cos_o), 0.0, cos_o)
     rng = np.random.default_rng(2)
     n = 20000
     a = np.zeros(n)
-    b = np.zeros(n)
     for i, (u0, u1) in enumerate(rng.random((n, 2))):
         _wi, wgt, _pdf, _d, ok = sample_lobe(comp, 0, wo, u0, u1, 1.0)
         a[i] = wgt[0] if ok else 0.0
-        z = u0
-        r = math.sqrt(1 - z * z)
-        f, _p = eval_lobe(comp, 0, wo, (r * math.cos(2 * math.pi * u1), r * math.sin(2 * math.pi * u1), z))
-        b[i] = f[0] * 2 * math.pi
-    se = math.sqrt(a.var() / n + b.var() / n)
-    assert abs(a.mean() - b.mean()) < 4 * se, (a.mean(), b.mean(), se)
-    assert a.mean() < 1.0
+    rho = ggx_albedo(cos_o, alpha)
+    se = a.std(ddof=1) / math.sqrt(n)
+    assert abs(a.mean() - rho) < 4 * se + 1e-9, (a.mean(), rho, se)
+    assert rho < 1.0
 
 
 def test_pbrt_bad_case_collinear_triangle_misses():
