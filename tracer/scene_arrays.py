@@ -110,9 +110,9 @@ def sun_cone(angle, irradiance):
     cancellation.  Where the disk cannot be represented -- omc underflows to 0,
     or L would exceed MAX_RADIANCE (h of order sqrt(E / MAX_RADIANCE)) -- the sun
     is a delta light of the same irradiance E (omc = 0, the returned "radiance"
-    is E): the irradiance is continuous in the angle down to 0 (the cone's
-    irradiance differs from the delta's by the variation of cos over the disk,
-    O(h^2))."""
+    is E): the irradiance is continuous in the angle down to 0 (a surface that
+    sees the whole disk receives E cos(theta) from the disk -- the integral of w
+    over the cap is pi sin^2 h times its axis -- as from the delta light)."""
     e = np.asarray(irradiance, dtype=np.float64)
     omc = cone_one_minus_cos(0.5 * angle)
     if omc > 0.0:
