@@ -24,7 +24,7 @@ from tracer.scene import Camera, Component, Light, Material, Mesh, Scene
 from tracer.scene_io import SceneError, load_scene, save_scene, validate_scene
 from tracer.scenes import look_at, quads_to_mesh
 from tracer.triangle import intersect_triangle, prepare_ray
-from tracer_scenes import REPO, furnace_scene, small_light_scene
+from tracer_scenes import REPO, furnace_scene, rectangle_irradiance, small_light_scene
 
 # The module holding SAFETY_DEPTH (``tracer.render`` is the function; resolving it first imports
 # the module without rebinding the package attribute).
@@ -133,6 +133,29 @@ def test_small_objects_far_from_the_origin_render_as_at_the_origin(kind, scale, 
     differ = np.abs(a - b).max(axis=2) > 1e-3 * np.abs(a).max()
     assert differ.mean() < 0.05, differ.mean()
     assert abs(b.mean() - a.mean()) < 0.01 * a.mean()
+
+
+@pytest.mark.parametrize("scale,offset", [(1e-4, 0.0), (1e-4, 1e5), (1e-2, 1e5), (1.0, 1e5), (1e5, 1e5)])
+def test_a_ray_from_one_plate_reaches_the_other_1e_3_scale_away(scale, offset):
+    # Two parallel plates 2 scale wide, 1e-3 scale apart (numerics-pitfalls test 34): the upper
+    # one a one-sided emitter facing down (a light object, so the camera sees the lower one),
+    # the lower one diffuse (albedo 0.5).  BSDF rays from the lower plate must start below the
+    # upper one: L = albedo / pi * E, E = 4 x the corner irradiance of a scale x scale
+    # rectangle at height gap (the polygon form factor).  Before: 0 for a 1e-5 gap at 1e5.
+    gap = 1e-3 * scale
+    o = np.array([offset, offset, offset])
+    sq = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], float)
+    lower = quads_to_mesh("lower", [sq * scale + o], 0)
+    upper = quads_to_mesh("upper", [sq[::-1] * scale + o + [0, 0, gap]], 1)
+    mats = [Material("lower", [Component("diffuse", (0.5,) * 3)]),
+            Material("upper", [], emission=(1, 1, 1), emission_two_sided=False, light_object=True)]
+    cam = Camera(to_world=look_at(o + [0, 0, 0.5 * scale], o, [0, 1, 0]), width=4, height=4,
+                 film_rect=(-1e-3, 1e-3, -1e-3, 1e-3))
+    r = tracer.render(Scene(camera=cam, materials=mats, meshes=[lower, upper]), sampler="random", spp=64,
+                      integrator="path", max_depth=1, rr_start_depth=0, seed=2)
+    expected = 0.5 / math.pi * 4 * rectangle_irradiance(scale, scale, gap)
+    mean, se = _mean_se(r.image)
+    assert abs(mean - expected) < 4 * se + 1e-5 * expected, (mean / expected, se)
 
 
 def test_degeneracy_is_judged_on_the_triangle_itself():

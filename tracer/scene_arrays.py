@@ -22,9 +22,12 @@ M_EMIT, M_TWO_SIDED, M_FIRST, M_COUNT, M_LIGHT_OBJECT, M_CAMERA_VISIBLE = 0, 3, 
 N_MAT_COLS = 8
 
 # Relative offset of spawned ray origins (times the triangle's largest |coordinate|):
-# far above float64 rounding of the hit point (~1e-16) and far below any feature
-# size, and scale-invariant because it follows the coordinates.
-RAY_OFFSET = 1e-9
+# about 900 times the float64 error bound of a hit point interpolated from the
+# vertices (gamma(7) |p| ~ 8e-16 |p|, pbrt-v4 §6.8.6), and scale-invariant because it
+# follows the coordinates.  Small, so that fine structure far from the origin is not
+# stepped over: plates 1e-7 apart at 1e5 are 1e-8 > offset (1e-9 |p|, the former value,
+# skipped any gap below 1e-4 there).
+RAY_OFFSET = 1e-13
 
 _LOBE_CODE = {"diffuse": DIFFUSE, "conductor": GGX, "dielectric": DIELECTRIC}
 
