@@ -10,10 +10,12 @@ a -> 1; from bounce ``O_RR_CAP_DEPTH`` = D on, q is also capped at 1 - 1/D
 (still unbiased: only the variance grows), so even an albedo-1 enclosure ends
 after about 2 D bounces on average, and the hard cut at ``O_SAFETY_DEPTH``
 (counted as truncated) is reached with probability below (1 - 1/D)^(S - D) --
-e^-15 for the defaults D = 2^12, S = 2^16 -- instead of a^1024 (36 % at
-a = 0.999 for the former cut at 1024, a bias of -36 %).  ``nee`` adds next-event estimation at every non-delta vertex and
-combines it with BSDF sampling by multiple importance sampling (Veach 1997,
-§9.2; power heuristic with beta = 2 by default, balance heuristic on request).
+e^-15 for the defaults D = 2^12, S = 2^16 -- where a cut at S bounces alone
+would bias the mean by -a^S (-36 % at a = 0.999 for the former S = 1024).
+
+``nee`` adds next-event estimation at every non-delta vertex and combines it
+with BSDF sampling by multiple importance sampling (Veach 1997, §9.2; power
+heuristic with beta = 2 by default, balance heuristic on request).
 
 Every random number comes from the sampler as a function of (pixel, sample
 index, dimension) -- see :mod:`tracer.layout` for which dimension is which.

@@ -9,8 +9,9 @@ non-sphere lights -- and hit by rays as a disk facing their origin), and
 directional lights (delta direction, or a uniformly sampled cone for a sun of
 non-zero angular diameter, described by 1 - cos of its half angle so that a
 narrow sun's solid angle has no cancellation; a sun becomes a delta light only
-where its disk cannot be represented, with the same irradiance).  A light is chosen with probability proportional to
-an estimate of its power (``L_PMF``), by inverting the CDF with one number.
+where its disk cannot be represented, with the same irradiance).  A light is
+chosen with probability proportional to an estimate of its power (``L_PMF``),
+by inverting the CDF with one number.
 """
 import math
 
