@@ -29,7 +29,7 @@ import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numb
 from numba import njit  # noqa: E402
 from tracer.bsdf import (C_ALPHA, C_IOR, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX, MIRROR,
                          N_COMP_COLS, eval_lobe, sample_material)
-from tracer.lights import hittable_light_emission, sample_light, triangle_light_pdf
+from tracer.lights import L_PMF, choose_light, hittable_light_emission, sample_light, triangle_light_pdf
 from tracer.scene import Camera, Light, Material, Mesh, Scene
 from tracer.scene_arrays import flatten_scene
 from tracer.scene_io import validate_scene
@@ -38,7 +38,7 @@ N_V, N_PHI = 20, 40              # light cones
 N_THETA_BSDF, N_PHI_BSDF = 40, 80  # BSDFs: the upper hemisphere in 2.25-degree cells (pbrt: 80 x 160 sphere)
 N_SAMPLES = 200_000
 ALPHA = 0.01
-N_CASES = 28                      # chi-square tests in this file (Sidak correction over all of them)
+N_CASES = 29                      # chi-square tests in this file (Sidak correction over all of them)
 SIDAK = 1.0 - (1.0 - ALPHA) ** (1.0 / N_CASES)
 
 
@@ -546,3 +546,40 @@ def test_triangle_light_sampling_matches_its_pdf(tri, p):
     np.testing.assert_allclose(pdf, t * t / (area * cos_l), rtol=1e-6)
     mis = [triangle_light_pdf(a.lights, 0, c, tt * tt) for c, tt in zip(cos_l[:100], t[:100])]
     np.testing.assert_allclose(mis, pdf[:100], rtol=1e-6)
+
+
+@njit(cache=True)
+def _choose_lights(cdf, u):
+    out = np.zeros(u.shape[0], dtype=np.int64)
+    for i in range(u.shape[0]):
+        out[i] = choose_light(cdf, u[i])
+    return out
+
+
+def test_light_choice_follows_the_power_pmf():
+    # NEE picks light l with probability pmf[l] (one number, CDF inversion): a chi-square of the
+    # choices against the table's pmf, which is proportional to the lights' power estimates
+    # (checked here from their formulas: 4 pi I for a point light, pi R^2 E for a sun with R the
+    # scene's bounding radius, luminance x area x pi for a one-sided emitter); a zero-power
+    # light is not in the table, and u = 0 and u -> 1 pick the first and the last light.
+    tri = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    lights = [Light("point", position=(0, 0, 1), intensity=(1, 1, 1)),
+              Light("point", position=(0, 0, 1), intensity=(0, 0, 0)),
+              Light("point", position=(0, 0, 2), intensity=(3, 3, 3)),
+              Light("directional", direction=(0, 0, -1), irradiance=(2, 2, 2), angle=0.1)]
+    mats = [Material("light", [], emission=(5.0, 5.0, 5.0), emission_two_sided=False)]
+    s = Scene(camera=Camera(np.eye(4), 2, 2, (-1, 1, -1, 1)), materials=mats,
+              meshes=[Mesh("tri", tri, np.array([[0, 1, 2]]), np.zeros(1, dtype=np.int64))], lights=lights)
+    a = flatten_scene(validate_scene(s))
+    radius = 0.5 * math.hypot(2.0, 1.0)
+    power = np.array([5.0 * 1.0 * np.pi, 4 * np.pi * 1.0, 4 * np.pi * 3.0, np.pi * radius ** 2 * 2.0])
+    np.testing.assert_allclose(a.lights[:, L_PMF], power / power.sum(), rtol=1e-12)
+    n = 400_000
+    rng = np.random.default_rng(5)
+    picks = _choose_lights(a.light_cdf, rng.random(n))
+    counts = np.bincount(picks, minlength=len(a.lights))
+    assert len(counts) == len(a.lights)
+    pv, stat, dof = chi2_pvalue(counts, n * a.lights[:, L_PMF])
+    assert pv > SIDAK, (pv, counts / n, a.lights[:, L_PMF])
+    ends = _choose_lights(a.light_cdf, np.array([0.0, np.nextafter(1.0, 0.0)]))
+    assert ends.tolist() == [0, len(a.lights) - 1]
