@@ -6,13 +6,15 @@ import threading
 import numpy as np
 import pytest
 
-import tracer
+import tracer  # (first: it chooses Numba's cache folder before Numba is imported)
+from numba import njit  # noqa: E402
 from tracer.bsdf import C_ALPHA, C_TYPE, GGX, N_COMP_COLS, sample_lobe, eval_lobe
 from tracer.frame import orthonormal_basis
 from tracer.scene import Light
 from tracer.triangle import intersect_triangle, prepare_ray
 from tracer.warps import sample_cosine_hemisphere, sample_uniform_cone, sample_uniform_disk_concentric, \
     sample_uniform_triangle
+from test_bsdf_chi2 import ggx_albedo
 from tracer_scenes import small_light_scene
 
 OME = float(np.nextafter(1.0, 0.0))
@@ -69,12 +71,19 @@ def test_progress_returning_true_cancels():
 
 
 def test_nonfinite_samples_are_dropped_and_counted():
+    # The largest intensity a scene may hold (1e30) a micrometre above the floor: every sample
+    # is 0.5 / pi * 1e30 / 1e-12 ~ 1.6e41, finite in float64 but beyond float32's 3.4e38.
     scene = small_light_scene(size=4)
-    scene.lights.append(Light("point", position=(0, 0, 0.5), intensity=(1e308, 1e308, 1e308)))
+    scene.camera.film_rect = (-1e-9, 1e-9, -1e-9, 1e-9)      # a patch of floor 1e-9 wide below the light
+    scene.lights.append(Light("point", position=(0, 0, 1e-6), intensity=(1e30, 1e30, 1e30)))
     r = tracer.render(scene, sampler="random", spp=4, integrator="nee", max_depth=1, rr_start_depth=0)
     assert r.nonfinite == 4 * 4 * 4
     assert np.all(np.isfinite(r.image))
     assert any("non-finite" in w for w in r.warnings)
+    # An intensity beyond that is refused when the scene is checked, naming the field.
+    scene.lights[-1].intensity = (1e308, 1e308, 1e308)
+    with pytest.raises(tracer.SceneError, match=r"lights\[0\]\.intensity\[0\]: 1e\+308 is too large"):
+        tracer.render(scene, sampler="random", spp=1)
 
 
 def test_render_argument_errors():
@@ -104,30 +113,60 @@ def test_recorded_pixel_uses_layout_dimensions():
 # ---------------------------------------------------------------- building blocks
 
 DUFF_BAD = [(0.00038527316, 0.00038460016, -0.99999988079), (-0.00019813581, -0.00008946839, -0.99999988079)]
+AXES = [(1, 0, 0), (0, 1, 0), (0, 0, 1), (-1, 0, 0), (0, -1, 0), (0, 0, -1), (0.0, -0.0, -1.0), (1, 0, -0.0),
+        (0.0, 0.0, -0.0 + 1.0)]
 
 
-@pytest.mark.parametrize("n", DUFF_BAD + [(1, 0, 0), (0, 1, 0), (0, 0, 1), (-1, 0, 0), (0, -1, 0), (0, 0, -1),
-                                          (0.0, -0.0, -1.0), (1, 0, -0.0)])
+@njit(cache=True)
+def _bases(ns):
+    out = np.empty((ns.shape[0], 2, 3))
+    for i in range(ns.shape[0]):
+        s, t = orthonormal_basis((ns[i, 0], ns[i, 1], ns[i, 2]))
+        for k in range(3):
+            out[i, 0, k] = s[k]
+            out[i, 1, k] = t[k]
+    return out
+
+
+def _orthonormality_error(n, s, t):
+    """Duff et al. 2017's measure: [sum (|v| - 1)^2 + sum of squared dot products] / 6, per basis."""
+    def dot(a, b):
+        return np.einsum("ij,ij->i", a, b)
+    return ((np.sqrt(dot(s, s)) - 1) ** 2 + (np.sqrt(dot(t, t)) - 1) ** 2 + (np.sqrt(dot(n, n)) - 1) ** 2
+            + dot(s, t) ** 2 + dot(s, n) ** 2 + dot(t, n) ** 2) / 6
+
+
+@pytest.mark.parametrize("n", DUFF_BAD + AXES)
 def test_orthonormal_basis(n):
+    # Duff et al.'s "bad vectors" (where Frisvad's 2012 basis scores 0.084), the axes and -0.0:
+    # error ~1e-32 (float64 rounding squared), right-handed, and for an axis the tangents are
+    # exactly 0 along it (pbrt-v4's CoordinateSystem test).
     n = np.array(n, dtype=float)
     n = n / np.linalg.norm(n)
-    s, t = (np.array(v) for v in orthonormal_basis(tuple(n)))
-    err = ((np.linalg.norm(s) - 1) ** 2 + (np.linalg.norm(t) - 1) ** 2 + s @ t ** 2 + (s @ n) ** 2 + (t @ n) ** 2)
-    assert np.all(np.isfinite(s)) and np.all(np.isfinite(t))
-    assert err < 1e-20
-    np.testing.assert_allclose(np.cross(s, t), n, atol=1e-12)
+    st = _bases(n[None, :])
+    s, t = st[:, 0], st[:, 1]
+    assert np.all(np.isfinite(st))
+    assert _orthonormality_error(n[None, :], s, t)[0] < 1e-30
+    np.testing.assert_allclose(np.cross(s[0], t[0]), n, atol=1e-15)
+    if np.count_nonzero(n) == 1:
+        axis = int(np.flatnonzero(n)[0])
+        assert s[0, axis] == 0.0 and t[0, axis] == 0.0
 
 
-def test_orthonormal_basis_random_near_minus_z():
+def test_orthonormal_basis_random_and_near_minus_z():
+    # 10^5 random unit vectors, half of them within 1e-3 rad of -z (Frisvad's basis loses
+    # orthonormality there: error up to 1.24); numerics-pitfalls test 38.
     rng = np.random.default_rng(0)
-    v = rng.normal(size=(2000, 3)) * [1e-3, 1e-3, 1]
-    v[:, 2] = -np.abs(v[:, 2])
+    v = rng.normal(size=(100_000, 3))
+    v[50_000:] *= [1e-3, 1e-3, 1]
+    v[50_000:, 2] = -np.abs(v[50_000:, 2])
     v /= np.linalg.norm(v, axis=1)[:, None]
-    worst = 0.0
-    for n in v:
-        s, t = (np.array(x) for x in orthonormal_basis(tuple(n)))
-        worst = max(worst, abs(s @ t), abs(s @ n), abs(t @ n), abs(np.linalg.norm(s) - 1))
-    assert worst < 1e-12
+    st = _bases(v)
+    s, t = st[:, 0], st[:, 1]
+    err = _orthonormality_error(v, s, t)
+    assert np.all(np.isfinite(err)) and err.max() < 1e-30, err.max()
+    # right-handed: det[s, t, n] = +1
+    np.testing.assert_allclose(np.einsum("ij,ij->i", np.cross(s, t), v), 1.0, atol=1e-14)
 
 
 EXTREME_U = [(0.0, 0.0), (0.0, 0.5), (0.5, 0.0), (0.0, OME), (OME, 0.0), (OME, OME), (0.5, 0.5)]
@@ -139,9 +178,11 @@ def test_warps_at_extremes(u):
     assert np.all(np.isfinite(w)) and abs(np.linalg.norm(w) - 1) < 1e-12 and w[2] > 0
     x, y = sample_uniform_disk_concentric(*u)
     assert x * x + y * y <= 1 + 1e-12
-    for cos_max in (0.0, 0.5, 1 - 1e-7, 1.0):
-        c = np.array(sample_uniform_cone(u[0], u[1], cos_max))
-        assert abs(np.linalg.norm(c) - 1) < 1e-12 and c[2] >= cos_max - 1e-12
+    for omc in (1.0, 0.5, 1e-7, 1e-20, 0.0):          # 1 - cos of the cone's half angle
+        c = np.array(sample_uniform_cone(u[0], u[1], omc))
+        # inside the cone: |c - z|^2 = 2 (1 - cos) <= 2 omc, to rounding
+        chord2 = c[0] ** 2 + c[1] ** 2 + (c[2] - 1) ** 2
+        assert abs(np.linalg.norm(c) - 1) < 1e-12 and chord2 <= 2 * omc * (1 + 1e-12) + 1e-300
     b = sample_uniform_triangle(*u)
     assert min(b) >= 0 and abs(sum(b) - 1) < 1e-15
 
@@ -172,27 +213,23 @@ def test_ggx_sampling_is_finite_and_consistent(alpha, cos_o):
             np.testing.assert_allclose(np.array(f) / pdf, wgt, rtol=1e-6)
 
 
-@pytest.mark.parametrize("alpha,cos_o", [(0.5, 1.0), (0.2, 0.3), (0.9, 0.7)])
+@pytest.mark.parametrize("alpha,cos_o", [(0.5, 1.0), (0.2, 0.3), (0.9, 0.7), (0.05, 0.9)])
 def test_ggx_importance_sampling_is_unbiased(alpha, cos_o):
-    # The directional albedo estimated with visible-normal sampling equals the one
-    # estimated with uniform hemisphere sampling of eval_lobe (two independent
-    # estimators), and is <= 1 (single scattering loses energy).
+    # The directional albedo estimated with visible-normal sampling (mean of the sample
+    # weights G2 / G1) equals the albedo of the closed-form microfacet BRDF computed by
+    # numerical quadrature (an independent estimator), and is < 1 (single scattering).
     comp = _ggx(alpha)
     wo = (math.sqrt(1 - cos_o * cos_o), 0.0, cos_o)
     rng = np.random.default_rng(2)
     n = 20000
     a = np.zeros(n)
-    b = np.zeros(n)
     for i, (u0, u1) in enumerate(rng.random((n, 2))):
         _wi, wgt, _pdf, _d, ok = sample_lobe(comp, 0, wo, u0, u1, 1.0)
         a[i] = wgt[0] if ok else 0.0
-        z = u0
-        r = math.sqrt(1 - z * z)
-        f, _p = eval_lobe(comp, 0, wo, (r * math.cos(2 * math.pi * u1), r * math.sin(2 * math.pi * u1), z))
-        b[i] = f[0] * 2 * math.pi
-    se = math.sqrt(a.var() / n + b.var() / n)
-    assert abs(a.mean() - b.mean()) < 4 * se, (a.mean(), b.mean(), se)
-    assert a.mean() < 1.0
+    rho = ggx_albedo(cos_o, alpha)
+    se = a.std(ddof=1) / math.sqrt(n)
+    assert abs(a.mean() - rho) < 4 * se + 1e-9, (a.mean(), rho, se)
+    assert rho < 1.0
 
 
 def test_pbrt_bad_case_collinear_triangle_misses():

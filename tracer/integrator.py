@@ -3,23 +3,32 @@
 
 ``path`` is the estimator of the lecture slides: BSDF sampling only, emission
 picked up when a path happens to hit a light or leaves to the background,
-Russian roulette with survival probability min(1, max component of the
-throughput).  ``nee`` adds next-event estimation at every non-delta vertex and
-combines it with BSDF sampling by multiple importance sampling (Veach 1997,
-§9.2; power heuristic with beta = 2 by default, balance heuristic on request).
+Russian roulette with survival probability q = min(1, max component of the
+throughput), the weight divided by q (unbiased for any q > 0).  At albedo
+a < 1 paths then last 1 / (1 - a) bounces on average, which is unbounded as
+a -> 1; from bounce ``O_RR_CAP_DEPTH`` = D on, q is also capped at 1 - 1/D
+(still unbiased: only the variance grows), so even an albedo-1 enclosure ends
+after about 2 D bounces on average, and the hard cut at ``O_SAFETY_DEPTH``
+(counted as truncated) is reached with probability below (1 - 1/D)^(S - D) --
+e^-15 for the defaults D = 2^12, S = 2^16 -- where a cut at S bounces alone
+would bias the mean by -a^S (-36 % at a = 0.999 for the former S = 1024).
+
+``nee`` adds next-event estimation at every non-delta vertex and combines it
+with BSDF sampling by multiple importance sampling (Veach 1997, §9.2; power
+heuristic with beta = 2 by default, balance heuristic on request).
 
 Every random number comes from the sampler as a function of (pixel, sample
 index, dimension) -- see :mod:`tracer.layout` for which dimension is which.
 Dimensions beyond the sampler's limit come from a hashed PRNG and the path is
-counted.  Non-finite sample values are dropped (counted as zero radiance) and
-counted.
+counted.  Non-finite sample values (and values beyond the float32 range) are
+dropped (counted as zero radiance) and counted.
 """
 import math
 
 import numpy as np
 from numba import njit, prange
 
-from .bsdf import C_TYPE, C_WEIGHT, C_IOR, DIELECTRIC, eval_lobe, is_delta, sample_lobe
+from .bsdf import C_TYPE, C_WEIGHT, eval_lobe, is_delta, sample_material
 from .bvh import intersect_bvh, ray_meets_node
 from .frame import orthonormal_basis, to_local, to_world
 from .layout import LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT, LY_RR_START
@@ -32,11 +41,12 @@ from .scene_arrays import M_CAMERA_VISIBLE, M_COUNT, M_EMIT, M_FIRST, M_TWO_SIDE
 from .warps import sample_uniform_disk_concentric
 
 # Integer settings (``opts``).
-O_NEE, O_MAX_DEPTH, O_POWER, O_SAFETY_DEPTH, O_ROOT, O_LIGHT_ROOT = 0, 1, 2, 3, 4, 5
-N_OPTS = 6
+O_NEE, O_MAX_DEPTH, O_POWER, O_SAFETY_DEPTH, O_ROOT, O_LIGHT_ROOT, O_RR_CAP_DEPTH = 0, 1, 2, 3, 4, 5, 6
+N_OPTS = 7
 # Per-row statistics.
 S_OVERFLOW, S_DIMS, S_NONFINITE, S_TRUNCATED, S_RAYS = 0, 1, 2, 3, 4
 N_STATS = 5
+FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -309,48 +319,28 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
                         lg += bg * fg * li[1] * s
                         lb += bb * fb * li[2] * s
         # ---- choose a lobe and sample a direction
-        c = first
-        if layout[LY_COMP] >= 0:
-            uc = ubuf[layout[LY_COMP]] * w_total
-            acc = 0.0
-            for cc in range(first, first + n_comp):
-                acc += comp[cc, C_WEIGHT]
-                c = cc
-                if uc < acc:
-                    break
-        u0 = ubuf[layout[LY_BSDF]]
-        u1 = ubuf[layout[LY_BSDF] + 1]
-        eta = 1.0
-        if comp[c, C_TYPE] == DIELECTRIC:
-            eta = comp[c, C_IOR] if front else 1.0 / comp[c, C_IOR]
-        wl, wgt, pdf, delta, ok = sample_lobe(comp, c, wo, u0, u1, eta)
+        uc = ubuf[layout[LY_COMP]] if layout[LY_COMP] >= 0 else 0.0
+        wl, wgt, pdf, delta, ok = sample_material(comp, first, n_comp, w_total, wo, uc, ubuf[layout[LY_BSDF]],
+                                                  ubuf[layout[LY_BSDF] + 1], front)
         if not ok:
             break
         wi = to_world(wl, fs, ft, ns)
         side = wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]
         if (wl[2] > 0.0) != (side > 0.0) or side == 0.0:
             break                       # shading normal sent the ray through the geometry
-        scale = w_total
         if not delta:
-            # Effective pdf of the BSDF strategy (over the non-delta lobes) for MIS.
-            pmix = 0.0
-            for cc in range(first, first + n_comp):
-                if is_delta(comp[cc, C_TYPE]):
-                    continue
-                if cc == c:
-                    pmix += comp[cc, C_WEIGHT] / w_total * pdf
-                else:
-                    _f, pc = eval_lobe(comp, cc, wo, wl)
-                    pmix += comp[cc, C_WEIGHT] / w_total * pc
-            prev_pdf = pmix
-        br *= wgt[0] * scale
-        bg *= wgt[1] * scale
-        bb *= wgt[2] * scale
+            prev_pdf = pdf              # the BSDF strategy's pdf of wi (for MIS)
+        br *= wgt[0]
+        bg *= wgt[1]
+        bb *= wgt[2]
         prev_delta = delta
         # ---- Russian roulette
         if rr_start > 0 and k >= rr_start:
             u = ubuf[layout[LY_BLOCK]]
             q = min(1.0, max(br, max(bg, bb)))
+            cap_depth = opts[O_RR_CAP_DEPTH]
+            if k >= cap_depth:
+                q = min(q, 1.0 - 1.0 / cap_depth)
             if not u < q:
                 break
             br /= q
@@ -374,7 +364,9 @@ def render_rows(y0, y1, j0, j1, ip, tu, tf, layout, opts,
 
     Rows run in parallel; each pixel sums its samples in index order, so the
     image is bit-identical whatever the thread count or pass split.  Samples
-    with a non-finite value are dropped (they add zero) and counted.
+    with a non-finite value, or one beyond the float32 range of the image (a
+    point light almost touching a surface), are dropped (they add zero) and
+    counted: the mean of the samples kept always fits the float32 film.
     ``stats`` (H, N_STATS) receives per-row counters; ``rec`` (spp, D) the values
     consumed by pixel (rec_x, rec_y)."""
     for y in prange(y0, y1):
@@ -398,7 +390,7 @@ def render_rows(y0, y1, j0, j1, ip, tu, tf, layout, opts,
                     stats[y, S_OVERFLOW] += 1
                 # Summed straight into the film in sample order: a render continued
                 # in more passes is bit-identical to one done in a single pass.
-                if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
+                if abs(r) <= FLOAT32_MAX and abs(g) <= FLOAT32_MAX and abs(b) <= FLOAT32_MAX:
                     accum[y, x, 0] += r
                     accum[y, x, 1] += g
                     accum[y, x, 2] += b
