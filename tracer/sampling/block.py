@@ -12,8 +12,8 @@ import numpy as np
 from numba import njit
 
 from .base2 import finish_u32
-from .context import (IP_A, IP_MAPPING, IP_MAX_DIMS, IP_RANDOMIZE, IP_SAMPLER, IP_SEED, IP_TU_PRIMES,
-                      IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, S_HALTON, S_RANDOM, S_SOBOL, S_XORSHIFT)
+from .context import (IP_A, IP_MAPPING, IP_MAX_DIMS, IP_RANDOM_DIMS_LEN, IP_RANDOMIZE, IP_SAMPLER, IP_SEED,
+                      IP_TU_PRIMES, IP_TU_RANDOM_DIMS, IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, S_HALTON, S_RANDOM, S_SOBOL, S_XORSHIFT)
 from .halton import randomized_radical_inverse
 from .hashing import clamp_unit, dim_key, mix64, u32_to_unit
 from .kernel import hashed_uniform, sample_value_keyed
@@ -69,13 +69,23 @@ def _xorshift_block(idx, d0, count, key, out):
         out[k] = clamp_unit(u32_to_unit(x))
 
 
+@njit(cache=True, nogil=True)
+def _random_dims(ip, tu, px, py, idx, d0, count, out):
+    # The masked dimensions, as sample_value_keyed returns them.
+    off = ip[IP_TU_RANDOM_DIMS]
+    for k in range(min(count, ip[IP_RANDOM_DIMS_LEN] - d0)):
+        if tu[off + d0 + k] != 0:
+            out[k] = hashed_uniform(ip[IP_SEED], px, py, idx, d0 + k)
+
+
 @njit(_SIG, cache=True, nogil=True)
 def sample_block(ip, tu, tf, px, py, index, d0, count, key, out):
     """Fill ``out[:count]`` with dimensions d0 .. d0+count-1 of sample ``index``
     of pixel (px, py); ``key`` = ``randomization_key(ip, px, py)``.
 
     Equal, value for value, to ``sample_value_keyed``; dimensions at or beyond
-    the sampler's ``max_dims`` come from ``hashed_uniform``.  The caller keeps
+    the sampler's ``max_dims``, and those of the option ``random_dims``, come
+    from ``hashed_uniform``.  The caller keeps
     ``index`` below a set's N (no check here: this is the renderer's hot path).
     """
     idx = np.uint64(index)
@@ -94,3 +104,5 @@ def sample_block(ip, tu, tf, px, py, index, d0, count, key, out):
             out[k] = sample_value_keyed(ip, tu, tf, px, py, idx, d0 + k, key)
     for k in range(n_own, count):
         out[k] = hashed_uniform(ip[IP_SEED], px, py, idx, d0 + k)
+    if ip[IP_RANDOM_DIMS_LEN] > d0:        # option random_dims (off: one comparison per block)
+        _random_dims(ip, tu, px, py, idx, d0, n_own, out)

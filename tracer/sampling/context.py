@@ -39,6 +39,8 @@ IP_D = 16
 IP_E = 17
 IP_F = 18
 IP_TU_SOBOL_BYTES = 19  # offset of the Sobol' byte tables (uint32[dims, 4, 256]) in tu
+IP_RANDOM_DIMS_LEN = 22  # option random_dims: length of the mask (0 = none; dims >= it are the sampler's)
+IP_TU_RANDOM_DIMS = 23   # offset of the mask (uint32, 1 = dimension comes from hashed_uniform) in tu
 IP_SIZE = 24
 
 RAND_NONE = 0

@@ -11,8 +11,8 @@ import numpy as np
 from numba import njit
 
 from .base2 import finish_u32
-from .context import (IP_A, IP_DECORRELATE, IP_MAPPING, IP_MAX_DIMS, IP_N, IP_RANDOMIZE,
-                      IP_SAMPLER, IP_SEED, IP_TU_PRIMES, IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, S_CMJ,
+from .context import (IP_A, IP_DECORRELATE, IP_MAPPING, IP_MAX_DIMS, IP_N, IP_RANDOM_DIMS_LEN, IP_RANDOMIZE,
+                      IP_SAMPLER, IP_SEED, IP_TU_RANDOM_DIMS, IP_TU_PRIMES, IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, S_CMJ,
                       S_HALTON, S_HAMMERSLEY, S_LATIN_HYPERCUBE, S_LATTICE, S_MT19937, S_PADDED,
                       S_PMJ02, S_RAND15, S_RANDOM, S_SOBOL, S_STRATIFIED, S_XORSHIFT, S_ZSOBOL)
 from .halton import (halton_global_in_pixel, halton_global_index, randomized_radical_inverse)
@@ -157,6 +157,8 @@ def sample_value_keyed(ip, tu, tf, px, py, index, dim, key):
     idx = np.uint64(index)
     if d < 0 or d >= ip[IP_MAX_DIMS]:
         return hashed_uniform(ip[IP_SEED], px, py, idx, d)
+    if d < ip[IP_RANDOM_DIMS_LEN] and tu[ip[IP_TU_RANDOM_DIMS] + d] != 0:
+        return hashed_uniform(ip[IP_SEED], px, py, idx, d)     # option random_dims
     n = ip[IP_N]
     if n > 0 and idx >= np.uint64(n):
         raise ValueError("sample index at or beyond the set size N")

@@ -5,7 +5,7 @@ import numpy as np
 from numba import njit, prange
 
 from .base2 import finish_u32
-from .context import (IP_MAPPING, IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_SAMPLER, IP_TU_SOBOL,
+from .context import (IP_MAPPING, IP_MAX_DIMS, IP_N, IP_RANDOM_DIMS_LEN, IP_RANDOMIZE, IP_SAMPLER, IP_TU_SOBOL,
                       IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, RAND_OWEN, S_HALTON, S_SOBOL)
 from .hashing import M32, clamp_unit, dim_key, reverse_bits32, u32_to_unit
 from .owen import lk_hash_vegdahl
@@ -90,6 +90,12 @@ def _fill(ip, tu, tf, px, py, start, out):
             for d in range(dims):
                 out[r, d] = _halton_value(ip, tu, idx, d, rz, key)
         return
+    _fill_values(ip, tu, tf, px, py, start, out)
+
+
+@njit(cache=True, nogil=True)
+def _fill_values(ip, tu, tf, px, py, start, out):
+    n, dims = out.shape
     for r in range(n):
         idx = pixel_sample_index(ip, tu, tf, px, py, np.uint64(start) + np.uint64(r))
         for d in range(dims):
@@ -120,6 +126,9 @@ def _fill_parallel(ip, tu, tf, px, py, start, out):
 
 def _fill_any(ctx, px, py, start, out):
     ip = ctx.ip
+    if ip[IP_RANDOM_DIMS_LEN] > 0:      # option random_dims: value by value, as the renderer draws them
+        _fill_values(ctx.ip, ctx.tu, ctx.tf, np.int64(px), np.int64(py), np.uint64(start), out)
+        return
     big = out.size >= (1 << 16)
     if (big and ip[IP_SAMPLER] in (S_SOBOL, S_HALTON) and ip[IP_MAPPING] != MAPPING_GLOBAL
             and ip[IP_N] == 0 and out.shape[1] <= ip[IP_MAX_DIMS]):

@@ -120,6 +120,23 @@ def _check_int(name, value, lo, hi=None):
     return value
 
 
+def _random_dims_mask(dims):
+    """uint32 mask (1 = replaced by ``hashed_uniform``) for the option ``random_dims``, or None."""
+    if dims is None:
+        return None
+    try:
+        d = np.asarray(sorted(int(v) for v in dims), dtype=np.int64)
+    except (TypeError, ValueError):
+        raise ValueError(f"random_dims must be a list of dimension indices, got {dims!r}") from None
+    if d.size == 0:
+        return None
+    if d[0] < 0 or d[-1] >= 1 << 20:
+        raise ValueError(f"random_dims: dimension indices must be in [0, 2^20), got {int(d[0])}..{int(d[-1])}")
+    mask = np.zeros(int(d[-1]) + 1, np.uint32)
+    mask[d] = 1
+    return mask
+
+
 def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=0, n=0,
                  width=1, height=1, **options) -> SamplerContext:
     """Validate a sampler configuration and flatten it for the Numba kernels.
@@ -141,7 +158,10 @@ def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=
         Image size in pixels (global mapping and ``zsobol``).
     **options
         ``decorrelate`` (bool, default True): hash the pixel into the
-        randomization key; False gives every pixel the same points.  Sampler
+        randomization key; False gives every pixel the same points.
+        ``random_dims`` (iterable of int): these dimensions come from
+        ``hashed_uniform`` (independent random numbers) instead of the sampler,
+        all others unchanged (``python -m tracer dimensions``).  Sampler
         specific options are documented with each sampler.
 
     Raises
@@ -164,6 +184,7 @@ def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=
     width = _check_int("width", width, 1)
     height = _check_int("height", height, 1)
     decorrelate = bool(options.pop("decorrelate", True))
+    random_dims = _random_dims_mask(options.pop("random_dims", None))
     opts = dict(options)
 
     ip = np.zeros(C.IP_SIZE, dtype=np.int64)
@@ -197,6 +218,9 @@ def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=
     builders.build(spec, rand, mapping, seed, n, width, height, opts, ip, add_tu, tf_parts)
     if opts:
         raise ValueError(f"unknown option(s) for sampler {spec.name!r}: {', '.join(sorted(opts))}")
+    if random_dims is not None:
+        ip[C.IP_TU_RANDOM_DIMS] = add_tu(random_dims)
+        ip[C.IP_RANDOM_DIMS_LEN] = random_dims.size
 
     tu = np.concatenate(tu_parts) if tu_parts else np.zeros(1, np.uint32)
     if tu.size == 0:
