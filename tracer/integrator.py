@@ -370,7 +370,8 @@ def render_rows(y0, y1, j0, j1, ip, tu, tf, layout, opts,
                 tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info, stack_size,
                 mat, comp, lights, light_cdf, hittable, background, cam, width, height,
                 accum, stats, rec, rec_x, rec_y):
-    """Add samples j0..j1-1 of every pixel in rows y0..y1-1 to ``accum`` (H, W, 3).
+    """Add samples j0..j1-1 of every pixel in rows y0..y1-1 to ``accum`` (H, W, 3),
+    or (H, W, 6) to add the squared values to channels 3..5 as well.
 
     Rows run in parallel; each pixel sums its samples in index order, so the
     image is bit-identical whatever the thread count or pass split.  Samples
@@ -402,5 +403,9 @@ def render_rows(y0, y1, j0, j1, ip, tu, tf, layout, opts,
                     accum[y, x, 0] += r
                     accum[y, x, 1] += g
                     accum[y, x, 2] += b
+                    if accum.shape[2] == 6:     # render(moments=True): sums of squares for the iid variance
+                        accum[y, x, 3] += r * r
+                        accum[y, x, 4] += g * g
+                        accum[y, x, 5] += b * b
                 else:
                     stats[y, S_NONFINITE] += 1

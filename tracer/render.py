@@ -70,6 +70,7 @@ class RenderResult:
     recorded: np.ndarray = None     # (spp, D) values consumed by record_pixel (NaN = not reached)
     warnings: list = field(default_factory=list)
     _state: dict = field(default_factory=dict, repr=False)
+    moments: dict = None            # render(moments=True): per-pixel sums for error estimates (see render)
 
     @property
     def samples_per_second(self):
@@ -91,14 +92,14 @@ class RenderResult:
 
 
 class _Film:
-    def __init__(self, h, w):
-        self.accum = np.zeros((h, w, 3), dtype=np.float64)
+    def __init__(self, h, w, channels=3):
+        self.accum = np.zeros((h, w, channels), dtype=np.float64)   # 6: sums of squares in 3..5
         self.spp = 0
 
     def image(self):
         if self.spp == 0:
-            return np.zeros(self.accum.shape, dtype=np.float32)
-        return (self.accum / self.spp).astype(np.float32)
+            return np.zeros(self.accum.shape[:2] + (3,), dtype=np.float32)
+        return (self.accum[..., :3] / self.spp).astype(np.float32)
 
 
 _compiled = {"done": False, "seconds": 0.0}
@@ -118,7 +119,8 @@ def _check_int(name, value, lo, hi=None, allow_none=False):
 
 def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, integrator="path",
            max_depth=None, rr_start_depth=1, mapping="per-pixel", threads=None, progress=None, cancel=None,
-           record_pixel=None, mis="power", continue_from=None, sampler_options=None) -> RenderResult:
+           record_pixel=None, mis="power", continue_from=None, sampler_options=None,
+           moments=False) -> RenderResult:
     """Render ``scene`` progressively.
 
     Parameters
@@ -159,6 +161,11 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
         Continue an earlier render of the same scene and settings up to ``spp``.
     sampler_options : dict or None
         Extra options for the sampler.
+    moments : bool
+        Also keep, per pixel and channel, the sum of the squared sample values
+        and the mean of the first spp // 2 samples (``RenderResult.moments``:
+        ``sum_sq``, ``half``, ``half_spp``; float64) for the iid and half-split
+        error estimates of :mod:`tracer.experiments.error_estimates`.
 
     Returns
     -------
@@ -191,12 +198,12 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     state = continue_from._state if continue_from is not None else None
     settings = dict(sampler=sampler, randomize=randomize, mapping=mapping, seed=seed, integrator=integrator,
                     max_depth=max_depth, rr_start_depth=rr_start_depth, mis=mis,
-                    sampler_options=dict(sampler_options or {}))
+                    sampler_options=dict(sampler_options or {}), moments=bool(moments))
     t_prep = time.perf_counter()
     if state is None:
         validate_scene(scene)
         arrays = flatten_scene(scene)
-        film = _Film(arrays.height, arrays.width)
+        film = _Film(arrays.height, arrays.width, 6 if moments else 3)
         stats = np.zeros((arrays.height, N_STATS), dtype=np.int64)
     else:
         if state["scene"] is not scene or state["settings"] != settings:
@@ -252,7 +259,8 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
                 run(0, 0, 0, 0)              # compiles (or loads from cache); renders nothing
                 _compiled["seconds"] = time.perf_counter() - t0
                 _compiled["done"] = True
-        passes = _pass_schedule(film.spp, spp)
+        passes = _pass_schedule(film.spp, spp, split_at=spp // 2 if moments else None)
+        half_sum = None
         rows_per_block = max(1, min(h, BLOCK_SAMPLES // max(1, w)))
         cancelled = False
         t_start = time.perf_counter()
@@ -269,6 +277,8 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
                 film.accum[...], stats[...] = snapshot
                 break
             film.spp = j1
+            if moments and j1 == spp // 2:
+                half_sum = film.accum[..., :3].copy()
             if progress is not None:
                 el = time.perf_counter() - t_start
                 done = (j1 - passes[0][0]) * w * h
@@ -303,6 +313,10 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
                                     (l.type == "directional" and l.angle == 0) for l in scene.lights):
         warnings.append("integrator 'path' cannot hit point or spot lights without a radius or zero-angle sun "
                         "lights; use 'nee'")
+    mom = None
+    if moments and film.spp:
+        mom = {"sum_sq": film.accum[..., 3:6].copy(), "half_spp": spp // 2,
+               "half": half_sum / (spp // 2) if half_sum is not None and not cancelled else None}
     new_state = {"scene": scene, "settings": settings, "arrays": arrays, "film": film, "stats": stats,
                  "n": ctx.n if ctx.is_set else spp, "rec": rec if record_pixel is not None else None,
                  "seconds": seconds}
@@ -312,11 +326,12 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
                         nonfinite=int(totals[S_NONFINITE]), truncated_paths=int(totals[S_TRUNCATED]),
                         cancelled=cancelled, params=params,
                         recorded=rec[:film.spp, :max(dims_used, 2)].copy() if record_pixel is not None else None,
-                        warnings=warnings, _state=new_state)
+                        warnings=warnings, _state=new_state, moments=mom)
 
 
-def _pass_schedule(done, total):
-    """Passes (j0, j1): 1, 1, 2, 4, ... samples per pixel, at most MAX_PASS_SPP each."""
+def _pass_schedule(done, total, split_at=None):
+    """Passes (j0, j1): 1, 1, 2, 4, ... samples per pixel, at most MAX_PASS_SPP each
+    (a pass across ``split_at`` is cut there; the image does not depend on the passes)."""
     passes = []
     j = done
     size = 1
@@ -326,4 +341,6 @@ def _pass_schedule(done, total):
         j += n
         if j >= 2:
             size = min(MAX_PASS_SPP, j)
+    if split_at:
+        passes = [q for a, b in passes for q in (((a, split_at), (split_at, b)) if a < split_at < b else ((a, b),))]
     return passes

@@ -13,7 +13,7 @@ def spectrum_plot(result, path):
     """Three panels: the 2-D power spectrum (log scale, DC hidden), the radial
     power with the white-noise line 1, the anisotropy with its white-noise background."""
     fig = _figure(13.5, 4.4)
-    fig.subplots_adjust(left=0.05, right=0.98, bottom=0.13, top=0.86, wspace=0.3)
+    fig.subplots_adjust(left=0.05, right=0.98, bottom=0.13, top=0.86, wspace=0.42)
     k = result.kmax
     p = np.array(result.power, dtype=np.float64)
     p[k, k] = np.nan
@@ -120,4 +120,31 @@ def dimensions_plot(rows, path, *, title):
         ax.set_xticklabels(labels, rotation=45, ha="right", fontsize=8)
         ax.set_ylabel("Sobol' index (MC estimator)")
         ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def estimate_images_plot(panels, columns, path, *, title):
+    """A grid of per-pixel error images (rows: samplers, columns: truth and estimates),
+    log10 scale shared by each row.  ``panels``: list of (label, [2-D arrays])."""
+    nr, nc = len(panels), len(columns)
+    fig = _figure(2.4 * nc + 0.8, 2.3 * nr + 0.7)
+    fig.subplots_adjust(left=0.1, right=0.92, bottom=0.03, top=0.9, wspace=0.08, hspace=0.25)
+    for i, (label, imgs) in enumerate(panels):
+        logs = [np.log10(np.maximum(np.asarray(a, float), 1e-12)) for a in imgs]
+        finite = np.concatenate([g[np.isfinite(g)].ravel() for g in logs]) if logs else np.zeros(1)
+        lo, hi = (np.percentile(finite, [2, 98]) if finite.size else (-6, 0))
+        im = None
+        for j, g in enumerate(logs):
+            ax = fig.add_subplot(nr, nc, i * nc + j + 1)
+            im = ax.imshow(g, cmap="viridis", vmin=lo, vmax=hi, interpolation="nearest")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if i == 0:
+                ax.set_title(columns[j], fontsize=9)
+            if j == 0:
+                ax.set_ylabel(label, fontsize=8)
+        if im is not None:
+            cax = fig.add_axes([0.93, 0.9 - (i + 1) * 0.87 / nr + 0.02, 0.015, 0.87 / nr - 0.04])
+            fig.colorbar(im, cax=cax, label="log10")
+    fig.suptitle(title, fontsize=10)
     return _save(fig, path)

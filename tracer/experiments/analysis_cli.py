@@ -1,0 +1,165 @@
+"""Analysis commands (issue 14): ``spectrum`` and ``dimensions``.
+
+``register(sub)`` adds the sub-parsers; user errors raise ValueError (one line,
+exit status 2 from tracer.cli).
+"""
+from __future__ import annotations
+
+import os
+
+from .specs import parse_pair
+
+
+def _load_scene(text, resolution=None):
+    """A scene file (.json), 'cornell', or a .blend (exported with bpy); optionally shrunk to ``resolution``."""
+    if text == "cornell":
+        from .. import cornell_box
+        scene = cornell_box()
+    elif text.endswith(".blend"):
+        import tempfile
+        from .cycles import export_blend_scene
+        from .. import load_scene
+        scene = load_scene(export_blend_scene(text, tempfile.mkdtemp(prefix="sampling-lab-")))
+    else:
+        if not os.path.exists(text):
+            raise ValueError(f"scene {text}: no such file")
+        from .. import load_scene
+        scene = load_scene(text)
+    if resolution:
+        if resolution < 1:
+            raise ValueError(f"--resolution must be >= 1, got {resolution}")
+        from .study import small_scene
+        scene = small_scene(scene, resolution)
+    return scene
+
+
+def _spec(text, flag):
+    from . import sources
+    name, _, rnd = text.partition(":")
+    if not name:
+        raise ValueError(f"{flag}: expected name[:randomize], got {text!r}")
+    return sources.resolve(name, rnd or None)
+
+
+def _progress(args):
+    if getattr(args, "quiet", False):
+        return None
+    from .runner import ProgressBar
+    return ProgressBar()
+
+
+def _out_dir(path):
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise ValueError(f"-o {path}: exists and is not a folder")
+    return path
+
+
+def _level(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise ValueError(f"--level: expected a number in (0, 1), got {text!r}") from None
+    if not 0 < v < 1:
+        raise ValueError(f"--level must be in (0, 1), got {v}")
+    return v
+
+
+# -------------------------------------------------------------------- spectrum
+def _cmd_spectrum(args):
+    from . import spectrum
+    spec = _spec(args.sampler, "SAMPLER")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    if not args.bin_width > 0:
+        raise ValueError(f"--bin-width must be > 0, got {args.bin_width}")
+    out = _out_dir(args.output)
+    if args.scene:
+        if not args.pixel:
+            raise ValueError("--scene needs --pixel X,Y")
+        pixel = parse_pair(args.pixel, flag="--pixel")
+        scene = _load_scene(args.scene)
+        res = spectrum.pixel_spectrum(spec, scene, pixel, args.dims, args.n, args.realizations, kmax=args.kmax,
+                                      seed=args.seed, integrator=args.integrator, max_depth=args.max_depth,
+                                      bin_width=args.bin_width, scene_name=args.scene)
+    else:
+        if args.pixel:
+            raise ValueError("--pixel needs --scene SCENE")
+        dims = parse_pair(args.dims, flag="--dims")
+        res = spectrum.sampler_spectrum(spec, dims, args.n, args.realizations, kmax=args.kmax, seed=args.seed,
+                                        bin_width=args.bin_width)
+    files = spectrum.write_spectrum(res, out, plots=not args.no_plots)
+    if res.realizations < args.realizations:
+        print(f"note: {spec.label} is deterministic; one realization instead of {args.realizations}")
+    print(f"wrote {', '.join(os.path.basename(f) for f in files)} to {out}")
+    return 0
+
+
+def _add_spectrum(sub):
+    p = sub.add_parser("spectrum", help="power spectrum of a 2-D projection of a sampler (or of one pixel's samples)",
+                       description="Periodogram |sum exp(-2 pi i k.x)|^2 / n on the integer frequency grid, averaged "
+                                   "over R randomizations; radial power and anisotropy (Lagae & Dutre 2008).")
+    p.add_argument("sampler", metavar="SAMPLER", help="name or name:randomize, e.g. sobol:owen")
+    p.add_argument("--dims", default="0,1", metavar="I,J", help="dimension pair (names allowed with --scene)")
+    p.add_argument("-n", type=int, required=True, metavar="N", help="points per set (spp with --scene)")
+    p.add_argument("--realizations", type=int, default=10, metavar="R", help="independent randomizations (10)")
+    p.add_argument("--kmax", type=int, default=None, help="frequency grid -K..K (default 5 sqrt(N), PSA's range)")
+    p.add_argument("--bin-width", type=float, default=1.0, help="annulus width of the radial average (1)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the first realization")
+    p.add_argument("--scene", default=None, help="spectrum of the values a render consumed for --pixel")
+    p.add_argument("--pixel", default=None, metavar="X,Y")
+    p.add_argument("--integrator", default="path", choices=("path", "nee"))
+    p.add_argument("--max-depth", type=int, default=None)
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.set_defaults(func=_cmd_spectrum)
+
+
+# ------------------------------------------------------------------ dimensions
+def _cmd_dimensions(args):
+    from . import dimensions
+    spec = _spec(args.sampler, "--sampler")
+    scene = _load_scene(args.scene, args.resolution)
+    if args.threads is not None and args.threads < 1:
+        raise ValueError(f"--threads must be >= 1, got {args.threads}")
+    out = _out_dir(args.output) if args.output else None
+    res = dimensions.run_dimensions(scene, spec, args.spp, args.seeds, bounces=args.bounces,
+                                    integrator=args.integrator, max_depth=args.max_depth, threads=args.threads,
+                                    level=_level(args.level), indices=not args.no_indices, index_spp=args.index_spp,
+                                    progress=_progress(args))
+    res["scene"] = args.scene
+    print(dimensions.format_table(res))
+    print(f"all-QMC MSE {res['mse_full']:.4g}; {res['seconds']:.1f} s")
+    if out:
+        files = dimensions.write_dimensions(res, out, plots=not args.no_plots)
+        print(f"wrote {', '.join(os.path.basename(f) for f in files)} to {out}")
+    return 0
+
+
+def _add_dimensions(sub):
+    p = sub.add_parser("dimensions", help="which dimension groups matter: MSE ratio with one group random, "
+                                          "Sobol' indices",
+                       description="Re-render with each group of the dimension layout replaced by independent random "
+                                   "numbers; MSE ratio to the all-QMC render (jackknife interval over seeds) and "
+                                   "Saltelli/Jansen Sobol' indices per group.")
+    p.add_argument("scene", metavar="SCENE", help="scene file (.json), a .blend (needs bpy), or 'cornell'")
+    p.add_argument("--sampler", default="sobol:owen", help="name[:randomize] (default sobol:owen)")
+    p.add_argument("--spp", type=int, required=True)
+    p.add_argument("--seeds", type=int, required=True, metavar="R", help="independent seeds (>= 3)")
+    p.add_argument("--bounces", type=int, default=3, help="bounces with their own groups (3); later ones: one group")
+    p.add_argument("--integrator", default="path", choices=("path", "nee"))
+    p.add_argument("--max-depth", type=int, default=None)
+    p.add_argument("--resolution", type=int, default=None, help="render at this width (film kept)")
+    p.add_argument("--threads", type=int, default=None)
+    p.add_argument("--index-spp", type=int, default=4, help="spp of the Sobol' index renders (4)")
+    p.add_argument("--no-indices", action="store_true", help="skip the Sobol' indices")
+    p.add_argument("--level", default="0.95")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.add_argument("-o", "--output", default=None, metavar="DIR", help="write dimensions.csv/json/png here")
+    p.set_defaults(func=_cmd_dimensions)
+
+
+def register(sub):
+    """Add ``spectrum`` and ``dimensions`` to the ``python -m tracer`` sub-parsers."""
+    _add_spectrum(sub)
+    _add_dimensions(sub)
