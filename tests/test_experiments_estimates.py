@@ -7,6 +7,7 @@ import pytest
 
 import tracer
 from tracer.experiments import sources
+from tracer_scenes import furnace_scene, small_light_scene
 from tracer.experiments.error_estimates import (coverage, error_spectrum, half_split_variance, iid_variance,
                                                 neighbour_correlation, radial_error_spectrum, replicate_variance,
                                                 replicate_variance_loo, t_quantile)
@@ -96,29 +97,42 @@ def test_leave_one_out_variance_matches_its_definition():
 
 
 def test_render_moments_are_the_sums_of_the_samples():
-    # moments=True: sum_sq and the half mean from the same samples as the image,
-    # checked against spp=1 renders of each sample index (the film is the sample's value).
-    import sys
-    sys.path.insert(0, "tests")
-    from tracer_scenes import small_light_scene
+    # moments=True: sum, sum_sq and the half mean from the same samples as the image,
+    # checked against renders of j = 1..6 samples (sample j = j * mean_j - (j - 1) * mean_{j-1}).
     scene = small_light_scene(size=4)
     res = tracer.render(scene, sampler="random", spp=6, seed=3, moments=True, integrator="nee")
     plain = tracer.render(scene, sampler="random", spp=6, seed=3, integrator="nee")
     assert np.array_equal(res.image, plain.image)
-    prev = np.zeros(res.image.shape)
-    samples = []
+    sums = [np.zeros(res.image.shape)]
     for j in range(1, 7):
-        cur = tracer.render(scene, sampler="random", spp=j, seed=3, integrator="nee",
-                            moments=True).moments
-        # mean of j samples * j minus the previous sum = sample j (float64 sums; image is float32)
-        total = tracer.render(scene, sampler="random", spp=j, seed=3, integrator="nee").image.astype(float) * j
-        samples.append(total - prev)
-        prev = total
-        del cur
-    samples = np.stack(samples)
-    assert np.allclose(res.moments["sum_sq"], (samples ** 2).sum(axis=0), rtol=1e-5, atol=1e-6)
+        sums.append(tracer.render(scene, sampler="random", spp=j, seed=3, integrator="nee",
+                                  moments=True).moments["sum"])
+    samples = np.diff(np.stack(sums), axis=0)
+    assert np.allclose(res.moments["sum"], samples.sum(axis=0), rtol=1e-12)
+    assert np.allclose(res.moments["sum_sq"], (samples ** 2).sum(axis=0), rtol=1e-12)
     assert res.moments["half_spp"] == 3
-    assert np.allclose(res.moments["half"], samples[:3].mean(axis=0), rtol=1e-5, atol=1e-6)
+    assert np.allclose(res.moments["half"], samples[:3].mean(axis=0), rtol=1e-12)
+
+
+def test_study_writes_estimates_calibrated_for_random_on_an_exact_reference(tmp_path):
+    # Furnace: radiance emission / (1 - albedo) = 2 everywhere, so the reference is exact.
+    from tracer.experiments import study as st
+    scene = furnace_scene(albedo=0.5, emission=1.0, size=8)
+    ref = str(tmp_path / "ref.exr")
+    tracer.write_exr(ref, np.full((8, 8, 3), 2.0, np.float32), {})
+    specs = [sources.resolve("random"), sources.resolve("sobol", "owen")]
+    st.run_study(scene, specs, [8, 16], 4, str(tmp_path / "out"), reference=ref, plots=True)
+    import csv
+    import json
+    rows = list(csv.DictReader(open(tmp_path / "out" / "estimates.csv")))
+    assert len(rows) == 2 * 2 * 4
+    cal = json.load(open(tmp_path / "out" / "estimates.json"))["calibration"]
+    for spp in ("8", "16"):
+        e = cal["random:none"][spp]
+        # 64 pixels x 3 channels x 4 seeds: the iid and replicate estimates agree with the truth.
+        assert 0.7 < e["iid_ratio"] < 1.4 and 0.6 < e["replicate_ratio"] < 1.6
+    for name in ("calibration.png", "error_spectra.png", "error_estimates.png"):
+        assert (tmp_path / "out" / name).stat().st_size > 1000
 
 
 def test_error_spectrum_of_white_noise_is_flat_and_uncorrelated():

@@ -162,9 +162,10 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     sampler_options : dict or None
         Extra options for the sampler.
     moments : bool
-        Also keep, per pixel and channel, the sum of the squared sample values
-        and the mean of the first spp // 2 samples (``RenderResult.moments``:
-        ``sum_sq``, ``half``, ``half_spp``; float64) for the iid and half-split
+        Also keep, per pixel and channel, the sums of the sample values and of
+        their squares and the mean of the first spp // 2 samples
+        (``RenderResult.moments``: ``sum``, ``sum_sq``, ``half``, ``half_spp``;
+        float64) for the iid and half-split
         error estimates of :mod:`tracer.experiments.error_estimates`.
 
     Returns
@@ -315,7 +316,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
                         "lights; use 'nee'")
     mom = None
     if moments and film.spp:
-        mom = {"sum_sq": film.accum[..., 3:6].copy(), "half_spp": spp // 2,
+        mom = {"sum": film.accum[..., :3].copy(), "sum_sq": film.accum[..., 3:6].copy(), "half_spp": spp // 2,
                "half": half_sum / (spp // 2) if half_sum is not None and not cancelled else None}
     new_state = {"scene": scene, "settings": settings, "arrays": arrays, "film": film, "stats": stats,
                  "n": ctx.n if ctx.is_set else spp, "rec": rec if record_pixel is not None else None,

@@ -33,6 +33,7 @@ from __future__ import annotations
 import io
 import math
 import os
+import time
 
 import numpy as np
 
@@ -185,9 +186,10 @@ def render_estimates(res):
     dict
         ``iid`` and ``half`` (H, W, 3) float64 arrays (NaN where not available).
     """
-    mean = np.asarray(res.image, np.float64)
     n = int(res.spp)
     mom = getattr(res, "moments", None) or {}
+    # The float64 sum, not the float32 image: s^2 = (sum_sq - n mean^2) / (n - 1) cancels digits.
+    mean = mom["sum"] / n if mom.get("sum") is not None else np.asarray(res.image, np.float64)
     shape = mean.shape
     iid = iid_variance(mean, mom["sum_sq"], n) if mom.get("sum_sq") is not None else np.full(shape, np.nan)
     half = half_split_variance(mean, mom["half"], n, mom.get("half_spp")) if mom.get("half") is not None \
@@ -214,6 +216,7 @@ class StudyEstimates:
         self.level = level
         self.crop = crop
         self.crop_spp = crop_spp
+        self.seconds = 0.0          # time spent here (the study's cost of the estimates)
 
     def _path(self, spec, spp, seed):
         return os.path.join(self.folder, f"{spec.sampler}_{spec.randomize}_spp{int(spp)}_seed{int(seed)}.npz")
@@ -221,11 +224,13 @@ class StudyEstimates:
     def add(self, spec, spp, seed, res):
         """Save the render's image and its iid/half estimates (float32)."""
         from .store import atomic_write_bytes
+        t0 = time.perf_counter()
         est = render_estimates(res)
         buf = io.BytesIO()
         np.savez(buf, image=np.asarray(res.image, np.float32), iid=est["iid"].astype(np.float32),
                  half=est["half"].astype(np.float32))
         atomic_write_bytes(self._path(spec, spp, seed), buf.getvalue())
+        self.seconds += time.perf_counter() - t0
 
     def _load(self, spec, spp):
         images, iid, half = [], [], []
@@ -244,6 +249,7 @@ class StudyEstimates:
     def finish(self, specs, spps, *, plots=True):
         """Write estimates.csv, estimates.json and the plots; return the file names written."""
         from .store import atomic_write_text, write_json
+        t0 = time.perf_counter()
         ref = self.reference
         rows, calib, spectra = [], {}, {}
         for spec in specs:
@@ -290,10 +296,12 @@ class StudyEstimates:
             lines.append(",".join(_fmt(row[c]) for c in ESTIMATE_COLUMNS))
         files = [os.path.join(self.outdir, "estimates.csv"), os.path.join(self.outdir, "estimates.json")]
         atomic_write_text(files[0], "\n".join(lines) + "\n")
-        write_json(files[1], {"level": self.level, "calibration": calib, "error_spectra": spectra,
-                              "note": "true_mse is measured against the reference, which has its own noise"})
         if plots and rows:
             files += self._plots(specs, spps, calib, spectra)
+        self.seconds += time.perf_counter() - t0
+        write_json(files[1], {"level": self.level, "calibration": calib, "error_spectra": spectra,
+                              "seconds": self.seconds,
+                              "note": "true_mse is measured against the reference, which has its own noise"})
         return [os.path.basename(f) for f in files]
 
     def _plots(self, specs, spps, calib, spectra):

@@ -30,6 +30,7 @@ import time
 import numpy as np
 
 from . import sources
+from .error_estimates import StudyEstimates
 from .metrics import image_errors
 from .runner import Cancelled, add_predictions, series_summary, stats_row, stop_check
 from .store import ResultTable, atomic_write_bytes, check_run_config, read_json, write_json
@@ -91,7 +92,7 @@ def _render(scene, spec, spp, seed, opts, cancel=None):
     return render(scene, sampler=spec.sampler, randomize=spec.randomize, spp=int(spp), seed=int(seed),
                   integrator=opts["integrator"], max_depth=opts["max_depth"], mapping=opts["mapping"],
                   threads=opts["threads"], cancel=None if cancel is None else _CancelFlag(stop_check(cancel)),
-                  **extra)
+                  moments=True, **extra)
 
 
 def load_reference_exr(path, scene):
@@ -259,6 +260,7 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
             ref_image = given_ref
             ref_info = {"kind": "file", "path": os.path.abspath(reference)}
         timings["reference"] = time.perf_counter() - t0
+        estimates = StudyEstimates(outdir, ref_image, seeds, level=level, crop=crop, crop_spp=crop_spp)
         todo = [(spec, spp, seed) for spec in specs for spp in spps for seed in range(seeds)]
         total = len(todo)
         if warmup:
@@ -289,6 +291,7 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
                    "samples_per_s": float(res.samples_per_second), "threads": nthreads, "mapping": mapping,
                    "integrator": integrator, "dimensions": int(getattr(res, "dims_used", 0))}
             table.add(row)
+            estimates.add(spec, spp, seed, res)
             if seed == 0 and spp == crop_spp:
                 _save_crop(crops_dir, spec, spp, image[cy:cy + ch, cx:cx + cw])
             timings["render"] += float(res.seconds)
@@ -305,6 +308,8 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
                              nthreads, opts)
         write_json(os.path.join(outdir, "summary.json"), summary)
         timings["overhead"] += time.perf_counter() - t_over
+    if complete:
+        summary["run"]["estimates"] = estimates.finish(specs, spps, plots=plots)
     if plots and complete:
         t0 = time.perf_counter()
         from . import plots as plotmod
