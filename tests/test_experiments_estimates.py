@@ -146,3 +146,19 @@ def test_error_spectrum_of_white_noise_is_flat_and_uncorrelated():
     blue = e[:, :, 1:] - e[:, :, :-1]
     cx, _ = neighbour_correlation(blue)
     assert cx == pytest.approx(-0.5, abs=0.03)
+
+
+def test_pixel_forensics_reports_the_pixels_samples_and_replicates():
+    from tracer.experiments.pixel_forensics import pixel_forensics, summary_lines
+    scene = small_light_scene(size=4)
+    rep = pixel_forensics(scene, (1, 2), replicates=3, sampler="sobol", randomize="owen", spp=8, seed=2,
+                          integrator="nee")
+    pts = tracer.points("sobol", 8, 2, seed=2, randomize="owen", pixel=(1, 2), width=4, height=4)
+    assert np.array_equal(rep["recorded"][:, :2], pts)
+    vals = [tracer.render(scene, sampler="sobol", randomize="owen", spp=8, seed=2 + r,
+                          integrator="nee").image[2, 1] for r in range(3)]
+    assert np.allclose(rep["variance"]["replicate"], np.var(np.array(vals, float), axis=0, ddof=1), rtol=1e-4)
+    assert rep["indices"] == list(range(8)) and rep["seed"] == 2
+    assert summary_lines(rep)[0].startswith("pixel 1,2")
+    with pytest.raises(ValueError, match="outside"):
+        pixel_forensics(scene, (4, 0), spp=2)

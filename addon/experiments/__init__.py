@@ -1,5 +1,5 @@
 """Experiments inside Blender: the projection viewer panel (Image Editor sidebar,
-"Sampling Lab" tab) and the "Compare samplers" modal operator.
+"Sampling Lab" tab), the "Compare samplers" modal operator and pixel forensics.
 
 Drawing uses the tracer's numpy rasteriser (Blender has no matplotlib).
 register()/unregister() are symmetric and can be repeated; nothing runs at
@@ -7,9 +7,9 @@ import time.
 """
 from __future__ import annotations
 
-from . import operators, panel, properties
+from . import forensics, operators, panel, properties
 
-_MODULES = (properties, operators, panel)
+_MODULES = (properties, operators, panel, forensics)
 
 
 def register():
