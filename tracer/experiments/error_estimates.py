@@ -217,6 +217,7 @@ class StudyEstimates:
         self.crop = crop
         self.crop_spp = crop_spp
         self.seconds = 0.0          # time spent here (the study's cost of the estimates)
+        self.add_seconds = 0.0
 
     def _path(self, spec, spp, seed):
         return os.path.join(self.folder, f"{spec.sampler}_{spec.randomize}_spp{int(spp)}_seed{int(seed)}.npz")
@@ -230,6 +231,7 @@ class StudyEstimates:
         np.savez(buf, image=np.asarray(res.image, np.float32), iid=est["iid"].astype(np.float32),
                  half=est["half"].astype(np.float32))
         atomic_write_bytes(self._path(spec, spp, seed), buf.getvalue())
+        self.add_seconds += time.perf_counter() - t0
         self.seconds += time.perf_counter() - t0
 
     def _load(self, spec, spp):
@@ -296,11 +298,14 @@ class StudyEstimates:
             lines.append(",".join(_fmt(row[c]) for c in ESTIMATE_COLUMNS))
         files = [os.path.join(self.outdir, "estimates.csv"), os.path.join(self.outdir, "estimates.json")]
         atomic_write_text(files[0], "\n".join(lines) + "\n")
+        t_plots = time.perf_counter()
         if plots and rows:
             files += self._plots(specs, spps, calib, spectra)
-        self.seconds += time.perf_counter() - t0
+        t_end = time.perf_counter()
+        self.seconds += t_end - t0
         write_json(files[1], {"level": self.level, "calibration": calib, "error_spectra": spectra,
-                              "seconds": self.seconds,
+                              "seconds": self.seconds, "seconds_per_render": self.add_seconds / max(len(rows), 1),
+                              "seconds_tables": t_plots - t0, "seconds_plots": t_end - t_plots,
                               "note": "true_mse is measured against the reference, which has its own noise"})
         return [os.path.basename(f) for f in files]
 

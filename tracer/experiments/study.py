@@ -308,8 +308,6 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
                              nthreads, opts)
         write_json(os.path.join(outdir, "summary.json"), summary)
         timings["overhead"] += time.perf_counter() - t_over
-    if complete:
-        summary["run"]["estimates"] = estimates.finish(specs, spps, plots=plots)
     if plots and complete:
         t0 = time.perf_counter()
         from . import plots as plotmod
@@ -323,6 +321,8 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
         summary["run"]["plots"] = names
         timings["plots"] = time.perf_counter() - t0
         timings["overhead"] += timings["plots"]
+    if complete:
+        summary["run"]["estimates"] = estimates.finish(specs, spps, plots=plots)
     timings["total"] = time.perf_counter() - t_start
     summary["run"]["timings"] = timings
     summary["run"]["overhead_fraction"] = (timings["overhead"] / timings["render"]) if timings["render"] > 0 else None
