@@ -141,3 +141,27 @@ def test_only_the_first_bounce_matters_on_a_plane_under_a_light():
     # Every group of bounce 1 together with the pixel explains the variance: sum of S_T >= 1 - tolerance.
     st = sum(rows[g]["total_index"] for g in ("pixel", "bounce1.bsdf", "bounce1.rr"))
     assert st > 0.8
+
+
+def test_cli_dimensions_table_files_and_errors(tmp_path):
+    import csv
+    import json
+    from cli_runner import run_cli
+    from tracer.scene_io import save_scene
+    path = str(tmp_path / "plane.json")
+    save_scene(_plane_under_light(6), path)
+    out = tmp_path / "dims"
+    rc, so, se = run_cli(["dimensions", path, "--sampler", "sobol:owen", "--spp", "4", "--seeds", "3",
+                          "--bounces", "1", "--index-spp", "1", "-q", "-o", str(out)])
+    assert rc == 0, se
+    assert "bounce 1 BSDF direction" in so
+    rows = list(csv.DictReader(open(out / "dimensions.csv")))
+    assert [r["group"] for r in rows] == ["pixel", "bounce1.bsdf", "bounce1.rr", "bounce2+"]
+    assert json.load(open(out / "dimensions.json"))["seeds"] == 3
+    assert (out / "dimensions.png").stat().st_size > 1000
+    for argv, text in ((["dimensions", path, "--spp", "4", "--seeds", "2"], "--seeds"),
+                       (["dimensions", path, "--sampler", "sobol:none", "--spp", "4", "--seeds", "3"], "randomized"),
+                       (["dimensions", str(tmp_path / "missing.json"), "--spp", "4", "--seeds", "3"], "missing"),
+                       (["dimensions", path, "--spp", "4", "--seeds", "3", "--bounces", "-1"], "--bounces")):
+        rc, so, se = run_cli(argv)
+        assert rc == 2 and text in se and "Traceback" not in se

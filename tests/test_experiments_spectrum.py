@@ -100,3 +100,29 @@ def test_bad_input_is_one_clear_error():
         periodogram(np.zeros((4, 2)), 0)
     with pytest.raises(ValueError, match="NaN"):
         periodogram(np.array([[np.nan, 0.0]]), 2)
+
+
+def test_cli_spectrum_files_and_errors(tmp_path):
+    import csv
+    import json
+    from cli_runner import run_cli
+    out = tmp_path / "spec"
+    rc, so, se = run_cli(["spectrum", "sobol:owen", "--dims", "0,1", "-n", "64", "--realizations", "3",
+                          "--kmax", "16", "-o", str(out)])
+    assert rc == 0, se
+    for name in ("spectrum.npz", "radial.csv", "spectrum.json", "spectrum.png"):
+        assert (out / name).stat().st_size > 0
+    rows = list(csv.DictReader(open(out / "radial.csv")))
+    assert [float(r["frequency"]) for r in rows[:3]] == [1.0, 2.0, 3.0]
+    assert float(rows[0]["frequency_normalized"]) == pytest.approx(1 / 8)
+    info = json.load(open(out / "spectrum.json"))
+    assert info["realizations"] == 3 and info["white_noise_anisotropy_db"] == pytest.approx(-10 * math.log10(3))
+    z = np.load(out / "spectrum.npz")
+    assert z["power"].shape == (33, 33) and z["power"][16, 16] == pytest.approx(64)
+    for argv, text in ((["spectrum", "sobol", "--dims", "0,0", "-n", "8", "-o", str(out)], "--dims"),
+                       (["spectrum", "sobol", "-n", "0", "-o", str(out)], "-n"),
+                       (["spectrum", "nosuch", "-n", "8", "-o", str(out)], "nosuch"),
+                       (["spectrum", "sobol", "-n", "8", "--pixel", "1,1", "-o", str(out)], "--scene"),
+                       (["spectrum", "sobol", "-n", "8", "--kmax", "5000", "-o", str(out)], "kmax")):
+        rc, so, se = run_cli(argv)
+        assert rc == 2 and text in se and "Traceback" not in se

@@ -131,8 +131,8 @@ def estimate_images_plot(panels, columns, path, *, title):
     fig.subplots_adjust(left=0.1, right=0.92, bottom=0.03, top=0.9, wspace=0.08, hspace=0.25)
     for i, (label, imgs) in enumerate(panels):
         logs = [np.log10(np.maximum(np.asarray(a, float), 1e-12)) for a in imgs]
-        finite = np.concatenate([g[np.isfinite(g)].ravel() for g in logs]) if logs else np.zeros(1)
-        lo, hi = (np.percentile(finite, [2, 98]) if finite.size else (-6, 0))
+        finite = np.concatenate([g[np.isfinite(g) & (g > -12)].ravel() for g in logs]) if logs else np.zeros(0)
+        lo, hi = (np.percentile(finite, [2, 98]) if finite.size else (-6, 0))     # zeros: the lowest colour
         im = None
         for j, g in enumerate(logs):
             ax = fig.add_subplot(nr, nc, i * nc + j + 1)
