@@ -335,7 +335,6 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     if moments and film.spp:
         mom = {"sum": film.accum[..., :3].copy(), "sum_sq": film.accum[..., 3:6].copy(), "half_spp": spp // 2,
                "half": half_sum / (spp // 2) if half_sum is not None and not cancelled else None}
->>>>>>> h7-analysis
     new_state = {"scene": scene, "settings": settings, "arrays": arrays, "film": film, "stats": stats,
                  "n": ctx.n if ctx.is_set else spp, "rec": rec if record_pixel is not None else None,
                  "seconds": seconds}
