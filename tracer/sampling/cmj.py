@@ -39,8 +39,8 @@ def cmj_value(ip, idx, d, r, key):
         sx = col
         if r != RAND_NONE:
             sx = permutation_element(col, m, pk ^ np.uint64(0x68BC21EB))
-        return jittered(row * m + sx, big_n, r, ck)
+        return jittered(row * m + sx, big_n, r, ck, row * m + sx)
     sy = row
     if r != RAND_NONE:
         sy = permutation_element(row, n, pk ^ np.uint64(0x02E5BE93))
-    return jittered(col * n + sy, big_n, r, ck)
+    return jittered(col * n + sy, big_n, r, ck, col * n + sy)

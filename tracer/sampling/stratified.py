@@ -4,7 +4,8 @@
 factorisation of N, kx <= ky): dimensions come in pairs (2p, 2p+1); pair p
 maps the sample index through its own random permutation of {0..N-1} (keyed
 by pixel, pair and seed) to a stratum (sx, sy) of the kx×ky grid and jitters
-inside it.  So every pair is a jittered grid, and pairs are decorrelated by the
+inside it, each sample and each of its two coordinates with its own uniform
+jitter (pbrt-v4 StratifiedSampler, §8.5).  So every pair is a jittered grid, and pairs are decorrelated by the
 independent shuffles ("padding", as pbrt's StratifiedSampler does).
 Randomizations: ``jitter`` (default: uniform jitter inside the stratum),
 ``cranley-patterson`` (stratum centres plus one random torus shift per pixel
@@ -32,13 +33,15 @@ def stratum_value(k, count, u32):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def jittered(k, count, r, key):
-    """Stratum k of ``count`` under randomization r (jitter / centre / centre + CP)."""
+def jittered(k, count, r, key, sample):
+    """Stratum k of ``count`` under randomization r: jitter (uniform in the
+    stratum, drawn from a hash of (key, sample), so every sample of a set has
+    its own jitter), centre, or centre + one Cranley–Patterson shift per key."""
     if r == RAND_NONE:
         return stratum_value(k, count, _HALF)
     if r == RAND_CRANLEY_PATTERSON:
         return cp_shift_float(stratum_value(k, count, _HALF), key)
-    return stratum_value(k, count, hash2(key, np.uint64(k)) & M32)
+    return stratum_value(k, count, hash2(key, np.uint64(sample)) & M32)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -51,9 +54,11 @@ def stratified_value(ip, idx, d, r, key):
     if r != RAND_NONE:
         s = permutation_element(s, n, pk)
     ck = dim_key(pk, np.uint64(d & 1))
+    # the jitter is keyed by the sample's stratum s (one per sample), not by
+    # its column or row, so no two samples share a jitter (pbrt-v4 §8.5)
     if d & 1:
-        return jittered(s // np.uint64(kx), ky, r, ck)
-    return jittered(s % np.uint64(kx), kx, r, ck)
+        return jittered(s // np.uint64(kx), ky, r, ck, s)
+    return jittered(s % np.uint64(kx), kx, r, ck, s)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -63,7 +68,7 @@ def latin_hypercube_value(ip, idx, d, r, key):
     s = np.uint64(idx)
     if r != RAND_NONE:
         s = permutation_element(s, n, dk)
-    return jittered(s, n, r, dim_key(dk, np.uint64(0x1A7)))
+    return jittered(s, n, r, dim_key(dk, np.uint64(0x1A7)), s)
 
 
 def most_square_factors(n: int):
