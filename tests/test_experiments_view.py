@@ -264,3 +264,48 @@ def test_fast_2d_l2_star_errors():
         l2_star_2d(np.zeros((4, 3)))
     with pytest.raises(ValueError, match=r"must lie in \[0, 1\]\^2"):
         l2_star_2d(np.array([[0.5, 1.5]]))
+
+
+def test_pairs_matrix_flags_strongly_correlated_pairs():
+    # Pearson r against numpy's corrcoef; the flag threshold is max(0.5, 4/sqrt(n)).
+    # A Cranley–Patterson rotation or a digit shift moves Halton's points but keeps
+    # the lattice that correlates its high dimensions (issue 9, item 3); digit
+    # permutations and Owen scrambling break it; independent points are never flagged.
+    n, d = 256, 64
+    assert projection.correlation_flag_threshold(n) == 0.5
+    assert projection.correlation_flag_threshold(16) == 1.0
+    counts = {}
+    for rand in ("cranley-patterson", "digit-shift", "permute-digits", "owen"):
+        pts = tracer.points("halton", n, d, randomize=rand, seed=0)
+        want = np.corrcoef(pts.T)
+        flagged = projection.correlated_pairs(pts)
+        got = {(i, j) for i, j, _ in flagged}
+        assert got == {(i, j) for i in range(d) for j in range(i + 1, d) if abs(want[i, j]) >= 0.5}
+        for i, j, r in flagged:
+            assert r == pytest.approx(want[i, j], abs=1e-12)
+        counts[rand] = len(flagged)
+    assert counts["cranley-patterson"] > 10 and counts["digit-shift"] > 10
+    assert counts["permute-digits"] == 0 and counts["owen"] == 0
+    assert projection.correlated_pairs(tracer.points("random", n, d, seed=3)) == []
+    # the raster matrix frames exactly the flagged cells
+    pts = tracer.points("halton", n, 60, randomize="cranley-patterson", seed=0)[:, 40:60]
+    flagged = projection.correlated_pairs(pts)
+    assert flagged
+    heat, _ = projection.pair_heat(pts)
+    canvas, cell = projection.draw_pairs(pts, heat)
+    marked = {(i, j) for i, j, _ in flagged} | {(j, i) for i, j, _ in flagged}
+    for r in range(20):
+        for c in range(20):
+            corner = canvas.rgba[1 + r * (cell + 1) + 1, 1 + c * (cell + 1) + 1]
+            assert np.allclose(corner, projection.FLAG_COLOR) == ((r, c) in marked), (r, c)
+
+
+def test_cli_pairs_matrix_names_correlated_pairs(tmp_path):
+    out = tmp_path / "pairs.png"
+    rc, stdout, stderr = run_cli(["view", "halton:cranley-patterson", "--pairs", "0..63", "-n", "256",
+                                  "--backend", "raster", "-o", str(out)])
+    assert rc == 0, stderr
+    assert "strongly correlated pair(s), |Pearson r| >= 0.50" in stdout
+    rc, stdout, stderr = run_cli(["view", "halton:owen", "--pairs", "0..7", "-n", "256", "--backend", "raster",
+                                  "-o", str(out)])
+    assert rc == 0 and "correlated" not in stdout

@@ -223,6 +223,9 @@ def _cmd_view(args):
     view.write_view(data, args.output, backend=args.backend, size=args.size)
     extra = f" ({data.dropped} samples did not reach both dimensions)" if data.dropped else ""
     print(f"wrote {args.output}{extra}")
+    note = view.correlated_note(data)
+    if note:
+        print(note)
     return 0
 
 

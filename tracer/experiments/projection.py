@@ -13,7 +13,13 @@ The pairs matrix shows every pair of dimensions 0..D; each cell's background
 is the pair's L2-star discrepancy T relative to the expected value for n
 independent uniform points, sqrt(E[T^2]) = sqrt((2^-2 - 3^-2) / n) (Warnock's
 formula, expectation over iid points): blue = better than random, red =
-worse (correlated Halton dimensions, unscrambled artefacts).
+worse (correlated Halton dimensions, unscrambled artefacts).  Pairs whose
+Pearson correlation is strong, |r| >= CORRELATION_FLAG = 0.5 (Cohen's "large"
+correlation) and beyond 4 / sqrt(n) (4 standard deviations of r for
+independent coordinates, so noise at small n is never flagged), are framed in
+orange: e.g. Halton's high dimensions under a Cranley–Patterson rotation or a
+digit shift, which move the points but keep the lattice that correlates the
+pair (only digit permutations or Owen scrambling break it).
 """
 from __future__ import annotations
 
@@ -26,6 +32,9 @@ from . import raster, sources
 
 # log2 of the discrepancy ratio that saturates the heat-map colour.
 HEAT_RANGE_LOG2 = 4.0
+# |Pearson r| from which a pair is flagged as strongly correlated (and colour).
+CORRELATION_FLAG = 0.5
+FLAG_COLOR = (1.0, 0.55, 0.0, 1.0)
 
 
 @dataclass
@@ -146,6 +155,40 @@ def pair_heat(pts, *, method="L2-star"):
         return np.log2(raw / ref), raw
 
 
+def pair_correlation(pts):
+    """(D, D) Pearson correlation of every pair of columns (NaN on the diagonal
+    and for constant columns)."""
+    pts = np.asarray(pts, np.float64)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    d = pts.shape[1]
+    r = np.full((d, d), np.nan)
+    if pts.shape[0] < 2:
+        return r
+    c = pts - pts.mean(axis=0)
+    norm = np.sqrt((c * c).sum(axis=0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = (c.T @ c) / np.outer(norm, norm)
+    r[~np.isfinite(r)] = np.nan
+    np.fill_diagonal(r, np.nan)
+    return r
+
+
+def correlation_flag_threshold(n):
+    """|r| from which a pair of n points is flagged: max(CORRELATION_FLAG, 4 / sqrt(n))."""
+    return max(CORRELATION_FLAG, 4.0 / math.sqrt(max(n, 1)))
+
+
+def correlated_pairs(pts):
+    """[(i, j, r)] for the pairs i < j with |r| >= correlation_flag_threshold(n),
+    strongest first."""
+    r = pair_correlation(pts)
+    n = int(np.all(np.isfinite(np.asarray(pts, np.float64)), axis=1).sum())
+    t = correlation_flag_threshold(n)
+    i, j = np.nonzero(np.triu(np.abs(np.nan_to_num(r)) >= t, 1))
+    out = [(int(a), int(b), float(r[a, b])) for a, b in zip(i, j)]
+    return sorted(out, key=lambda e: -abs(e[2]))
+
+
 def default_radius(n):
     return 2 if n <= 1024 else (1 if n <= 16384 else 0)
 
@@ -242,12 +285,14 @@ def _hist_right(canvas, v, bins, x0, y0, width, height):
     canvas.vline(x0 + int(round(len(v) / bins / top * (width - 2))), y0, y0 + height, (0.8, 0.2, 0.2, 1.0))
 
 
-def draw_pairs(pts, heat, *, cell=None, radius=0):
+def draw_pairs(pts, heat, *, cell=None, radius=0, flag_correlated=True):
     """Rasterise the pairs matrix: cell (r, c) = scatter of dim c (x) vs dim r (y).
 
     Off-diagonal backgrounds encode ``heat`` (log2 discrepancy ratio, see
     :func:`pair_heat`) with a blue-white-red ramp saturating at
-    +-HEAT_RANGE_LOG2; the diagonal shows each dimension's histogram.
+    +-HEAT_RANGE_LOG2; the diagonal shows each dimension's histogram.  With
+    ``flag_correlated`` the cells of :func:`correlated_pairs` get a 3-pixel
+    FLAG_COLOR frame.
 
     Returns
     -------
@@ -287,4 +332,10 @@ def draw_pairs(pts, heat, *, cell=None, radius=0):
                 canvas.rgba[y0:y0 + cell, x0:x0 + cell, :3] = block * (1 - a) + np.asarray(dark[:3]) * a
             else:
                 canvas.stamp(px, py, dark, radius=radius)
+    if flag_correlated:
+        for i, j, _ in correlated_pairs(pts):
+            for r, c in ((i, j), (j, i)):
+                x0, y0 = 1 + c * (cell + 1), 1 + r * (cell + 1)
+                for k in range(min(3, cell // 4)):
+                    canvas.frame(x0 + k, y0 + k, x0 + cell - k, y0 + cell - k, FLAG_COLOR)
     return canvas, cell

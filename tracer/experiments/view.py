@@ -44,6 +44,7 @@ class ViewData:
     labels: list = field(default_factory=list)
     method: str = "L2-star"
     dropped: int = 0
+    correlated: list = field(default_factory=list)     # pairs view: [(i, j, r)] flagged pairs
 
 
 def single_view(spec, dims, n, *, seed=0, start=0, grid=None, split=None):
@@ -64,7 +65,19 @@ def pairs_view(spec, upper, n, *, seed=0, start=0, method="L2-star"):
     heat, _ = projection.pair_heat(pts, method=method)
     labels = [str(k) for k in range(upper + 1)]
     title = f"{spec.label}  dimensions 0..{upper}  n={n}  ({method} per pair)"
-    return ViewData(pts, title=title, heat=heat, labels=labels, method=method)
+    return ViewData(pts, title=title, heat=heat, labels=labels, method=method,
+                    correlated=projection.correlated_pairs(pts))
+
+
+def correlated_note(data, limit=8):
+    """One line naming the flagged pairs of a pairs view ('' if none)."""
+    if not data.correlated:
+        return ""
+    t = projection.correlation_flag_threshold(data.points.shape[0])
+    shown = ", ".join(f"{i},{j} (r = {r:+.2f})" for i, j, r in data.correlated[:limit])
+    more = f" and {len(data.correlated) - limit} more" if len(data.correlated) > limit else ""
+    return (f"{len(data.correlated)} strongly correlated pair(s), |Pearson r| >= {t:.2f} (framed): "
+            f"{shown}{more}")
 
 
 def scene_view(spec, scene_path, pixel, dims_text, spp, *, seed=0, integrator="path", max_depth=None):
@@ -115,7 +128,7 @@ def write_view(data, path, *, backend="auto", size=640):
     from . import viewer_mpl
     if data.heat is not None:
         fig = viewer_mpl.pairs_figure(data.points, data.heat, labels=data.labels, title=data.title,
-                                      method=data.method)
+                                      method=data.method, note=correlated_note(data))
     else:
         fig = viewer_mpl.projection_figure(data.points, grid=data.grid, xlabel=data.xlabel, ylabel=data.ylabel,
                                            title=data.title, size_in=size / 100)

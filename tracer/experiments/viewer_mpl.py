@@ -87,8 +87,9 @@ def projection_figure(pts, *, grid=None, xlabel="", ylabel="", title="", size_in
     return fig
 
 
-def pairs_figure(pts, heat, *, labels, title, method):
-    """Pairs matrix: the numpy-rasterised matrix shown with labels and a colour bar."""
+def pairs_figure(pts, heat, *, labels, title, method, note=""):
+    """Pairs matrix: the numpy-rasterised matrix shown with labels and a colour bar;
+    ``note`` (e.g. the strongly correlated pairs, framed in the matrix) below it."""
     canvas, cell = projection.draw_pairs(pts, heat)
     d = pts.shape[1]
     inch = max(5.0, min(14.0, canvas.width / 100 + 1.5))
@@ -110,6 +111,8 @@ def pairs_figure(pts, heat, *, labels, title, method):
                       cax=cax)
     ref = "random points" if method == "L2-star" else "median pair"
     cb.set_label(f"log2({method} discrepancy / {ref})", fontsize=8)
+    if note:
+        fig.text(0.02, 0.015, note, fontsize=7, color=projection.FLAG_COLOR[:3], wrap=True)
     return fig
 
 
