@@ -4,7 +4,7 @@ import pytest
 from scipy.stats import qmc
 
 from tracer.discrepancies import (LowerBound, discrepancy, star_discrepancy_2d,
-                                star_discrepancy_brute_force)
+                                star_discrepancy_brute_force, star_discrepancy_lower_bound)
 
 
 def _vdc(i):
@@ -67,15 +67,46 @@ def test_star_discrepancy_2d_equals_brute_force():
 
 
 def test_star_discrepancy_above_2d_is_a_labelled_lower_bound():
+    # The bound maximises the local discrepancy over candidate corners drawn from
+    # the grid of point coordinates and 1 (plus every point's own corner); the
+    # exact D* is attained on that grid (brute force).  For 12 points in 3-D the
+    # grid has 13^3 = 2197 corners and the 20000 random candidates miss a given
+    # corner with probability (1 - 1/2197)^20000 = 1.1e-4 (6 points in 4-D: 7^4
+    # corners, 2.4e-4), so the bound must *equal* the exact value (it can never
+    # exceed it: every candidate is a real box).
     rng = np.random.default_rng(3)
-    for _ in range(5):
-        x = rng.random((12, 3))
+    for d, n in ((3, 12), (4, 6), (3, 12), (3, 12), (4, 6)):
+        x = rng.random((n, d))
         lb = discrepancy(x, "star")
         assert isinstance(lb, LowerBound) and lb.is_lower_bound
-        exact = star_discrepancy_brute_force(x)
-        assert lb <= exact + 1e-15
-        assert lb >= 0.5 * exact            # candidates include every point corner
+        assert abs(lb - star_discrepancy_brute_force(x)) <= 1e-15
     assert not isinstance(discrepancy(rng.random((12, 2)), "star"), LowerBound)
+    # larger sets (grid 31^3 = 29791 corners, half of them drawn): never above
+    # the exact value
+    for _ in range(2):
+        x = rng.random((30, 3))
+        assert star_discrepancy_lower_bound(x) <= star_discrepancy_brute_force(x) + 1e-15
+
+
+def test_star_discrepancy_lower_bound_single_point_closed_form():
+    # One point x in [0,1)^d: the largest open box missing it has volume max_k x_k
+    # (all sides 1 but one cut at x_k), the smallest closed box holding it is
+    # [0, x] of volume prod x_k, so D* = max(max_k x_k, 1 - prod_k x_k).
+    rng = np.random.default_rng(11)
+    for d in (3, 5, 8):
+        for _ in range(5):
+            x = rng.random(d)
+            want = max(x.max(), 1 - np.prod(x))
+            assert abs(discrepancy(x[None, :], "star") - want) <= 1e-15
+
+
+def test_star_discrepancy_lower_bound_equals_exact_2d():
+    # The same candidate search in 2-D, against the exact O(N^2) sweep: 30 points
+    # give a 31^2 = 961-corner grid, all drawn (miss probability e^-20 each).
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        x = rng.random((30, 2))
+        assert abs(star_discrepancy_lower_bound(x) - star_discrepancy_2d(x)) <= 1e-15
 
 
 @pytest.mark.parametrize("pts,msg", [

@@ -87,11 +87,25 @@ def test_mt19937_equals_numpy_randomstate():
                                       np.random.RandomState(seed).random_sample((700, 3)))
     np.testing.assert_array_equal(points("mt19937", 10, 4, seed=3, start=5),
                                   np.random.RandomState(3).random_sample((15, 4))[5:])
-    # C++11 conformance: the first output of mt19937 seeded 5489 is 3499211612
-    rs = np.random.RandomState(5489)
-    assert rs.randint(0, 2 ** 32, dtype=np.uint64, size=1)[0] == 3499211612
     with pytest.raises(ValueError, match="seed"):
         points("mt19937", 4, 2, seed=2 ** 32)
+
+
+def test_mt19937_cpp11_conformance():
+    # C++11 [rand.predef]: the 10000th consecutive output of a default-constructed
+    # std::mt19937 (seed 5489) is 4123659995; its first output is 3499211612
+    # (Matsumoto & Nishimura's reference mt19937ar.c).  Both from the project's
+    # own generator: the array generator (init_genrand, twist, temper) and the
+    # renderer's stateless first-block outputs.
+    from tracer.sampling.mt19937 import MT_N, _first_block_output, _temper, _twist, mt19937_init
+    mt = np.empty(MT_N, dtype=np.uint64)
+    mt19937_init(np.uint64(5489), mt)
+    outs = []
+    for _ in range(17):                 # 17 * 624 >= 10000 outputs
+        _twist(mt)
+        outs.extend(int(_temper(v)) for v in mt)
+    assert outs[0] == 3499211612 and outs[9999] == 4123659995
+    assert [int(_first_block_output(np.uint64(5489), k)) for k in (0, 1, 226)] == [outs[0], outs[1], outs[226]]
 
 
 def test_pcg32_reference_and_jump_ahead():
