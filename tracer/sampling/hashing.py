@@ -2,6 +2,8 @@
 
 Every function is exact on ``uint64`` (32-bit results are masked explicitly,
 because Numba widens sub-64-bit arithmetic), allocation-free and ``nogil``.
+``permutation_element`` (below) is uniform over all n! permutations given
+ideal hash words: exactly for n <= 8192, within a stated distance above.
 """
 import numpy as np
 from numba import njit
@@ -69,13 +71,14 @@ def reverse_bits32(v):
 #   n <= FY_MAX_N (32): exactly uniform over S_n.  Fisher–Yates (Durstenfeld
 #       1964; Knuth, TAOCP vol. 2, Algorithm 3.4.2P) evaluated for one position
 #       by tracing it back through the swaps.
-#   n <= RS_MAX_N (8192): exactly uniform over S_n.  Rao–Sandelius recursive
-#       random bisection (Rao 1961, Sandelius 1962; evaluated per element as in
-#       Stefanov & Shi's FastPRP, 2012): one random bit per element, the 0s
-#       before the 1s, each part shuffled the same way with its own key,
-#       Fisher–Yates once a part has <= FY_MAX_N elements.  For a part of m
-#       elements every split has probability 2^-m, so
-#       P(sigma) = sum_c 2^-m / (c! (m - c)!) = 1 / m!.
+#   n <= RS_MAX_N (8192): exactly uniform over S_n.  Fisher–Yates' first step
+#       (entry 0 gets a uniform j_0, so digit 0 costs one draw), then the other
+#       entries by Rao–Sandelius recursive random bisection (Rao 1961,
+#       Sandelius 1962; evaluated per element as in Stefanov & Shi's FastPRP,
+#       2012): one random bit per element, the 0s before the 1s, each part
+#       shuffled the same way with its own words, Fisher–Yates once a part has
+#       <= RS_LEAF_N (16) elements.  For a part of m elements every split has
+#       probability 2^-m, so P(sigma) = sum_c 2^-m / (c! (m - c)!) = 1 / m!.
 #   n >  RS_MAX_N: swap-or-not (Hoang, Morris, Rogaway, CRYPTO 2012) with
 #       SON_ROUNDS = 48 rounds, *statistically* uniform: the image of one
 #       element is within total variation 2^-48 of uniform (in each round it
