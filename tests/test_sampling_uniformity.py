@@ -384,3 +384,32 @@ def test_owen_base_b_is_nested_and_permute_digits_is_not():
     _joint_uniform(digit(o[:, 0], b, 1), digit(o[:, 2], b, 1), b, b, "owen nodes 0 and 1")
     assert np.all(digit(p[:, 0], b, 1) == digit(p[:, 2], b, 1))
     assert np.all(digit(p[:, 1], b, 1) == digit(p[:, 3], b, 1))
+
+
+def test_bounded_draws_are_exact_in_integer_arithmetic():
+    # The draws of a Fisher–Yates block are the mixed-radix digits of
+    # floor(u * P / 2^64) (Python integers as the reference), and a word is
+    # accepted iff (u * P) mod 2^64 >= 2^64 mod P (Lemire 2019), the condition
+    # under which every value of floor(u * P / 2^64) has exactly floor(2^64 / P)
+    # accepted words.
+    from tracer.sampling.hashing import accepts, mul_split
+    rng = np.random.default_rng(9)
+    for _ in range(300):
+        ranges = [int(r) for r in rng.integers(2, 40, size=int(rng.integers(1, 10)))]
+        p = math.prod(ranges)
+        u = int(rng.integers(0, 2 ** 63)) * 2 + int(rng.integers(0, 2))
+        w, digits = np.uint64(u), []
+        for r in ranges:
+            d, w = mul_split(w, np.uint64(r))
+            w = np.uint64(w)
+            digits.append(int(d))
+        value = 0
+        for d, r in zip(digits, ranges):
+            assert 0 <= d < r
+            value = value * r + d
+        assert value == (u * p) >> 64 and int(w) == (u * p) % 2 ** 64
+        assert bool(accepts(np.uint64(u), np.uint64(p))) == ((u * p) % 2 ** 64 >= 2 ** 64 % p)
+    # a range whose rejection region is large: 2^63 + 1 rejects low words below 2^63 - 1
+    p = 2 ** 63 + 1
+    for u in (0, 1, 2 ** 62, 2 ** 64 - 1, 12345678901234567):
+        assert bool(accepts(np.uint64(u), np.uint64(p))) == ((u * p) % 2 ** 64 >= 2 ** 64 % p)
