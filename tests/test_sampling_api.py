@@ -5,7 +5,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from numba import njit
+
+import tracer  # noqa: F401  (first: it points Numba's cache away from the source tree)
+from numba import njit  # noqa: E402
 
 from tracer.sampling import (SamplerContext, hashed_uniform, make_context, pixel_sample_index, points,
                              sample_value, samplers)

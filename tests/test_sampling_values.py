@@ -3,7 +3,9 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from numba import njit
+
+import tracer  # noqa: F401  (first: it points Numba's cache away from the source tree)
+from numba import njit  # noqa: E402
 from scipy.stats import qmc
 
 from tracer.sampling import make_context, points, sample_value, samplers
