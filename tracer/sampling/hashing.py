@@ -386,7 +386,7 @@ def permutation_element_mixed(i, n, k):
 @njit(cache=True, nogil=True)
 def permutation_element(i, n, key):
     """Element ``i`` of a random permutation of ``{0, ..., n-1}`` chosen by ``key``
-    (uint64 result; ``1 <= n <= 2^32``).
+    (uint64 result; ``1 <= n < 2^32``).
 
     Exactly uniform over all n! permutations for n <= RS_MAX_N (Fisher–Yates up
     to FY_MAX_N, Rao–Sandelius bisection above), statistically uniform above
