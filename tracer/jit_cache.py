@@ -29,10 +29,11 @@ PACKAGE = __package__ or "tracer"
 OWNER_VARIABLE = "SAMPLING_LAB_NUMBA_PACKAGE"
 
 
-def source_fingerprint(root: str = _ROOT) -> str:
+def source_fingerprint(root: str = _ROOT, package: str = PACKAGE) -> str:
     """Short SHA-1 of the package name and of the names and contents of every
-    ``.py`` file under ``root``."""
-    h = hashlib.sha1(PACKAGE.encode())
+    ``.py`` file under ``root`` (``package``: the name the sources are imported
+    under; a Dask worker imports them as ``tracer`` also when the client is Blender)."""
+    h = hashlib.sha1(package.encode())
     for folder, dirs, files in sorted(os.walk(root)):
         dirs[:] = sorted(d for d in dirs if d != "__pycache__")
         for name in sorted(files):

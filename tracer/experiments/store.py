@@ -84,13 +84,17 @@ class ResultTable:
     types : dict, optional
         Column -> callable used to parse values read back (default float where
         possible, else str).
+    defaults : dict, optional
+        Column -> value for columns added after a file was written (a file of
+        an older version lacking them is read with these values).
     """
 
-    def __init__(self, path, columns, key, types=None):
+    def __init__(self, path, columns, key, types=None, defaults=None):
         self.path = os.fspath(path)
         self.columns = list(columns)
         self.key = list(key)
         self.types = dict(types or {})
+        self.defaults = dict(defaults or {})
         self.rows = []
         self._keys = set()
         if os.path.exists(self.path):
@@ -108,12 +112,12 @@ class ResultTable:
         with open(self.path, "r", encoding="utf-8", newline="") as fh:
             reader = csv.DictReader(fh)
             header = reader.fieldnames or []
-            missing = [c for c in self.columns if c not in header]
+            missing = [c for c in self.columns if c not in header and c not in self.defaults]
             if missing:
                 raise ValueError(f"{self.path}: existing results file lacks column(s) {', '.join(missing)}; "
                                  "use another output folder")
             for raw in reader:
-                row = {c: self._parse(c, raw[c]) for c in self.columns}
+                row = {c: self._parse(c, raw[c]) if c in header else self.defaults[c] for c in self.columns}
                 self.rows.append(row)
                 self._keys.add(self.row_key(row))
 

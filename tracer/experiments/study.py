@@ -25,6 +25,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import shutil
+import socket
 import time
 
 import numpy as np
@@ -35,8 +37,9 @@ from .runner import Cancelled, add_predictions, series_summary, stats_row, stop_
 from .store import ResultTable, atomic_write_bytes, check_run_config, read_json, write_json
 
 RESULT_COLUMNS = ["sampler", "randomize", "spp", "seed", "seconds", "rmse", "relmse", "bias", "samples_per_s",
-                  "threads", "mapping", "integrator", "dimensions"]
+                  "threads", "mapping", "integrator", "dimensions", "worker"]
 REFERENCE_SPLITS = 4
+REFERENCE_SEED = 7919
 # Reference candidates by family, tried in order: the first whose family the study does not use.
 _REFERENCE_CANDIDATES = (("halton", "owen", "halton"), ("sobol", "owen", "sobol"), ("random", None, "random"),
                          ("lattice", "cranley-patterson", "lattice"))
@@ -94,6 +97,72 @@ def _render(scene, spec, spp, seed, opts, cancel=None):
                   **extra)
 
 
+def render_row(scene, spec, spp, seed, opts, ref_image, crop_box=None, cancel=None):
+    """One study render scored against ``ref_image``: {"row": ..., "crop": ...}, or None when cancelled.
+
+    The same function runs in-process and on a Dask worker (``cluster``), so a
+    row's numbers do not depend on where it was rendered (only ``seconds``,
+    ``samples_per_s``, ``threads`` and ``worker`` do).
+    """
+    res = _render(scene, spec, spp, seed, opts, cancel=cancel)
+    if getattr(res, "cancelled", False):
+        return None                   # a render cut short is not a valid row
+    image = np.asarray(res.image, np.float64)
+    err = image_errors(image, ref_image)
+    row = {"sampler": spec.sampler, "randomize": spec.randomize, "spp": int(spp), "seed": int(seed),
+           "seconds": float(res.seconds), "rmse": err["rmse"], "relmse": err["relmse"], "bias": err["bias"],
+           "samples_per_s": float(res.samples_per_second), "threads": _thread_count(opts["threads"]),
+           "mapping": opts["mapping"], "integrator": opts["integrator"],
+           "dimensions": int(getattr(res, "dims_used", 0)), "worker": socket.gethostname()}
+    crop = None
+    if crop_box is not None:
+        cx, cy, cw, ch = crop_box
+        crop = np.asarray(image[cy:cy + ch, cx:cx + cw], np.float32)
+    return {"row": row, "crop": crop}
+
+
+def warm_up(scene, spec, spp, opts):
+    """A tiny render that compiles (or loads from the Numba cache) the kernels of ``spec``."""
+    _render(small_scene(scene, 8), spec, spp, 0, opts)
+
+
+class LocalExecutor:
+    """Runs the study's renders in this process, one after the other (no ``--cluster``)."""
+
+    workers = 1
+
+    def __init__(self, scene, opts, cancel=None):
+        self.scene, self.opts, self.cancel = scene, opts, cancel
+        self.stop = stop_check(cancel)
+
+    def reference_splits(self, spec, per, splits):
+        for k in splits:
+            if self.stop():
+                raise Cancelled
+            yield k, reference_split(self.scene, spec, per, k, self.opts)
+
+    def warm(self, specs, spp, progress=None):
+        for spec in specs:
+            warm_up(self.scene, spec, spp, self.opts)
+
+    def share_reference(self, image):
+        self.ref_image = image
+
+    def renders(self, items, crop_for):
+        """Yield ((spec, spp, seed), result of :func:`render_row`) for each item."""
+        for spec, spp, seed in items:
+            if self.stop():
+                raise Cancelled
+            out = render_row(self.scene, spec, spp, seed, self.opts, self.ref_image, crop_for(spec, spp, seed),
+                             cancel=self.cancel)
+            if out is None or self.stop():
+                raise Cancelled
+            yield (spec, spp, seed), out
+
+    def close(self):
+        pass
+
+
 def load_reference_exr(path, scene):
     from .. import read_exr
     if not os.path.exists(path):
@@ -109,9 +178,51 @@ def load_reference_exr(path, scene):
     return image, header
 
 
-def auto_reference(scene, specs, outdir, spp, opts, progress=None, cancel=None):
-    """Render (or reuse) DIR/reference.exr; return (image, info)."""
+def _split_path(folder, k):
+    return os.path.join(folder, f"split{k}.npz")
+
+
+def _save_split(folder, k, image, seconds):
+    import io
+    buf = io.BytesIO()
+    np.savez(buf, image=np.asarray(image, np.float64), seconds=np.float64(seconds))
+    atomic_write_bytes(_split_path(folder, k), buf.getvalue())
+
+
+def _load_split(folder, k):
+    with np.load(_split_path(folder, k), allow_pickle=False) as z:
+        return np.asarray(z["image"], np.float64), float(z["seconds"])
+
+
+def _split_folder(outdir, want):
+    """DIR/reference_splits holding the finished splits of the reference ``want`` (others removed)."""
+    folder = os.path.join(outdir, "reference_splits")
+    meta = os.path.join(folder, "splits.json")
+    if os.path.isdir(folder) and not (os.path.exists(meta) and read_json(meta) == want):
+        shutil.rmtree(folder)           # splits of another reference (scene, spp, size...)
+    if not os.path.exists(meta):
+        os.makedirs(folder, exist_ok=True)
+        write_json(meta, want)
+    return folder
+
+
+def reference_split(scene, spec, per, k, opts):
+    """Split ``k`` of an automatic reference: (float64 image, render seconds)."""
+    res = _render(scene, spec, per, REFERENCE_SEED + k, dict(opts, same_pattern=False))   # decorrelated
+    return np.asarray(res.image, np.float64), float(res.seconds)
+
+
+def auto_reference(scene, specs, outdir, spp, opts, progress=None, cancel=None, executor=None):
+    """Render (or reuse) DIR/reference.exr; return (image, info).
+
+    The K splits are independent renders (seeds 7919 + k); each finished one is
+    kept in ``DIR/reference_splits`` (atomically), so an interrupted run resumes
+    with the splits still missing.  The image returned is the one read back
+    from reference.exr (float32): a fresh run and a resumed run score against
+    exactly the same stored values.
+    """
     from .. import write_exr
+    executor = executor or LocalExecutor(scene, opts, cancel)
     spec = choose_reference_spec(specs)
     path = os.path.join(outdir, "reference.exr")
     meta_path = os.path.join(outdir, "reference.json")
@@ -123,27 +234,32 @@ def auto_reference(scene, specs, outdir, spp, opts, progress=None, cancel=None):
         if all(meta.get(k) == v for k, v in want.items()):
             image, _ = load_reference_exr(path, scene)
             return image, meta
+    folder = _split_folder(outdir, want)
     per = max(1, int(math.ceil(spp / REFERENCE_SPLITS)))
-    images, secs = [], 0.0
-    stop = stop_check(cancel)
-    for k in range(REFERENCE_SPLITS):
-        if stop():
-            raise Cancelled
+    missing = [k for k in range(REFERENCE_SPLITS) if not os.path.exists(_split_path(folder, k))]
+    have = REFERENCE_SPLITS - len(missing)
+    text = f"reference {spec.label} {per} spp x {REFERENCE_SPLITS}"
+    if progress:
+        progress(have, REFERENCE_SPLITS, text + (f" ({have} kept)" if have else ""))
+    for k, (image, secs) in executor.reference_splits(spec, per, missing):
+        _save_split(folder, k, image, secs)
+        have += 1
         if progress:
-            progress(k, REFERENCE_SPLITS, f"reference {spec.label} {per} spp x {REFERENCE_SPLITS} ({k + 1})")
-        res = _render(scene, spec, per, 7919 + k, dict(opts, same_pattern=False))   # reference: decorrelated
-        images.append(np.asarray(res.image, np.float64))
-        secs += res.seconds
-    stack = np.stack(images)
+            progress(have, REFERENCE_SPLITS, f"{text} (split {k + 1} done)")
+    splits = [_load_split(folder, k) for k in range(REFERENCE_SPLITS)]
+    stack = np.stack([im for im, _ in splits])
+    secs = float(sum(t for _, t in splits))
     image = stack.mean(axis=0)
     # Variance of the mean of K independent renders, per pixel/channel, averaged: the reference's MSE.
     mse_est = float(np.mean(stack.var(axis=0, ddof=1)) / REFERENCE_SPLITS)
     meta = dict(want, spp=int(spp), rendered_spp=per * REFERENCE_SPLITS, seconds=secs, mse_estimate=mse_est)
     write_exr(path, image.astype(np.float32), {"sampler": spec.sampler, "randomize": spec.randomize,
-                                               "spp": per * REFERENCE_SPLITS, "seed": 7919,
+                                               "spp": per * REFERENCE_SPLITS, "seed": REFERENCE_SEED,
                                                "integrator": opts["integrator"], "seconds": secs})
     write_json(meta_path, meta)
-    return image, meta
+    shutil.rmtree(folder, ignore_errors=True)
+    stored, _ = load_reference_exr(path, scene)      # score against exactly what is stored
+    return stored, meta
 
 
 def cycles_reference(scene_path, outdir, spp, opts, width):
@@ -159,10 +275,18 @@ def default_crop(scene, size=64):
     return ((w - s) // 2, (h - s) // 2, s, s)
 
 
+def _executor(scene, opts, cancel, client, cluster, progress):
+    if client is None and cluster is None:
+        return LocalExecutor(scene, opts, cancel)
+    from .cluster import StudyCluster
+    return StudyCluster(scene, opts, cancel=cancel, client=client, address=cluster, progress=progress)
+
+
 def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_spp=None, scene_path=None,
               integrator="path", max_depth=None, mapping="per-pixel", same_pattern=False, threads=None, crop=None,
               crop_spp=None,
-              target_rmse=None, level=0.95, plots=True, progress=None, cancel=None, overwrite=False, warmup=True):
+              target_rmse=None, level=0.95, plots=True, progress=None, cancel=None, overwrite=False, warmup=True,
+              client=None, cluster=None):
     """Run the render convergence study and write results.csv, summary.json, plots into ``outdir``.
 
     Parameters
@@ -195,6 +319,12 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
     progress, cancel :
         ``progress(done, total, text)``; ``cancel`` callable/Event checked between
         renders and passed to the renderer (a cancelled render is discarded).
+    client : distributed.Client, optional
+        Run every render (and the reference's splits) as a task on this Dask
+        cluster; rows are written here as results arrive (see ``cluster``).
+    cluster : str, optional
+        ``tcp://host:port`` of a running scheduler or ``local:N`` (a local
+        cluster of N one-thread workers, started and stopped for this run).
 
     Returns
     -------
@@ -215,6 +345,9 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
             raise ValueError("--reference cycles needs a .blend SCENE (Cycles renders the same file)")
     elif reference != "auto":
         given_ref, _ = load_reference_exr(reference, scene)     # validate before touching DIR
+    if cluster is not None or client is not None:
+        from .cluster import check_cluster_args
+        check_cluster_args(cluster, client)
     os.makedirs(outdir, exist_ok=True)
     if overwrite:
         for name in ("results.csv", "run.json", "summary.json"):
@@ -233,8 +366,8 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
                                         else os.path.abspath(reference)}})
     table = ResultTable(os.path.join(outdir, "results.csv"), RESULT_COLUMNS, ["sampler", "randomize", "spp", "seed"],
                         types={"sampler": str, "randomize": str, "spp": int, "seed": int, "threads": int,
-                               "mapping": str, "integrator": str, "dimensions": int})
-    stop = stop_check(cancel)
+                               "mapping": str, "integrator": str, "dimensions": int, "worker": str},
+                        defaults={"worker": ""})
     nthreads = _thread_count(threads)
     if crop_spp is None:
         small = [s for s in spps if s <= 16]
@@ -245,11 +378,13 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
     ref_info = {}
     complete = False
     summary = None
+    executor = None
     try:
+        executor = _executor(scene, opts, cancel, client, cluster, progress)
         t0 = time.perf_counter()
         if reference == "auto":
             rspp = reference_spp or max(16 * max(spps), 256)
-            ref_image, ref_info = auto_reference(scene, specs, outdir, rspp, opts, progress, cancel)
+            ref_image, ref_info = auto_reference(scene, specs, outdir, rspp, opts, progress, cancel, executor)
         elif reference == "cycles":
             rspp = reference_spp or max(16 * max(spps), 256)
             path = cycles_reference(scene_path, outdir, rspp, opts, scene.camera.width)
@@ -261,45 +396,43 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
         timings["reference"] = time.perf_counter() - t0
         todo = [(spec, spp, seed) for spec in specs for spp in spps for seed in range(seeds)]
         total = len(todo)
-        if warmup:
+        pending = [(s, p, r) for s, p, r in todo
+                   if not table.has(sampler=s.sampler, randomize=s.randomize, spp=p, seed=r)]
+        done = total - len(pending)
+        if warmup and pending:
             t0 = time.perf_counter()
-            tiny = small_scene(scene, 8)
-            for spec in specs:
-                if any(not table.has(sampler=s.sampler, randomize=s.randomize, spp=p, seed=r)
-                       for s, p, r in todo if s == spec):
-                    _render(tiny, spec, min(spps), 0, opts)
+            executor.warm([s for s in specs if any(s == q for q, _, _ in pending)], min(spps), progress)
             timings["warmup"] = time.perf_counter() - t0
-        done = 0
-        for spec, spp, seed in todo:
-            if table.has(sampler=spec.sampler, randomize=spec.randomize, spp=spp, seed=seed):
-                done += 1
-                continue
-            if stop():
-                raise Cancelled
-            if progress:
-                progress(done, total, f"{spec.label} spp={spp} seed={seed}")
-            res = _render(scene, spec, spp, seed, opts, cancel=cancel)
-            if getattr(res, "cancelled", False) or stop():
-                raise Cancelled       # a render cut short is not a valid row
+        executor.share_reference(ref_image)
+        if progress:
+            progress(done, total, f"{len(pending)} renders to go" + (f" on {executor.workers} workers"
+                                                                     if executor.workers > 1 else ""))
+
+        def crop_for(spec, spp, seed):
+            return crop if seed == 0 and spp == crop_spp else None
+
+        for (spec, spp, seed), out in executor.renders(pending, crop_for):
             t_over = time.perf_counter()
-            image = np.asarray(res.image, np.float64)
-            err = image_errors(image, ref_image)
-            row = {"sampler": spec.sampler, "randomize": spec.randomize, "spp": spp, "seed": seed,
-                   "seconds": float(res.seconds), "rmse": err["rmse"], "relmse": err["relmse"], "bias": err["bias"],
-                   "samples_per_s": float(res.samples_per_second), "threads": nthreads, "mapping": mapping,
-                   "integrator": integrator, "dimensions": int(getattr(res, "dims_used", 0))}
+            row = out["row"]
+            if table.has(sampler=spec.sampler, randomize=spec.randomize, spp=spp, seed=seed):
+                continue              # a task a scheduler ran twice: the first row stays
             table.add(row)
-            if seed == 0 and spp == crop_spp:
-                _save_crop(crops_dir, spec, spp, image[cy:cy + ch, cx:cx + cw])
-            timings["render"] += float(res.seconds)
+            if out["crop"] is not None:
+                _save_crop(crops_dir, spec, spp, out["crop"])
+            timings["render"] += float(row["seconds"])
             timings["overhead"] += time.perf_counter() - t_over
             done += 1
+            if progress:
+                where = f" on {row['worker']}" if executor.workers > 1 else ""
+                progress(done, total, f"{spec.label} spp={spp} seed={seed}{where}")
         if progress:
             progress(done, total, "done")
         complete = True
     except Cancelled:
         pass
     finally:
+        if executor is not None:
+            executor.close()
         t_over = time.perf_counter()
         summary = _summarize(table, specs, spps, seeds, level, ref_info, target_rmse, complete, crop, crop_spp,
                              nthreads, opts)
@@ -398,3 +531,6 @@ def _summarize(table, specs, spps, seeds, level, ref_info, target_rmse, complete
     out = {"run": run}
     out.update(summary)
     return out
+
+
+study = run_study         # ``study(scene, specs, spps, seeds, outdir, client=...)`` from Python
