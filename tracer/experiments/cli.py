@@ -78,7 +78,8 @@ def _cmd_study(args):
                         max_depth=args.max_depth, mapping=args.mapping, same_pattern=args.same_pattern,
                         threads=args.threads, crop=crop,
                         crop_spp=args.crop_spp, target_rmse=args.target_rmse, level=_level(args.level),
-                        plots=not args.no_plots, progress=_progress(args), overwrite=args.overwrite)
+                        plots=not args.no_plots, progress=_progress(args), overwrite=args.overwrite,
+                        cluster=args.cluster)
     _print_slopes(summary, "spp")
     print(f"wrote {os.path.join(args.output, 'results.csv')} and summary.json")
     return 0
@@ -109,6 +110,8 @@ def _add_study(sub):
     p.add_argument("--level", default="0.95", help="confidence level (default 0.95)")
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--overwrite", action="store_true", help="discard finished rows in DIR")
+    p.add_argument("--cluster", default=None, metavar="ADDRESS",
+                   help="run on a Dask cluster: tcp://HOST:PORT (a scheduler) or local:N (N local workers)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_study)
 
@@ -134,7 +137,7 @@ def _cmd_integrate(args):
                             seed=args.seed, level=_level(args.level), a=_floats(args.a, "--a"),
                             u=_floats(args.u, "--u"), plots=not args.no_plots,
                             koksma_hlawka=not args.no_koksma_hlawka, kh_max_n=args.kh_max_n,
-                            progress=_progress(args), overwrite=args.overwrite)
+                            progress=_progress(args), overwrite=args.overwrite, cluster=args.cluster)
     _print_slopes(summary, "n")
     kh = summary["run"].get("koksma_hlawka")
     if kh:
@@ -164,6 +167,8 @@ def _add_integrate(sub):
     p.add_argument("--no-koksma-hlawka", action="store_true")
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--overwrite", action="store_true")
+    p.add_argument("--cluster", default=None, metavar="ADDRESS",
+                   help="run on a Dask cluster: tcp://HOST:PORT (a scheduler) or local:N (N local workers)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=_cmd_integrate)
 

@@ -31,7 +31,7 @@ KH_COLUMNS = ["sampler", "randomize", "n", "replicate", "abs_error", "star_discr
 
 def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0, level=0.95, a=None, u=None,
                   plots=True, koksma_hlawka=True, kh_max_n=1024, kh_replicates=4, progress=None, cancel=None,
-                  overwrite=False):
+                  overwrite=False, client=None, cluster=None):
     """Run the integrand study and write results.csv, summary.json and plots into ``outdir``.
 
     Parameters
@@ -59,6 +59,11 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
         ``progress(done, total, text)``.
     cancel : callable or threading.Event, optional
         Checked between replicates; when set the run stops, keeping finished rows.
+    client, cluster : optional
+        A ``distributed.Client`` or a cluster address (``tcp://host:port``,
+        ``local:N``): every replicate is one Dask task, rows are written here as
+        a (sampler, n)'s replicates arrive.  The Koksma--Hlawka check (small n)
+        runs in this process.
 
     Returns
     -------
@@ -71,6 +76,9 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
         raise ValueError(f"--randomizations must be >= 1, got {randomizations}")
     if seed < 0:
         raise ValueError(f"--seed must be >= 0, got {seed}")
+    if client is not None or cluster is not None:
+        from .cluster import check_cluster_args
+        check_cluster_args(cluster, client)
     os.makedirs(outdir, exist_ok=True)
     results_path = os.path.join(outdir, "results.csv")
     if overwrite:
@@ -87,35 +95,32 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
     do_kh = koksma_hlawka and f.dims == 2 and f.variation is not None
     kh_ns = [n for n in ns if n <= kh_max_n] if do_kh else []
     total = len(specs) * len(ns) + len(specs) * len(kh_ns)
-    done = 0
+    pending = [(spec, n, randomizations if sources.is_randomized(spec) else 1) for spec in specs for n in ns
+               if not table.has(sampler=spec.sampler, randomize=spec.randomize, n=n)]
+    done = total - len(kh_ns) * len(specs) - len(pending)
     complete = False
     kh_table = None
+    executor = None
     try:
-        for spec in specs:
-            reps = randomizations if sources.is_randomized(spec) else 1
-            for n in ns:
-                if table.has(sampler=spec.sampler, randomize=spec.randomize, n=n):
-                    done += 1
-                    continue
-                if progress:
-                    progress(done, total, f"{spec.label} n={n}")
-                est = np.empty(reps)
-                secs = 0.0
-                for r in range(reps):
-                    if stop():
-                        raise Cancelled
-                    t0 = time.perf_counter()
-                    x = sources.points(spec, n, f.dims, seed=seed + r)
-                    est[r] = float(np.mean(f(x)))
-                    secs += time.perf_counter() - t0
-                row = {"sampler": spec.sampler, "randomize": spec.randomize, "n": n,
-                       "seconds": secs / reps, "mean": float(np.mean(est)), "exact": f.exact,
-                       "points_per_s": n * reps / secs if secs > 0 else float("inf")}
-                row.update(stats_row(est, f.exact, level=level))
-                if reps == 1 and not sources.is_randomized(spec):
-                    row["rmse_lo"] = row["rmse_hi"] = row["rmse"]      # deterministic: no spread
-                table.add(row)
-                done += 1
+        if client is not None or cluster is not None:
+            from .cluster import IntegrateCluster
+            executor = IntegrateCluster(client=client, address=cluster, cancel=cancel, progress=progress)
+            results = executor.replicates((f.name, f.dims, _hashable(a), _hashable(u)), pending, seed)
+        else:
+            results = _local_replicates(f, pending, seed, stop, progress, done, total)
+        groups = {(spec, n): (reps, {}) for spec, n, reps in pending}
+        for (spec, n), r, out in results:
+            reps, got = groups[(spec, n)]
+            got[r] = out
+            if len(got) < reps:
+                continue
+            del groups[(spec, n)]
+            est = np.array([got[k][0] for k in range(reps)])
+            secs = sum(got[k][1] for k in range(reps))
+            table.add(_row(spec, n, est, secs, f, level))
+            done += 1
+            if progress:
+                progress(done, total, f"{spec.label} n={n}")
         if do_kh:
             kh_table = ResultTable(os.path.join(outdir, "koksma_hlawka.csv"), KH_COLUMNS,
                                    ["sampler", "randomize", "n", "replicate"],
@@ -143,6 +148,8 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
     except Cancelled:
         pass
     finally:
+        if executor is not None:
+            executor.close()
         summary = _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_table)
         write_json(os.path.join(outdir, "summary.json"), summary)
     if progress:
@@ -152,6 +159,44 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
         summary["run"]["plots"] = plotmod.integrate_plots(summary, outdir, kh_rows=kh_table.rows if kh_table else None)
         write_json(os.path.join(outdir, "summary.json"), summary)
     return summary
+
+
+def replicate(f, spec, n, seed):
+    """One randomization: the estimate mean f(x) over n points of ``spec`` (seed), and its seconds.
+
+    Runs in-process and as a Dask task (``cluster``), so a row does not depend
+    on where its replicates ran (only ``seconds`` and ``points_per_s`` do).
+    """
+    t0 = time.perf_counter()
+    x = sources.points(spec, n, f.dims, seed=seed)
+    est = float(np.mean(f(x)))
+    return est, time.perf_counter() - t0
+
+
+def _local_replicates(f, pending, seed, stop, progress, done, total):
+    for spec, n, reps in pending:
+        if progress:
+            progress(done, total, f"{spec.label} n={n}")
+        for r in range(reps):
+            if stop():
+                raise Cancelled
+            yield (spec, n), r, replicate(f, spec, n, seed + r)
+        done += 1
+
+
+def _row(spec, n, est, secs, f, level):
+    reps = len(est)
+    row = {"sampler": spec.sampler, "randomize": spec.randomize, "n": n,
+           "seconds": secs / reps, "mean": float(np.mean(est)), "exact": f.exact,
+           "points_per_s": n * reps / secs if secs > 0 else float("inf")}
+    row.update(stats_row(est, f.exact, level=level))
+    if reps == 1 and not sources.is_randomized(spec):
+        row["rmse_lo"] = row["rmse_hi"] = row["rmse"]      # deterministic: no spread
+    return row
+
+
+def _hashable(v):
+    return tuple(v) if isinstance(v, (list, tuple)) else v
 
 
 def _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_table):
