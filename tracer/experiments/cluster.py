@@ -42,6 +42,7 @@ from .runner import Cancelled, stop_check
 
 EXTRA = 'pip install "sampling-lab[cluster]" (or pip install -e ".[cluster]"), which installs dask[distributed]'
 WORKER_WAIT_S = 60          # how long a run waits for the first worker of a scheduler
+CONNECT_TIMEOUT_S = 10      # how long it tries to reach a scheduler
 
 
 # --------------------------------------------------------------- client side
@@ -92,7 +93,7 @@ def client_fingerprint():
     return source_fingerprint(_tracer_root(), package="tracer")
 
 
-def open_client(address, timeout=10):
+def open_client(address, timeout=None):
     """(client, closers) for ``address``; closers stop what this call started."""
     kind, value = parse_address(address)
     distributed = require_distributed()
@@ -102,7 +103,7 @@ def open_client(address, timeout=10):
         # (also when this process is Blender, where the package is sampling_lab.tracer).
         path = os.pathsep.join(p for p in (os.path.dirname(_tracer_root()), os.environ.get("PYTHONPATH")) if p)
         cluster = distributed.LocalCluster(n_workers=value, threads_per_worker=1, processes=True,
-                                           host="127.0.0.1", dashboard_address=None, env={"PYTHONPATH": path},
+                                           host="127.0.0.1", dashboard_address="127.0.0.1:0", env={"PYTHONPATH": path},
                                            silence_logs=logging.ERROR)
         try:
             client = distributed.Client(cluster)
@@ -111,7 +112,7 @@ def open_client(address, timeout=10):
             raise
         return client, [client.close, cluster.close]
     try:
-        client = distributed.Client(value, timeout=timeout)
+        client = distributed.Client(value, timeout=timeout or CONNECT_TIMEOUT_S)
     except (OSError, TimeoutError) as exc:
         raise ValueError(f"--cluster {value}: cannot reach the Dask scheduler ({type(exc).__name__}: {exc})") \
             from None

@@ -76,9 +76,22 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
         raise ValueError(f"--randomizations must be >= 1, got {randomizations}")
     if seed < 0:
         raise ValueError(f"--seed must be >= 0, got {seed}")
+    executor = None
     if client is not None or cluster is not None:
-        from .cluster import check_cluster_args
+        from .cluster import IntegrateCluster, check_cluster_args
         check_cluster_args(cluster, client)
+        # reached and its workers checked before DIR is touched (a refused run leaves no state)
+        executor = IntegrateCluster(client=client, address=cluster, cancel=cancel, progress=progress)
+    try:
+        return _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_hlawka, kh_max_n,
+                    kh_replicates, progress, cancel, overwrite, executor)
+    finally:
+        if executor is not None:
+            executor.close()
+
+
+def _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_hlawka, kh_max_n, kh_replicates,
+         progress, cancel, overwrite, executor):
     os.makedirs(outdir, exist_ok=True)
     results_path = os.path.join(outdir, "results.csv")
     if overwrite:
@@ -100,11 +113,8 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
     done = total - len(kh_ns) * len(specs) - len(pending)
     complete = False
     kh_table = None
-    executor = None
     try:
-        if client is not None or cluster is not None:
-            from .cluster import IntegrateCluster
-            executor = IntegrateCluster(client=client, address=cluster, cancel=cancel, progress=progress)
+        if executor is not None:
             results = executor.replicates((f.name, f.dims, _hashable(a), _hashable(u)), pending, seed)
         else:
             results = _local_replicates(f, pending, seed, stop, progress, done, total)
@@ -148,8 +158,6 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
     except Cancelled:
         pass
     finally:
-        if executor is not None:
-            executor.close()
         summary = _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_table)
         write_json(os.path.join(outdir, "summary.json"), summary)
     if progress:

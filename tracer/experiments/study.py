@@ -275,6 +275,27 @@ def default_crop(scene, size=64):
     return ((w - s) // 2, (h - s) // 2, s, s)
 
 
+def _open_study_folder(outdir, overwrite, scene, scene_id, opts, reference):
+    """Create/check DIR (run.json) and open its results table."""
+    os.makedirs(outdir, exist_ok=True)
+    if overwrite:
+        for name in ("results.csv", "run.json", "summary.json"):
+            p = os.path.join(outdir, name)
+            if os.path.exists(p):
+                os.unlink(p)
+    check_run_config(outdir, {"command": "study",
+                              "fixed": {"scene": scene_id, "width": scene.camera.width,
+                                        "height": scene.camera.height, "integrator": opts["integrator"],
+                                        "max_depth": opts["max_depth"], "mapping": opts["mapping"],
+                                        "same_pattern": opts["same_pattern"],
+                                        "reference": reference if reference in ("auto", "cycles")
+                                        else os.path.abspath(reference)}})
+    return ResultTable(os.path.join(outdir, "results.csv"), RESULT_COLUMNS, ["sampler", "randomize", "spp", "seed"],
+                       types={"sampler": str, "randomize": str, "spp": int, "seed": int, "threads": int,
+                              "mapping": str, "integrator": str, "dimensions": int, "worker": str},
+                       defaults={"worker": ""})
+
+
 def _executor(scene, opts, cancel, client, cluster, progress):
     if client is None and cluster is None:
         return LocalExecutor(scene, opts, cancel)
@@ -348,26 +369,16 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
     if cluster is not None or client is not None:
         from .cluster import check_cluster_args
         check_cluster_args(cluster, client)
-    os.makedirs(outdir, exist_ok=True)
-    if overwrite:
-        for name in ("results.csv", "run.json", "summary.json"):
-            p = os.path.join(outdir, name)
-            if os.path.exists(p):
-                os.unlink(p)
     scene_id = os.path.abspath(scene_path) if scene_path else scene.source
     opts = {"integrator": integrator, "max_depth": max_depth, "mapping": mapping, "threads": threads,
             "scene_id": scene_id, "same_pattern": bool(same_pattern)}
-    check_run_config(outdir, {"command": "study",
-                              "fixed": {"scene": scene_id, "width": scene.camera.width,
-                                        "height": scene.camera.height, "integrator": integrator,
-                                        "max_depth": max_depth, "mapping": mapping,
-                                        "same_pattern": bool(same_pattern),
-                                        "reference": reference if reference in ("auto", "cycles")
-                                        else os.path.abspath(reference)}})
-    table = ResultTable(os.path.join(outdir, "results.csv"), RESULT_COLUMNS, ["sampler", "randomize", "spp", "seed"],
-                        types={"sampler": str, "randomize": str, "spp": int, "seed": int, "threads": int,
-                               "mapping": str, "integrator": str, "dimensions": int, "worker": str},
-                        defaults={"worker": ""})
+    # A cluster is reached and its workers checked before DIR is touched (a refused run leaves no state).
+    executor = _executor(scene, opts, cancel, client, cluster, progress)
+    try:
+        table = _open_study_folder(outdir, overwrite, scene, scene_id, opts, reference)
+    except BaseException:
+        executor.close()
+        raise
     nthreads = _thread_count(threads)
     if crop_spp is None:
         small = [s for s in spps if s <= 16]
@@ -378,9 +389,7 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
     ref_info = {}
     complete = False
     summary = None
-    executor = None
     try:
-        executor = _executor(scene, opts, cancel, client, cluster, progress)
         t0 = time.perf_counter()
         if reference == "auto":
             rspp = reference_spp or max(16 * max(spps), 256)
@@ -431,8 +440,7 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
     except Cancelled:
         pass
     finally:
-        if executor is not None:
-            executor.close()
+        executor.close()
         t_over = time.perf_counter()
         summary = _summarize(table, specs, spps, seeds, level, ref_info, target_rmse, complete, crop, crop_spp,
                              nthreads, opts)
