@@ -253,3 +253,72 @@ def test_sigint_then_resume_keeps_rows(tmp_path):
     again = _rows(str(out))
     keys = {(r["spp"], r["seed"]) for r in rows} | {(str(p), str(k)) for p in subset for k in range(8)}
     assert len(again) == len(keys) and again[:len(rows)] == rows
+
+
+def _study_rows_without_timing(outdir):
+    # seconds and samples_per_s are measured times; every other column is a computed value
+    return [{k: v for k, v in r.items() if k not in ("seconds", "samples_per_s")} for r in _rows(outdir)]
+
+
+def test_sigint_during_the_auto_reference_keeps_its_finished_splits(tmp_path):
+    # Ctrl-C (a real SIGINT) while `study --reference auto` renders its reference, again and again:
+    # every run keeps the splits it finished, the next run continues them, and the rows of the
+    # interrupted-and-resumed study equal those of an uninterrupted one bit for bit.
+    import signal
+    import subprocess
+    import sys
+    import time
+    scene = st.small_scene(tracer.cornell_box(), 32)
+    scene_path = str(tmp_path / "box32.json")
+    tracer.save_scene(scene, scene_path)
+    out = tmp_path / "run"
+    splits = out / "reference_splits"
+    argv = [sys.executable, "-m", "tracer", "study", scene_path, "--samplers", "random,sobol:owen", "--spp", "1,2",
+            "--seeds", "2", "--reference", "auto", "--reference-spp", "128", "-o", str(out), "--no-plots", "-q"]
+    kept, codes = [], []
+    for attempt in range(st.REFERENCE_SPLITS + 2):
+        before = len(list(splits.glob("split*.npz"))) if splits.exists() else 0
+        proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.time() + 120
+        while time.time() < deadline and proc.poll() is None:
+            now = len(list(splits.glob("split*.npz"))) if splits.exists() else 0
+            if now > before:
+                proc.send_signal(signal.SIGINT)          # one more split is on disk: interrupt at once
+                break
+            time.sleep(0.005)
+        _, err = proc.communicate(timeout=120)
+        codes.append(proc.returncode)
+        if proc.returncode == 0:
+            break
+        assert proc.returncode == 130, err
+        assert not (out / "results.csv").exists() or not _rows(str(out))   # still inside the reference
+        kept.append(len(list(splits.glob("split*.npz"))))
+        assert not [p for p in os.listdir(splits) if p.endswith(".tmp")]
+    # each interrupted run kept more finished splits than the one before; the last run completed
+    assert codes[-1] == 0 and 130 in codes, codes
+    assert kept == sorted(set(kept)) and all(0 < k <= st.REFERENCE_SPLITS for k in kept), kept
+    assert (out / "reference.exr").exists() and not splits.exists()
+    # the same study without interruption, in another folder: same reference, same rows
+    whole = tmp_path / "whole"
+    st.run_study(tracer.load_scene(scene_path), parse_sampler_specs("random,sobol:owen"), [1, 2], 2, str(whole),
+                 reference="auto", reference_spp=128, scene_path=scene_path, plots=False)
+    a, _ = tracer.read_exr(str(out / "reference.exr"))
+    b, _ = tracer.read_exr(str(whole / "reference.exr"))
+    assert np.array_equal(a, b)
+    ra = sorted(_study_rows_without_timing(str(out)), key=lambda r: (r["sampler"], r["spp"], r["seed"]))
+    rb = sorted(_study_rows_without_timing(str(whole)), key=lambda r: (r["sampler"], r["spp"], r["seed"]))
+    assert len(ra) == 8 and ra == rb
+
+
+def test_rows_are_scored_against_the_stored_reference(scene, tmp_path):
+    # A fresh run and a run that reuses DIR/reference.exr score against the same float32 image:
+    # the errors are those of image_errors against the file, to the last bit.
+    specs = parse_sampler_specs("random")
+    out = str(tmp_path / "a")
+    st.run_study(scene, specs, [2], 1, out, reference="auto", reference_spp=64, plots=False)
+    ref, _ = tracer.read_exr(os.path.join(out, "reference.exr"))
+    res = tracer.render(scene, sampler="random", randomize="none", spp=2, seed=0)
+    want = image_errors(np.asarray(res.image, np.float64), np.asarray(ref, np.float64)[..., :3])
+    row = _rows(out)[0]
+    assert float(row["rmse"]) == want["rmse"] and float(row["bias"]) == want["bias"]
+    assert float(row["relmse"]) == want["relmse"]
