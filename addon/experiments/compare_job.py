@@ -19,11 +19,15 @@ class CompareJob:
     scene : tracer Scene
     specs, spps, seeds, outdir, reference_spp, render_opts :
         As for :func:`run_study` (``render_opts`` = integrator, max_depth, mapping, threads).
+    cluster : str, optional
+        A Dask scheduler address (``tcp://HOST:PORT``) or ``local:N``: the renders
+        run there, the rows still land in ``outdir/results.csv`` (see docs/experiments.md).
     """
 
-    def __init__(self, scene, specs, spps, seeds, outdir, *, reference_spp=None, render_opts=None):
+    def __init__(self, scene, specs, spps, seeds, outdir, *, reference_spp=None, render_opts=None, cluster=None):
         self.scene, self.specs, self.spps, self.seeds, self.outdir = scene, specs, spps, seeds, outdir
         self.reference_spp = reference_spp
+        self.cluster = cluster or None
         self.render_opts = dict(render_opts or {})
         self._stop = threading.Event()
         self._lock = threading.Lock()
@@ -47,7 +51,8 @@ class CompareJob:
         try:
             self.summary = run_study(self.scene, self.specs, self.spps, self.seeds, self.outdir,
                                      reference="auto", reference_spp=self.reference_spp, plots=False,
-                                     progress=self._on_progress, cancel=self._stop, **self.render_opts)
+                                     progress=self._on_progress, cancel=self._stop, cluster=self.cluster,
+                                     **self.render_opts)
         except Exception as exc:  # reported by the operator on the main thread
             self.error = exc
             self.traceback = traceback.format_exc()

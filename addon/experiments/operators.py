@@ -115,9 +115,13 @@ Esc stops after the current render and keeps the finished rows"""
         scene = context.scene
         cs = scene.sampling_lab_compare
         rs = scene.sampling_lab
+        cluster = cs.cluster.strip() or None
         try:
             specs = parse_sampler_specs(cs.samplers)
             spps = parse_int_list(cs.spp, flag="Samples")
+            if cluster:
+                from ...tracer.experiments.cluster import check_cluster_args
+                check_cluster_args(cluster, None)       # address and dask installed: one line, before export
             exported = export_depsgraph(context.evaluated_depsgraph_get(), scene=scene)
         except (ValueError, ExportError) as exc:
             self.report({"ERROR"}, f"Sampling Lab: {exc}")
@@ -130,11 +134,12 @@ Esc stops after the current render and keeps the finished rows"""
                 "threads": rs.threads or None, "same_pattern": cs.same_pattern,
                 "scene_path": f"blend:{bpy.data.filepath}:{scene.name}"}
         self._outdir = outdir
-        cs.status = f"running {len(specs)} samplers x {len(spps)} spp x {cs.seeds} seeds"
+        cs.status = (f"running {len(specs)} samplers x {len(spps)} spp x {cs.seeds} seeds"
+                     + (f" on {cluster}" if cluster else ""))
         cs.running = True
         cs.progress = 0.0
         return CompareJob(tscene, specs, spps, cs.seeds, outdir, reference_spp=cs.reference_spp or None,
-                          render_opts=opts).start()
+                          render_opts=opts, cluster=cluster).start()
 
     def _finish(self, context, job):
         cs = context.scene.sampling_lab_compare

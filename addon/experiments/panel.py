@@ -78,6 +78,7 @@ class SAMPLING_LAB_PT_compare(bpy.types.Panel):
         col.prop(cs, "resolution")
         col.prop(cs, "reference_spp")
         col.prop(cs, "same_pattern")
+        col.prop(cs, "cluster")
         col.prop(cs, "output_dir")
         rs = getattr(context.scene, "sampling_lab", None)
         if rs is not None:

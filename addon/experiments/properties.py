@@ -80,6 +80,10 @@ class SamplingLabCompareSettings(bpy.types.PropertyGroup):
     same_pattern: BoolProperty(name="Same Pattern in Every Pixel", default=False,
                                description="Give every pixel the same sample pattern: error shows as structured "
                                            "aliasing instead of noise")
+    cluster: StringProperty(name="Scheduler", default="",
+                            description="Run the renders on a Dask cluster: the scheduler's address "
+                                        "tcp://HOST:PORT, or local:N for N worker processes on this computer; "
+                                        "empty = render in Blender (needs the cluster extra, dask[distributed])")
     output_dir: StringProperty(name="Folder", subtype="DIR_PATH", default="",
                                description="Where results.csv, summary.json and the images go "
                                            "(empty = the add-on's user folder)")

@@ -222,3 +222,20 @@ def test_modal_esc_stops_and_finishes(addon, empty_scene):
     job.running = False
     assert Op.modal(me, ctx, SimpleNamespace(type="TIMER", value="NOTHING")) == {"FINISHED"}
     assert removed == ["T"] and status[-1] is None
+
+
+def test_compare_samplers_scheduler_field_checked_before_export(addon, empty_scene, tmp_path):
+    # The panel's Scheduler field goes to the study as its cluster; a bad address is refused in one line.
+    from types import SimpleNamespace
+    from sampling_lab.addon.experiments import panel
+    _box_scene(empty_scene)
+    cs = empty_scene.sampling_lab_compare
+    log = []
+    panel.SAMPLING_LAB_PT_compare.draw(SimpleNamespace(layout=_Layout(log)), SimpleNamespace(scene=empty_scene))
+    assert ("prop", "cluster") in log
+    cs.samplers, cs.spp, cs.seeds, cs.output_dir = "random", "1", 1, str(tmp_path / "cmp")
+    cs.cluster = "nowhere:8786"
+    with pytest.raises(RuntimeError, match="expected tcp://HOST:PORT of a Dask scheduler or local:N"):
+        bpy.ops.sampling_lab.compare_samplers()
+    assert not (tmp_path / "cmp").exists()
+    cs.cluster = ""

@@ -350,8 +350,11 @@ def _worker_threads():
 
 
 def _opts(opts):
-    """The render options on this worker: threads = the worker's thread count unless given."""
-    return dict(opts, threads=opts.get("threads") or _worker_threads())
+    """The render options on this worker: threads = the worker's thread count unless given
+    (and never more than this worker's Numba allows)."""
+    import numba
+    threads = min(int(opts.get("threads") or _worker_threads()), int(numba.config.NUMBA_NUM_THREADS))
+    return dict(opts, threads=threads)
 
 
 def _spec(pair):
