@@ -138,7 +138,7 @@ def test_cluster_study_equals_in_process_study(dask_cluster, scene, local_study,
         summary = st.study(scene, parse_sampler_specs(SPECS), SPP, SEEDS, out, reference="auto",
                            reference_spp=128, crop=(4, 4, 8, 8), plots=False, client=client,
                            progress=lambda d, t, text: seen.append(text))
-    assert summary["run"]["complete"] is True
+    assert summary["run"]["complete"] is True and summary["run"]["cluster"]["workers"] == 2
     rows = _rows(out)
     assert len(rows) == 2 * len(SPP) * SEEDS
     # bit for bit: every column's text (repr of the float) is identical, except where the row ran

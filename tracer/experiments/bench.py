@@ -4,7 +4,9 @@ Prints, against the issue's targets:
 
 * drawing one projection of 2^16 points (numpy rasteriser and matplotlib) -- target < 0.5 s;
 * a 16 x 16 pairs matrix of 4096 points with each pair's discrepancy -- target < 5 s;
-* the study's own overhead (metrics, files, plots) relative to its render time -- target < 5 %.
+* the study's own overhead (metrics, files, plots) relative to its render time -- target < 5 %;
+* ``--cluster``: a 200-render study on ``local:2`` (two one-thread Dask workers) against the
+  same study in-process with 2 threads -- target: the cluster run's wall time at most 10 % above.
 
 Times are the best of ``--repeat`` runs after one warm-up, measured in this process.
 """
@@ -73,12 +75,57 @@ def bench_study(width=256, spps=(1, 2, 4, 8, 16, 32, 64), seeds=2):
     return summary["run"]["timings"], summary["run"]["overhead_fraction"]
 
 
+def bench_cluster(width=64, seeds=20, workers=2, repeat=1):
+    """Wall seconds of the same 200-render study in-process (``workers`` threads) and on
+    ``local:workers`` (one thread each): with the LocalCluster's start-up and without it."""
+    import time
+    from .. import cornell_box, render, write_exr
+    from .cluster import open_client
+    from .specs import parse_sampler_specs
+    from .study import run_study, small_scene
+    scene = small_scene(cornell_box(), width)
+    specs = parse_sampler_specs("random,sobol:owen")
+    spps = [1, 2, 4, 8, 16]                     # 2 samplers x 5 spp x 20 seeds = 200 renders
+    out = {"renders": len(specs) * len(spps) * seeds}
+    with tempfile.TemporaryDirectory() as d:
+        ref = render(scene, sampler="halton", randomize="owen", spp=256, seed=99)
+        ref_path = os.path.join(d, "ref.exr")
+        write_exr(ref_path, ref.image, ref.params)
+
+        def study(name, **kw):
+            t0 = time.perf_counter()
+            run_study(scene, specs, spps, seeds, os.path.join(d, name), reference=ref_path, plots=False, **kw)
+            return time.perf_counter() - t0
+
+        study("warm", threads=workers)          # compile / load the Numba cache in this process
+        for k in range(repeat):
+            out.setdefault("in-process", []).append(study(f"a{k}", threads=workers))
+            out.setdefault("local cluster incl. start-up", []).append(study(f"b{k}", cluster=f"local:{workers}"))
+            client, closers = open_client(f"local:{workers}")
+            try:
+                out.setdefault("local cluster, running", []).append(study(f"c{k}", client=client))
+            finally:
+                for close in closers:
+                    close()
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m tracer.experiments.bench", description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--study-width", type=int, default=256)
     ap.add_argument("--skip-study", action="store_true")
+    ap.add_argument("--cluster", action="store_true", help="only the local:2 vs in-process study benchmark")
+    ap.add_argument("--cluster-width", type=int, default=64)
     args = ap.parse_args(argv)
+    if args.cluster:
+        res = bench_cluster(args.cluster_width, repeat=args.repeat)
+        print(f"{res.pop('renders')} renders, Cornell box {args.cluster_width} px (target: cluster <= 1.10 x in-process)")
+        base = min(res["in-process"])
+        for k, v in res.items():
+            print(f"  {k:40s} {min(v):8.2f} s  ({100 * (min(v) / base - 1):+.1f} %)   runs: "
+                  + ", ".join(f"{x:.2f}" for x in v))
+        return 0
     import numba
     print(f"threads: {numba.get_num_threads()}")
     print("one projection, 2^16 points (target: drawing < 0.5 s)")

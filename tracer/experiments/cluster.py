@@ -104,7 +104,7 @@ def open_client(address, timeout=None):
         path = os.pathsep.join(p for p in (os.path.dirname(_tracer_root()), os.environ.get("PYTHONPATH")) if p)
         cluster = distributed.LocalCluster(n_workers=value, threads_per_worker=1, processes=True,
                                            host="127.0.0.1", dashboard_address="127.0.0.1:0", env={"PYTHONPATH": path},
-                                           silence_logs=logging.ERROR)
+                                           silence_logs=logging.CRITICAL)
         try:
             client = distributed.Client(cluster)
         except BaseException:
@@ -217,6 +217,8 @@ class _Tasks:
 
 
 class _ClusterBase:
+    remote = True
+
     def __init__(self, *, client=None, address=None, cancel=None, progress=None):
         self._closers = []
         if client is None:

@@ -130,6 +130,7 @@ class LocalExecutor:
     """Runs the study's renders in this process, one after the other (no ``--cluster``)."""
 
     workers = 1
+    remote = False
 
     def __init__(self, scene, opts, cancel=None):
         self.scene, self.opts, self.cancel = scene, opts, cancel
@@ -415,7 +416,7 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
         executor.share_reference(ref_image)
         if progress:
             progress(done, total, f"{len(pending)} renders to go" + (f" on {executor.workers} workers"
-                                                                     if executor.workers > 1 else ""))
+                                                                     if executor.remote else ""))
 
         def crop_for(spec, spp, seed):
             return crop if seed == 0 and spp == crop_spp else None
@@ -432,7 +433,7 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
             timings["overhead"] += time.perf_counter() - t_over
             done += 1
             if progress:
-                where = f" on {row['worker']}" if executor.workers > 1 else ""
+                where = f" on {row['worker']}" if executor.remote else ""
                 progress(done, total, f"{spec.label} spp={spp} seed={seed}{where}")
         if progress:
             progress(done, total, "done")
@@ -444,6 +445,8 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
         t_over = time.perf_counter()
         summary = _summarize(table, specs, spps, seeds, level, ref_info, target_rmse, complete, crop, crop_spp,
                              nthreads, opts)
+        summary["run"]["cluster"] = ({"address": cluster or "client", "workers": executor.workers}
+                                     if executor.remote else None)
         write_json(os.path.join(outdir, "summary.json"), summary)
         timings["overhead"] += time.perf_counter() - t_over
     if plots and complete:
