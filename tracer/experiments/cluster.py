@@ -30,8 +30,10 @@ a client that dies leaves the table on disk, and the same command resumes.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
+import signal
 import socket
 import tempfile
 import threading
@@ -102,9 +104,10 @@ def open_client(address, timeout=None):
         # The worker processes import the tracer as ``tracer`` from the folder above it
         # (also when this process is Blender, where the package is sampling_lab.tracer).
         path = os.pathsep.join(p for p in (os.path.dirname(_tracer_root()), os.environ.get("PYTHONPATH")) if p)
-        cluster = distributed.LocalCluster(n_workers=value, threads_per_worker=1, processes=True,
-                                           host="127.0.0.1", dashboard_address="127.0.0.1:0", env={"PYTHONPATH": path},
-                                           silence_logs=logging.CRITICAL)
+        with _sigint_ignored_by_children():
+            cluster = distributed.LocalCluster(n_workers=value, threads_per_worker=1, processes=True,
+                                               host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                                               env={"PYTHONPATH": path}, silence_logs=logging.CRITICAL)
         try:
             client = distributed.Client(cluster)
         except BaseException:
@@ -117,6 +120,23 @@ def open_client(address, timeout=None):
         raise ValueError(f"--cluster {value}: cannot reach the Dask scheduler ({type(exc).__name__}: {exc})") \
             from None
     return client, [client.close]
+
+
+@contextlib.contextmanager
+def _sigint_ignored_by_children():
+    """Start processes that ignore SIGINT (an ignored signal stays ignored across exec).
+
+    Ctrl-C reaches the whole foreground process group: the client stops and
+    closes its LocalCluster, whose workers must not die in a shower of tracebacks first.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield                            # only the main thread may change handlers (e.g. Blender's job thread)
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def _remote(name):
