@@ -77,9 +77,16 @@ def bench_study(width=256, spps=(1, 2, 4, 8, 16, 32, 64), seeds=2):
 
 def bench_cluster(width=64, seeds=20, workers=2, repeat=1):
     """Wall seconds of the same 200-render study in-process (``workers`` threads) and on
-    ``local:workers`` (one thread each): with the LocalCluster's start-up and without it."""
+    ``local:workers`` (one-thread workers), alternated ``repeat`` times:
+
+    * "command line": ``python -m tracer study ... --threads 2`` against ``... --cluster local:2``,
+      each a fresh process (Python start, imports, Numba cache load, LocalCluster start-up);
+    * "warm": a further study in this warm process against one on an already warm LocalCluster.
+    """
+    import subprocess
+    import sys
     import time
-    from .. import cornell_box, render, write_exr
+    from .. import cornell_box, render, save_scene, write_exr
     from .cluster import open_client
     from .specs import parse_sampler_specs
     from .study import run_study, small_scene
@@ -88,25 +95,39 @@ def bench_cluster(width=64, seeds=20, workers=2, repeat=1):
     spps = [1, 2, 4, 8, 16]                     # 2 samplers x 5 spp x 20 seeds = 200 renders
     out = {"renders": len(specs) * len(spps) * seeds}
     with tempfile.TemporaryDirectory() as d:
+        scene_path = str(save_scene(scene, os.path.join(d, "scene.json")))
         ref = render(scene, sampler="halton", randomize="owen", spp=256, seed=99)
         ref_path = os.path.join(d, "ref.exr")
         write_exr(ref_path, ref.image, ref.params)
+        argv = [sys.executable, "-m", "tracer", "study", scene_path, "--samplers", "random,sobol:owen",
+                "--spp", ",".join(map(str, spps)), "--seeds", str(seeds), "--reference", ref_path, "--no-plots",
+                "-q"]
+
+        def command(name, *extra):
+            t0 = time.perf_counter()
+            subprocess.run(argv + ["-o", os.path.join(d, name), *extra], check=True, capture_output=True)
+            return time.perf_counter() - t0
 
         def study(name, **kw):
             t0 = time.perf_counter()
             run_study(scene, specs, spps, seeds, os.path.join(d, name), reference=ref_path, plots=False, **kw)
             return time.perf_counter() - t0
 
-        study("warm", threads=workers)          # compile / load the Numba cache in this process
-        for k in range(repeat):
-            out.setdefault("in-process", []).append(study(f"a{k}", threads=workers))
-            out.setdefault("local cluster incl. start-up", []).append(study(f"b{k}", cluster=f"local:{workers}"))
-            client, closers = open_client(f"local:{workers}")
-            try:
-                out.setdefault("local cluster, running", []).append(study(f"c{k}", client=client))
-            finally:
-                for close in closers:
-                    close()
+        command("warm", "--threads", str(workers))            # the Numba cache on disk is complete
+        client, closers = open_client(f"local:{workers}")
+        try:
+            study("warm-cluster", client=client)
+            study("warm-process", threads=workers)
+            for k in range(repeat):
+                out.setdefault("command line, in-process", []).append(
+                    command(f"a{k}", "--threads", str(workers)))
+                out.setdefault(f"command line, --cluster local:{workers}", []).append(
+                    command(f"b{k}", "--cluster", f"local:{workers}"))
+                out.setdefault("warm, in-process", []).append(study(f"c{k}", threads=workers))
+                out.setdefault(f"warm, local:{workers} cluster", []).append(study(f"e{k}", client=client))
+        finally:
+            for close in closers:
+                close()
     return out
 
 
@@ -120,10 +141,13 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.cluster:
         res = bench_cluster(args.cluster_width, repeat=args.repeat)
-        print(f"{res.pop('renders')} renders, Cornell box {args.cluster_width} px (target: cluster <= 1.10 x in-process)")
-        base = min(res["in-process"])
+        print(f"{res.pop('renders')} renders, Cornell box {args.cluster_width} px "
+              "(target: cluster <= 1.10 x in-process)")
+        from statistics import median
         for k, v in res.items():
-            print(f"  {k:40s} {min(v):8.2f} s  ({100 * (min(v) / base - 1):+.1f} %)   runs: "
+            base = res[k.split(",")[0] + ", in-process"]
+            print(f"  {k:40s} median {median(v):7.2f} s ({100 * (median(v) / median(base) - 1):+5.1f} %)  "
+                  f"best {min(v):7.2f} s ({100 * (min(v) / min(base) - 1):+5.1f} %)  runs: "
                   + ", ".join(f"{x:.2f}" for x in v))
         return 0
     import numba

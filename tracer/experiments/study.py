@@ -15,10 +15,16 @@ each row records the thread count.
 
 Reference: ``REF.exr`` (given), ``auto`` (rendered once into DIR/reference.exr
 with a randomized sampler of a family the study does not use, as K = 4
-independent renders whose spread estimates the reference's own MSE, reused by
-later runs), or ``cycles`` (rendered by Blender Cycles through bpy, needs a
+independent renders whose spread estimates the reference's own MSE, each kept
+in DIR/reference_splits as soon as it is finished so that an interrupted run
+resumes it, reused by later runs; rows are scored against the stored float32
+image), or ``cycles`` (rendered by Blender Cycles through bpy, needs a
 ``.blend`` SCENE).  Points where the measured MSE is below 4x the reference's
 estimated MSE are left out of the slope fit (they measure the reference's noise).
+
+``client=`` (a ``distributed.Client``) or ``cluster=`` (``tcp://host:port``,
+``local:N``) runs every render and reference split as a Dask task
+(:mod:`.cluster`); without them everything runs in this process.
 """
 from __future__ import annotations
 
