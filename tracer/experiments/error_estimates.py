@@ -197,6 +197,18 @@ def render_estimates(res):
     return {"iid": iid, "half": half}
 
 
+def estimate_arrays(res):
+    """What a study keeps of a render for its error estimates: the image and the iid and
+    half-split variance estimates as float32 arrays (small enough to ship from a worker),
+    plus the seconds spent computing them."""
+    t0 = time.perf_counter()
+    est = render_estimates(res)
+    out = {"image": np.asarray(res.image, np.float32), "iid": est["iid"].astype(np.float32),
+           "half": est["half"].astype(np.float32)}
+    out["seconds"] = time.perf_counter() - t0
+    return out
+
+
 ESTIMATE_COLUMNS = ["sampler", "randomize", "spp", "seed", "true_mse", "iid_mse", "replicate_mse", "half_mse",
                     "iid_coverage", "replicate_coverage", "half_coverage"]
 
@@ -222,17 +234,16 @@ class StudyEstimates:
     def _path(self, spec, spp, seed):
         return os.path.join(self.folder, f"{spec.sampler}_{spec.randomize}_spp{int(spp)}_seed{int(seed)}.npz")
 
-    def add(self, spec, spp, seed, res):
-        """Save the render's image and its iid/half estimates (float32)."""
+    def add(self, spec, spp, seed, arrays):
+        """Save one render's image and its iid/half estimates (the float32 arrays of
+        :func:`estimate_arrays`, computed where the render ran)."""
         from .store import atomic_write_bytes
         t0 = time.perf_counter()
-        est = render_estimates(res)
         buf = io.BytesIO()
-        np.savez(buf, image=np.asarray(res.image, np.float32), iid=est["iid"].astype(np.float32),
-                 half=est["half"].astype(np.float32))
+        np.savez(buf, image=arrays["image"], iid=arrays["iid"], half=arrays["half"])
         atomic_write_bytes(self._path(spec, spp, seed), buf.getvalue())
-        self.add_seconds += time.perf_counter() - t0
-        self.seconds += time.perf_counter() - t0
+        self.add_seconds += arrays.get("seconds", 0.0) + time.perf_counter() - t0
+        self.seconds += arrays.get("seconds", 0.0) + time.perf_counter() - t0
 
     def _load(self, spec, spp):
         images, iid, half = [], [], []
