@@ -43,3 +43,20 @@ def __getattr__(name):
 
 
 __all__ = sorted(_LAZY) + ["__version__"]
+
+
+class _Package(_sys.modules[__name__].__class__):
+    """The package whose ``render`` stays the function: importing the submodule
+    ``tracer.render`` (``from tracer.render import x``) makes the import system set
+    the package attribute ``render`` to that module, which would shadow the
+    function of the same name; keep the function instead."""
+
+    def __setattr__(self, name, value):
+        if (name == "render" and getattr(value, "__name__", None) == f"{__name__}.render"
+                and hasattr(value, "render")):
+            value = value.render
+        super().__setattr__(name, value)
+
+
+_sys.modules[__name__].__class__ = _Package
+

@@ -1,0 +1,18 @@
+"""The package's public names stay what the README documents, whatever was imported first."""
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_render_stays_the_function_after_importing_the_submodule():
+    # `from tracer.render import x` makes the import system set the package attribute
+    # `render` to the submodule; the documented `tracer.render(scene, ...)` must survive it.
+    code = ("from tracer.render import memory_estimate\n"
+            "import tracer, tracer.render, types\n"
+            "assert callable(tracer.render) and not isinstance(tracer.render, types.ModuleType), tracer.render\n"
+            "assert tracer.render.__name__ == 'render'\n"
+            "import sys; assert isinstance(sys.modules['tracer.render'], types.ModuleType)\n")
+    p = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
