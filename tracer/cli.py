@@ -69,8 +69,7 @@ def available_memory():
 
 def check_render_memory(width, height, what):
     """Refuse a render whose film buffers do not fit in the available memory."""
-    from . import render as _  # noqa: F401 -- loads tracer.render through the package, which keeps
-    from .render import memory_estimate     # tracer.render the function (a first submodule import rebinds it)
+    from .render import memory_estimate
     need = memory_estimate(width, height)
     have = available_memory()
     if have is not None and need > have:

@@ -3,6 +3,7 @@ attributes) and an 8-bit sRGB PNG preview."""
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import os
 import signal
@@ -135,8 +136,10 @@ def atomic_output(path):
             raise
 
 
+@functools.lru_cache(maxsize=1)
 def _new_file_mode():
     # mkstemp creates the file private (0600); the result gets the mode of any new file.
+    # Read once: reading the umask means setting it, which other threads would see.
     mask = os.umask(0)
     os.umask(mask)
     return 0o666 & ~mask

@@ -14,27 +14,15 @@ import io
 import json
 import math
 import os
-import tempfile
 
 
 def atomic_write_bytes(path, data: bytes):
-    """Write ``data`` to ``path`` atomically (temp file + fsync + os.replace)."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as fh:
+    """Write ``data`` to ``path`` atomically (``imageio.atomic_output``: a unique
+    temporary file in the same folder, fsync, ``os.replace``, removed on any error)."""
+    from ..imageio import atomic_output
+    with atomic_output(path) as tmp:
+        with open(tmp, "wb") as fh:
             fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 def atomic_write_text(path, text: str):
