@@ -59,6 +59,9 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
         t_start = time.perf_counter()
         scene = depsgraph.scene
         settings = scene.sampling_lab
+        problem = runtime.dependency_problem()
+        if problem:
+            return self._fail(f"Sampling Lab: {problem}")
         try:
             kwargs = settings.render_kwargs()
         except ValueError as exc:

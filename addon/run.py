@@ -18,7 +18,14 @@ engine writes with the render parameters in its header.
 The add-on is used if it is enabled (installed extension); otherwise the
 checkout this file belongs to is registered as the package ``sampling_lab``.
 Exit status 0 on success, 2 with one line on stderr for bad arguments, a bad
-file or a failed render.
+file, missing packages (numba, OpenEXR: the line says what to install) or a
+failed render.
+
+With the bpy module the process is ours, so it ends with ``os._exit`` after
+flushing its output and removing Blender's session temp folder: bpy 4.2.x
+crashes (SIGSEGV, exit status 139) while the interpreter tears the module down
+after any session that registered classes, which would turn a finished render
+into a failure.  Inside a Blender binary the script returns to Blender as usual.
 """
 from __future__ import annotations
 
@@ -130,6 +137,37 @@ def render_frame(scene, frame=None, save_path=None) -> None:
         print(f"Saved: '{save_path}'", flush=True)
 
 
+def dependency_problem(pkg) -> str | None:
+    """What to install when the tracer's packages (numba, OpenEXR) are missing, else None."""
+    return importlib.import_module(pkg.__name__ + ".addon.runtime").dependency_problem()
+
+
+def leave(code: int) -> None:
+    """End the process with ``code``.
+
+    Inside a Blender binary: return to Blender (``sys.exit`` on failure).  With
+    the bpy module the process is ours: flush, remove Blender's session temp
+    folder (bpy's own exit would), and ``os._exit`` before the interpreter tears
+    bpy down -- bpy 4.2.x crashes there with SIGSEGV (status 139) after any
+    session that registered classes, whatever the script did.
+    """
+    import bpy
+    if bpy.app.binary_path:
+        if code:
+            sys.exit(code)
+        return
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    tmp = bpy.app.tempdir
+    if tmp and os.path.basename(os.path.normpath(tmp)).startswith("blender_"):
+        import shutil
+        shutil.rmtree(tmp, ignore_errors=True)
+    os._exit(code)
+
+
 def main(argv=None) -> int:
     import bpy
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -144,7 +182,7 @@ def main(argv=None) -> int:
     else:
         head, tail = argv, []
     try:
-        ensure_addon()                   # before opening the file: its engine and settings are known
+        pkg = ensure_addon()             # before opening the file: its engine and settings are known
         if not in_blender:
             b = blender_parser().parse_args(head)
             if not os.path.isfile(b.blend):
@@ -183,6 +221,9 @@ def main(argv=None) -> int:
                 if bpy.ops.sampling_lab.export_scene(filepath=os.path.abspath(o.export)) != {"FINISHED"}:
                     raise RunError(f"--export: could not export to {o.export}")
         if not o.no_render:
+            problem = dependency_problem(pkg)
+            if problem:
+                raise RunError(problem)
             render_frame(scene, frame, save_path)
     except RunError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -191,6 +232,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    code = main()
-    if code:
-        sys.exit(code)
+    leave(main())

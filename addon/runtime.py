@@ -6,6 +6,7 @@ neither Numba nor the tracer.
 """
 from __future__ import annotations
 
+import importlib
 import os
 import sys
 
@@ -69,3 +70,35 @@ def mark_kernels_warm() -> None:
             f.write("compiled\n")
     except OSError:
         pass
+
+
+# (module, pip distribution) the tracer imports besides numpy (which Blender ships).
+DEPENDENCIES = (("numba", "numba"), ("llvmlite", "llvmlite"), ("OpenEXR", "OpenEXR"))
+_DEPENDENCIES_OK = {"ok": False}
+
+
+def dependency_problem() -> str | None:
+    """One line saying what to install when the tracer's packages are missing or
+    broken, else None.  Imports them (after :func:`configure_numba_cache`)."""
+    if _DEPENDENCIES_OK["ok"]:
+        return None
+    missing, broken = [], []
+    for module, dist in DEPENDENCIES:
+        try:
+            importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            (missing if exc.name == module else broken).append((dist, exc))
+        except Exception as exc:        # e.g. a wheel for another Python: ImportError deep inside numba
+            broken.append((dist, exc))
+    py = f"{sys.version_info.major}.{sys.version_info.minor}"
+    if missing:
+        names = " ".join(d for d, _ in missing)
+        return (f"missing Python packages {names} for Python {py}: install the Sampling Lab extension zip "
+                f"made for this Blender (it bundles them), or run: {sys.executable} -m pip install {names}")
+    if broken:
+        dist, exc = broken[0]
+        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        return (f"{dist} cannot be imported under Python {py} ({type(exc).__name__}: {detail}); install the "
+                f"extension zip built for Python {py} (sampling_lab-*-cp{py.replace('.', '')}.zip)")
+    _DEPENDENCIES_OK["ok"] = True
+    return None

@@ -1,18 +1,26 @@
-"""Build and validate the Sampling Lab extension zip(s) with Blender's own extension tool.
+"""Build and validate the Sampling Lab extension zips with Blender's own extension tool.
 
 Usage::
 
     python scripts/download_wheels.py                  # once: fetch the bundled wheels into wheels/
-    python scripts/build_extension.py                  # dist/sampling_lab-<version>-<platform>.zip, validated
-    python scripts/build_extension.py --platform linux-x64 --python 3.11   # one zip, cp311 wheels only (CI)
+    python scripts/build_extension.py                  # every platform x Python, validated, into dist/
+    python scripts/build_extension.py --platform linux-x64 --python 3.11   # one zip (CI)
 
-It stages the extension (``__init__.py``, ``blender_manifest.toml``, ``addon/``,
-``tracer/`` and the wheels for the requested platforms / Pythons) in a
-temporary folder, rewrites the staged manifest's ``platforms`` and ``wheels``
-to match, then runs ``blender_ext.py build`` (``--split-platforms`` when more
-than one platform is built) and ``blender_ext.py validate`` on every zip.
-``blender_ext.py`` is the copy inside the installed ``bpy`` package (no Blender
-binary needed); ``--blender-ext PATH`` or ``$BLENDER_EXT`` picks another one.
+One zip per platform and Python, each with only that Python's wheels and the
+Blender versions that embed it (``scripts/wheel_matrix.py`` ``BLENDER_RANGES``)::
+
+    dist/sampling_lab-<version>-<platform>-cp311.zip   Blender 4.2.0 <= version < 5.1.0 (Python 3.11)
+    dist/sampling_lab-<version>-<platform>-cp313.zip   Blender >= 5.1.0                 (Python 3.13)
+
+A zip holding both cp311 and cp313 wheels would break Blender 4.2.0, which
+chooses wheels by platform only and installs the cp313 numba for its Python
+3.11.  Each zip is staged (``__init__.py``, ``blender_manifest.toml``,
+``addon/``, ``tracer/``, the wheels) in a temporary folder whose manifest gets
+that zip's ``platforms``, ``wheels``, ``blender_version_min`` and
+``blender_version_max``; then ``blender_ext.py build`` and ``blender_ext.py
+validate`` run on it.  ``blender_ext.py`` is the copy inside the installed
+``bpy`` package (no Blender binary needed); ``--blender-ext PATH`` or
+``$BLENDER_EXT`` picks another one.
 """
 from __future__ import annotations
 
@@ -28,7 +36,7 @@ import tempfile
 import tomllib
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from wheel_matrix import PLATFORM_TAGS, PYTHONS, wheel_platform, wheel_python  # noqa: E402
+from wheel_matrix import BLENDER_RANGES, PLATFORM_TAGS, PYTHONS, python_tag, wheel_platform, wheel_python  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGE_DIRS = ("addon", "tracer")
@@ -88,10 +96,28 @@ def _toml_list(values) -> str:
     return "[\n" + "".join(f'  "{v}",\n' for v in values) + "]"
 
 
-def stage(dest: pathlib.Path, platforms: list[str], pythons: list[str]) -> pathlib.Path:
+def zip_name(version: str, platform: str, python: str) -> str:
+    """``sampling_lab-0.1.0-linux_x64-cp311.zip``: distinct per platform and Python."""
+    return f"sampling_lab-{version}-{platform.replace('-', '_')}-{python_tag(python)}.zip"
+
+
+def staged_manifest(text: str, platform: str, python: str, wheels: list[str]) -> str:
+    """The manifest text of one zip: its platform, wheels and Blender version range."""
+    lo, hi = BLENDER_RANGES[python]
+    text = re.sub(r"(?ms)^wheels = \[.*?^\]", lambda m: "wheels = " + _toml_list(wheels), text)
+    text = re.sub(r"(?m)^platforms = \[.*?\]", f'platforms = ["{platform}"]', text)
+    text = re.sub(r"(?m)^blender_version_max = .*\n", "", text)
+    bounds = f'blender_version_min = "{lo}"\n' + (f'blender_version_max = "{hi}"\n' if hi else "")
+    text, n = re.subn(r"(?m)^blender_version_min = .*\n", lambda m: bounds, text)
+    if n != 1:
+        raise BuildError("blender_manifest.toml: expected one blender_version_min line")
+    return text
+
+
+def stage(dest: pathlib.Path, platform: str, python: str) -> pathlib.Path:
     text = (ROOT / "blender_manifest.toml").read_text()
     manifest = tomllib.loads(text)
-    wheels = select_wheels(manifest, platforms, pythons)
+    wheels = select_wheels(manifest, [platform], [python])
     for d in PACKAGE_DIRS:
         shutil.copytree(ROOT / d, dest / d, ignore=IGNORE)
     for f in PACKAGE_FILES:
@@ -104,9 +130,7 @@ def stage(dest: pathlib.Path, platforms: list[str], pythons: list[str]) -> pathl
             os.link(src, dest / w)
         except OSError:
             shutil.copy2(src, dest / w)
-    text = re.sub(r"(?ms)^wheels = \[.*?^\]", lambda m: "wheels = " + _toml_list(wheels), text)
-    text = re.sub(r"(?m)^platforms = \[.*?\]", "platforms = [" + ", ".join(f'"{p}"' for p in platforms) + "]", text)
-    (dest / "blender_manifest.toml").write_text(text)
+    (dest / "blender_manifest.toml").write_text(staged_manifest(text, platform, python, wheels))
     return dest
 
 
@@ -119,25 +143,27 @@ def run_tool(tool: pathlib.Path, *args) -> str:
 
 
 def build(platforms, pythons, output_dir: pathlib.Path, tool: pathlib.Path, verbose=False) -> list[pathlib.Path]:
-    """Build, validate and return the zip paths."""
+    """Build and validate one zip per platform x Python; return their paths."""
     output_dir.mkdir(parents=True, exist_ok=True)
     version = tomllib.loads((ROOT / "blender_manifest.toml").read_text())["version"]
-    with tempfile.TemporaryDirectory(prefix="sampling_lab_stage_") as tmp:
-        src = stage(pathlib.Path(tmp) / "sampling_lab", platforms, pythons)
-        before = set(output_dir.glob("*.zip"))
-        args = ["build", "--source-dir", str(src)]
-        if len(platforms) > 1:
-            args += ["--output-dir", str(output_dir), "--split-platforms"]
-        else:
-            args += ["--output-filepath",
-                     str(output_dir / f"sampling_lab-{version}-{platforms[0].replace('-', '_')}.zip")]
-        out = run_tool(tool, *args)
-        if verbose:
-            print(out)
-    zips = sorted(set(output_dir.glob("*.zip")) - before) or sorted(output_dir.glob(f"sampling_lab-{version}*.zip"))
-    for z in zips:
-        run_tool(tool, "validate", str(z))
-        print(f"[build] {z} ({z.stat().st_size / 1e6:.1f} MB) validated")
+    zips = []
+    for platform in platforms:
+        for python in pythons:
+            out = output_dir / zip_name(version, platform, python)
+            with tempfile.TemporaryDirectory(prefix="sampling_lab_stage_") as tmp:
+                src = stage(pathlib.Path(tmp) / "sampling_lab", platform, python)
+                built = pathlib.Path(tmp) / out.name
+                log = run_tool(tool, "build", "--source-dir", str(src), "--output-filepath", str(built))
+                if verbose:
+                    print(log)
+                run_tool(tool, "validate", str(built))
+                part = output_dir / (out.name + ".part")      # never a half-written zip under its name
+                shutil.copyfile(built, part)
+                os.replace(part, out)
+            lo, hi = BLENDER_RANGES[python]
+            span = f"{lo} <= Blender < {hi}" if hi else f"Blender >= {lo}"
+            print(f"[build] {out} ({out.stat().st_size / 1e6:.1f} MB, {span}) validated", flush=True)
+            zips.append(out)
     return zips
 
 

@@ -1,9 +1,15 @@
 """Build the sample .blend files and export their scene files (bpy, reproducible).
 
-Usage::
+Usage (with the oldest supported Blender, so that every supported version opens the files)::
 
-    .venv/bin/python scripts/make_sample_scenes.py            # with the bpy module
-    blender -b --factory-startup --python scripts/make_sample_scenes.py
+    python scripts/bpy_venvs.py 4.2.0          # once: a clean venv with bpy 4.2.0 (prints its python)
+    ~/.cache/sampling-lab/bpy-venvs/bpy-4.2.0-py3.11/bin/python scripts/make_sample_scenes.py
+    blender-4.2 -b --factory-startup --python scripts/make_sample_scenes.py
+
+Files saved by Blender 5.0 use a new header and compression that Blender 4.2
+cannot read ("not a blend file"), and 4.5 warns of data loss; files saved by
+4.2.0 open in every later version.  Another version refuses unless
+``--any-version`` is given (for experiments: such files are not for committing).
 
 Writes ``sample_scenes/<name>.blend`` and ``sample_scenes/<name>.json/.npz``
 (the exported scene the CLI reads: ``python -m tracer render sample_scenes/outdoor.json``)
@@ -156,32 +162,51 @@ def build_extremes(resolution=(320, 240)):
     return scene
 
 
+OLDEST_BLENDER = (4, 2, 0)        # blender_manifest.toml's blender_version_min
+
 SCENES = {"cornell": build_cornell, "outdoor": build_outdoor, "glossy": build_glossy, "extremes": build_extremes}
 
 
 def main(argv=None):
     import argparse
-    import importlib.util
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("names", nargs="*",
                     help=f"scenes to build (default: all of {', '.join(SCENES)})")
     ap.add_argument("--out", type=pathlib.Path, default=ROOT / "sample_scenes")
+    ap.add_argument("--any-version", action="store_true",
+                    help=f"allow a Blender other than {OLDEST_BLENDER} (the files will not open in older ones)")
     args = ap.parse_args(argv)
-    spec = importlib.util.spec_from_file_location("sampling_lab_run", ROOT / "addon" / "run.py")
-    run = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(run)
-    run.ensure_addon()
+    if tuple(bpy.app.version) != OLDEST_BLENDER and not args.any_version:
+        print(f"error: Blender {bpy.app.version_string} would save sample scenes that Blender "
+              f"{'.'.join(map(str, OLDEST_BLENDER))} cannot open; run this script with bpy "
+              f"{'.'.join(map(str, OLDEST_BLENDER))} (python scripts/bpy_venvs.py "
+              f"{'.'.join(map(str, OLDEST_BLENDER))}) or pass --any-version", file=sys.stderr)
+        return 2
+    unknown = [n for n in args.names if n not in SCENES]
+    if unknown:
+        print(f"error: unknown scene {unknown[0]!r}; choose from {', '.join(SCENES)}", file=sys.stderr)
+        return 2
+    load_run().ensure_addon()
     args.out.mkdir(parents=True, exist_ok=True)
     for name in args.names or list(SCENES):
-        if name not in SCENES:
-            raise SystemExit(f"unknown scene {name!r}; choose from {', '.join(SCENES)}")
         reset()
         SCENES[name]()
         blend = args.out / f"{name}.blend"
         bpy.ops.wm.save_as_mainfile(filepath=str(blend), compress=True)
         bpy.ops.sampling_lab.export_scene(filepath=str(args.out / f"{name}.json"))
         print(f"[sample_scenes] {blend} and {name}.json/.npz written", flush=True)
+    return 0
+
+
+def load_run():
+    """addon/run.py as a module (its ensure_addon() and leave())."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("sampling_lab_run", ROOT / "addon" / "run.py")
+    run = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(run)
+    return run
 
 
 if __name__ == "__main__":
-    main(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else None)
+    # leave(): flush and exit before bpy 4.2.x crashes at interpreter shutdown (see addon/run.py)
+    load_run().leave(main(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else None))

@@ -21,6 +21,23 @@ import re
 PACKAGES = {"numba": "0.68.1", "llvmlite": "0.50.0", "OpenEXR": "3.5.3"}
 PYTHONS = ("3.11", "3.13")
 
+# Blender versions embedding each Python: (blender_version_min, blender_version_max or None).
+# blender_version_max is exclusive (Blender's extension tool refuses version >= max).
+# One zip per platform x Python carries exactly these bounds: Blender 4.2.0 picks
+# wheels by platform only, so a zip with cp311 and cp313 wheels breaks it.
+BLENDER_RANGES = {"3.11": ("4.2.0", "5.1.0"), "3.13": ("5.1.0", None)}
+
+
+def python_tag(python: str) -> str:
+    """"3.11" -> "cp311"."""
+    return "cp" + python.replace(".", "")
+
+
+def blender_range_text(python: str) -> str:
+    """Human-readable Blender range of a Python row, e.g. "4.2.0 <= Blender < 5.1.0"."""
+    lo, hi = BLENDER_RANGES[python]
+    return f"{lo} <= Blender < {hi}" if hi else f"Blender >= {lo}"
+
 # Blender platform id -> pip ``--platform`` tags to accept (newest first is not
 # required; pip picks any compatible one).
 PLATFORM_TAGS = {

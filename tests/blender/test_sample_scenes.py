@@ -20,6 +20,11 @@ def _area(m):
     return 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1).sum()
 
 
+def _sorted_rows(v):
+    v = np.asarray(v, dtype=np.float64)
+    return v[np.lexsort(v.T[::-1])]
+
+
 def _same_scene(a, b):
     assert (a.camera.width, a.camera.height) == (b.camera.width, b.camera.height)
     np.testing.assert_allclose(a.camera.to_world, b.camera.to_world, atol=1e-9)
@@ -35,7 +40,9 @@ def _same_scene(a, b):
     assert len(a.meshes) == len(b.meshes)
     for ma, mb in zip(a.meshes, b.meshes):
         assert ma.name == mb.name
-        np.testing.assert_allclose(ma.vertices, mb.vertices, rtol=1e-12, atol=1e-12)
+        # The files are saved by Blender 4.2.0 and rebuilt here by the running bpy, whose UV-sphere
+        # primitive numbers its vertices differently: compare the vertex sets, not the order.
+        np.testing.assert_allclose(_sorted_rows(ma.vertices), _sorted_rows(mb.vertices), rtol=1e-12, atol=1e-12)
         # Blender may tessellate a reloaded quad along the other diagonal: compare the surface, not indices
         assert len(ma.triangles) == len(mb.triangles)
         assert _area(ma) == pytest.approx(_area(mb), rel=1e-6)
