@@ -36,6 +36,34 @@ DISK_SEGMENTS = 32
 SPHERE_SUBDIVISIONS = 2
 
 
+def _is_default_light_tree(tree) -> bool:
+    """True for the tree Blender 5.1+ gives every light (and adds to old files when loading
+    them): one white Emission of strength 1 into the Light Output, which changes nothing."""
+    nodes = list(tree.nodes)
+    kinds = sorted(n.bl_idname for n in nodes)
+    if kinds != ["ShaderNodeEmission", "ShaderNodeOutputLight"]:
+        return False
+    emission = next(n for n in nodes if n.bl_idname == "ShaderNodeEmission")
+    surface = next(n for n in nodes if n.bl_idname == "ShaderNodeOutputLight").inputs[0]
+    if not (surface.is_linked and surface.links[0].from_node == emission):
+        return False
+    color, strength = emission.inputs["Color"], emission.inputs["Strength"]
+    return (not color.is_linked and not strength.is_linked
+            and all(abs(c - 1.0) < 1e-9 for c in color.default_value[:3])
+            and abs(strength.default_value - 1.0) < 1e-9)
+
+
+def light_tree_in_use(light) -> bool:
+    """Whether the light has a node tree that would change its emission in Cycles."""
+    import bpy
+    tree = getattr(light, "node_tree", None)
+    if tree is None or _is_default_light_tree(tree):
+        return False
+    if bpy.app.version >= (5, 1, 0):        # node trees are always on (use_nodes deprecated)
+        return True
+    return bool(getattr(light, "use_nodes", False))
+
+
 def light_color(light) -> np.ndarray:
     """RGB power multiplier: colour x blackbody colour x energy x 2**exposure."""
     color = np.array(tuple(light.color), dtype=np.float64)
@@ -129,7 +157,7 @@ def export_light(ob, matrix, report: ExportReport):
     power = light_color(light)
     if not getattr(light, "use_shadow", True):
         report.add(owner, "'Cast Shadow' off ignored: the light casts shadows")
-    if getattr(light, "node_tree", None) is not None and getattr(light, "use_nodes", False):
+    if light_tree_in_use(light):
         report.add(owner, "light node tree ignored")
     if not power.any():
         return [], []
