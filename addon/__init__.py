@@ -6,9 +6,9 @@ does no work and Numba's cache location is set before Numba is imported.
 """
 from __future__ import annotations
 
-from . import engine, experiments, operators, properties, runtime, ui
+from . import engine, experiments, operators, preferences, properties, runtime, ui
 
-_MODULES = (properties, engine, operators, ui)
+_MODULES = (preferences, properties, engine, operators, ui)
 
 
 def register():
@@ -16,9 +16,11 @@ def register():
     for module in _MODULES:
         module.register()
     experiments.register()
+    runtime.schedule_background_compile()      # a timer: preferences exist once register() returned
 
 
 def unregister():
+    runtime.cancel_background_compile_timer()
     experiments.unregister()
     for module in reversed(_MODULES):
         module.unregister()

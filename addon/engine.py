@@ -1,10 +1,11 @@
-"""The ``SAMPLING_LAB`` render engine (F12, ``blender -b -E SAMPLING_LAB -f 1``).
+"""The ``SAMPLING_LAB`` render engine (F12, ``blender -b -E SAMPLING_LAB -f 1``, Rendered viewport).
 
 ``render()`` exports the evaluated scene on the calling thread, starts the
 tracer in a worker thread (nogil kernels) and polls it: progress bar, stats
 line, Esc (``test_break``) cancels and keeps the samples done so far, the
 Render Result refreshes after passes.  Errors go to ``report``/``error_set``.
 No per-render state lives on the class (instances are not persistent).
+``view_update``/``view_draw`` delegate to :mod:`.viewport`.
 """
 from __future__ import annotations
 
@@ -39,6 +40,31 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
         except Exception as exc:            # never let an exception escape into Blender
             traceback.print_exc()
             self._fail(f"Sampling Lab: internal error: {exc}")
+
+    # Rendered viewport shading (addon/viewport.py)
+    def view_update(self, context, depsgraph):
+        from . import viewport
+        try:
+            viewport.view_update(self, context, depsgraph)
+        except Exception as exc:
+            traceback.print_exc()
+            self.update_stats("", f"Sampling Lab: viewport error: {exc}")
+
+    def view_draw(self, context, depsgraph):
+        from . import viewport
+        try:
+            viewport.view_draw(self, context, depsgraph)
+        except Exception as exc:
+            traceback.print_exc()
+            self.update_stats("", f"Sampling Lab: viewport error: {exc}")
+
+    def __del__(self):
+        # Blender frees the engine when Rendered shading ends (navigation keeps it): stop the worker.
+        try:
+            from . import viewport
+            viewport.free(self)
+        except Exception:
+            pass
 
     def _stats(self, text: str):
         """Stats line in the render window; also printed in background runs (``-b``)."""
@@ -171,6 +197,8 @@ def register():
 
 
 def unregister():
+    from . import viewport
+    viewport.stop_all()
     while _ADDED_TO:
         _ADDED_TO.pop().COMPAT_ENGINES.discard("SAMPLING_LAB")
     bpy.utils.unregister_class(SamplingLabRenderEngine)

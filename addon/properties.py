@@ -120,7 +120,8 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
                                 description="First bounce at which Russian roulette may end paths "
                                             "(1 = from the first bounce); 0 = off, which needs a Max Depth")
     threads: IntProperty(name="Threads", default=0, min=0, max=1024,
-                         description="Worker threads of the tracer; 0 = all cores")
+                         description="Worker threads of the tracer; 0 = the add-on preference's "
+                                     "Default Threads (all cores unless set)")
     exr_path: StringProperty(name="EXR Output", subtype="FILE_PATH", default="",
                              description="Where the finished image is written as EXR with the render "
                                          "parameters in its header; empty = next to the .blend file "
@@ -134,7 +135,11 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
         if self.rr_start_depth == 0 and self.max_depth == 0:
             raise ValueError("Russian roulette is off and there is no bounce limit: paths would never end; "
                              "set Max Bounces or turn Russian roulette on")
-        return settings_kwargs(self)
+        kwargs = settings_kwargs(self)
+        if kwargs["threads"] is None:
+            from .runtime import default_threads
+            kwargs["threads"] = default_threads()
+        return kwargs
 
 
 def settings_kwargs(s) -> dict:

@@ -92,7 +92,7 @@ def _check_object(ob, report):
                 report.add(owner, "hair particles are not modelled and are not rendered")
 
 
-def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None) -> ExportResult:
+def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, camera=None) -> ExportResult:
     """Export the evaluated scene of ``depsgraph``.
 
     Parameters
@@ -108,6 +108,8 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None) -> 
     settings : dict, optional
         Stored as ``Scene.render`` (sampler, spp, ...) so the CLI renders the
         file with the same settings.
+    camera : tracer Camera, optional
+        Used instead of the scene's camera (the Rendered viewport's view).
 
     Raises
     ------
@@ -123,7 +125,8 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None) -> 
     t0 = time.perf_counter()
     scene = scene or depsgraph.scene
     report = ExportReport()
-    camera = export_camera(scene, scene.camera, report, depsgraph)
+    if camera is None:
+        camera = export_camera(scene, scene.camera, report, depsgraph)
     table = _MaterialTable(report)
     meshes, lights = [], []
     local_cache = {}

@@ -31,7 +31,7 @@ def _build_zip(out: pathlib.Path) -> pathlib.Path:
     proc = subprocess.run([sys.executable, str(ROOT / "scripts/build_extension.py"), "--platform", "linux-x64",
                            "--python", "3.11", "--output-dir", str(out)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    (zip_path,) = out.glob("sampling_lab-*-linux_x64.zip")
+    (zip_path,) = out.glob("sampling_lab-*-linux_x64-cp311.zip")
     return zip_path
 
 

@@ -97,3 +97,23 @@ def test_bad_arguments_exit_2_with_one_line(blend, user_dir, tmp_path, args, mes
 def test_missing_blend_file(user_dir, tmp_path):
     proc = run([tmp_path / "missing.blend", "-f", "1"], user_dir, tmp_path)
     assert proc.returncode == 2 and proc.stderr.strip().endswith("missing.blend: no such .blend file")
+
+
+@pytest.mark.skipif(os.environ.get("SAMPLING_LAB_NO_BLENDER_MATRIX") == "1",
+                    reason="SAMPLING_LAB_NO_BLENDER_MATRIX=1 (no PyPI access for the bpy venvs)")
+def test_bpy_without_the_tracer_packages_says_what_to_install(tmp_path):
+    """A clean bpy 4.2.0 venv (bpy only): one error line naming the packages, status 2 --
+    not a traceback per package, and not bpy 4.2's SIGSEGV (139) at shutdown."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import blender_matrix
+    exe = blender_matrix.bpy_venvs.ensure_venv("4.2.0")
+    proc = subprocess.run([str(exe), str(RUN), str(ROOT / "sample_scenes" / "cornell.blend"), "--", "--spp", "1",
+                           "-o", str(tmp_path / "x.exr")], capture_output=True, text=True,
+                          env=blender_matrix.clean_env(tmp_path / "user"), cwd=tmp_path, timeout=300)
+    log = proc.stdout + proc.stderr
+    assert proc.returncode == 2, log
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
+    assert errors == [f"error: missing Python packages numba llvmlite OpenEXR for Python 3.11: install the "
+                      f"Sampling Lab extension zip made for this Blender (it bundles them), or run: {exe} -m pip "
+                      f"install numba llvmlite OpenEXR"], log
+    assert "Traceback" not in log and "compiling kernels" not in log and not (tmp_path / "x.exr").exists()
