@@ -8,6 +8,7 @@ values are read with ``context.preferences.addons[<package>].preferences``
 """
 from __future__ import annotations
 
+import os
 import time
 
 import bpy
@@ -62,7 +63,7 @@ class SamplingLabPreferences(bpy.types.AddonPreferences):
         box.label(text=runtime.COMPILE.describe(), icon="INFO")
         layout.prop(self, "background_compile")
         layout.prop(self, "default_threads")
-        cores = runtime.os.cpu_count()
+        cores = os.cpu_count()
         if cores and self.default_threads > cores:
             layout.label(text=f"This computer has {cores} cores: {cores} threads are used", icon="INFO")
 

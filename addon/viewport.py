@@ -15,7 +15,9 @@ callback (Cycles checks the view inside its view_draw for the same reason,
   pass and sets the stats line (the same text as F12's);
 * one worker thread per viewport runs ``tracer.render`` with the scene's
   sampler, randomization, seed and spp; its passes (1, 1, 2, 4, ... spp) are
-  the refinement steps.  A restart sets the running render's cancel event
+  the refinement steps.  A view larger than ``PREVIEW_PIXELS`` first gets one
+  1-spp pass at a reduced resolution (as Cycles' start resolution), so that
+  something appears at once even for large views or busy CPUs.  A restart sets the running render's cancel event
   (honoured within one block of rows, the tracer's kernels release the GIL)
   and queues the new request; the worker takes only the newest one, so fast
   navigation never piles up renders;
@@ -39,6 +41,7 @@ import numpy as np
 
 REDRAW_SECONDS = 0.1
 STOP_JOIN_SECONDS = 2.0
+PREVIEW_PIXELS = 320 * 240      # larger views first get one 1-spp pass at a reduced resolution
 
 
 # -- the view's camera ---------------------------------------------------------
@@ -114,6 +117,7 @@ class Frame:
     total: int
     samples_per_second: float
     seconds: float              # since the request was queued
+    preview: int = 1            # 1: full resolution; k > 1: a 1-spp preview at 1/k of the size
 
 
 class ViewportSession:
@@ -193,7 +197,14 @@ class ViewportSession:
                 cancel = self._cancel = threading.Event()
                 self.busy = True
             try:
-                render(scene, progress=lambda p: self._publish(gen, p, queued), cancel=cancel, **kwargs)
+                k = preview_factor(scene.camera.width, scene.camera.height)
+                if k > 1:
+                    small = dataclasses.replace(scene, camera=dataclasses.replace(
+                        scene.camera, width=max(1, scene.camera.width // k), height=max(1, scene.camera.height // k)))
+                    render(small, progress=lambda p: self._publish(gen, p, queued, preview=k, total=kwargs["spp"]),
+                           cancel=cancel, **dict(kwargs, spp=1))
+                if not cancel.is_set():
+                    render(scene, progress=lambda p: self._publish(gen, p, queued), cancel=cancel, **kwargs)
             except Exception as exc:
                 traceback.print_exc()
                 with self._cond:
@@ -205,13 +216,15 @@ class ViewportSession:
                     self.busy = False
                     self._cond.notify_all()
 
-    def _publish(self, gen, p, queued):
+    def _publish(self, gen, p, queued, preview=1, total=None):
+        """Progress callback: keep the pass as the newest frame (a preview counts 0 spp done)."""
         image = p.image                     # a copy of the film's mean
         with self._cond:
             if gen != self.generation:
                 return True                 # superseded: stop this render
-            self.frame = Frame(gen, image, int(p.done_spp), int(p.total_spp), float(p.samples_per_second),
-                               time.perf_counter() - queued)
+            done = 0 if preview > 1 else int(p.done_spp)
+            self.frame = Frame(gen, image, done, int(total if total is not None else p.total_spp),
+                               float(p.samples_per_second), time.perf_counter() - queued, preview)
             self.version += 1
             return False
 
@@ -225,7 +238,16 @@ class ViewportSession:
             if f is None and not runtime.kernels_warm():
                 return "compiling kernels (first run only)"
             return "rendering"
+        if f.preview > 1:
+            return f"preview at 1/{f.preview} resolution · {self.sampler_label[0]}/{self.sampler_label[1]}"
         return stats_line(f.done, f.total, *self.sampler_label, f.samples_per_second)
+
+
+def preview_factor(width: int, height: int) -> int:
+    """1 for views up to PREVIEW_PIXELS, else the divisor k bringing (w/k) x (h/k) under it."""
+    if width * height <= PREVIEW_PIXELS:
+        return 1
+    return int(np.ceil(np.sqrt(width * height / PREVIEW_PIXELS)))
 
 
 _SESSIONS = weakref.WeakSet()

@@ -1,7 +1,8 @@
-"""Fixtures for the add-on tests: the real ``bpy`` module (PyPI bpy==5.0.1).
+"""Fixtures for the add-on tests: the real ``bpy`` module (PyPI bpy==5.0.1 on Python 3.11,
+bpy==5.3.1 on Python 3.13).
 
 The repository root is the extension package; it is imported as
-``sampling_lab`` through a symlink in a temporary folder (so ``addon/``'s
+``sampling_lab`` through a symlink in ``.pytest_cache/sampling_lab_pkg`` (so ``addon/``'s
 relative imports of ``..tracer`` work exactly as in the installed extension),
 registered once per session, and every test starts from an empty scene.
 """
@@ -10,11 +11,10 @@ from __future__ import annotations
 import os
 import pathlib
 import sys
-import tempfile
 
 import pytest
 
-bpy = pytest.importorskip("bpy", reason="the add-on tests need the bpy module (pip install bpy==5.0.1)")
+bpy = pytest.importorskip("bpy", reason="the add-on tests need the bpy module (pip install -e '.[test]')")
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 HERE = pathlib.Path(__file__).resolve().parent
@@ -22,9 +22,17 @@ for _p in (HERE, ROOT / "scripts"):          # test helpers, scene_builders.py
     if str(_p) not in sys.path:
         sys.path.insert(0, str(_p))
 
-_LINK_DIR = tempfile.mkdtemp(prefix="sampling_lab_pkg_")
-os.symlink(ROOT, os.path.join(_LINK_DIR, "sampling_lab"))
-sys.path.insert(0, _LINK_DIR)
+# A fixed folder, not a new temporary one per session: Numba's cache files are
+# filed under the kernels' source folder path, so a new path would recompile
+# every kernel in every test session (about a minute on 2 cores).
+_LINK_DIR = ROOT / ".pytest_cache" / "sampling_lab_pkg"
+_LINK_DIR.mkdir(parents=True, exist_ok=True)
+_link = _LINK_DIR / "sampling_lab"
+if not (_link.is_symlink() and _link.resolve() == ROOT):
+    tmp_link = _LINK_DIR / f"sampling_lab.{os.getpid()}"
+    os.symlink(ROOT, tmp_link)
+    os.replace(tmp_link, _link)          # atomic: parallel sessions never see a half-made link
+sys.path.insert(0, str(_LINK_DIR))
 
 import sampling_lab  # noqa: E402
 from sampling_lab.addon import runtime  # noqa: E402  (imports bpy, not numba)

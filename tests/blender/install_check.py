@@ -22,6 +22,8 @@ def main(zip_path, out_dir):
         if hasattr(addon_utils, "_extensions_warnings_get") else {}
     info["numba_cache_dir"] = os.environ.get("NUMBA_CACHE_DIR", "")
     info["numba_imported_at_enable"] = "numba" in sys.modules
+    prefs = bpy.context.preferences.addons[module].preferences if info["enabled"] else None
+    info["prefs"] = [prefs.background_compile, prefs.default_threads, prefs.cache_dir] if prefs else None
     site = os.path.join(os.environ["BLENDER_USER_RESOURCES"], "extensions", ".local")
     info["site_packages"] = sorted(d for _, dirs, _ in os.walk(site) for d in dirs
                                    if d in ("numba", "llvmlite", "OpenEXR"))

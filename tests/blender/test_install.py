@@ -49,6 +49,7 @@ def test_zip_builds_installs_renders_and_reenables(tmp_path):
     info = json.loads(next(line for line in log.splitlines() if line.startswith("RESULT "))[7:])
     assert info["install"] == ["FINISHED"] and info["enabled"], log
     assert info["addon_warnings"] == {}, info["addon_warnings"]
+    assert info["prefs"] == [True, 0, ""]          # AddonPreferences under the extension's package name
     # Numba's cache lives in the extension's user folder and was set before numba was imported.
     assert not info["numba_imported_at_enable"]
     assert pathlib.Path(info["numba_cache_dir"]).is_relative_to(user / "extensions")

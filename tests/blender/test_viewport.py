@@ -200,3 +200,26 @@ def test_orthographic_view_says_so(engine, empty_scene):
     ctx.region_data.view_perspective = "ORTHO"
     engine.view_draw(ctx, None)
     assert engine.stats[-1] == "Sampling Lab: orthographic views are not rendered (switch to a perspective view)"
+
+
+def test_large_views_show_a_low_resolution_pass_first(engine, empty_scene, monkeypatch):
+    monkeypatch.setattr(viewport, "PREVIEW_PIXELS", 300)            # 40x30 = 1200 pixels -> 1/2 resolution
+    assert viewport.preview_factor(W, H) == 2 and viewport.preview_factor(20, 15) == 1
+    published = []
+    original = viewport.ViewportSession._publish
+
+    def recording(self, *args, **kwargs):
+        stop = original(self, *args, **kwargs)
+        published.append(self.frame)
+        return stop
+    monkeypatch.setattr(viewport.ViewportSession, "_publish", recording)
+    scene = _scene(empty_scene, spp=2)
+    ctx = _context(scene)
+    engine.view_update(ctx, bpy.context.evaluated_depsgraph_get())
+    display = _Display()
+    viewport.session_of(engine).display = display
+    _drive(engine, ctx, display)
+    assert [(f.preview, f.image.shape, f.done) for f in published] == \
+        [(2, (15, 20, 3), 0), (1, (H, W, 3), 1), (1, (H, W, 3), 2)]
+    _, ref = _f12_image(scene)
+    np.testing.assert_allclose(published[-1].image, ref.image, rtol=1e-4, atol=1e-5)
