@@ -10,6 +10,10 @@ from __future__ import annotations
 import bpy
 from bpy.props import EnumProperty, IntProperty, PointerProperty, StringProperty
 
+# Blender 5.0+ warns when a "//" path is stored in a path property not declared blend-relative;
+# 4.2 does not know the option.
+BLEND_RELATIVE_PATH = {"PATH_SUPPORTS_BLEND_RELATIVE"} if bpy.app.version >= (5, 0, 0) else set()
+
 # (identifier, label, description, integer id)
 SAMPLERS = (
     ("random", "Random (PCG)", "Independent pseudo-random numbers from a hashed PCG stream", 0),
@@ -122,7 +126,7 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
     threads: IntProperty(name="Threads", default=0, min=0, max=1024,
                          description="Worker threads of the tracer; 0 = the add-on preference's "
                                      "Default Threads (all cores unless set)")
-    exr_path: StringProperty(name="EXR Output", subtype="FILE_PATH", default="",
+    exr_path: StringProperty(name="EXR Output", subtype="FILE_PATH", default="", options=BLEND_RELATIVE_PATH,
                              description="Where the finished image is written as EXR with the render "
                                          "parameters in its header; empty = next to the .blend file "
                                          "(//sampling_lab_<scene>.exr) or the add-on's user folder")
