@@ -18,7 +18,9 @@ cache load and compilation are counted as a user meets them:
   display: headless bpy cannot draw), from ``view_update`` to the first pass
   (1 spp) being ready -- (a) with the kernels already loaded in the process
   (what the background compilation after enabling gives), (b) in a new
-  process with only the disk cache, (c) the time to 16 spp.
+  process with only the disk cache; the first image is the reduced-resolution
+  preview for views over 320x240, so the first full-resolution pass is given
+  too (and with ``--spp16`` the time to 16 spp).
 """
 from __future__ import annotations
 
@@ -88,10 +90,13 @@ for (w, h) in {sizes}:
     while s.frame is None and not s.error:
         time.sleep(0.002)
     first = time.perf_counter() - t0
-    while not s.error and (s.frame.done < s.frame.total or not s.wait_idle(0.0)):
+    while not s.error and s.frame.preview > 1:
         time.sleep(0.002)
-    full = time.perf_counter() - t0
-    res[f"{{w}}x{{h}}"] = {{"first": first, "spp16": full, "error": s.error}}
+    first_full = time.perf_counter() - t0
+    while {spp16} and not s.error and (s.frame.done < s.frame.total or not s.wait_idle(0.0)):
+        time.sleep(0.002)
+    full = time.perf_counter() - t0 if {spp16} else None
+    res[f"{{w}}x{{h}}"] = {{"first": first, "first_full": first_full, "spp16": full, "error": s.error}}
     viewport.free(e)
 out["viewport"] = res
 print("RESULT " + json.dumps(out), flush=True)
@@ -114,6 +119,8 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", nargs="+", default=["640x480", "1280x720", "1920x1080"])
     ap.add_argument("--repeat", type=int, default=2, help="cached runs per figure (median reported)")
     ap.add_argument("--skip-cold", action="store_true", help="skip the first-compile measurement")
+    ap.add_argument("--viewport-only", action="store_true", help="only the viewport figures")
+    ap.add_argument("--spp16", action="store_true", help="also wait for 16 spp (slow at large sizes)")
     args = ap.parse_args(argv)
     sizes = [tuple(int(v) for v in s.split("x")) for s in args.sizes]
     import bpy
@@ -122,29 +129,32 @@ def main(argv=None) -> int:
         cache = os.path.join(tmp, "numba")
         os.makedirs(cache)
         prelude = _PRELUDE.format(root=str(ROOT), exr=os.path.join(tmp, "f12.exr"))
-        if not args.skip_cold:
-            cold = child(prelude + _F12, cache)
-            print(f"first compile (new process, empty cache): F12 {cold['f12']:.1f} s "
-                  f"(engine: compile {cold['compile']:.1f} s, render {cold['render']:.2f} s); "
-                  f"bpy import + register + open {cold['bpy_and_open']:.1f} s")
+        if args.viewport_only:
+            child(prelude + _F12, cache)                       # fills the cache
         else:
-            child(prelude + _F12, cache)
-        warm = [child(prelude + _F12, cache) for _ in range(args.repeat)]
-        print(f"cached F12 in a new process: {statistics.median(w['f12'] for w in warm):.2f} s "
-              f"(cache load {statistics.median(w['compile'] for w in warm):.2f} s, "
-              f"render {statistics.median(w['render'] for w in warm):.2f} s; runs: "
-              + ", ".join(f"{w['f12']:.2f}" for w in warm) + ")")
+            cold = child(prelude + _F12, cache)
+            if not args.skip_cold:
+                print(f"first compile (new process, empty cache): F12 {cold['f12']:.1f} s "
+                      f"(engine: compile {cold['compile']:.1f} s, render {cold['render']:.2f} s); "
+                      f"bpy import + register + open {cold['bpy_and_open']:.1f} s")
+            warm = [child(prelude + _F12, cache) for _ in range(args.repeat)]
+            print(f"cached F12 in a new process: {statistics.median(w['f12'] for w in warm):.2f} s "
+                  f"(cache load {statistics.median(w['compile'] for w in warm):.2f} s, "
+                  f"render {statistics.median(w['render'] for w in warm):.2f} s; runs: "
+                  + ", ".join(f"{w['f12']:.2f}" for w in warm) + ")")
         for preload, label in ((True, "kernels loaded (background compile done)"),
                                (False, "new process, disk cache only")):
-            runs = [child(prelude + _VIEWPORT.format(preload=preload, sizes=sizes), cache)
-                    for _ in range(args.repeat)]
-            for w, h in sizes:
-                k = f"{w}x{h}"
-                first = statistics.median(r["viewport"][k]["first"] for r in runs)
-                full = statistics.median(r["viewport"][k]["spp16"] for r in runs)
+            for size in sizes:                                 # one process per size: nothing loaded before
+                k = f"{size[0]}x{size[1]}"
+                runs = [child(prelude + _VIEWPORT.format(preload=preload, sizes=[size], spp16=args.spp16), cache)
+                        for _ in range(args.repeat)]
+                med = {m: statistics.median(r["viewport"][k][m] for r in runs) for m in ("first", "first_full")}
                 err = runs[0]["viewport"][k]["error"]
-                print(f"viewport {k}, {label}: first image {first:.2f} s, 16 spp {full:.2f} s"
-                      + (f" ERROR {err}" if err else ""))
+                line = (f"viewport {k}, {label}: first image {med['first']:.2f} s, first full-resolution pass "
+                        f"{med['first_full']:.2f} s")
+                if args.spp16:
+                    line += f", 16 spp {statistics.median(r['viewport'][k]['spp16'] for r in runs):.2f} s"
+                print(line + (f" ERROR {err}" if err else ""), flush=True)
     return 0
 
 
