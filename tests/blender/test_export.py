@@ -295,6 +295,19 @@ def test_light_with_radius_and_soft_falloff_is_a_facing_disk(cam_scene, kind):
     assert export().scene.lights[0].camera_visible is True
 
 
+def test_only_a_light_node_tree_that_changes_the_light_is_reported(cam_scene):
+    """Blender 5.1+ gives every light (and every light of an old file) the default tree
+    white Emission 1 -> Light Output: it changes nothing, so no warning; other trees are ignored, warned."""
+    sb.add_box("Floor", (-5, -5, -1), (5, 5, -0.9))
+    light = sb.add_light("P", "POINT", 100.0, (0, 0, 2)).data
+    if light.node_tree is None:
+        light.use_nodes = True                 # before 5.1: the same default tree, made on request
+    assert sorted(n.bl_idname for n in light.node_tree.nodes) == ["ShaderNodeEmission", "ShaderNodeOutputLight"]
+    assert export().warnings == []
+    light.node_tree.nodes["Emission"].inputs["Strength"].default_value = 3.0
+    assert export().warnings == ["light 'P': light node tree ignored"]
+
+
 def test_point_light_with_radius_without_soft_falloff_is_a_sphere_of_equal_power(cam_scene):
     sb.add_box("Floor", (-5, -5, -1), (5, 5, -0.9))
     sb.add_light("P", "POINT", 100.0, (0, 0, 2), shadow_soft_size=0.25).data.use_soft_falloff = False
