@@ -31,7 +31,7 @@ def _build_zip(out: pathlib.Path) -> pathlib.Path:
     proc = subprocess.run([sys.executable, str(ROOT / "scripts/build_extension.py"), "--platform", "linux-x64",
                            "--python", "3.11", "--output-dir", str(out)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    (zip_path,) = out.glob("sampling_lab-*-linux_x64.zip")
+    (zip_path,) = out.glob("sampling_lab-*-linux_x64-cp311.zip")
     return zip_path
 
 
@@ -49,6 +49,7 @@ def test_zip_builds_installs_renders_and_reenables(tmp_path):
     info = json.loads(next(line for line in log.splitlines() if line.startswith("RESULT "))[7:])
     assert info["install"] == ["FINISHED"] and info["enabled"], log
     assert info["addon_warnings"] == {}, info["addon_warnings"]
+    assert info["prefs"] == [True, 0, ""]          # AddonPreferences under the extension's package name
     # Numba's cache lives in the extension's user folder and was set before numba was imported.
     assert not info["numba_imported_at_enable"]
     assert pathlib.Path(info["numba_cache_dir"]).is_relative_to(user / "extensions")
