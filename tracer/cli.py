@@ -141,16 +141,35 @@ def _sigterm_unwinds():
         signal.signal(signal.SIGTERM, old)
 
 
+def _interruption(exc):
+    """The KeyboardInterrupt (or Terminated) behind ``exc``, if any: Ctrl-C during the
+    initialisation of a C extension (e.g. OpenEXR imported lazily) surfaces as
+    ``ImportError: initialization failed`` caused by the KeyboardInterrupt."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
 def main(argv=None) -> int:
     from .scene_io import SceneError
     try:
-        with _sigterm_unwinds():
-            parser = build_parser()
-            args = parser.parse_args(argv)
-            if not getattr(args, "func", None):
-                parser.print_help()
-                return 2
-            return int(args.func(args) or 0)
+        try:
+            with _sigterm_unwinds():
+                parser = build_parser()
+                args = parser.parse_args(argv)
+                if not getattr(args, "func", None):
+                    parser.print_help()
+                    return 2
+                return int(args.func(args) or 0)
+        except ImportError as exc:
+            interrupt = _interruption(exc)
+            if interrupt is None:
+                raise
+            raise interrupt from None
     except (CLIError, SceneError, ValueError, OSError, KeyError) as exc:
         msg = str(exc) if not isinstance(exc, KeyError) else f"unknown name {exc}"
         print(f"error: {msg}", file=sys.stderr)
