@@ -149,6 +149,12 @@ def test_bench_resolution_uses_the_same_parser():
     assert "--resolution 0: width and height must be in [1, 65536]" in _one_line(rc, err)
 
 
+@pytest.mark.parametrize("value", ["0", "-5", "8y8"])
+def test_dimensions_resolution_uses_the_same_parser(value):
+    rc, _, err = run_cli(["dimensions", CORNELL, "--spp", "1", "--seeds", "3", "--resolution", value, "-q"])
+    assert _one_line(rc, err).startswith("error: --resolution")
+
+
 # ----------------------------------------------------------- integrate / view
 def test_integrate_dims_beyond_the_sampler(tmp_path):
     out = tmp_path / "i"

@@ -7,30 +7,8 @@ from __future__ import annotations
 
 import os
 
+from .cli import _level, _out_dir, _progress, load_scene_arg
 from .specs import parse_pair
-
-
-def _load_scene(text, resolution=None):
-    """A scene file (.json), 'cornell', or a .blend (exported with bpy); optionally shrunk to ``resolution``."""
-    if text == "cornell":
-        from .. import cornell_box
-        scene = cornell_box()
-    elif text.endswith(".blend"):
-        import tempfile
-        from .cycles import export_blend_scene
-        from .. import load_scene
-        scene = load_scene(export_blend_scene(text, tempfile.mkdtemp(prefix="sampling-lab-")))
-    else:
-        if not os.path.exists(text):
-            raise ValueError(f"scene {text}: no such file")
-        from .. import load_scene
-        scene = load_scene(text)
-    if resolution:
-        if resolution < 1:
-            raise ValueError(f"--resolution must be >= 1, got {resolution}")
-        from .study import small_scene
-        scene = small_scene(scene, resolution)
-    return scene
 
 
 def _spec(text, flag):
@@ -39,29 +17,6 @@ def _spec(text, flag):
     if not name:
         raise ValueError(f"{flag}: expected name[:randomize], got {text!r}")
     return sources.resolve(name, rnd or None)
-
-
-def _progress(args):
-    if getattr(args, "quiet", False):
-        return None
-    from .runner import ProgressBar
-    return ProgressBar()
-
-
-def _out_dir(path):
-    if os.path.exists(path) and not os.path.isdir(path):
-        raise ValueError(f"-o {path}: exists and is not a folder")
-    return path
-
-
-def _level(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise ValueError(f"--level: expected a number in (0, 1), got {text!r}") from None
-    if not 0 < v < 1:
-        raise ValueError(f"--level must be in (0, 1), got {v}")
-    return v
 
 
 # -------------------------------------------------------------------- spectrum
@@ -77,7 +32,7 @@ def _cmd_spectrum(args):
         if not args.pixel:
             raise ValueError("--scene needs --pixel X,Y")
         pixel = parse_pair(args.pixel, flag="--pixel")
-        scene = _load_scene(args.scene)
+        scene = load_scene_arg(args.scene)
         res = spectrum.pixel_spectrum(spec, scene, pixel, args.dims, args.n, args.realizations, kmax=args.kmax,
                                       seed=args.seed, integrator=args.integrator, max_depth=args.max_depth,
                                       bin_width=args.bin_width, scene_name=args.scene)
@@ -118,7 +73,7 @@ def _add_spectrum(sub):
 def _cmd_dimensions(args):
     from . import dimensions
     spec = _spec(args.sampler, "--sampler")
-    scene = _load_scene(args.scene, args.resolution)
+    scene = load_scene_arg(args.scene, args.resolution)
     if args.threads is not None and args.threads < 1:
         raise ValueError(f"--threads must be >= 1, got {args.threads}")
     out = _out_dir(args.output) if args.output else None
@@ -148,7 +103,8 @@ def _add_dimensions(sub):
     p.add_argument("--bounces", type=int, default=3, help="bounces with their own groups (3); later ones: one group")
     p.add_argument("--integrator", default="path", choices=("path", "nee"))
     p.add_argument("--max-depth", type=int, default=None)
-    p.add_argument("--resolution", type=int, default=None, help="render at this width (film kept)")
+    p.add_argument("--resolution", default=None, metavar="WxH",
+                   help="render at WxH pixels, or at this width with the film's aspect ratio")
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--index-spp", type=int, default=4, help="spp of the Sobol' index renders (4)")
     p.add_argument("--no-indices", action="store_true", help="skip the Sobol' indices")

@@ -30,6 +30,30 @@ def _out_dir(path):
     return path
 
 
+def load_scene_arg(text, resolution=None, *, export_dir=None):
+    """The scene of a SCENE argument: a scene file, ``cornell``, or a .blend (exported with
+    bpy into ``export_dir``, else a temporary folder); rendered at ``resolution`` (the
+    ``--resolution`` text, WxH or a width) if given; refused if its film does not fit in memory."""
+    parsed = parse_resolution(resolution) if resolution is not None else None
+    scene_file = text
+    if text.endswith(".blend"):
+        import tempfile
+        from .cycles import export_blend_scene
+        scene_file = export_blend_scene(text, export_dir or tempfile.mkdtemp(prefix="sampling-lab-"))
+    if scene_file == "cornell":
+        from .. import cornell_box
+        scene = cornell_box()
+    else:
+        from .. import load_scene
+        scene = load_scene(scene_file)
+    if parsed is not None:
+        from .study import small_scene
+        scene = small_scene(scene, *fit_resolution(parsed, scene.camera.width, scene.camera.height))
+    check_render_memory(scene.camera.width, scene.camera.height,
+                        "--resolution" if parsed else f"{scene_file}: camera.resolution")
+    return scene
+
+
 def _progress(args):
     if getattr(args, "quiet", False):
         return None
@@ -53,7 +77,6 @@ def _cmd_study(args):
     from .study import run_study
     specs = parse_sampler_specs(args.samplers)
     spps = parse_int_list(args.spp, flag="--spp")
-    resolution = parse_resolution(args.resolution) if args.resolution is not None else None
     crop = None
     if args.crop:
         parts = args.crop.split(",")
@@ -63,22 +86,7 @@ def _cmd_study(args):
             crop = ()
         if len(crop) != 4:
             raise ValueError(f"--crop: expected X,Y,W,H, got {args.crop!r}")
-    if args.scene.endswith(".blend"):
-        from .cycles import export_blend_scene
-        scene_file = export_blend_scene(args.scene, os.path.join(args.output, "scene"))
-    else:
-        scene_file = args.scene
-    if scene_file == "cornell":
-        from .. import cornell_box
-        scene = cornell_box()
-    else:
-        from .. import load_scene
-        scene = load_scene(scene_file)
-    if resolution is not None:
-        from .study import small_scene
-        scene = small_scene(scene, *fit_resolution(resolution, scene.camera.width, scene.camera.height))
-    check_render_memory(scene.camera.width, scene.camera.height,
-                        "--resolution" if resolution else f"{scene_file}: camera.resolution")
+    scene = load_scene_arg(args.scene, args.resolution, export_dir=os.path.join(args.output, "scene"))
     summary = run_study(scene, specs, spps, args.seeds, _out_dir(args.output), reference=args.reference,
                         reference_spp=args.reference_spp, scene_path=args.scene, integrator=args.integrator,
                         max_depth=args.max_depth, mapping=args.mapping, same_pattern=args.same_pattern,
