@@ -162,3 +162,25 @@ def test_pixel_forensics_reports_the_pixels_samples_and_replicates():
     assert summary_lines(rep)[0].startswith("pixel 1,2")
     with pytest.raises(ValueError, match="outside"):
         pixel_forensics(scene, (4, 0), spp=2)
+
+
+def test_estimates_keep_each_renders_own_seed_when_one_is_missing(tmp_path):
+    # A render's estimate row must describe that render: its true MSE equals the
+    # squared RMSE of the results.csv row of the same (sampler, spp, seed), also
+    # when another seed's estimate file is missing (an interrupted older study).
+    import csv
+    import os
+    from tracer.experiments import study as st
+    scene = furnace_scene(albedo=0.5, emission=1.0, size=8)
+    ref = str(tmp_path / "ref.exr")
+    tracer.write_exr(ref, np.full((8, 8, 3), 2.0, np.float32), {})
+    out = tmp_path / "out"
+    specs = [sources.resolve("random")]
+    st.run_study(scene, specs, [4], 4, str(out), reference=ref, plots=False)
+    os.remove(out / "estimates" / "random_none_spp4_seed0.npz")
+    st.run_study(scene, specs, [4], 4, str(out), reference=ref, plots=False)       # resume: nothing to render
+    results = {int(r["seed"]): float(r["rmse"]) for r in csv.DictReader(open(out / "results.csv"))}
+    rows = list(csv.DictReader(open(out / "estimates.csv")))
+    assert sorted(int(r["seed"]) for r in rows) == [1, 2, 3]
+    for r in rows:
+        assert float(r["true_mse"]) == pytest.approx(results[int(r["seed"])] ** 2, rel=1e-6), r

@@ -24,7 +24,7 @@ def register(sub):
     p.add_argument("--resolution", default=None, metavar="WxH",
                    help="override the film resolution: WxH, or a width (the film's aspect ratio kept)")
     p.add_argument("--png", default=None, metavar="PATH", help="also write an sRGB PNG preview (.png)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_render)
 
     b = sub.add_parser("bench", help="benchmarks: the Cornell box (default) or the samplers",

@@ -49,6 +49,13 @@ def spectrum_plot(result, path):
     return _save(fig, path)
 
 
+def _short_minor_log_labels(axis):
+    # Within less than a decade matplotlib labels the minor ticks as "3 x 10^-1", which
+    # overlap; plain numbers ("0.3") fit (labels still appear only for short ranges).
+    from matplotlib.ticker import LogFormatter
+    axis.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.4)))
+
+
 def error_spectra_plot(entries, path, *, title):
     """Radial power of error images, one line per sampler, normalised by each
     sampler's mean error power (white noise: a flat line at 1).
@@ -62,6 +69,8 @@ def error_spectra_plot(entries, path, *, title):
     ax.set_xlabel("frequency (cycles per pixel)")
     ax.set_ylabel("radial error power / mean")
     ax.set_yscale("log")
+    _short_minor_log_labels(ax.yaxis)
+    fig.subplots_adjust(left=0.16)          # room for the log axis' label
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=10)
     return _save(fig, path)
@@ -83,6 +92,9 @@ def calibration_plot(points, path, *, title):
         ax.plot([lo, hi], [lo, hi], color="0.4", ls="--", lw=1, label="estimate = truth")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        _short_minor_log_labels(ax.xaxis)
+        _short_minor_log_labels(ax.yaxis)
+    fig.subplots_adjust(left=0.16)
     ax.set_xlabel("true MSE (vs reference)")
     ax.set_ylabel("estimated MSE")
     ax.legend(fontsize=7)

@@ -246,7 +246,9 @@ class StudyEstimates:
         self.seconds += arrays.get("seconds", 0.0) + time.perf_counter() - t0
 
     def _load(self, spec, spp):
-        images, iid, half = [], [], []
+        """The saved renders of (spec, spp): seeds, images, iid and half estimates (seeds whose
+        file is missing are left out, and the seeds list says which are there)."""
+        seeds, images, iid, half = [], [], [], []
         for r in range(self.seeds):
             p = self._path(spec, spp, r)
             if not os.path.exists(p):
@@ -254,10 +256,11 @@ class StudyEstimates:
             with np.load(p) as z:
                 if z["image"].shape != self.reference.shape:
                     continue
+                seeds.append(r)
                 images.append(z["image"].astype(np.float64))
                 iid.append(z["iid"].astype(np.float64))
                 half.append(z["half"].astype(np.float64))
-        return images, iid, half
+        return seeds, images, iid, half
 
     def finish(self, specs, spps, *, plots=True):
         """Write estimates.csv, estimates.json and the plots; return the file names written."""
@@ -269,7 +272,7 @@ class StudyEstimates:
             label = f"{spec.sampler}:{spec.randomize}"
             calib[label] = {}
             for spp in spps:
-                images, iid, half = self._load(spec, spp)
+                seeds, images, iid, half = self._load(spec, spp)
                 if not images:
                     continue
                 stack = np.stack(images)
@@ -277,10 +280,10 @@ class StudyEstimates:
                 dof = dofs(int(spp), len(images))
                 agg = {k: [] for k in ("true", "iid", "replicate", "half")}
                 cov = {k: [] for k in ESTIMATORS}
-                for r, img in enumerate(images):
+                for r, (seed, img) in enumerate(zip(seeds, images)):
                     sq = (img - ref) ** 2
                     ests = {"iid": iid[r], "replicate": loo[r], "half": half[r]}
-                    row = {"sampler": spec.sampler, "randomize": spec.randomize, "spp": int(spp), "seed": r,
+                    row = {"sampler": spec.sampler, "randomize": spec.randomize, "spp": int(spp), "seed": seed,
                            "true_mse": float(sq.mean())}
                     agg["true"].append(row["true_mse"])
                     for k in ESTIMATORS:
@@ -343,7 +346,7 @@ class StudyEstimates:
                                           title=f"error-image spectra at {spp} spp (mean over seeds)"))
         panels = []
         for spec in specs:
-            images, iid, half = self._load(spec, spp)
+            _, images, iid, half = self._load(spec, spp)
             if not images:
                 continue
             rep = replicate_variance_loo(np.stack(images))[0]

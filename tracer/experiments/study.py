@@ -434,10 +434,12 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
             row = out["row"]
             if table.has(sampler=spec.sampler, randomize=spec.randomize, spp=spp, seed=seed):
                 continue              # a task a scheduler ran twice: the first row stays
-            table.add(row)
+            # the row last: a study killed in between re-renders it on resume, so no finished
+            # row ever lacks its estimate file or its crop
             estimates.add(spec, spp, seed, out["estimates"])
             if out["crop"] is not None:
                 _save_crop(crops_dir, spec, spp, out["crop"])
+            table.add(row)
             timings["render"] += float(row["seconds"])
             timings["overhead"] += time.perf_counter() - t_over
             done += 1
