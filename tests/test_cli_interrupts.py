@@ -1,5 +1,11 @@
 """Ctrl-C wherever it lands is an interruption (exit 130, one line), never a traceback."""
 import argparse
+import csv
+import os
+import signal
+import time
+
+import pytest
 
 import tracer.cli as cli
 from cli_runner import run_cli
@@ -23,8 +29,21 @@ def _ctrl_c_during_an_extension_import():
         raise ImportError("initialization failed") from k
 
 
-def test_ctrl_c_during_an_import_exits_130(monkeypatch):
-    monkeypatch.setattr(cli, "build_parser", _command_that(_ctrl_c_during_an_extension_import))
+def _ctrl_c_inside_a_numba_dispatcher():
+    # Ctrl-C while Numba unpickles a cached kernel: "SystemError: CPUDispatcher(...)
+    # returned a result with an exception set", caused by the KeyboardInterrupt.
+    try:
+        raise KeyboardInterrupt
+    except KeyboardInterrupt as k:
+        try:
+            raise SystemError("_numba_unpickle returned a result with an exception set") from k
+        except SystemError as s:
+            raise SystemError("CPUDispatcher(build_bvh) returned a result with an exception set") from s
+
+
+@pytest.mark.parametrize("raises", [_ctrl_c_during_an_extension_import, _ctrl_c_inside_a_numba_dispatcher])
+def test_ctrl_c_inside_an_extension_exits_130(monkeypatch, raises):
+    monkeypatch.setattr(cli, "build_parser", _command_that(raises))
     rc, _, err = run_cli([])
     assert rc == 130 and err.strip() == "interrupted", (rc, err)
 
@@ -50,3 +69,35 @@ def test_a_real_import_error_is_not_taken_for_an_interruption(monkeypatch):
         assert "OpenEXR" in str(exc)
     else:
         raise AssertionError("an ImportError without an interruption behind it must propagate")
+
+
+def test_interrupts_deferred_finishes_the_block_then_delivers_ctrl_c():
+    from tracer.experiments.store import interrupts_deferred
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with interrupts_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)                    # the signal has arrived (and is held)
+            done.append("rest of the block")
+    assert done == ["rest of the block"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_ctrl_c_right_after_the_table_file_is_replaced_keeps_file_and_memory_equal(tmp_path, monkeypatch):
+    # The window that left summary.json one row short of results.csv: SIGINT after the
+    # new file is in place but before the row is recorded in memory.
+    from tracer.experiments.store import ResultTable
+    table = ResultTable(str(tmp_path / "results.csv"), ["k", "v"], key=["k"])
+    table.add({"k": 1, "v": 0.5})
+    write = table._write
+
+    def write_then_ctrl_c(rows):
+        write(rows)
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.05)
+    monkeypatch.setattr(table, "_write", write_then_ctrl_c)
+    with pytest.raises(KeyboardInterrupt):
+        table.add({"k": 2, "v": 0.25})
+    with open(tmp_path / "results.csv", newline="") as fh:
+        on_disk = list(csv.DictReader(fh))
+    assert len(on_disk) == len(table.rows) == 2

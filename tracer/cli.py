@@ -144,7 +144,8 @@ def _sigterm_unwinds():
 def _interruption(exc):
     """The KeyboardInterrupt (or Terminated) behind ``exc``, if any: Ctrl-C during the
     initialisation of a C extension (e.g. OpenEXR imported lazily) surfaces as
-    ``ImportError: initialization failed`` caused by the KeyboardInterrupt."""
+    ``ImportError: initialization failed``, and inside a Numba dispatcher (unpickling a
+    cached kernel) as ``SystemError``, each caused by the KeyboardInterrupt."""
     seen = set()
     while exc is not None and id(exc) not in seen:
         if isinstance(exc, KeyboardInterrupt):
@@ -165,7 +166,7 @@ def main(argv=None) -> int:
                     parser.print_help()
                     return 2
                 return int(args.func(args) or 0)
-        except ImportError as exc:
+        except Exception as exc:        # noqa: BLE001 -- re-raised unless an interruption is behind it
             interrupt = _interruption(exc)
             if interrupt is None:
                 raise

@@ -9,11 +9,40 @@ exist and the runner skips their keys (resume).
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
 import math
 import os
+import signal
+import threading
+
+
+@contextlib.contextmanager
+def interrupts_deferred():
+    """Hold SIGINT and SIGTERM while the block runs (main thread only), so that a step
+    that must not be cut in half -- write a file and record that it was written --
+    completes; a signal that arrived meanwhile is then delivered to the handler that
+    was in place (Ctrl-C raises KeyboardInterrupt after the block)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    previous = {s: signal.signal(s, lambda signum, frame: pending.append(signum)) for s in held}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        if pending:
+            signum = pending[0]
+            handler = previous[signum]
+            if callable(handler):
+                handler(signum, None)
+            elif handler == signal.SIG_DFL:
+                os.kill(os.getpid(), signum)        # the default action, now that the block is done
 
 
 def atomic_write_bytes(path, data: bytes):
@@ -131,12 +160,14 @@ class ResultTable:
         k = self.row_key(row)
         if k in self._keys:
             raise ValueError(f"duplicate result row {dict(zip(self.key, k))}")
-        # The file first, the memory after: an interruption (Ctrl-C) during the write
-        # leaves both without the row, so a summary written then counts what is on disk.
+        # File and memory change together: Ctrl-C/SIGTERM wait until both hold the row
+        # (an interruption between the rename and the append left summary.json one row
+        # short of results.csv), and a failed write leaves both without it.
         rows = self.rows + [row]
-        self._write(rows)
-        self.rows = rows
-        self._keys.add(k)
+        with interrupts_deferred():
+            self._write(rows)
+            self.rows = rows
+            self._keys.add(k)
 
     def flush(self):
         self._write(self.rows)
