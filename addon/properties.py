@@ -51,7 +51,7 @@ MAPPINGS = (
 
 INTEGRATORS = (
     ("path", "Path (BSDF Sampling)", "BSDF sampling only: light is found when a path hits it; "
-     "point, spot and sun lights cannot be hit and stay black", 0),
+     "point and spot lights without a radius and suns of zero angle cannot be hit and stay black", 0),
     ("nee", "Next-Event Estimation", "Light sampling combined with BSDF sampling by multiple importance sampling", 1),
 )
 
@@ -138,7 +138,7 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
             raise ValueError(problem)
         if self.rr_start_depth == 0 and self.max_depth == 0:
             raise ValueError("Russian roulette is off and there is no bounce limit: paths would never end; "
-                             "set Max Bounces or turn Russian roulette on")
+                             "set Max Depth or turn Russian roulette on")
         kwargs = settings_kwargs(self)
         if kwargs["threads"] is None:
             from .runtime import default_threads

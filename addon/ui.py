@@ -116,11 +116,19 @@ class SAMPLING_LAB_PT_light_paths(SamplingLabPanel, bpy.types.Panel):
             box = layout.box()
             box.alert = True
             box.label(text="Russian roulette off needs a bounce limit", icon="ERROR")
-        if s.integrator == "path" and any(o.type == "LIGHT" and o.data.type in {"SUN", "SPOT"}
-                                          or (o.type == "LIGHT" and o.data.type == "POINT"
-                                              and o.data.shadow_soft_size == 0.0)
-                                          for o in context.scene.objects):
-            layout.label(text="Path: point/spot/sun lights need Next-Event Estimation", icon="INFO")
+        if s.integrator == "path" and any(_unhittable_light(o) for o in context.scene.objects):
+            layout.label(text="Path: lights without a radius or angle need Next-Event Estimation", icon="INFO")
+
+
+def _unhittable_light(obj):
+    """A light the path integrator never hits: point or spot without a radius, or a
+    sun of zero angle (the exporter makes the others disks, cones or light objects)."""
+    if obj.type != "LIGHT":
+        return False
+    light = obj.data
+    if light.type in {"POINT", "SPOT"}:
+        return light.shadow_soft_size == 0.0
+    return light.type == "SUN" and light.angle == 0.0
 
 
 class SAMPLING_LAB_PT_performance(SamplingLabPanel, bpy.types.Panel):

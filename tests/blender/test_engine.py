@@ -247,3 +247,20 @@ def test_scene_check_lists_problems_before_rendering(empty_scene):
     bpy.data.objects.remove(bpy.data.objects["Camera"])
     bpy.ops.sampling_lab.check_scene()
     assert ui.scene_warnings("Scene") == ["error: scene 'Scene' has no active camera (Scene Properties > Camera)"]
+
+
+@pytest.mark.parametrize("kind,settings,unhittable", [
+    ("POINT", {"shadow_soft_size": 0.0}, True), ("POINT", {"shadow_soft_size": 0.1}, False),
+    ("SPOT", {"shadow_soft_size": 0.0}, True), ("SPOT", {"shadow_soft_size": 0.1}, False),
+    ("SUN", {"angle": 0.0}, True), ("SUN", {"angle": 0.01}, False), ("AREA", {"size": 0.5}, False)])
+def test_path_integrator_hint_names_exactly_the_lights_it_cannot_hit(empty_scene, kind, settings, unhittable):
+    # The panel's hint must agree with what the tracer itself reports for the exported scene.
+    from sampling_lab.addon.ui import _unhittable_light
+    sb.add_camera(location=(0, -5, 0.5))
+    sb.set_resolution(4, 3)
+    sb.add_box("Floor", (-3, -3, -1.1), (3, 3, -1.0), sb.new_material("Grey", color=(0.5, 0.5, 0.5)))
+    light = sb.add_light("L", kind, 10.0, (0, -1, 3), **settings)
+    assert _unhittable_light(light) is unhittable
+    exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=empty_scene)
+    res = tracer.render(exported.scene, sampler="random", spp=1, integrator="path", max_depth=2)
+    assert any("cannot hit" in w for w in res.warnings) is unhittable, res.warnings

@@ -25,9 +25,6 @@ from numba import njit
 from .context import IP_A, IP_TU_AUX, IP_TU_SOBOL
 from .hashing import M32
 
-SOBOL_ORDER_NATURAL = 0
-SOBOL_ORDER_GRAY = 1
-
 
 @njit(cache=True, nogil=True, inline="always")
 def sobol_u32_tables(tu, off, dim, index):
