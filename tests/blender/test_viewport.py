@@ -115,12 +115,21 @@ def test_view_camera_equals_the_exported_camera(empty_scene):
 def test_progressive_passes_end_in_the_f12_image(engine, empty_scene):
     scene = _scene(empty_scene, spp=8)
     ctx = _context(scene)
+    session = viewport.session_of(engine, create=True)
+    published, publish = [], session._publish
+
+    def record(gen, p, queued, **kw):             # every pass the worker hands to the view
+        stop = publish(gen, p, queued, **kw)
+        published.append(int(p.done_spp))
+        return stop
+    session._publish = record
     engine.view_update(ctx, bpy.context.evaluated_depsgraph_get())
     display = _Display()
-    viewport.session_of(engine).display = display
+    session.display = display
     _drive(engine, ctx, display)
-    done = [f.done for f, _, _ in display.frames]
-    assert done == sorted(done) and done[-1] == 8 and done[0] < 8, done     # refinement: 1, 2, 4, 8 spp
+    assert published == [1, 2, 4, 8], published                          # refinement: 1, 2, 4, 8 spp
+    done = [f.done for f, _, _ in display.frames]        # what the draws saw: a fast worker may skip some
+    assert done == sorted(done) and done[-1] == 8, done
     assert all(size == (W, H) for _, _, size in display.frames)
     _, ref = _f12_image(scene)
     final = display.frames[-1][0].image
