@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .catalogue import RANDOMIZATION_IDS as _RANDOMIZATION_IDS
+
 # Fixed slots of ``ip``.
 IP_SAMPLER = 0      # sampler id (see registry)
 IP_RANDOMIZE = 1    # randomization id
@@ -39,24 +41,32 @@ IP_D = 16
 IP_E = 17
 IP_F = 18
 IP_TU_SOBOL_BYTES = 19  # offset of the Sobol' byte tables (uint32[dims, 4, 256]) in tu
+IP_G = 20
+IP_H = 21
 IP_RANDOM_DIMS_LEN = 22  # option random_dims: length of the mask (0 = none; dims >= it are the sampler's)
 IP_TU_RANDOM_DIMS = 23   # offset of the mask (uint32, 1 = dimension comes from hashed_uniform) in tu
-IP_SIZE = 24
+IP_FN_VALUE = 24         # address of the sampler's C entry for one value (see dispatch.py)
+IP_FN_BLOCK = 25         # address of its C entry for a block of dimensions
+IP_FN_INDEX = 26         # address of its C entry for pixel_sample_index (0: the index is j)
+IP_TU_AUX2 = 27          # offsets of a second uint32 / float64 table
+IP_TF_AUX2 = 28
+IP_I = 29                # sampler parameters I..K
+IP_J = 30
+IP_K = 31
+IP_SIZE = 32
 
-RAND_NONE = 0
-RAND_CRANLEY_PATTERSON = 1
-RAND_DIGIT_SHIFT = 2
-RAND_PERMUTE_DIGITS = 3
-RAND_FAURE = 4
-RAND_OWEN = 5
-RAND_OWEN_EXACT = 6
-RAND_JITTER = 7
-
-RANDOMIZATION_IDS = {
-    "none": RAND_NONE, "cranley-patterson": RAND_CRANLEY_PATTERSON, "digit-shift": RAND_DIGIT_SHIFT,
-    "permute-digits": RAND_PERMUTE_DIGITS, "faure": RAND_FAURE, "owen": RAND_OWEN,
-    "owen-exact": RAND_OWEN_EXACT, "jitter": RAND_JITTER,
-}
+# Randomization ids, from the one table in catalogue.py.
+RANDOMIZATION_IDS = dict(_RANDOMIZATION_IDS)
+RAND_NONE = RANDOMIZATION_IDS["none"]
+RAND_CRANLEY_PATTERSON = RANDOMIZATION_IDS["cranley-patterson"]
+RAND_DIGIT_SHIFT = RANDOMIZATION_IDS["digit-shift"]
+RAND_PERMUTE_DIGITS = RANDOMIZATION_IDS["permute-digits"]
+RAND_FAURE = RANDOMIZATION_IDS["faure"]
+RAND_OWEN = RANDOMIZATION_IDS["owen"]
+RAND_OWEN_EXACT = RANDOMIZATION_IDS["owen-exact"]
+RAND_JITTER = RANDOMIZATION_IDS["jitter"]
+RAND_MULTI_JITTER = RANDOMIZATION_IDS["multi-jitter"]
+RAND_CORRELATED_MULTI_JITTER = RANDOMIZATION_IDS["correlated-multi-jitter"]
 
 S_RANDOM = 0
 S_XORSHIFT = 1
