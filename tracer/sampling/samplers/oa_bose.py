@@ -13,9 +13,11 @@ Offsets inside the level strata (paper §4):
   none                      centred: (A + 1/2) / q, no randomization (same points in every pixel)
   cranley-patterson         centred plus one random toroidal shift per (pixel, dimension)
   jitter                    (pi_j(A) + xi) / q, levels relabelled by a random pi_j per dimension
-  multi-jitter (default)    (pi_j(A) q + tau_{j,A}(B) + xi) / q^2, B = level in the partner column
+  multi-jitter              (pi_j(A) q + tau_{j,A}(B) + xi) / q^2, B = level in the partner column
                             (pairs (0,1), (2,3), ...): also Latin (one point per 1/n) in every dimension
-  correlated-multi-jitter   as multi-jitter with one tau_j per dimension for all strata (Kensler 2013)
+  correlated-multi-jitter   (default) as multi-jitter with one tau_j per dimension for all strata
+                            (Kensler 2013; what Mitsuba 3's orthogonal sampler does); scripts/bench_oa.py
+                            compares the variants
 n must be q^2 with q a prime power (4, 9, 16, 25, 49, 64, 81, 121, ...); no rounding.
 """
 import numpy as np
@@ -26,8 +28,8 @@ from ..orthogonal_arrays import integer_root, oa_block, oa_sizes_near, oa_value,
 
 INFO = SamplerInfo(
     name="oa-bose", sid=14, kind="set",
-    randomizations=("multi-jitter", "jitter", "correlated-multi-jitter", "cranley-patterson", "none"),
-    default="multi-jitter",
+    randomizations=("correlated-multi-jitter", "multi-jitter", "jitter", "cranley-patterson", "none"),
+    default="correlated-multi-jitter",
     mappings=("per-pixel",),
     max_dims=1 << 16, max_index=1 << 21,
     summary="Bose orthogonal array (strength 2): n = q^2 (q a prime power), every pair of q + 1 "

@@ -16,9 +16,11 @@ Offsets inside the level strata (paper §4):
   none                      centred: (A + 1/2) / q, no randomization (same points in every pixel)
   cranley-patterson         centred plus one random toroidal shift per (pixel, dimension)
   jitter                    (pi_j(A) + xi) / q, levels relabelled by a random pi_j per dimension
-  multi-jitter (default)    (pi_j(A) S + tau_{j,A}(B) + xi) / n, S = q^(t-1), B = row div q
+  multi-jitter              (pi_j(A) S + tau_{j,A}(B) + xi) / n, S = q^(t-1), B = row div q
                             (row mod S for column q): also Latin (one point per 1/n) in every dimension
-  correlated-multi-jitter   as multi-jitter with one tau_j per dimension for all strata (Kensler 2013)
+  correlated-multi-jitter   (default) as multi-jitter with one tau_j per dimension for all strata
+                            (Kensler 2013; what Mitsuba 3's orthogonal sampler does); scripts/bench_oa.py
+                            compares the variants
 n must be q^t (t = strength) with q a prime power; no rounding.
 """
 import numpy as np
@@ -29,8 +31,8 @@ from ..orthogonal_arrays import integer_root, oa_block, oa_sizes_near, oa_value,
 
 INFO = SamplerInfo(
     name="oa-bush", sid=15, kind="set",
-    randomizations=("multi-jitter", "jitter", "correlated-multi-jitter", "cranley-patterson", "none"),
-    default="multi-jitter",
+    randomizations=("correlated-multi-jitter", "multi-jitter", "jitter", "cranley-patterson", "none"),
+    default="correlated-multi-jitter",
     mappings=("per-pixel",),
     max_dims=1 << 16, max_index=1 << 21,
     summary="Bush orthogonal array (strength t, option strength, default 3): n = q^t (q a prime "
