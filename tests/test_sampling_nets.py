@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from tracer.sampling import make_context, points
-from tracer.sampling.points import _fill
+from tracer.sampling.points import _fill_values as _fill
 
 
 def _is_net(p, m, base=2):

@@ -11,7 +11,7 @@ from scipy.stats import qmc
 from tracer.sampling import make_context, points, sample_value, samplers
 from tracer.sampling.faure import faure_element, faure_permutation
 from tracer.sampling.radical_inverse import radical_inverse, scrambled_radical_inverse
-from tracer.sampling.lattice import lattice_point, mulmod
+from tracer.sampling.samplers.lattice import lattice_point, mulmod
 
 OME32 = float(np.nextafter(np.float32(1), np.float32(0)))
 

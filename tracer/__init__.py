@@ -25,7 +25,7 @@ _LAZY = {
     "render": ".render", "RenderResult": ".render",
     "cornell_box": ".scenes",
     "write_exr": ".imageio", "read_exr": ".imageio", "write_png": ".imageio",
-    "points": ".sampling", "samplers": ".sampling",
+    "points": ".sampling", "samplers": ".sampling", "register_sampler": ".sampling",
     "discrepancy": ".discrepancies",
 }
 

@@ -2,12 +2,41 @@
 
 The renderer uses :func:`make_context` and the kernels :func:`pixel_sample_index`,
 :func:`sample_value` and :func:`hashed_uniform`; Python, the CLI and the viewer
-use :func:`points` and :func:`samplers`, which run the same kernels.
+use :func:`points` and :func:`samplers`, which run the same kernels.  Plug-in
+samplers are added with :func:`register_sampler`.  Names are imported lazily:
+``tracer.sampling.catalogue`` alone never imports Numba.
 """
-from .context import SamplerContext
-from .registry import make_context
-from .kernel import pixel_sample_index, sample_value, hashed_uniform
-from .points import points, samplers
+_LAZY = {
+    "SamplerContext": ".context", "make_context": ".registry",
+    "pixel_sample_index": ".kernel", "sample_value": ".kernel", "hashed_uniform": ".kernel",
+    "points": ".points", "samplers": ".points", "register_sampler": ".plugins",
+}
 
-__all__ = ["SamplerContext", "make_context", "pixel_sample_index", "sample_value", "hashed_uniform",
-           "points", "samplers"]
+
+def __getattr__(name):
+    mod = _LAZY.get(name)
+    if mod is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+    value = getattr(importlib.import_module(mod, __name__), name)
+    globals()[name] = value
+    return value
+
+
+__all__ = sorted(_LAZY)
+
+
+import sys as _sys
+
+
+class _Package(_sys.modules[__name__].__class__):
+    """Keeps ``points`` the function: importing the submodule ``.points`` makes
+    the import system set the package attribute of that name to the module."""
+
+    def __setattr__(self, name, value):
+        if name == "points" and getattr(value, "__name__", None) == f"{__name__}.points":
+            value = value.points
+        super().__setattr__(name, value)
+
+
+_sys.modules[__name__].__class__ = _Package

@@ -167,7 +167,7 @@ def _literal(node, where):
                          f"got {ast.unparse(node)!r}") from None
 
 
-def read_entry(path: str, module: str = "") -> SamplerInfo:
+def read_entry(path: str, module: str = "", default_sid=None) -> SamplerInfo:
     """Parse the ``INFO = SamplerInfo(...)`` assignment of a sampler module.
 
     Raises
@@ -195,6 +195,8 @@ def read_entry(path: str, module: str = "") -> SamplerInfo:
             if unknown:
                 raise ValueError(f"{path}:{node.lineno}: unknown field(s) {', '.join(unknown)} in INFO; "
                                  f"known: {', '.join(sorted(known))}")
+            if "sid" not in fields and default_sid is not None:
+                fields["sid"] = default_sid
             missing = [k for k in ("name", "sid", "kind", "randomizations", "default") if k not in fields]
             if missing:
                 raise ValueError(f"{path}:{node.lineno}: INFO lacks the field(s) {', '.join(missing)}")
@@ -205,7 +207,7 @@ def read_entry(path: str, module: str = "") -> SamplerInfo:
                 return SamplerInfo(**fields, module=module, path=path)
             except ValueError as e:
                 raise ValueError(f"{path}: {e}") from None
-    raise ValueError(f"{path}: no 'INFO = SamplerInfo(...)' catalogue entry found")
+    raise ValueError(f"{path}: no 'INFO = SamplerInfo(...)' (or 'INFO = dict(...)') catalogue entry found")
 
 
 _BUILTINS = None
@@ -231,10 +233,66 @@ def builtin_entries() -> dict:
 
 
 _PLUGINS: dict = {}       # name -> SamplerInfo, filled by tracer.sampling.plugins
+PLUGIN_SID_BASE = 1000    # plug-ins get ids from here on, in registration order (not stored anywhere)
+ENTRY_POINT_GROUP = "sampling_lab.samplers"
+_entry_points_read = False
+
+
+def _read_entry_points():
+    """Entries of installed packages' samplers (entry-point group
+    ``sampling_lab.samplers``, each naming a sampler module), read from their
+    source like the built-ins: nothing is imported but the packages above them."""
+    global _entry_points_read
+    if _entry_points_read:
+        return
+    _entry_points_read = True
+    import importlib.metadata
+    import importlib.util
+    try:
+        eps = importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
+    except Exception:          # a broken installation's metadata must not stop the tracer
+        return
+    for ep in eps:
+        module = ep.value.split(":")[0].strip()
+        try:
+            spec = importlib.util.find_spec(module)
+            if spec is None or not spec.origin or not spec.origin.endswith(".py"):
+                raise ValueError(f"entry point {ep.name!r} of group {ENTRY_POINT_GROUP}: module {module!r} not found")
+            entry = read_entry(spec.origin, module, default_sid=PLUGIN_SID_BASE + len(_PLUGINS))
+            add_plugin(entry, source=f"entry-point:{module}")
+        except (ValueError, ImportError) as e:
+            import warnings
+            warnings.warn(f"sampler plug-in {ep.name!r} ignored: {e}", stacklevel=2)
+
+
+_SOURCES: dict = {}       # plug-in name -> where it came from (a file path or "entry-point:<module>")
+
+
+def add_plugin(entry: SamplerInfo, source: str):
+    """Add a plug-in entry; ValueError if its name is taken (a built-in, or a
+    plug-in from another source)."""
+    if entry.name in builtin_entries():
+        raise ValueError(f"{entry.path or source}: sampler name {entry.name!r} is a built-in sampler's; "
+                         f"choose another name")
+    if entry.sid < PLUGIN_SID_BASE:
+        raise ValueError(f"{entry.path or source}: sid {entry.sid} is reserved for built-in samplers "
+                         f"(plug-ins: leave sid out, or use >= {PLUGIN_SID_BASE})")
+    old = _SOURCES.get(entry.name)
+    if old is not None and old != source:
+        raise ValueError(f"{entry.path or source}: a sampler named {entry.name!r} is already registered "
+                         f"from {old}")
+    _PLUGINS[entry.name] = entry
+    _SOURCES[entry.name] = source
+
+
+def plugin_source(name):
+    """Where plug-in ``name`` came from, or None for a built-in / unknown name."""
+    return _SOURCES.get(name)
 
 
 def entries() -> dict:
     """Every sampler (built-ins by id, then plug-ins in registration order)."""
+    _read_entry_points()
     out = dict(builtin_entries())
     out.update(_PLUGINS)
     return out

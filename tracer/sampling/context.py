@@ -42,7 +42,7 @@ IP_E = 17
 IP_F = 18
 IP_TU_SOBOL_BYTES = 19  # offset of the Sobol' byte tables (uint32[dims, 4, 256]) in tu
 IP_G = 20
-IP_H = 21
+IP_J_LIMIT = 21       # exclusive bound on the pixel sample number j (0: none), checked by pixel_sample_index
 IP_RANDOM_DIMS_LEN = 22  # option random_dims: length of the mask (0 = none; dims >= it are the sampler's)
 IP_TU_RANDOM_DIMS = 23   # offset of the mask (uint32, 1 = dimension comes from hashed_uniform) in tu
 IP_FN_VALUE = 24         # address of the sampler's C entry for one value (see dispatch.py)
@@ -68,21 +68,6 @@ RAND_JITTER = RANDOMIZATION_IDS["jitter"]
 RAND_MULTI_JITTER = RANDOMIZATION_IDS["multi-jitter"]
 RAND_CORRELATED_MULTI_JITTER = RANDOMIZATION_IDS["correlated-multi-jitter"]
 
-S_RANDOM = 0
-S_XORSHIFT = 1
-S_MT19937 = 2
-S_RAND15 = 3
-S_STRATIFIED = 4
-S_LATIN_HYPERCUBE = 5
-S_HALTON = 6
-S_HAMMERSLEY = 7
-S_SOBOL = 8
-S_LATTICE = 9
-S_CMJ = 10
-S_PMJ02 = 11
-S_PADDED = 12
-S_ZSOBOL = 13
-
 MAPPING_PER_PIXEL = 0
 MAPPING_GLOBAL = 1
 
@@ -96,7 +81,10 @@ class SamplerContext:
     name, randomize, mapping : str
         The configuration, as the user typed it (randomize resolved to the default).
     ip, tu, tf : ndarray
-        Flattened parameters and tables (int64, uint32, float64), see module doc.
+        Flattened parameters and tables (int64, uint32, float64), see module doc;
+        ``ip`` also holds the addresses of the sampler's compiled entries, valid
+        in this process only (a pickled context is rebuilt from its
+        configuration where it is unpickled, e.g. on a Dask worker).
     max_dims : int
         Number of dimensions the sampler supports; the renderer switches higher
         dimensions to a hashed PRNG and counts them.
@@ -116,6 +104,11 @@ class SamplerContext:
     is_set: bool
     n: int = 0
     options: dict = field(default_factory=dict)
+    seed: int = 0
+    width: int = 1
+    height: int = 1
+    set_size: int = 0
+    entries: object = field(default=None, repr=False, compare=False)
 
     @property
     def args(self):
@@ -124,4 +117,26 @@ class SamplerContext:
 
     @property
     def label(self) -> str:
-        return f"{self.name}/{self.randomize}"
+        """``sampler:randomize``, the one label format (CLI specs, studies, plots)."""
+        return f"{self.name}:{self.randomize}"
+
+    @property
+    def ip_random_dims(self) -> bool:
+        """True when the option ``random_dims`` replaces some dimensions."""
+        return bool(self.ip[IP_RANDOM_DIMS_LEN] > 0)
+
+    def __reduce__(self):
+        return (_rebuild, (self.name, self.randomize, self.mapping, self.seed, self.set_size, self.width,
+                           self.height, dict(self.options), _plugin_source(self.name)))
+
+
+def _plugin_source(name):
+    from .plugins import source_of
+    return source_of(name)
+
+
+def _rebuild(name, randomize, mapping, seed, n, width, height, options, plugin):
+    from .plugins import ensure_registered
+    from .registry import make_context
+    ensure_registered(name, plugin)
+    return make_context(name, randomize, mapping=mapping, seed=seed, n=n, width=width, height=height, **options)

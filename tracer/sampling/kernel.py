@@ -1,35 +1,22 @@
-"""Numba entry points the renderer calls: one compiled kernel for every sampler.
+"""Numba entry points the renderer and ``points()`` call: one compiled kernel
+for every sampler.
 
 ``pixel_sample_index(ip, tu, tf, px, py, j)`` and
-``sample_value(ip, tu, tf, px, py, index, dim)`` dispatch on the sampler id in
-``ip[IP_SAMPLER]``; all samplers share the (ip, tu, tf) representation of
-``SamplerContext`` so the render kernel compiles once.  Everything here is
+``sample_value(ip, tu, tf, px, py, index, dim)`` do what is common to all
+samplers -- dimensions beyond the sampler's own and those of the option
+``random_dims`` from :func:`hashed_uniform`, the set-size check, the pixel's
+randomization key -- and call the sampler's own compiled entry through
+:mod:`.dispatch`, the one place a sampler is chosen.  Everything here is
 stateless, allocation-free and ``nogil``: a value depends only on (sampler
 configuration, pixel, sample index, dimension).
 """
 import numpy as np
 from numba import njit
 
-from .base2 import finish_u32
-from .context import (IP_A, IP_DECORRELATE, IP_MAPPING, IP_MAX_DIMS, IP_N, IP_RANDOM_DIMS_LEN, IP_RANDOMIZE,
-                      IP_SAMPLER, IP_SEED, IP_TU_RANDOM_DIMS, IP_TU_PRIMES, IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, S_CMJ,
-                      S_HALTON, S_HAMMERSLEY, S_LATIN_HYPERCUBE, S_LATTICE, S_MT19937, S_PADDED,
-                      S_PMJ02, S_RAND15, S_RANDOM, S_SOBOL, S_STRATIFIED, S_XORSHIFT, S_ZSOBOL)
-from .halton import (halton_global_in_pixel, halton_global_index, randomized_radical_inverse)
-from .hashing import M32, clamp_unit, dim_key, hash2, mix64, pixel_hash, u32_to_unit
-from .mt19937 import mt19937_at
-from .pcg32 import pcg32_at
-from .rand15 import rand15_at
-from .sobol import (gray_code, inverse_gray_code, sobol_global_index, sobol_in_pixel_u32,
-                    sobol_u32_tables)
-from .xorshift import xorshift32_at
-from .stratified import latin_hypercube_value, stratified_value
-from .cmj import cmj_value
-from .lattice import lattice_value
-from .hammersley import hammersley_value
-from .padded import padded_value
-from .pmj02 import pmj02_value
-from .zsobol import zsobol_morton_index, zsobol_value
+from .context import (IP_DECORRELATE, IP_FN_INDEX, IP_FN_VALUE, IP_J_LIMIT, IP_MAPPING, IP_MAX_DIMS, IP_N,
+                      IP_RANDOM_DIMS_LEN, IP_SEED, IP_TU_RANDOM_DIMS, MAPPING_GLOBAL)
+from .dispatch import call_index, call_value
+from .hashing import clamp_unit, hash2, mix64, pixel_hash
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -41,6 +28,7 @@ def _mix64(x):
 # Explicit signatures: the entry points compile once (eagerly, then from the
 # cache), whatever integer types a caller passes; compiled callers convert.
 _SIG_VALUE = "float64(int64[::1], uint32[::1], float64[::1], int64, int64, uint64, int64)"
+_SIG_VALUE_KEYED = "float64(int64[::1], uint32[::1], float64[::1], int64, int64, uint64, int64, uint64)"
 _SIG_INDEX = "uint64(int64[::1], uint32[::1], float64[::1], int64, int64, uint64)"
 _SIG_HASH = "float64(int64, int64, int64, uint64, int64)"
 
@@ -74,79 +62,20 @@ def randomization_key(ip, px, py):
 def pixel_sample_index(ip, tu, tf, px, py, j):
     """Sampler-wide index of the j-th sample of pixel (px, py) (uint64).
 
-    Per-pixel mapping: ``j`` itself (ZSobol: the Morton code of the pixel
-    followed by ``j``).  Global mapping: the index of the pixel's j-th sample in
-    the one image-wide sequence (pbrt's Halton CRT / Sobol' interval-to-index).
+    ``j`` itself unless the sampler's configuration has its own index (the
+    global mappings: the index of the pixel's j-th sample in the one
+    image-wide sequence, pbrt's Halton CRT / Sobol' interval-to-index;
+    ZSobol: the Morton code of the pixel followed by ``j``).  Raises
+    ValueError for j at or beyond the configuration's limit (a set's N).
     """
-    s = ip[IP_SAMPLER]
     jj = np.uint64(j)
-    if ip[IP_MAPPING] == MAPPING_GLOBAL:
-        if s == S_SOBOL:
-            if jj >> np.uint64(32 - 2 * ip[IP_A]) != np.uint64(0):
-                raise ValueError("global Sobol' mapping: sample index beyond 2^32 for this image size")
-            return inverse_gray_code(sobol_global_index(ip, tu, px, py, jj))
-        if s == S_HALTON:
-            return halton_global_index(ip, px, py, jj)
-    if s == S_ZSOBOL:
-        if jj >> np.uint64(ip[IP_A]) != np.uint64(0):
-            raise ValueError("sample index at or beyond the set size N")
-        return zsobol_morton_index(ip, px, py, jj)
-    return jj
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _sobol_value(ip, tu, idx, d, r, key):
-    v = sobol_u32_tables(tu, ip[IP_TU_SOBOL_BYTES], d, gray_code(idx))
-    if ip[IP_MAPPING] == MAPPING_GLOBAL and d < 2:
-        return clamp_unit(u32_to_unit(sobol_in_pixel_u32(v, ip[IP_A])))
-    return finish_u32(v, r, dim_key(key, d))
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _halton_value(ip, tu, idx, d, r, key):
-    if ip[IP_MAPPING] == MAPPING_GLOBAL and d < 2:
-        return halton_global_in_pixel(ip, idx, d)
-    base = np.uint64(tu[ip[IP_TU_PRIMES] + d])
-    return randomized_radical_inverse(base, idx, r, dim_key(key, d))
-
-
-@njit("float64(int64[::1], uint32[::1], float64[::1], int64, int64, uint64, int64, uint64)",
-      cache=True, nogil=True)
-def _other_value(ip, tu, tf, px, py, idx, d, key):
-    """Every sampler but sobol and halton (a regular call: keeps sample_value small)."""
-    s = ip[IP_SAMPLER]
-    r = ip[IP_RANDOMIZE]
-    if s == S_HALTON:
-        return _halton_value(ip, tu, idx, d, r, key)
-    if s == S_PADDED:
-        return padded_value(ip, tu, idx, d, r, key)
-    if s == S_PMJ02:
-        return pmj02_value(ip, tu, idx, d, r, key)
-    if s == S_ZSOBOL:
-        return zsobol_value(ip, tu, idx, d, r)
-    if s == S_STRATIFIED:
-        return stratified_value(ip, idx, d, r, key)
-    if s == S_LATIN_HYPERCUBE:
-        return latin_hypercube_value(ip, idx, d, r, key)
-    if s == S_CMJ:
-        return cmj_value(ip, idx, d, r, key)
-    if s == S_LATTICE:
-        return lattice_value(ip, tu, idx, d, r, key)
-    if s == S_HAMMERSLEY:
-        return hammersley_value(ip, tu, idx, d, r, key)
-    if s == S_RANDOM:
-        return clamp_unit(u32_to_unit(pcg32_at(key, (idx << np.uint64(16)) + np.uint64(d))))
-    if s == S_XORSHIFT:
-        return clamp_unit(u32_to_unit(xorshift32_at(key, idx, d)))
-    if s == S_MT19937:
-        return clamp_unit(mt19937_at(hash2(key, idx) & M32, d))
-    if s == S_RAND15:
-        pos = idx * np.uint64(ip[IP_MAX_DIMS]) + np.uint64(d)
-        return np.float64(rand15_at(key & M32, pos)) * (1.0 / 32768.0)
-    return hashed_uniform(ip[IP_SEED], px, py, idx, d)
-
-
-_SIG_VALUE_KEYED = "float64(int64[::1], uint32[::1], float64[::1], int64, int64, uint64, int64, uint64)"
+    lim = ip[IP_J_LIMIT]
+    if lim > 0 and jj >= np.uint64(lim):
+        raise ValueError("sample index at or beyond the set size N (or the index limit of this configuration)")
+    fn = ip[IP_FN_INDEX]
+    if fn == 0:
+        return jj
+    return call_index(fn, ip, tu, tf, np.int64(px), np.int64(py), jj)
 
 
 @njit(_SIG_VALUE_KEYED, cache=True, nogil=True)
@@ -162,12 +91,7 @@ def sample_value_keyed(ip, tu, tf, px, py, index, dim, key):
     n = ip[IP_N]
     if n > 0 and idx >= np.uint64(n):
         raise ValueError("sample index at or beyond the set size N")
-    s = ip[IP_SAMPLER]
-    if s == S_SOBOL:
-        return _sobol_value(ip, tu, idx, d, ip[IP_RANDOMIZE], key)
-    if s == S_HALTON:
-        return _halton_value(ip, tu, idx, d, ip[IP_RANDOMIZE], key)
-    return _other_value(ip, tu, tf, px, py, idx, d, key)
+    return call_value(ip[IP_FN_VALUE], ip, tu, tf, np.int64(px), np.int64(py), idx, d, np.uint64(key))
 
 
 @njit(_SIG_VALUE, cache=True, nogil=True)

@@ -15,7 +15,7 @@ candidates that already satisfy the two 1D constraints).  Every power-of-two
 prefix is then a (0, m, 2)-net and every power-of-four prefix is stratified on
 the square grid.  Coordinates are stored as 32-bit fixed point.
 
-The sampler (a set: N = spp rounded up to a power of two, at most 65536) keeps
+The sampler (a set: N = spp rounded up to a power of two, at most PMJ02_MAX_N = 16384) keeps
 ``PMJ02_TABLES`` independent tables generated from the seed.  Pair p of
 dimensions of a pixel takes table hash(pixel, p) mod T; pairs p >= 1 also
 shuffle the sample index inside its octave [2^h, 2^(h+1)) (a nested

@@ -1,26 +1,13 @@
-"""Stratified (jittered) and Latin hypercube sets, and the shared in-stratum value.
-
-``stratified`` (a set of N = kx·ky samples per pixel, kx·ky the most square
-factorisation of N, kx <= ky): dimensions come in pairs (2p, 2p+1); pair p
-maps the sample index through its own random permutation of {0..N-1} (keyed
-by pixel, pair and seed) to a stratum (sx, sy) of the kx×ky grid and jitters
-inside it, each sample and each of its two coordinates with its own uniform
-jitter (pbrt-v4 StratifiedSampler, §8.5).  So every pair is a jittered grid, and pairs are decorrelated by the
-independent shuffles ("padding", as pbrt's StratifiedSampler does).
-Randomizations: ``jitter`` (default: uniform jitter inside the stratum),
-``cranley-patterson`` (stratum centres plus one random torus shift per pixel
-and dimension), ``none`` (stratum centres, identity shuffles — the same
-pattern in every pair and pixel, for showing aliasing).
-
-``latin-hypercube`` (McKay, Beckman, Conover 1979): each dimension on its own
-permutation of N strata of width 1/N, same randomizations.
+"""Strata shared by the stratified samplers (``stratified``, ``latin-hypercube``,
+``cmj``, the orthogonal arrays): the value inside stratum k of n, centred,
+jittered or Cranley–Patterson shifted, and the most square factorisation of n.
 """
 import numpy as np
 from numba import njit
 
 from .base2 import cp_shift_float
-from .context import IP_A, IP_B, IP_N, RAND_CRANLEY_PATTERSON, RAND_NONE
-from .hashing import M32, clamp_unit, dim_key, hash2, permutation_element
+from .context import RAND_CRANLEY_PATTERSON, RAND_NONE
+from .hashing import M32, clamp_unit, hash2
 
 _HALF = np.uint64(1) << np.uint64(31)
 
@@ -42,33 +29,6 @@ def jittered(k, count, r, key, sample):
     if r == RAND_CRANLEY_PATTERSON:
         return cp_shift_float(stratum_value(k, count, _HALF), key)
     return stratum_value(k, count, hash2(key, np.uint64(sample)) & M32)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def stratified_value(ip, idx, d, r, key):
-    n = ip[IP_N]
-    kx = ip[IP_A]
-    ky = ip[IP_B]
-    pk = dim_key(key, np.uint64(d >> 1))
-    s = np.uint64(idx)
-    if r != RAND_NONE:
-        s = permutation_element(s, n, pk)
-    ck = dim_key(pk, np.uint64(d & 1))
-    # the jitter is keyed by the sample's stratum s (one per sample), not by
-    # its column or row, so no two samples share a jitter (pbrt-v4 §8.5)
-    if d & 1:
-        return jittered(s // np.uint64(kx), ky, r, ck, s)
-    return jittered(s % np.uint64(kx), kx, r, ck, s)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def latin_hypercube_value(ip, idx, d, r, key):
-    n = ip[IP_N]
-    dk = dim_key(key, np.uint64(d))
-    s = np.uint64(idx)
-    if r != RAND_NONE:
-        s = permutation_element(s, n, dk)
-    return jittered(s, n, r, dim_key(dk, np.uint64(0x1A7)), s)
 
 
 def most_square_factors(n: int):

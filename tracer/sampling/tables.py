@@ -52,6 +52,9 @@ class TableWriter:
 
     def __init__(self):
         self.ip = np.zeros(C.IP_SIZE, dtype=np.int64)
+        # False: this configuration's sample index is j itself, so the kernels
+        # skip the module's ``sample_index`` (e.g. Sobol' outside the global mapping).
+        self.custom_index = True
         self._tu = []
         self._tu_len = 0
         self._tf = [np.zeros(1, np.float64)]

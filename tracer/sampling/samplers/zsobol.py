@@ -17,10 +17,44 @@ Randomizations: ``owen`` (default), ``owen-exact``, ``digit-shift``, ``none``.
 import numpy as np
 from numba import njit
 
-from .base2 import finish_u32
-from .context import IP_A, IP_B, IP_SEED, IP_TU_AUX, IP_TU_SOBOL_BYTES
-from .hashing import M32, dim_key, hash2, mix64
-from .sobol import sobol_u32_tables
+import itertools
+
+from ..base2 import finish_u32
+from ..catalogue import SamplerInfo
+from ..context import IP_A, IP_B, IP_J_LIMIT, IP_N, IP_RANDOMIZE, IP_SEED, IP_TU_AUX, IP_TU_SOBOL_BYTES
+from ..hashing import M32, dim_key, hash2, mix64
+from ..sobol import sobol_u32_tables
+from ..sobol_matrices import sobol_byte_tables
+
+INFO = SamplerInfo(
+    name="zsobol", sid=13, kind="set", randomizations=("owen", "owen-exact", "digit-shift", "none"),
+    default="owen", mappings=("per-pixel",), max_dims=1 << 16, max_index=1 << 32,
+    summary="ZSobol (Ahmed & Wonka 2020): Morton-ordered Sobol' with per-level base-4 permutations",
+    padding="pairs (2p, 2p+1): index permuted per pair, Sobol' dims 0/1 with per-pair seeds",
+    label="Z-Sobol", description="Ahmed and Wonka's blue-noise Z-ordered Sobol (pbrt-v4 ZSobolSampler)",
+    reference="Ahmed & Wonka 2020, Screen-Space Blue-Noise Diffusion of Monte Carlo Sampling Error via "
+              "Hierarchical Ordering of Pixels; pbrt-v4 §8.7.7",
+)
+
+
+def build(cfg, tables):
+    n, width, height = cfg.n, cfg.width, cfg.height
+    if n & (n - 1):
+        raise ValueError(f"zsobol needs n (samples per pixel) to be a power of two, got {n}")
+    log2spp = n.bit_length() - 1
+    res = 1
+    while res < max(width, height):
+        res *= 2
+    log2res = res.bit_length() - 1
+    if 2 * log2res + log2spp > 32:
+        raise ValueError(f"zsobol: {width}x{height} pixels x {n} spp needs more than 32 index bits")
+    ip = tables.ip
+    ip[IP_A] = log2spp
+    ip[IP_B] = log2res + (log2spp + 1) // 2
+    ip[IP_N] = 0          # indices are image-wide Morton indices; j < n is checked by pixel_sample_index
+    ip[IP_J_LIMIT] = n
+    ip[IP_TU_SOBOL_BYTES] = tables.add_u32(sobol_byte_tables()[:2])
+    ip[IP_TU_AUX] = tables.add_u32(np.array(list(itertools.permutations(range(4))), dtype=np.uint32))
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -66,10 +100,15 @@ def zsobol_sample_index(ip, tu, morton_index, dimension):
     return out
 
 
-@njit(cache=True, nogil=True, inline="always")
-def zsobol_value(ip, tu, idx, d, r):
-    pair = d >> 1
-    i2 = zsobol_sample_index(ip, tu, np.uint64(idx), 2 * pair)
-    v = sobol_u32_tables(tu, ip[IP_TU_SOBOL_BYTES], d & 1, i2 & M32)
+@njit(cache=True, nogil=True)
+def value(ip, tu, tf, px, py, index, dim, key):
+    pair = dim >> 1
+    i2 = zsobol_sample_index(ip, tu, np.uint64(index), 2 * pair)
+    v = sobol_u32_tables(tu, ip[IP_TU_SOBOL_BYTES], dim & 1, i2 & M32)
     pk = hash2(np.uint64(ip[IP_SEED]), np.uint64(2 * pair + 0x2F0B))
-    return finish_u32(v, r, dim_key(pk, np.uint64(d & 1)))
+    return finish_u32(v, ip[IP_RANDOMIZE], dim_key(pk, np.uint64(dim & 1)))
+
+
+@njit(cache=True, nogil=True)
+def sample_index(ip, tu, tf, px, py, j):
+    return zsobol_morton_index(ip, px, py, j)

@@ -18,13 +18,33 @@ seed).  Randomizations as for ``stratified``: ``jitter`` (default),
 import numpy as np
 from numba import njit
 
-from .context import IP_A, IP_B, IP_N, RAND_NONE
-from .hashing import dim_key, permutation_element
-from .stratified import jittered
+from ..catalogue import SamplerInfo
+from ..context import IP_A, IP_B, IP_N, IP_RANDOMIZE, RAND_NONE
+from ..hashing import dim_key, permutation_element
+from ..stratified import jittered, most_square_factors
+
+INFO = SamplerInfo(
+    name="cmj", sid=10, kind="set", randomizations=("jitter", "cranley-patterson", "none"),
+    default="jitter", mappings=("per-pixel",), max_dims=1 << 16, max_index=1 << 21,
+    summary="Kensler's correlated multi-jittered m×n set",
+    padding="pairs (2p, 2p+1): independent permutations and jitter per pair",
+    label="Correlated Multi-Jittered", description="Kensler's correlated multi-jittered 2D sets",
+    reference="Kensler 2013, Correlated Multi-Jittered Sampling (Pixar TM 13-01)",
+)
 
 
-@njit(cache=True, nogil=True, inline="always")
-def cmj_value(ip, idx, d, r, key):
+def build(cfg, tables):
+    if cfg.n >= 1 << 21:
+        raise ValueError(f"sampler {cfg.name!r} supports n < 2^21 samples per pixel, got {cfg.n}")
+    tables.ip[IP_A], tables.ip[IP_B] = most_square_factors(cfg.n)
+    tables.custom_index = False
+
+
+@njit(cache=True, nogil=True)
+def value(ip, tu, tf, px, py, index, dim, key):
+    idx = index
+    d = dim
+    r = ip[IP_RANDOMIZE]
     big_n = np.uint64(ip[IP_N])
     m = np.uint64(ip[IP_A])
     n = np.uint64(ip[IP_B])

@@ -19,9 +19,21 @@ that makes lattice rules unbiased), ``none``.
 import numpy as np
 from numba import njit
 
-from .base2 import cp_shift_float
-from .context import IP_A, IP_N, IP_TU_AUX, RAND_CRANLEY_PATTERSON
-from .hashing import M32, clamp_unit, dim_key, reverse_bits32
+from ..base2 import cp_shift_float
+from ..catalogue import SamplerInfo
+from ..context import IP_A, IP_N, IP_RANDOMIZE, IP_TU_AUX, RAND_CRANLEY_PATTERSON
+from ..hashing import M32, clamp_unit, dim_key, reverse_bits32
+
+INFO = SamplerInfo(
+    name="lattice", sid=9, kind="sequence", randomizations=("cranley-patterson", "none"),
+    default="cranley-patterson", mappings=("per-pixel",), max_dims=1024, max_index=1 << 32,
+    summary="rank-1 lattice: extensible Korobov (a = 233) in radical-inverse order, or Fibonacci set "
+            "(option vector='fibonacci', n a Fibonacci number)",
+    padding="native: generating vector of 1024 components",
+    label="Rank-1 Lattice", description="Rank-1 lattice rule with a Korobov-type generating vector",
+    reference="Korobov 1959; Hickernell, Hong, L'Ecuyer, Lemieux 2000 (extensible lattices)",
+    options=("vector",),
+)
 
 KOROBOV_A = 233
 LATTICE_MAX_DIMS = 1024
@@ -50,16 +62,37 @@ def lattice_point(i, z, n):
     return np.float64(mulmod(i, z, n)) / np.float64(n)
 
 
-@njit(cache=True, nogil=True, inline="always")
-def lattice_value(ip, tu, idx, d, r, key):
-    z = np.uint64(tu[ip[IP_TU_AUX] + d])
+@njit(cache=True, nogil=True)
+def value(ip, tu, tf, px, py, index, dim, key):
+    z = np.uint64(tu[ip[IP_TU_AUX] + dim])
     if ip[IP_A] == 1:   # fibonacci set
-        x = lattice_point(idx, z, np.uint64(ip[IP_N]))
+        x = lattice_point(index, z, np.uint64(ip[IP_N]))
     else:
-        x = np.float64((reverse_bits32(idx) * z) & M32) * (1.0 / 4294967296.0)
-    if r == RAND_CRANLEY_PATTERSON:
-        return cp_shift_float(x, dim_key(key, np.uint64(d)))
+        x = np.float64((reverse_bits32(index) * z) & M32) * (1.0 / 4294967296.0)
+    if ip[IP_RANDOMIZE] == RAND_CRANLEY_PATTERSON:
+        return cp_shift_float(x, dim_key(key, np.uint64(dim)))
     return clamp_unit(x)
+
+
+def build(cfg, tables):
+    tables.custom_index = False
+    n = cfg.n
+    vector = cfg.options.pop("vector", "korobov")
+    if vector == "korobov":
+        tables.ip[IP_A] = 0
+        tables.ip[IP_TU_AUX] = tables.add_u32(korobov_vector(LATTICE_MAX_DIMS).astype(np.uint32))
+    elif vector == "fibonacci":
+        fk = fibonacci_index(n) if n else None
+        if fk is None or n < 2:
+            raise ValueError(f"lattice vector='fibonacci' needs n = a Fibonacci number >= 2 "
+                             f"(2, 3, 5, 8, 13, ..., 987, ...), got n={n}")
+        tables.ip[IP_A] = 1
+        tables.ip[IP_N] = n          # a set of n points
+        g = fk[1]
+        tables.ip[IP_TU_AUX] = tables.add_u32(np.array([1] + [pow(g, j, n) for j in range(1, LATTICE_MAX_DIMS)],
+                                                       dtype=np.uint64).astype(np.uint32))
+    else:
+        raise ValueError(f"unknown lattice vector {vector!r}; valid: korobov, fibonacci")
 
 
 def korobov_vector(dims: int, a: int = KOROBOV_A, modulus: int = 1 << 32) -> np.ndarray:
