@@ -155,11 +155,51 @@ def _interruption(exc):
     return None
 
 
+SAMPLER_MODULE_FLAG = "--sampler-module"
+
+
+def add_sampler_module_argument(p):
+    """``--sampler-module FILE`` on a command that takes samplers (read by :func:`main`
+    before parsing, so it works with every such command)."""
+    p.add_argument(SAMPLER_MODULE_FLAG, action="append", default=None, metavar="FILE",
+                   help="register a plug-in sampler module (docs/samplers-api.md) before running; repeatable")
+
+
+def _split_sampler_modules(argv):
+    """(the ``--sampler-module`` paths, the other arguments)."""
+    paths, rest = [], []
+    it = iter(argv)
+    for a in it:
+        if a == SAMPLER_MODULE_FLAG:
+            value = next(it, None)
+            if value is None or value.startswith("--"):
+                raise CLIError(f"{SAMPLER_MODULE_FLAG}: expected a file name")
+            paths.append(value)
+        elif a.startswith(SAMPLER_MODULE_FLAG + "="):
+            paths.append(a.split("=", 1)[1])
+        else:
+            rest.append(a)
+    return paths, rest
+
+
+def register_sampler_modules(paths):
+    """Register plug-in sampler files, announcing a first compile on stderr."""
+    if not paths:
+        return
+    from .sampling import entries
+    from .sampling.plugins import register_files
+    entries.announce = lambda msg: print(msg, file=sys.stderr, flush=True)
+    for name, path in zip(register_files(paths), paths):
+        print(f"sampler module {path}: registered sampler {name!r}", file=sys.stderr)
+
+
 def main(argv=None) -> int:
     from .scene_io import SceneError
     try:
         try:
             with _sigterm_unwinds():
+                modules, argv = _split_sampler_modules(sys.argv[1:] if argv is None else list(argv))
+                register_sampler_modules(modules)
                 parser = build_parser()
                 args = parser.parse_args(argv)
                 if not getattr(args, "func", None):

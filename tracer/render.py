@@ -134,7 +134,7 @@ def _check_int(name, value, lo, hi=None, allow_none=False):
 def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, integrator="path",
            max_depth=None, rr_start_depth=1, mapping="per-pixel", threads=None, progress=None, cancel=None,
            record_pixel=None, mis="power", continue_from=None, sampler_options=None,
-           moments=False) -> RenderResult:
+           moments=False, sampler_module=None) -> RenderResult:
     """Render ``scene`` progressively.
 
     Parameters
@@ -182,6 +182,10 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
         float64) for the iid and half-split
         error estimates of :mod:`tracer.experiments.error_estimates`.
 
+    sampler_module : str, path or list of them, or None
+        Plug-in sampler file(s) to register first (:func:`tracer.register_sampler`),
+        so that ``sampler`` may name a sampler they define.
+
     Returns
     -------
     RenderResult
@@ -193,6 +197,9 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     """
     from . import sampling
 
+    if sampler_module is not None:
+        from .sampling.plugins import register_files
+        register_files(sampler_module)
     if integrator not in INTEGRATORS:
         raise ValueError(f"unknown integrator {integrator!r}; valid: {', '.join(INTEGRATORS)}")
     if mis not in MIS_HEURISTICS:

@@ -4,6 +4,8 @@ from __future__ import annotations
 import sys
 import time
 
+from ..cli import add_sampler_module_argument
+
 
 def register(sub):
     p = sub.add_parser("render", help="render a scene file (default: the bundled Cornell box)",
@@ -25,6 +27,7 @@ def register(sub):
                    help="override the film resolution: WxH, or a width (the film's aspect ratio kept)")
     p.add_argument("--png", default=None, metavar="PATH", help="also write an sRGB PNG preview (.png)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    add_sampler_module_argument(p)
     p.set_defaults(func=cmd_render)
 
     b = sub.add_parser("bench", help="benchmarks: the Cornell box (default) or the samplers",
@@ -37,6 +40,7 @@ def register(sub):
     b.add_argument("--randomize", default=None)
     b.add_argument("--integrator", default="nee", choices=["path", "nee"])
     b.add_argument("--no-cycles", action="store_true", help="skip the Cycles comparison")
+    add_sampler_module_argument(b)
     b.set_defaults(func=cmd_bench)
 
 

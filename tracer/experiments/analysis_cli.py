@@ -9,6 +9,7 @@ import os
 
 from .cli import _level, _out_dir, _progress, load_scene_arg
 from .specs import parse_pair
+from ..cli import add_sampler_module_argument
 
 
 def _spec(text, flag):
@@ -66,6 +67,7 @@ def _add_spectrum(sub):
     p.add_argument("--max-depth", type=int, default=None)
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
+    add_sampler_module_argument(p)
     p.set_defaults(func=_cmd_spectrum)
 
 
@@ -112,6 +114,7 @@ def _add_dimensions(sub):
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("-q", "--quiet", action="store_true")
     p.add_argument("-o", "--output", default=None, metavar="DIR", help="write dimensions.csv/json/png here")
+    add_sampler_module_argument(p)
     p.set_defaults(func=_cmd_dimensions)
 
 

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import os
 
-from ..cli import available_memory, check_render_memory, fit_resolution, parse_resolution
+from ..cli import (add_sampler_module_argument, available_memory, check_render_memory, fit_resolution,
+                   parse_resolution)
 from .specs import parse_int_list, parse_pair, parse_range_upper, parse_sampler_specs
 
 VIEW_SIZES = (64, 8192)       # --size: the raster backend's smallest legible plot .. a sane largest
@@ -128,6 +129,7 @@ def _add_study(sub):
     p.add_argument("--cluster", default=None, metavar="ADDRESS",
                    help="run on a Dask cluster: tcp://HOST:PORT (a scheduler) or local:N (N local workers)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    add_sampler_module_argument(p)
     p.set_defaults(func=_cmd_study)
 
 
@@ -204,6 +206,7 @@ def _add_integrate(sub):
     p.add_argument("--cluster", default=None, metavar="ADDRESS",
                    help="run on a Dask cluster: tcp://HOST:PORT (a scheduler) or local:N (N local workers)")
     p.add_argument("-q", "--quiet", action="store_true")
+    add_sampler_module_argument(p)
     p.set_defaults(func=_cmd_integrate)
 
 
@@ -293,6 +296,7 @@ def _add_view(sub):
     p.add_argument("--size", type=int, default=640,
                    help=f"image size in pixels, {VIEW_SIZES[0]}..{VIEW_SIZES[1]} (default 640)")
     p.add_argument("-o", "--output", default=None, metavar="proj.png")
+    add_sampler_module_argument(p)
     p.set_defaults(func=_cmd_view)
 
 

@@ -152,6 +152,30 @@ def _remote(name):
     return call
 
 
+def share_plugins(client):
+    """Register this client's plug-in sampler files on every worker (they must
+    see the same paths: a shared file system, or a local cluster)."""
+    from ..sampling.plugins import registered_files
+    files = registered_files()
+    if not files:
+        return
+    failed = {addr: msg for addr, msg in client.run(_plugin_registrar(), files).items() if msg}
+    if failed:
+        addr, msg = next(iter(failed.items()))
+        raise ValueError(f"worker {addr} cannot load the plug-in sampler: {msg}")
+
+
+def _plugin_registrar():
+    def register(files):
+        try:
+            from tracer.sampling.plugins import register_files
+            register_files(files)
+        except Exception as exc:       # noqa: BLE001 - reported to the client as one line
+            return f"{type(exc).__name__}: {exc}"
+        return ""
+    return register
+
+
 def _probe():
     def probe():
         import os
@@ -250,6 +274,7 @@ class _ClusterBase:
         try:
             self.fingerprint = client_fingerprint()
             self.addresses = check_workers(client, self.fingerprint)
+            share_plugins(client)
         except BaseException:
             self.close()
             raise

@@ -14,6 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from ..cli import add_sampler_module_argument
 
 
 def register(sub):
@@ -32,6 +33,7 @@ def register(sub):
     p.add_argument("--height", type=int, default=None)
     p.add_argument("--list", action="store_true", help="list the samplers and exit")
     p.add_argument("-o", "--output", help="output file, .npy or .csv")
+    add_sampler_module_argument(p)
     p.set_defaults(func=_samples)
 
     q = sub.add_parser("discrepancy", help="discrepancy of a point file",

@@ -11,7 +11,8 @@ The files live in a folder keyed by the sources (the tracer's fingerprint for
 built-ins; the plug-in file's own content hash for plug-ins), so Numba's cache
 of the wrappers -- which checks only the wrapper's own file -- is never stale:
 a changed sampler gets new wrappers.  The first compile of a sampler's entries
-is announced through :data:`announce` (the CLI prints it; Blender reports it).
+of a plug-in is announced through :data:`announce` (the CLI prints it on
+stderr; Blender shows it in the render status and the console).
 """
 from __future__ import annotations
 
@@ -122,7 +123,8 @@ def entries_for(module, key: str | None = None) -> Entries:
         path = os.path.join(folder, stem + ".py")
         _write_once(path, source)
         marker = _marker(path)
-        if not os.path.exists(marker) and announce is not None:
+        plugin = not name.startswith(_builtin_prefix())
+        if plugin and not os.path.exists(marker) and announce is not None:
             announce(f"compiling sampler {getattr(module, 'INFO', None) and module.INFO.name or name!r} "
                      f"(first use; later runs load it from the cache)")
         spec = importlib.util.spec_from_file_location(stem, path)
@@ -151,6 +153,11 @@ def _write_once(path, source):
     with open(tmp, "w", encoding="utf-8") as f:
         f.write(source)
     os.replace(tmp, path)
+
+
+def _builtin_prefix():
+    from .catalogue import _PACKAGE_PREFIX
+    return _PACKAGE_PREFIX
 
 
 def _marker(path):

@@ -277,6 +277,14 @@ def ensure_registered(name, source):
     register_sampler(source, check=False)
 
 
-def register_from_specs(paths):
-    """Register every ``--sampler-module`` path; returns the names (for the CLIs)."""
+def register_files(paths):
+    """Register one plug-in file or each of a list (``--sampler-module``,
+    ``render(sampler_module=...)``); returns their sampler names."""
+    if isinstance(paths, (str, os.PathLike)):
+        paths = [paths]
     return [register_sampler(p) for p in paths or ()]
+
+
+def registered_files():
+    """Files of the plug-ins registered in this process (what a Dask worker must register too)."""
+    return [src for src in catalogue._SOURCES.values() if src and os.path.isfile(src)]

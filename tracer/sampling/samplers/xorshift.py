@@ -2,7 +2,6 @@
 shifts (13, 17, 5): one generator per (pixel, sample) seeded from a hash of the
 pixel key and the index (a zero state is remapped); dimension d is output d + 1.
 """
-import numpy as np
 from numba import njit
 
 from ..catalogue import SamplerInfo
