@@ -261,3 +261,64 @@ def test_bush_bad_n_and_strength():
         context("oa-bush", 27, "jitter", strength=1)
     with pytest.raises(ValueError, match=r"strength must be an integer >= 2, got 'x'"):
         context("oa-bush", 27, "jitter", strength="x")
+
+
+# ---------------------------------------------------------------------------
+# Through the public API: points(), samplers() and a render
+
+def test_catalogue_rows():
+    # (tracer.sampling.samplers is the sampler subpackage once a sampler module is imported)
+    from tracer.sampling.points import samplers
+    rows = {r["name"]: r for r in samplers()}
+    assert rows["oa-bose"]["sid"] == 14 and rows["oa-bush"]["sid"] == 15
+    for name in ("oa-bose", "oa-bush"):
+        assert set(rows[name]["randomizations"]) == {"none", "jitter", "multi-jitter", "correlated-multi-jitter",
+                                                     "cranley-patterson"}
+        assert rows[name]["is_set"]
+    assert rows["oa-bush"]["options"] == ["strength"]
+
+
+@pytest.mark.parametrize("name,n,t,opts", [("oa-bose", 64, 2, {}), ("oa-bush", 64, 3, {}),
+                                           ("oa-bush", 81, 4, {"strength": 4})])
+@pytest.mark.parametrize("randomize", [None, "multi-jitter", "jitter"])
+def test_points_api_strength_and_latin(name, n, t, opts, randomize):
+    from tracer.sampling import points
+    q = round(n ** (1 / t))
+    for seed, pixel in ((0, (0, 0)), (5, (3, 2))):
+        x = points(name, n, q + 1, seed=seed, randomize=randomize, pixel=pixel, width=4, height=4, **opts)
+        levels = np.floor(x * q).astype(np.int64)
+        for cols in itertools.combinations(range(q + 1), t):
+            assert counts_equal(levels, cols, q, 1), cols
+        latin = [is_latin(x[:, d]) for d in range(q + 1)]
+        assert all(latin) if randomize != "jitter" else not all(latin)
+        assert np.all(x.astype(np.float32) < 1.0)
+    a = points(name, n, 3, seed=1, randomize=randomize, **opts)
+    assert np.array_equal(a, points(name, n, 3, seed=1, randomize=randomize, **opts))
+    assert not np.array_equal(a, points(name, n, 3, seed=2, randomize=randomize, **opts))
+
+
+def test_points_api_bad_n():
+    from tracer.sampling import points
+    with pytest.raises(ValueError, match="oa-bose needs n = q\\^2 .* got n = 10"):
+        points("oa-bose", 10, 2)
+    with pytest.raises(ValueError, match="unknown option"):
+        points("oa-bose", 16, 2, strength=3)
+
+
+@pytest.mark.parametrize("name", ["oa-bose", "oa-bush"])
+def test_render_small_emitter_matches_analytic_irradiance(name):
+    """Irradiance from a small square light (nee, one bounce) at 64 spp: the
+    image mean within 4 standard errors of the closed form (pixels independent:
+    one key per pixel)."""
+    import math
+
+    import tracer
+    from tracer_scenes import rectangle_irradiance, small_light_scene
+    half, h, le, albedo = 0.05, 1.0, 100.0, 0.5
+    expected = albedo / math.pi * le * 4 * rectangle_irradiance(half, half, h)
+    r = tracer.render(small_light_scene(half, h, le, albedo, size=8), sampler=name, spp=64, seed=5,
+                      integrator="nee", max_depth=1, rr_start_depth=0)
+    v = r.image[..., 0].astype(np.float64).ravel()
+    m, se = v.mean(), v.std(ddof=1) / math.sqrt(v.size)
+    assert se > 0 and r.nonfinite == 0
+    assert abs(m - expected) < 4 * se + 1e-5 * expected, (m, se, expected)
