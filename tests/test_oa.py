@@ -14,16 +14,21 @@ import pytest
 from tracer.sampling.catalogue import RANDOMIZATION_IDS
 from tracer.sampling.context import IP_N, IP_RANDOMIZE, IP_SEED
 from tracer.sampling.orthogonal_arrays import gf_tables, primitive_polynomial, prime_power
-from tracer.sampling.samplers import oa_bose, oa_bush
 from tracer.sampling.tables import BuildConfig, TableWriter
-
-MODS = {"oa-bose": oa_bose, "oa-bush": oa_bush}
 STRATIFYING = ("none", "jitter", "multi-jitter", "correlated-multi-jitter")
 LATIN = ("multi-jitter", "correlated-multi-jitter")
 
 
+def sampler_module(name):
+    """The sampler's module, imported when a test runs: importing the subpackage
+    tracer.sampling.samplers at collection would rebind the name
+    tracer.sampling.samplers (the function) for test modules collected later."""
+    import importlib
+    return importlib.import_module("tracer.sampling.samplers." + name.replace("-", "_"))
+
+
 def context(name, n, randomize, **options):
-    mod = MODS[name]
+    mod = sampler_module(name)
     cfg = BuildConfig(name=name, randomize=randomize, rand_id=RANDOMIZATION_IDS[randomize], mapping="per-pixel",
                       seed=0, n=n, width=1, height=1, options=dict(options))
     tw = TableWriter()
@@ -251,16 +256,31 @@ def test_bose_bad_n(n, match):
 
 
 def test_bush_bad_n_and_strength():
+    with pytest.raises(ValueError, match=r"needs n = q\^3 or q\^2 .* got n = 10; nearest cubes: 8 or 27; "
+                                         r"squares: 9 or 16"):
+        context("oa-bush", 10, "jitter")
     with pytest.raises(ValueError, match=r"strength 3 needs n = q\^3 .* got n = 16; nearest: 8 or 27"):
-        context("oa-bush", 16, "jitter")
-    with pytest.raises(ValueError, match=r"strength=2: n = 5\^2"):
-        context("oa-bush", 25, "jitter")
+        context("oa-bush", 16, "jitter", strength=3)
+    with pytest.raises(ValueError, match=r"got n = 3125; .*\(or strength=5: n = 5\^5\)"):
+        context("oa-bush", 3125, "jitter")
     with pytest.raises(ValueError, match=r"needs q >= 3 levels"):
         context("oa-bush", 16, "jitter", strength=4)
     with pytest.raises(ValueError, match=r"strength must be an integer >= 2, got 1"):
         context("oa-bush", 27, "jitter", strength=1)
     with pytest.raises(ValueError, match=r"strength must be an integer >= 2, got 'x'"):
         context("oa-bush", 27, "jitter", strength="x")
+
+
+@pytest.mark.parametrize("n,q,t", [(8, 2, 3), (16, 4, 2), (64, 4, 3), (25, 5, 2), (27, 3, 3)])
+def test_bush_default_strength(n, q, t):
+    """Strength 3 where n is a cube q^3, else 2: q levels, and every t columns hold each
+    t-tuple of levels exactly once."""
+    mod, (ip, _tu, _tf) = context("oa-bush", n, "jitter")
+    from tracer.sampling.context import IP_A, IP_D
+    assert (ip[IP_A], ip[IP_D]) == (q, t)
+    levels = np.floor(points("oa-bush", n, q + 1, "jitter") * q).astype(np.int64)
+    for cols in itertools.combinations(range(q + 1), t):
+        assert counts_equal(levels, cols, q, 1)
 
 
 # ---------------------------------------------------------------------------

@@ -9,8 +9,10 @@ power (see :mod:`tracer.sampling.orthogonal_arrays`): the base-q digits of the
 row are the coefficients of a polynomial of degree < t, column j < q is its
 value at the field element e_j, column q its leading coefficient.  Every t of
 the q + 1 dimensions of a group are stratified on the q^t grid (one point per
-cell).  Option ``strength`` t (default 3; t = 2 gives the same arrays as
-``oa-bose`` up to column order and level names), 2 <= t <= q + 1.
+cell).  Option ``strength`` t, 2 <= t <= q + 1; by default 3 where n is the
+cube of a prime power (8, 27, 64, 125, 343, 512, ...), else 2 (n = q^2, the
+arrays of ``oa-bose`` up to column order and level names), so every size
+``oa-bose`` takes is valid here too.
 Sample index i -> a random permutation of the rows per (pixel key, group).
 Offsets inside the level strata (paper §4):
   none                      centred: (A + 1/2) / q, no randomization (same points in every pixel)
@@ -35,24 +37,30 @@ INFO = SamplerInfo(
     default="correlated-multi-jitter",
     mappings=("per-pixel",),
     max_dims=1 << 16, max_index=1 << 21,
-    summary="Bush orthogonal array (strength t, option strength, default 3): n = q^t (q a prime "
-            "power), every t of q + 1 dimensions stratified on the q^t grid",
+    summary="Bush orthogonal array (option strength t; default 3 where n is a cube q^3, else 2): "
+            "n = q^t (q a prime power), every t of q + 1 dimensions stratified on the q^t grid",
     padding="groups of q + 1 dimensions (d div (q + 1)): independent copies of the array, each "
             "with its own random row permutation and level/offset permutations",
     label="Orthogonal Array (Bush)",
-    description="Bush orthogonal array of strength t (default 3): N = q^t (q prime power, e.g. 8, "
-                "27, 64, 125), every t-D projection of q + 1 dimensions stratified (Jarosz et al. 2019)",
+    description="Bush orthogonal array of strength t: N = q^t (q prime power; strength 3 for N = 8, "
+                "27, 64, 125, ..., else 2), every t-D projection of q + 1 dimensions stratified "
+                "(Jarosz et al. 2019)",
     reference="Jarosz, Enayet, Kensler, Kilpatrick, Christensen 2019, Orthogonal Array Sampling for "
               "Monte Carlo Rendering (EGSR); Bush 1952",
     options=("strength",),
 )
 
-DEFAULT_STRENGTH = 3
+def default_strength(n: int) -> int:
+    """3 where n is the cube of a prime power, else 2 (the error for other n names strength 2)."""
+    q = integer_root(n, 3)
+    return 3 if q is not None and prime_power(q) is not None else 2
 
 
-def strength_of(options) -> int:
-    """The option ``strength`` (popped): an integer >= 2."""
-    t = options.pop("strength", DEFAULT_STRENGTH)
+def strength_of(options, n) -> int:
+    """The option ``strength`` (popped): an integer >= 2; :func:`default_strength` when absent."""
+    if "strength" not in options:
+        return default_strength(n)
+    t = options.pop("strength")
     if isinstance(t, str) and t.strip().isdigit():
         t = int(t)
     if isinstance(t, (bool, np.bool_)) or not isinstance(t, (int, np.integer)) or t < 2:
@@ -60,27 +68,39 @@ def strength_of(options) -> int:
     return int(t)
 
 
-def field_order(n: int, t: int) -> int:
-    """q with n = q^t, q a prime power, q + 1 >= t; ValueError naming n and t otherwise."""
+def field_order(n: int, t: int, explicit: bool = True) -> int:
+    """q with n = q^t, q a prime power, q + 1 >= t; ValueError naming n and t otherwise
+    (``explicit``: the strength was given; else it is the default and the message names both)."""
     q = integer_root(n, t)
     if q is None or prime_power(q) is None:
+        if not explicit:
+            near = "; ".join(f"{w}: " + " or ".join(str(v) for v in oa_sizes_near(n, e) if v is not None)
+                             for w, e in (("cubes", 3), ("squares", 2)))
+            raise ValueError(f"oa-bush needs n = q^3 or q^2 with q a prime or prime power (default strength "
+                             f"3 or 2; option strength=t for n = q^t), got n = {n}; nearest {near}"
+                             f"{_strength_hint(n, t)}")
         lo, hi = oa_sizes_near(n, t, max(t - 1, 2))
         near = " or ".join(str(v) for v in (lo, hi) if v is not None)
-        hint = ""
-        pk = prime_power(n)
-        if pk is not None and pk[1] >= 2 and pk[1] != t and pk[1] <= pk[0] + 1:
-            hint = f" (or strength={pk[1]}: n = {pk[0]}^{pk[1]})"
         raise ValueError(f"oa-bush with strength {t} needs n = q^{t} with q a prime or prime power, "
-                         f"got n = {n}; nearest: {near}{hint}")
+                         f"got n = {n}; nearest: {near}{_strength_hint(n, t)}")
     if t > q + 1:
         raise ValueError(f"oa-bush strength {t} needs q >= {t - 1} levels (the array has q + 1 = {q + 1} "
                          f"columns), got n = {n} = {q}^{t}")
     return q
 
 
+def _strength_hint(n, t):
+    """' (or strength=k: n = p^k)' where n = p^k is a valid Bush size of another strength."""
+    pk = prime_power(n)
+    if pk is not None and pk[1] >= 2 and pk[1] != t and pk[1] <= pk[0] + 1:
+        return f" (or strength={pk[1]}: n = {pk[0]}^{pk[1]})"
+    return ""
+
+
 def build(cfg, tables):
-    t = strength_of(cfg.options)
-    store_params(tables, field_order(cfg.n, t), t)
+    explicit = "strength" in cfg.options
+    t = strength_of(cfg.options, cfg.n)
+    store_params(tables, field_order(cfg.n, t, explicit), t)
 
 
 @njit(cache=True, nogil=True)
