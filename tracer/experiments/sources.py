@@ -76,8 +76,9 @@ def max_dims(name):
 
 @lru_cache(maxsize=None)
 def _seed_changes_points(sampler, randomize):
-    a = _sampling().points(sampler, 8, 2, seed=0, randomize=randomize)
-    b = _sampling().points(sampler, 8, 2, seed=1, randomize=randomize)
+    # n = 4: a set size every built-in set accepts (the orthogonal arrays need n = q^2 or q^3)
+    a = _sampling().points(sampler, 4, 2, seed=0, randomize=randomize)
+    b = _sampling().points(sampler, 4, 2, seed=1, randomize=randomize)
     return not np.array_equal(a, b)
 
 
