@@ -98,6 +98,7 @@ def test_bose_none_is_bose_array(p):
     cols = [a0, a1] + [(a0 + (j - 1) * a1) % p for j in range(2, p + 1)]
     want = (np.stack(cols, axis=1) + 0.5) / p
     assert np.array_equal(x, want)
+    assert np.array_equal(points("oa-bose", p * p, p + 1, "none", key=99), want)    # no randomization
 
 
 @pytest.mark.parametrize("p,t", [(3, 3), (5, 3), (3, 4)])
