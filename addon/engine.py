@@ -113,8 +113,13 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
         combined = result.layers[0].passes["Combined"]
         shown_version, last_refresh = 0, 0.0
         cancelled = False
+        note_shown = None
         while True:
             ended = job.wait(POLL_SECONDS)
+            if job.note is not None and job.note != note_shown and not cancelled:
+                note_shown = job.note
+                self._stats(note_shown)
+                self.report({"INFO"}, f"Sampling Lab: {note_shown}")
             if not ended and not cancelled and self.test_break():
                 cancelled = True
                 job.cancel()

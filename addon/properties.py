@@ -10,39 +10,23 @@ from __future__ import annotations
 import bpy
 from bpy.props import EnumProperty, IntProperty, PointerProperty, StringProperty
 
+from ..tracer.sampling import catalogue as _catalogue   # Numba-free: parses the sampler modules
+
 # Blender 5.0+ warns when a "//" path is stored in a path property not declared blend-relative;
 # 4.2 does not know the option.
 BLEND_RELATIVE_PATH = {"PATH_SUPPORTS_BLEND_RELATIVE"} if bpy.app.version >= (5, 0, 0) else set()
 
-# (identifier, label, description, integer id)
-SAMPLERS = (
-    ("random", "Random (PCG)", "Independent pseudo-random numbers from a hashed PCG stream", 0),
-    ("xorshift", "Xorshift", "Marsaglia's xorshift pseudo-random generator", 1),
-    ("mt19937", "Mersenne Twister", "MT19937 pseudo-random generator", 2),
-    ("rand15", "Bad rand()", "A 15-bit libc-style linear congruential rand(), shown for contrast", 3),
-    ("stratified", "Stratified", "Jittered stratification of each 2D pair of dimensions", 4),
-    ("latin-hypercube", "Latin Hypercube", "One sample per row and column in every dimension", 5),
-    ("halton", "Halton", "Radical inverses in successive prime bases", 6),
-    ("hammersley", "Hammersley", "Halton with the sample index as first coordinate (needs the sample count)", 7),
-    ("sobol", "Sobol", "Sobol (0,2)-sequence with Joe-Kuo direction numbers", 8),
-    ("lattice", "Rank-1 Lattice", "Rank-1 lattice rule with a Korobov-type generating vector", 9),
-    ("cmj", "Correlated Multi-Jittered", "Kensler's correlated multi-jittered 2D sets", 10),
-    ("pmj02", "Progressive Multi-Jittered (0,2)", "Christensen et al.'s progressive multi-jittered (0,2) sequence", 11),
-    ("padded", "Padded 2D", "2D sets shuffled independently per dimension pair", 12),
-    ("zsobol", "Z-Sobol", "Ahmed and Wonka's blue-noise Z-ordered Sobol (pbrt-v4 ZSobolSampler)", 13),
-)
+PLUGIN = "plugin"          # the sampler enum's item for a sampler module file (Sampler Module)
+PLUGIN_ID = 999            # its stored id (built-ins: 0..998, from the catalogue, never renumbered)
 
-RANDOMIZATIONS = (
-    ("none", "None", "Deterministic points, no randomization", 0),
-    ("cranley-patterson", "Cranley-Patterson", "Random toroidal shift of every point", 1),
-    ("digit-shift", "Digital Shift", "Random digit-wise addition (XOR in base 2)", 2),
-    ("permute-digits", "Random Digit Permutations", "A random permutation of the digits per dimension and digit", 3),
-    ("faure", "Faure Permutations", "Faure's deterministic digit permutations (Halton family)", 4),
-    ("owen", "Owen Scrambling", "Nested uniform digit scrambling (Owen 1995, hashed)", 5),
-    ("jitter", "Jitter", "Uniform random offset inside each stratum", 6),
-    ("owen-exact", "Owen Scrambling (Exact)", "Owen scrambling with a random permutation per tree node "
-     "(slower, exact distribution)", 7),
-)
+# (identifier, label, description, integer id): the tracer's catalogue, read
+# from the sampler modules' source (no Numba import), plus the plug-in item.
+SAMPLERS = tuple((e.name, e.label or e.name, e.description or e.summary, e.sid)
+                 for e in _catalogue.builtin_entries().values()) + (
+    (PLUGIN, "Plug-in File", "A sampler module of your own (a Python file, see Sampler Module and "
+     "docs/samplers-api.md)", PLUGIN_ID),)
+
+RANDOMIZATIONS = tuple(_catalogue.RANDOMIZATIONS)
 
 MAPPINGS = (
     ("per-pixel", "Per Pixel", "Each pixel takes its own sample sequence, decorrelated by a hash of the pixel", 0),
@@ -55,31 +39,46 @@ INTEGRATORS = (
     ("nee", "Next-Event Estimation", "Light sampling combined with BSDF sampling by multiple importance sampling", 1),
 )
 
-# (randomizations, mappings, default randomization) of each sampler.  The
-# tracer's tracer.samplers() is the source of truth; the enum needs the table at
-# registration (without importing Numba), and tests/blender/test_engine.py
-# checks that it matches the tracer.
-SAMPLER_CAPABILITIES = {
-    "random": (("none",), ("per-pixel",), "none"),
-    "xorshift": (("none",), ("per-pixel",), "none"),
-    "mt19937": (("none",), ("per-pixel",), "none"),
-    "rand15": (("none",), ("per-pixel",), "none"),
-    "halton": (("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen"),
-               ("per-pixel", "global"), "permute-digits"),
-    "sobol": (("none", "cranley-patterson", "digit-shift", "permute-digits", "owen", "owen-exact"),
-              ("per-pixel", "global"), "owen"),
-    "stratified": (("jitter", "cranley-patterson", "none"), ("per-pixel",), "jitter"),
-    "latin-hypercube": (("jitter", "cranley-patterson", "none"), ("per-pixel",), "jitter"),
-    "hammersley": (("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen"),
-                   ("per-pixel",), "permute-digits"),
-    "lattice": (("cranley-patterson", "none"), ("per-pixel",), "cranley-patterson"),
-    "cmj": (("jitter", "cranley-patterson", "none"), ("per-pixel",), "jitter"),
-    "pmj02": (("digit-shift", "owen", "cranley-patterson", "none"), ("per-pixel",), "digit-shift"),
-    "padded": (("owen", "owen-exact", "digit-shift"), ("per-pixel",), "owen"),
-    "zsobol": (("owen", "owen-exact", "digit-shift", "none"), ("per-pixel",), "owen"),
-}
+# (randomizations, mappings, default randomization) of each built-in sampler, from the catalogue.
+SAMPLER_CAPABILITIES = {e.name: (e.randomizations, e.mappings, e.default)
+                        for e in _catalogue.builtin_entries().values()}
 VALID_RANDOMIZATIONS = {name: cap[0] for name, cap in SAMPLER_CAPABILITIES.items()}
 VALID_MAPPINGS = {name: cap[1] for name, cap in SAMPLER_CAPABILITIES.items()}
+
+
+_entry_cache = {}
+
+
+def plugin_entry(path: str):
+    """The catalogue entry of the sampler module file ``path`` (read without
+    importing it, cached by modification time); ValueError naming the file and
+    the problem."""
+    import os
+    if not path:
+        raise ValueError("Sampler Module: choose the Python file of your sampler (the sampler is 'Plug-in File')")
+    try:
+        stamp = os.stat(path).st_mtime_ns
+    except OSError:
+        raise ValueError(f"Sampler Module {path}: no such file") from None
+    hit = _entry_cache.get(path)
+    if hit is None or hit[0] != stamp:
+        hit = (stamp, _catalogue.read_entry(path, default_sid=_catalogue.PLUGIN_SID_BASE))
+        _entry_cache[path] = hit
+    return hit[1]
+
+
+def capabilities(settings):
+    """(sampler name, randomizations, mappings, default) of the settings' sampler
+    (a plug-in's from its file); ValueError for an unreadable plug-in file."""
+    if settings.sampler == PLUGIN:
+        e = plugin_entry(_abspath(settings.sampler_module))
+        return e.name, e.randomizations, e.mappings, e.default
+    rands, maps, default = SAMPLER_CAPABILITIES[settings.sampler]
+    return settings.sampler, rands, maps, default
+
+
+def _abspath(path):
+    return bpy.path.abspath(path) if path else path
 
 
 def combination_problem(sampler: str, randomize: str, mapping: str = "per-pixel") -> str | None:
@@ -96,7 +95,10 @@ def combination_problem(sampler: str, randomize: str, mapping: str = "per-pixel"
 
 def _sampler_changed(self, context):
     """Switching sampler keeps the randomization when it is valid, else takes the sampler's default."""
-    rands, maps, default = SAMPLER_CAPABILITIES[self.sampler]
+    try:
+        _name, rands, maps, default = capabilities(self)
+    except ValueError:
+        return                      # a plug-in file not chosen yet / unreadable: reported at render time
     if self.randomize not in rands:
         self.randomize = default
     if self.mapping not in maps:
@@ -126,6 +128,11 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
     threads: IntProperty(name="Threads", default=0, min=0, max=1024,
                          description="Worker threads of the tracer; 0 = the add-on preference's "
                                      "Default Threads (all cores unless set)")
+    sampler_module: StringProperty(name="Sampler Module", subtype="FILE_PATH", default="",
+                                   options=BLEND_RELATIVE_PATH, update=_sampler_changed,
+                                   description="Python file of a plug-in sampler (INFO entry and @numba.njit "
+                                               "value function, see docs/samplers-api.md); used when the "
+                                               "sampler is Plug-in File")
     exr_path: StringProperty(name="EXR Output", subtype="FILE_PATH", default="", options=BLEND_RELATIVE_PATH,
                              description="Where the finished image is written as EXR with the render "
                                          "parameters in its header; empty = next to the .blend file "
@@ -133,13 +140,25 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
 
     def render_kwargs(self) -> dict:
         """Keyword arguments for ``tracer.render`` (validated: raises ValueError)."""
-        problem = combination_problem(self.sampler, self.randomize, self.mapping)
-        if problem:
-            raise ValueError(problem)
+        if self.sampler == PLUGIN:
+            name, rands, maps, _default = capabilities(self)
+            if self.randomize not in rands:
+                raise ValueError(f"{name} does not support {self.randomize} randomization; "
+                                 f"choose one of: {', '.join(rands)}")
+            if self.mapping not in maps:
+                raise ValueError(f"{name} does not support the {self.mapping} mapping; "
+                                 f"choose one of: {', '.join(maps)}")
+        else:
+            problem = combination_problem(self.sampler, self.randomize, self.mapping)
+            if problem:
+                raise ValueError(problem)
         if self.rr_start_depth == 0 and self.max_depth == 0:
             raise ValueError("Russian roulette is off and there is no bounce limit: paths would never end; "
                              "set Max Depth or turn Russian roulette on")
         kwargs = settings_kwargs(self)
+        if self.sampler == PLUGIN:
+            kwargs["sampler"] = capabilities(self)[0]
+            kwargs["sampler_module"] = _abspath(self.sampler_module)
         if kwargs["threads"] is None:
             from .runtime import default_threads
             kwargs["threads"] = default_threads()

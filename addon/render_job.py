@@ -29,6 +29,7 @@ class RenderJob:
         self.result = None
         self.error = None
         self.started = None
+        self.note = None                # e.g. "compiling sampler 'r2' (first use ...)", set by the worker
         self._thread = threading.Thread(target=self._run, name="sampling-lab-render", daemon=True)
 
     # -- worker side -------------------------------------------------------
@@ -37,8 +38,14 @@ class RenderJob:
             self._progress = (int(p.done_spp), int(p.total_spp), p.image, float(p.samples_per_second))
             self._version += 1
 
+    def _announce(self, message):
+        print(f"Sampling Lab: {message}", flush=True)
+        self.note = message
+
     def _run(self):
         try:
+            from ..tracer.sampling import entries
+            entries.announce = self._announce          # a plug-in sampler's first compile
             from ..tracer import render
             self.result = render(self.scene, progress=self._on_progress, cancel=self.cancel_event, **self.kwargs)
         except BaseException as exc:          # reported on the main thread

@@ -9,7 +9,7 @@ from __future__ import annotations
 import bpy
 from bpy.app.handlers import persistent
 
-from .properties import VALID_MAPPINGS, VALID_RANDOMIZATIONS
+from .properties import PLUGIN, VALID_MAPPINGS, VALID_RANDOMIZATIONS, capabilities
 
 _WARNINGS: dict = {}          # scene name -> list of warning lines
 _DIRTY = {"flag": True}
@@ -79,24 +79,32 @@ class SAMPLING_LAB_PT_sampling(SamplingLabPanel, bpy.types.Panel):
         layout.use_property_split = True
         layout.use_property_decorate = False
         layout.prop(s, "sampler")
+        name, valid, maps = s.sampler, VALID_RANDOMIZATIONS.get(s.sampler, ()), VALID_MAPPINGS.get(s.sampler, ())
+        if s.sampler == PLUGIN:
+            layout.prop(s, "sampler_module")
+            try:
+                name, valid, maps, _default = capabilities(s)
+            except ValueError as e:
+                col = layout.column(align=True)
+                col.alert = True
+                col.label(text=str(e), icon="ERROR")
+                return
         row = layout.row()
-        valid = VALID_RANDOMIZATIONS.get(s.sampler, ())
         row.active = len(valid) > 1
         row.alert = s.randomize not in valid
         row.prop(s, "randomize")
         if s.randomize not in valid:
             col = layout.column(align=True)
             col.alert = True
-            col.label(text=f"{s.sampler} supports: {', '.join(valid)}", icon="ERROR")
+            col.label(text=f"{name} supports: {', '.join(valid)}", icon="ERROR")
         elif len(valid) == 1:
-            layout.label(text=f"{s.sampler} is not randomized", icon="INFO")
-        maps = VALID_MAPPINGS.get(s.sampler, ())
+            layout.label(text=f"{name} is not randomized", icon="INFO")
         row = layout.row()
         row.active = len(maps) > 1
         row.alert = s.mapping not in maps
         row.prop(s, "mapping")
         if s.mapping not in maps:
-            layout.label(text=f"{s.sampler} supports the {', '.join(maps)} mapping", icon="ERROR")
+            layout.label(text=f"{name} supports the {', '.join(maps)} mapping", icon="ERROR")
         layout.prop(s, "spp")
         layout.prop(s, "seed")
 

@@ -17,18 +17,10 @@ def _sampling():
     return sampling
 
 
-@lru_cache(maxsize=None)
 def _catalogue():
-    """{name: info} from ``tracer.sampling.samplers()`` (dicts or objects)."""
-    sampling = _sampling()
-    if not hasattr(sampling, "samplers"):
-        return {}
-    out = {}
-    for item in sampling.samplers():
-        info = dict(item) if isinstance(item, dict) else {k: getattr(item, k) for k in dir(item)
-                                                           if not k.startswith("_")}
-        out[info["name"]] = info
-    return out
+    """{name: info} from ``tracer.sampling.samplers()`` (read each time: plug-ins
+    may be registered after the first call; the catalogue is cheap)."""
+    return {info["name"]: info for info in _sampling().samplers()}
 
 
 def sampler_names():
@@ -103,27 +95,13 @@ def discrepancy(pts, method):
     return float(_disc(np.asarray(pts, dtype=np.float64), method))
 
 
-def _primes(count):
-    out, k = [], 2
-    while len(out) < count:
-        if all(k % p for p in out if p * p <= k):
-            out.append(k)
-        k += 1
-    return out
-
-
 def dimension_base(sampler, dim):
     """Base of the digits of dimension ``dim`` (for elementary-interval grids).
 
-    Halton: the dim-th prime; Hammersley: i/N in dimension 0 (drawn in base 2),
-    then the primes; every other sampler of the library is base 2.
+    The sampler module's ``digit_base(dim)`` where it has one (Halton: the
+    dim-th prime; Hammersley: 2 for i/N, then the primes), else base 2.
     """
-    info = sampler_info(sampler)
-    bases = info.get("bases")
-    if bases is not None and callable(bases):
-        return int(bases(dim))
-    if sampler == "halton":
-        return _primes(dim + 1)[dim]
-    if sampler == "hammersley":
-        return 2 if dim == 0 else _primes(dim)[dim - 1]
-    return 2
+    sampler_info(sampler)                       # validates the name
+    from ..sampling.registry import sampler_module
+    base = getattr(sampler_module(sampler), "digit_base", None)
+    return int(base(dim)) if base is not None else 2

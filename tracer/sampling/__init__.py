@@ -9,7 +9,7 @@ samplers are added with :func:`register_sampler`.  Names are imported lazily:
 _LAZY = {
     "SamplerContext": ".context", "make_context": ".registry",
     "pixel_sample_index": ".kernel", "sample_value": ".kernel", "hashed_uniform": ".kernel",
-    "points": ".points", "samplers": ".points", "register_sampler": ".plugins",
+    "points": ".points", "samplers": ".catalogue", "register_sampler": ".plugins",
 }
 
 
@@ -30,12 +30,17 @@ import sys as _sys
 
 
 class _Package(_sys.modules[__name__].__class__):
-    """Keeps ``points`` the function: importing the submodule ``.points`` makes
-    the import system set the package attribute of that name to the module."""
+    """Keeps ``points`` and ``samplers`` the functions: importing the submodule
+    ``.points`` (or the package ``.samplers`` of the sampler modules) makes the
+    import system set the package attribute of that name to the module.  The
+    modules stay reachable through ``sys.modules`` / ``import``."""
 
     def __setattr__(self, name, value):
-        if name == "points" and getattr(value, "__name__", None) == f"{__name__}.points":
-            value = value.points
+        if name in ("points", "samplers") and getattr(value, "__name__", None) == f"{__name__}.{name}":
+            if name == "points":
+                from .points import points as value
+            else:
+                from .catalogue import samplers as value
         super().__setattr__(name, value)
 
 

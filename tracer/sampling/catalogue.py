@@ -308,3 +308,26 @@ def get_entry(name) -> SamplerInfo:
 
 def sampler_names() -> list:
     return list(entries())
+
+
+def samplers():
+    """Every sampler with its valid randomizations, mappings and limits (no Numba import).
+
+    Returns
+    -------
+    list of dict
+        Keys: ``name``, ``sid`` (stable integer id), ``kind`` ("sequence" or
+        "set"), ``is_set``, ``randomizations``, ``default_randomization``,
+        ``mappings``, ``max_dims``, ``max_index`` (exclusive bound on sample
+        indices; sets: N), ``summary``, ``padding`` (how dimensions beyond the
+        construction are produced), ``label``, ``description``, ``reference``,
+        ``options`` (sampler-specific keyword options), ``plugin`` (True for
+        samplers registered from outside the package).
+
+    Examples
+    --------
+    >>> import tracer
+    >>> [s["name"] for s in tracer.samplers()][:3]
+    ['random', 'xorshift', 'mt19937']
+    """
+    return [e.as_dict() for e in entries().values()]

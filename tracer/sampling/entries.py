@@ -99,7 +99,7 @@ def _fingerprint():
 _FP = None
 
 
-def entries_for(module, key: str | None = None) -> Entries:
+def entries_for(module, key: str | None = None, sampler: str | None = None) -> Entries:
     """The C entries of ``module`` (compiled or loaded from the cache once per
     process).  ``key`` names the sources the wrappers depend on (default: the
     tracer's fingerprint, right for built-in samplers)."""
@@ -125,8 +125,7 @@ def entries_for(module, key: str | None = None) -> Entries:
         marker = _marker(path)
         plugin = not name.startswith(_builtin_prefix())
         if plugin and not os.path.exists(marker) and announce is not None:
-            announce(f"compiling sampler {getattr(module, 'INFO', None) and module.INFO.name or name!r} "
-                     f"(first use; later runs load it from the cache)")
+            announce(f"compiling sampler {sampler or name!r} (first use; later runs load it from the cache)")
         spec = importlib.util.spec_from_file_location(stem, path)
         wrapper = importlib.util.module_from_spec(spec)
         sys.modules[stem] = wrapper

@@ -73,9 +73,9 @@ def register_sampler(source, *, check=True) -> str:
     else:
         path = os.path.abspath(os.fspath(source))
         if not os.path.isfile(path):
-            raise ValueError(f"sampler module {os.fspath(source)!r}: no such file")
+            raise ValueError(f"sampler module {os.fspath(source)}: no such file")
         if not path.endswith(".py"):
-            raise ValueError(f"sampler module {os.fspath(source)!r}: expected a Python file (.py)")
+            raise ValueError(f"sampler module {os.fspath(source)}: expected a Python file (.py)")
         where = path
         known = [n for n, src in catalogue._SOURCES.items() if src == path]
         entry = catalogue.read_entry(path, default_sid=_next_sid())
@@ -99,6 +99,15 @@ def register_sampler(source, *, check=True) -> str:
             _restore(entry.name, previous)
             raise
     return entry.name
+
+
+def unregister_sampler(name):
+    """Remove plug-in ``name`` from the catalogue (built-ins cannot be removed)."""
+    if name in catalogue.builtin_entries():
+        raise ValueError(f"sampler {name!r} is built in and cannot be unregistered")
+    if name not in catalogue._PLUGINS:
+        raise ValueError(f"no plug-in sampler named {name!r} is registered")
+    _restore(name, (None, None, None))
 
 
 def _restore(name, previous):

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from . import catalogue
+
 from .kernel import pixel_sample_index, sample_value
 from .registry import _check_int, get_spec, make_context, sampler_module
 
@@ -89,7 +89,8 @@ def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
     if dims > spec.max_dims:
         raise ValueError(f"sampler {spec.name!r} supports at most {spec.max_dims} dimensions, got {dims}")
     set_n = 0
-    if spec.kind == "set" or (spec.name == "lattice" and options.get("vector") == "fibonacci"):
+    set_for = getattr(sampler_module(spec.name), "is_set_for", None)     # a sequence that options make a set
+    if spec.kind == "set" or (set_for is not None and set_for(options)):
         set_n = _check_int("set_size", options.pop("set_size", start + n), 1)
         if start + n > set_n:
             raise ValueError(f"sampler {spec.name!r} is a set of N = {set_n} points: indices "
@@ -106,18 +107,6 @@ def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
     return out
 
 
-def samplers():
-    """Every sampler with its valid randomizations, mappings and limits.
+from .catalogue import samplers  # noqa: E402  (re-exported: tracer.sampling.points.samplers)
 
-    Returns
-    -------
-    list of dict
-        Keys: ``name``, ``sid`` (stable integer id), ``kind`` ("sequence" or
-        "set"), ``is_set``, ``randomizations``, ``default_randomization``,
-        ``mappings``, ``max_dims``, ``max_index`` (exclusive bound on sample
-        indices; sets: N), ``summary``, ``padding`` (how dimensions beyond the
-        construction are produced), ``label``, ``description``, ``reference``,
-        ``options`` (sampler-specific keyword options), ``plugin`` (True for
-        samplers registered from outside the package).
-    """
-    return [e.as_dict() for e in catalogue.entries().values()]
+__all__ = ["points", "samplers"]

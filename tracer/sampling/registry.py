@@ -154,7 +154,7 @@ def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=
 
     from .entries import entries_for
     from . import plugins
-    fns = entries_for(module, plugins.cache_key(module))
+    fns = entries_for(module, plugins.cache_key(module), spec.name)
     ip[C.IP_FN_VALUE] = fns.value
     ip[C.IP_FN_BLOCK] = fns.block
     ip[C.IP_FN_INDEX] = fns.index if tables.custom_index else 0

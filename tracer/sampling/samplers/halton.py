@@ -27,6 +27,11 @@ INFO = SamplerInfo(
 )
 
 
+def digit_base(dim):
+    """Base of dimension ``dim``'s digits (the viewer's elementary-interval grids)."""
+    return int(first_primes()[dim])
+
+
 def build(cfg, tables):
     tables.ip[IP_TU_PRIMES] = tables.add_u32(first_primes())
     tables.custom_index = cfg.mapping == "global"

@@ -29,6 +29,11 @@ INFO = SamplerInfo(
 )
 
 
+def digit_base(dim):
+    """Base of dimension ``dim``'s digits: i/N is drawn in base 2, then the primes."""
+    return 2 if dim == 0 else int(first_primes()[dim - 1])
+
+
 def build(cfg, tables):
     tables.ip[IP_TU_PRIMES] = tables.add_u32(first_primes())
     tables.custom_index = False

@@ -74,6 +74,11 @@ def value(ip, tu, tf, px, py, index, dim, key):
     return clamp_unit(x)
 
 
+def is_set_for(options):
+    """The Fibonacci lattice is a set of n points (``points()`` asks for its size)."""
+    return options.get("vector") == "fibonacci"
+
+
 def build(cfg, tables):
     tables.custom_index = False
     n = cfg.n
