@@ -6,6 +6,7 @@ import threading
 import bpy
 import numpy as np
 import pytest
+from pathlib import Path
 
 import scene_builders as sb
 from sampling_lab import tracer
@@ -38,13 +39,48 @@ def test_settings_enums_have_explicit_unique_ids(addon):
     assert [e.value for e in rna["sampler"].enum_items] == [i[3] for i in properties.SAMPLERS]
 
 
-def test_sampler_table_matches_tracer(addon):
-    table = {d["name"]: (set(d["randomizations"]), set(d["mappings"]), d["default_randomization"])
-             for d in tracer.samplers()}
-    assert table == {k: (set(r), set(m), d) for k, (r, m, d) in properties.SAMPLER_CAPABILITIES.items()}
-    assert {i[0] for i in properties.SAMPLERS} == set(table)
-    used = {r for rands, _, _ in properties.SAMPLER_CAPABILITIES.values() for r in rands}
-    assert used == {i[0] for i in properties.RANDOMIZATIONS}
+HISTORICAL_IDS = {"random": 0, "xorshift": 1, "mt19937": 2, "rand15": 3, "stratified": 4, "latin-hypercube": 5,
+                  "halton": 6, "hammersley": 7, "sobol": 8, "lattice": 9, "cmj": 10, "pmj02": 11, "padded": 12,
+                  "zsobol": 13}
+R2 = Path(__file__).resolve().parents[2] / "docs" / "examples" / "r2_sampler.py"
+
+
+def test_sampler_enum_is_the_tracer_catalogue_with_stable_ids(addon):
+    rna = bpy.types.Scene.bl_rna.properties["sampling_lab"].fixed_type.properties
+    ids = {e.identifier: e.value for e in rna["sampler"].enum_items}
+    assert {k: ids[k] for k in HISTORICAL_IDS} == HISTORICAL_IDS       # what saved .blend files hold
+    assert ids["plugin"] == 999
+    assert set(ids) - {"plugin"} == {d["name"] for d in tracer.samplers() if not d["plugin"]}
+    rids = {e.identifier: e.value for e in rna["randomize"].enum_items}
+    assert {k: rids[k] for k in ("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen",
+                                 "jitter", "owen-exact")} == {"none": 0, "cranley-patterson": 1, "digit-shift": 2,
+                                                              "permute-digits": 3, "faure": 4, "owen": 5,
+                                                              "jitter": 6, "owen-exact": 7}
+
+
+def test_plugin_file_sampler_renders_with_f12(empty_scene, tmp_path, capfd):
+    scene = small_scene(empty_scene, spp=4)
+    s = scene.sampling_lab
+    s.sampler = "plugin"
+    with pytest.raises(ValueError, match="Sampler Module: choose the Python file"):
+        s.render_kwargs()
+    s.sampler_module = str(tmp_path / "nope.py")
+    with pytest.raises(ValueError, match="nope.py: no such file"):
+        s.render_kwargs()
+    s.sampler_module = str(R2)
+    s.randomize = "owen"
+    with pytest.raises(ValueError, match="r2 does not support owen randomization; choose one of: "
+                                         "cranley-patterson, none"):
+        s.render_kwargs()
+    s.randomize = "none"
+    kwargs = s.render_kwargs()
+    assert kwargs["sampler"] == "r2" and kwargs["sampler_module"] == str(R2)
+    s.exr_path = str(tmp_path / "r2.exr")
+    bpy.ops.render.render(write_still=False)
+    img, header = tracer.read_exr(tmp_path / "r2.exr")
+    assert header["sampler"] == "r2" and np.isfinite(img).all() and img.max() > 0
+    direct = tracer.render(export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene).scene, **kwargs)
+    assert np.array_equal(direct.image, img)                    # the plug-in's own points, deterministically
 
 
 def test_switching_sampler_keeps_a_valid_randomization(empty_scene):

@@ -1,12 +1,13 @@
-"""Sobol' (0, s)-sequence in base 2 with Joe–Kuo direction numbers (``sobol_matrices``).
+"""Sobol' (0, s)-sequence in base 2 with Joe–Kuo direction numbers (``sobol_matrices``):
+the construction shared by the ``sobol``, ``padded`` and ``zsobol`` samplers.
 
-Point i, dimension d: the XOR of the columns v_k of dimension d for the set
-bits k of i (natural order, pbrt's convention).  scipy enumerates the same
-points in Gray-code order; ``points("sobol", ..., randomize="none")`` follows
-scipy's order (index i maps to Gray code i ^ (i >> 1)) so that it equals
-``scipy.stats.qmc.Sobol(scramble=False)`` bit for bit, the renderer uses the
-natural order.  Both orders give the same point set for every aligned block of
-2^m indices.
+``sobol_u32(index)``: the XOR of the columns v_k of dimension d for the set bits
+k of the index (natural order, pbrt's convention).  The ``sobol`` sampler
+evaluates it at the Gray code i ^ (i >> 1) of its sample index i, in the
+renderer and in ``points()`` alike, which is scipy's enumeration order
+(``points("sobol", ..., randomize="none")`` equals
+``scipy.stats.qmc.Sobol(scramble=False)`` bit for bit); both orders give the
+same point set for every aligned block of 2^m indices.
 
 Global mapping (pbrt-v3 §7.7 ``SobolSampler``, "interval to index"): with an
 image scale 2^m >= max(width, height), dimensions 0 and 1 scaled by 2^m tell
