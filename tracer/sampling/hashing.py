@@ -29,12 +29,6 @@ def hash2(a, b):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def hash3(a, b, c):
-    """Hash of three 64-bit words."""
-    return hash2(hash2(a, b), c)
-
-
-@njit(cache=True, nogil=True, inline="always")
 def pixel_hash(seed, px, py):
     """Per-pixel decorrelation key: hash of (seed, px, py) (two SplitMix64 rounds)."""
     p = ((np.uint64(py) & M32) << np.uint64(32)) | (np.uint64(px) & M32)

@@ -20,11 +20,6 @@ RAND15_MAX_DIMS = 256
 
 
 @njit(cache=True, nogil=True, inline="always")
-def rand15_step(state):
-    return (np.uint64(state) * RAND15_MULT + RAND15_INC) & M32
-
-
-@njit(cache=True, nogil=True, inline="always")
 def rand15_output(state):
     return (np.uint64(state) >> np.uint64(16)) & np.uint64(0x7FFF)
 
