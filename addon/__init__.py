@@ -6,9 +6,9 @@ does no work and Numba's cache location is set before Numba is imported.
 """
 from __future__ import annotations
 
-from . import engine, experiments, operators, preferences, properties, runtime, ui
+from . import engine, experiments, operators, preferences, properties, runtime, scene_check, ui
 
-_MODULES = (preferences, properties, engine, operators, ui)
+_MODULES = (preferences, properties, scene_check, engine, operators, ui)
 
 
 def register():

@@ -13,18 +13,11 @@ import time
 import traceback
 
 import bpy
-import numpy as np
+
+from .passes import rgba_rows
 
 POLL_SECONDS = 0.05
 REFRESH_SECONDS = 0.5
-
-
-def _rgba(image: np.ndarray) -> np.ndarray:
-    """(H, W, 3) top-down linear RGB -> (H*W, 4) bottom-up RGBA float32 for a render pass."""
-    h, w, _ = image.shape
-    out = np.ones((h, w, 4), dtype=np.float32)
-    out[..., :3] = image[::-1]
-    return out.reshape(h * w, 4)
 
 
 class SamplingLabRenderEngine(bpy.types.RenderEngine):
@@ -74,41 +67,27 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
 
     def _fail(self, message: str):
         self.report({"ERROR"}, message)
-        self.error_set(message)
 
     def _render(self, depsgraph):
         from . import output, runtime
-        from .export import ExportError, export_depsgraph
-        from .render_job import RenderJob, stats_line
-        from .ui import store_warnings
+        from .prepare import PREFIX, PrepareError, prepare_render, report_warnings
+        from .render_job import RenderJob, done_line, stats_line
 
         t_start = time.perf_counter()
         scene = depsgraph.scene
-        settings = scene.sampling_lab
-        problem = runtime.dependency_problem()
-        if problem:
-            return self._fail(f"Sampling Lab: {problem}")
-        try:
-            kwargs = settings.render_kwargs()
-        except ValueError as exc:
-            return self._fail(f"Sampling Lab: {exc}")
         self._stats("exporting scene")
         try:
-            exported = export_depsgraph(depsgraph, scene=scene, settings=kwargs)
-        except ExportError as exc:
-            return self._fail(f"Sampling Lab: {exc}")
-        store_warnings(scene.name, exported.warnings)
-        for w in exported.warnings:
-            self.report({"WARNING"}, w)
-        cam = exported.scene.camera
+            prepared = prepare_render(depsgraph, scene, resolution=(self.resolution_x, self.resolution_y))
+        except PrepareError as exc:
+            return self._fail(f"{PREFIX}{exc}")
+        report_warnings(self.report, prepared.warnings)
+        cam = prepared.scene.camera
         width, height = cam.width, cam.height
-        if (self.resolution_x, self.resolution_y) != (width, height):
-            width, height = self.resolution_x, self.resolution_y
-            cam.width, cam.height = width, height
+        sampler, randomize = prepared.kwargs["sampler"], prepared.kwargs["randomize"]
         warm = runtime.kernels_warm()
         self._stats("rendering" if warm else "compiling kernels (first run only)")
         t_handoff = time.perf_counter()
-        job = RenderJob(exported.scene, kwargs).start()
+        job = RenderJob(prepared.scene, prepared.kwargs).start()
         result = self.begin_result(0, 0, width, height)
         combined = result.layers[0].passes["Combined"]
         shown_version, last_refresh = 0, 0.0
@@ -123,10 +102,10 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
             if version != shown_version:
                 self.update_progress(done / max(total, 1))
                 if not cancelled:
-                    self._stats(stats_line(done, total, settings.sampler, settings.randomize, sps))
+                    self._stats(stats_line(done, total, sampler, randomize, sps))
                 now = time.perf_counter()
                 if not ended and image is not None and now - last_refresh >= REFRESH_SECONDS:
-                    combined.rect.foreach_set(_rgba(image).ravel())
+                    combined.rect.foreach_set(rgba_rows(image).ravel())
                     self.update_result(result)
                     last_refresh = now
                 shown_version = version
@@ -135,35 +114,27 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
         if job.error is not None:
             self.end_result(result, cancel=True)
             err = job.error
-            msg = str(err) if isinstance(err, (ValueError, RuntimeError)) else f"{type(err).__name__}: {err}"
             traceback.print_exception(type(err), err, err.__traceback__)
-            return self._fail(f"Sampling Lab: render failed: {msg}")
+            return self._fail(f"{PREFIX}render failed: {job.error_text()}")
         res = job.result
         t_done = time.perf_counter()
         runtime.mark_kernels_warm()
-        combined.rect.foreach_set(_rgba(res.image).ravel())
+        combined.rect.foreach_set(rgba_rows(res.image).ravel())
         self.end_result(result)
         self.update_progress(1.0)
-        done = f"{res.spp} spp in {res.seconds:.2f} s · {settings.sampler}/{settings.randomize} · " \
-               f"{res.samples_per_second / 1e6:.1f} M samples/s"
-        if res.cancelled:
-            done = "cancelled: kept " + done
+        done = done_line(res)
         if getattr(res, "nonfinite", 0):
-            self.report({"WARNING"}, f"Sampling Lab: {res.nonfinite} non-finite samples dropped")
+            self.report({"WARNING"}, f"{PREFIX}{res.nonfinite} non-finite samples dropped")
         try:
-            path = output.write_exr(output.exr_path(scene, settings), res,
-                                    {"blend_file": bpy.data.filepath, "scene": scene.name,
-                                     "frame": scene.frame_current,
-                                     "export_seconds": exported.seconds})
-            output.LAST_RENDERS[scene.name] = path
-            self.report({"INFO"}, f"Sampling Lab: {done}; EXR: {path}")
+            path = output.save_render(scene, res, prepared.export_seconds)
+            self.report({"INFO"}, f"{PREFIX}{done}; EXR: {path}")
         except OSError as exc:
-            self.report({"WARNING"}, f"Sampling Lab: could not write the EXR: {exc}")
+            self.report({"WARNING"}, f"{PREFIX}could not write the EXR: {exc}")
         output.LAST_TIMINGS[scene.name] = {
-            "export": exported.seconds, "before_handoff": t_handoff - t_start, "compile": res.compile_seconds,
-            "prepare": res.prepare_seconds, "render": res.seconds, "job": t_done - t_handoff,
-            "after_render": time.perf_counter() - t_done, "wall": time.perf_counter() - t_start,
-            "triangles": exported.triangles}
+            "export": prepared.export_seconds, "before_handoff": t_handoff - t_start,
+            "compile": res.compile_seconds, "prepare": res.prepare_seconds, "render": res.seconds,
+            "job": t_done - t_handoff, "after_render": time.perf_counter() - t_done,
+            "wall": time.perf_counter() - t_start, "triangles": prepared.triangles}
         self._stats(done)
 
 

@@ -8,13 +8,7 @@ import bpy
 from bpy.props import StringProperty
 
 from .modal_job import WorkerJobOperator
-
-
-def _report_warnings(op, warnings, limit=5):
-    for w in warnings[:limit]:
-        op.report({"WARNING"}, w)
-    if len(warnings) > limit:
-        op.report({"WARNING"}, f"... {len(warnings) - limit} more export warnings (Scene Check panel)")
+from .prepare import PREFIX
 
 
 class SAMPLING_LAB_OT_export_scene(bpy.types.Operator):
@@ -39,33 +33,25 @@ class SAMPLING_LAB_OT_export_scene(bpy.types.Operator):
         return {"RUNNING_MODAL"}
 
     def execute(self, context):
-        from .export import ExportError, export_depsgraph
-        from .ui import store_warnings
+        from .prepare import PrepareError, prepare_render, report_warnings
         if not self.filepath:
-            self.report({"ERROR"}, "Sampling Lab: no file path given")
+            self.report({"ERROR"}, f"{PREFIX}no file path given")
             return {"CANCELLED"}
         path = bpy.path.ensure_ext(bpy.path.abspath(self.filepath), ".json")
-        settings = context.scene.sampling_lab
         try:
-            kwargs = settings.render_kwargs()
-        except ValueError as exc:
-            self.report({"ERROR"}, f"Sampling Lab: {exc}")
+            prepared = prepare_render(context.evaluated_depsgraph_get(), context.scene, render=False)
+        except PrepareError as exc:
+            self.report({"ERROR"}, f"{PREFIX}{exc}")
             return {"CANCELLED"}
-        try:
-            exported = export_depsgraph(context.evaluated_depsgraph_get(), scene=context.scene, settings=kwargs)
-        except ExportError as exc:
-            self.report({"ERROR"}, f"Sampling Lab: {exc}")
-            return {"CANCELLED"}
-        store_warnings(context.scene.name, exported.warnings)
         from ..tracer import SceneError, save_scene
         try:
-            written = save_scene(exported.scene, path)
+            written = save_scene(prepared.scene, path)
         except (SceneError, OSError) as exc:
-            self.report({"ERROR"}, f"Sampling Lab: could not write {path}: {exc}")
+            self.report({"ERROR"}, f"{PREFIX}could not write {path}: {exc}")
             return {"CANCELLED"}
-        _report_warnings(self, exported.warnings)
-        self.report({"INFO"}, f"Sampling Lab: exported {exported.triangles} triangles to {written} "
-                              f"({len(exported.warnings)} warnings)")
+        report_warnings(self.report, prepared.warnings)
+        self.report({"INFO"}, f"{PREFIX}exported {prepared.triangles} triangles to {written} "
+                              f"({len(prepared.warnings)} warnings)")
         return {"FINISHED"}
 
 
@@ -97,41 +83,35 @@ class SAMPLING_LAB_OT_render_with_sampler(WorkerJobOperator, bpy.types.Operator)
             col.prop(s, name)
 
     def _start(self, context):
-        from .export import ExportError, export_depsgraph
+        from .prepare import PrepareError, prepare_render, report_warnings
         from .render_job import RenderJob
-        from .ui import store_warnings
-        settings = context.scene.sampling_lab
         try:
-            kwargs = settings.render_kwargs()
-            exported = export_depsgraph(context.evaluated_depsgraph_get(), scene=context.scene, settings=kwargs)
-        except (ValueError, ExportError) as exc:
-            self.report({"ERROR"}, f"Sampling Lab: {exc}")
+            prepared = prepare_render(context.evaluated_depsgraph_get(), context.scene)
+        except PrepareError as exc:
+            self.report({"ERROR"}, f"{PREFIX}{exc}")
             return None
-        store_warnings(context.scene.name, exported.warnings)
-        _report_warnings(self, exported.warnings)
-        self._export_seconds = exported.seconds
-        return RenderJob(exported.scene, kwargs).start()
+        report_warnings(self.report, prepared.warnings)
+        self._export_seconds = prepared.export_seconds
+        self._names = (prepared.kwargs["sampler"], prepared.kwargs["randomize"])
+        return RenderJob(prepared.scene, prepared.kwargs).start()
 
     def _finish(self, context, job):
-        from . import output
+        from . import output, runtime
+        from .render_job import done_line
         if job.error is not None:
-            self.report({"ERROR"}, f"Sampling Lab: render failed: {job.error}")
+            self.report({"ERROR"}, f"{PREFIX}render failed: {job.error_text()}")
             return {"CANCELLED"}
+        runtime.mark_kernels_warm()
         scene = context.scene
         res = job.result
-        path = output.exr_path(scene, scene.sampling_lab)
         try:
-            output.write_exr(path, res, {"blend_file": bpy.data.filepath, "scene": scene.name,
-                                         "frame": scene.frame_current, "export_seconds": self._export_seconds})
+            path = output.save_render(scene, res, self._export_seconds)
         except OSError as exc:
-            self.report({"ERROR"}, f"Sampling Lab: could not write {path}: {exc}")
+            self.report({"ERROR"}, f"{PREFIX}could not write the EXR: {exc}")
             return {"CANCELLED"}
-        output.LAST_RENDERS[scene.name] = path
         image = output.load_image(path)
         output.show_image(context, image)
-        state = "cancelled, kept" if res.cancelled else "rendered"
-        self.report({"INFO"}, f"Sampling Lab: {state} {res.spp} spp in {res.seconds:.2f} s -> {path} "
-                              f"(image '{image.name}')")
+        self.report({"INFO"}, f"{PREFIX}{done_line(res)}; EXR: {path} (image '{image.name}')")
         return {"FINISHED"}
 
     def execute(self, context):
@@ -150,9 +130,8 @@ class SAMPLING_LAB_OT_render_with_sampler(WorkerJobOperator, bpy.types.Operator)
             return {"PASS_THROUGH"}
         _, done, total, _, sps = job.progress()
         wm.progress_update(done / max(total, 1))
-        s = context.scene.sampling_lab
-        context.workspace.status_text_set(stats_line(done, total, s.sampler, s.randomize, sps)
-                                          if done else "Sampling Lab: compiling kernels / first pass")
+        context.workspace.status_text_set(stats_line(done, total, *self._names, sps)
+                                          if done else f"{PREFIX}compiling kernels / first pass")
         if job.running:
             return {"RUNNING_MODAL"}
         return self._end_modal(context)
@@ -178,7 +157,7 @@ class SAMPLING_LAB_OT_open_last_render(bpy.types.Operator):
         from . import output
         image = output.load_image(output.LAST_RENDERS[context.scene.name])
         output.show_image(context, image)
-        self.report({"INFO"}, f"Sampling Lab: opened {image.filepath}")
+        self.report({"INFO"}, f"{PREFIX}opened {image.filepath}")
         return {"FINISHED"}
 
 
@@ -194,15 +173,16 @@ class SAMPLING_LAB_OT_check_scene(bpy.types.Operator):
         return context.scene is not None
 
     def execute(self, context):
-        from .ui import check_scene
+        from .hints import is_fatal
+        from .scene_check import check_scene
         t0 = time.perf_counter()
         warnings = check_scene(context)
         for w in warnings:
-            print(f"Sampling Lab: {w}")
-        fatal = [w for w in warnings if w.startswith("error:")]
+            print(f"{PREFIX}{w}")
+        fatal = [w for w in warnings if is_fatal(w)]
         what = f"{len(warnings)} problem(s), {len(fatal)} fatal" if warnings else "no problems"
         self.report({"WARNING"} if warnings else {"INFO"},
-                    f"Sampling Lab: {what} found in {time.perf_counter() - t0:.2f} s (Scene Check panel)")
+                    f"{PREFIX}{what} found in {time.perf_counter() - t0:.2f} s (Scene Check panel)")
         return {"FINISHED"}
 
 

@@ -38,6 +38,17 @@ def write_exr(path: str, result, extra: dict | None = None) -> str:
     return path
 
 
+def save_render(scene, result, export_seconds: float) -> str:
+    """Write a finished render of ``scene`` to its EXR (:func:`exr_path`) with the render
+    parameters and where it came from in the header; remembered for "Open Last Render".
+    Raises OSError when the file cannot be written."""
+    path = exr_path(scene, scene.sampling_lab)
+    write_exr(path, result, {"blend_file": bpy.data.filepath, "scene": scene.name, "frame": scene.frame_current,
+                             "export_seconds": export_seconds})
+    LAST_RENDERS[scene.name] = path
+    return path
+
+
 def load_image(path: str, name: str = IMAGE_NAME):
     """Load (or reload) ``path`` as a float image datablock in Linear Rec.709."""
     image = bpy.data.images.get(name)

@@ -14,7 +14,7 @@ import time
 import bpy
 from bpy.props import BoolProperty, IntProperty, StringProperty
 
-from . import runtime
+from . import hints, runtime
 
 _SIZE = {"at": -1e9, "bytes": 0, "folder": ""}
 SIZE_REFRESH_SECONDS = 2.0
@@ -63,9 +63,9 @@ class SamplingLabPreferences(bpy.types.AddonPreferences):
         box.label(text=runtime.COMPILE.describe(), icon="INFO")
         layout.prop(self, "background_compile")
         layout.prop(self, "default_threads")
-        cores = os.cpu_count()
-        if cores and self.default_threads > cores:
-            layout.label(text=f"This computer has {cores} cores: {cores} threads are used", icon="INFO")
+        hint = hints.threads_hint(self.default_threads, os.cpu_count())
+        if hint is not None:
+            layout.label(text=hint.text, icon=hint.icon)
 
 
 class SAMPLING_LAB_OT_clear_cache(bpy.types.Operator):

@@ -131,31 +131,6 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
                                          "parameters in its header; empty = next to the .blend file "
                                          "(//sampling_lab_<scene>.exr) or the add-on's user folder")
 
-    def render_kwargs(self) -> dict:
-        """Keyword arguments for ``tracer.render`` (validated: raises ValueError)."""
-        problem = combination_problem(self.sampler, self.randomize, self.mapping)
-        if problem:
-            raise ValueError(problem)
-        if self.rr_start_depth == 0 and self.max_depth == 0:
-            raise ValueError("Russian roulette is off and there is no bounce limit: paths would never end; "
-                             "set Max Depth or turn Russian roulette on")
-        kwargs = settings_kwargs(self)
-        if kwargs["threads"] is None:
-            from .runtime import default_threads
-            kwargs["threads"] = default_threads()
-        return kwargs
-
-
-def settings_kwargs(s) -> dict:
-    """tracer.render keyword arguments from a settings object (PropertyGroup or namespace)."""
-    return {
-        "sampler": s.sampler, "randomize": s.randomize, "mapping": s.mapping, "spp": int(s.spp),
-        "seed": int(s.seed), "integrator": s.integrator,
-        "max_depth": int(s.max_depth) if s.max_depth > 0 else None,
-        "rr_start_depth": int(s.rr_start_depth),
-        "threads": int(s.threads) if s.threads > 0 else None,
-    }
-
 
 CLASSES = (SamplingLabSettings,)
 

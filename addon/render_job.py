@@ -11,9 +11,23 @@ import time
 
 
 def stats_line(done: int, total: int, sampler: str, randomize: str, samples_per_second: float) -> str:
-    """The status text shared by the render window and ``-b`` output."""
+    """The status text shared by the render window, the viewport and ``-b`` output."""
+    from ..tracer.labels import sampler_label
     rate = samples_per_second / 1e6
-    return f"pass {done}/{total} · {sampler}/{randomize} · {rate:.1f} M samples/s"
+    return f"pass {done}/{total} · {sampler_label(sampler, randomize)} · {rate:.1f} M samples/s"
+
+
+def done_line(result) -> str:
+    """What a finished (or cancelled) render says: spp, seconds, ``sampler:randomize``, rate."""
+    from ..tracer.labels import sampler_label
+    label = sampler_label(result.params["sampler"], result.params["randomize"])
+    text = f"{result.spp} spp in {result.seconds:.2f} s · {label} · {result.samples_per_second / 1e6:.1f} M samples/s"
+    return "cancelled: kept " + text if result.cancelled else text
+
+
+def error_text(exc: BaseException) -> str:
+    """One line for a failed render: the message of a setting error, else the exception's type too."""
+    return str(exc) if isinstance(exc, (ValueError, RuntimeError)) else f"{type(exc).__name__}: {exc}"
 
 
 class RenderJob:
@@ -72,3 +86,6 @@ class RenderJob:
 
     def join(self) -> None:
         self._thread.join()
+
+    def error_text(self) -> str:
+        return error_text(self.error)

@@ -137,9 +137,15 @@ def render_frame(scene, frame=None, save_path=None) -> None:
         print(f"Saved: '{save_path}'", flush=True)
 
 
-def dependency_problem(pkg) -> str | None:
-    """What to install when the tracer's packages (numba, OpenEXR) are missing, else None."""
-    return importlib.import_module(pkg.__name__ + ".addon.runtime").dependency_problem()
+def preflight(pkg, scene, render: bool) -> None:
+    """The checks of the add-on's ``prepare_render`` before anything is exported or rendered:
+    the tracer's packages (numba, OpenEXR: what to install) when rendering, and the scene's
+    settings after the overrides.  RunError with the add-on's one line."""
+    prepare = importlib.import_module(pkg.__name__ + ".addon.prepare")
+    try:
+        prepare.check(scene, render=render)
+    except prepare.PrepareError as exc:
+        raise RunError(str(exc)) from None
 
 
 def leave(code: int) -> None:
@@ -214,6 +220,9 @@ def main(argv=None) -> int:
             save_path = bpy.path.abspath(scene.render.frame_path(frame=frame))
         elif b is not None and not tail:
             raise RunError("nothing to do: give -f FRAME (as blender) or overrides after --")
+        ours = scene.render.engine == "SAMPLING_LAB"
+        if ours or o.export:
+            preflight(pkg, scene, render=ours and not o.no_render)
         if o.export:
             if frame is not None:
                 scene.frame_set(frame)
@@ -221,9 +230,6 @@ def main(argv=None) -> int:
                 if bpy.ops.sampling_lab.export_scene(filepath=os.path.abspath(o.export)) != {"FINISHED"}:
                     raise RunError(f"--export: could not export to {o.export}")
         if not o.no_render:
-            problem = dependency_problem(pkg)
-            if problem:
-                raise RunError(problem)
             render_frame(scene, frame, save_path)
     except RunError as exc:
         print(f"error: {exc}", file=sys.stderr)

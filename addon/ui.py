@@ -1,62 +1,29 @@
-"""Render Properties panels of the Sampling Lab engine and the export warnings list.
+"""Render Properties panels of the Sampling Lab engine.
 
-Warnings are computed before rendering: a depsgraph update marks the scene
-dirty and a debounced timer re-checks it (materials, lights, camera -- no mesh
-arrays), so problems show in the panel before F12.
+The panels only draw: what to show besides the properties (hints, row states,
+the Scene Check lines) comes from :mod:`.hints`, the stored warnings from
+:mod:`.scene_check`.
 """
 from __future__ import annotations
 
 import bpy
-from bpy.app.handlers import persistent
 
-from .properties import VALID_MAPPINGS, VALID_RANDOMIZATIONS
-
-_WARNINGS: dict = {}          # scene name -> list of warning lines
-_DIRTY = {"flag": True}
-RECHECK_SECONDS = 0.5
-MAX_LINES = 12
+from . import hints, scene_check
 
 
-def store_warnings(scene_name: str, warnings: list) -> None:
-    _WARNINGS[scene_name] = list(warnings)
+def draw_hints(layout, lines) -> None:
+    """One label per :class:`.hints.Hint` (red rows for alerts)."""
+    for hint in lines:
+        row = layout.row()
+        row.alert = hint.alert
+        row.label(text=hint.text, icon=hint.icon)
 
 
-def scene_warnings(scene_name: str):
-    return _WARNINGS.get(scene_name)
-
-
-def check_scene(context) -> list:
-    """Export checks of the current scene without geometry; stores and returns the warnings."""
-    from .export import scan_depsgraph
-    warnings = scan_depsgraph(context.evaluated_depsgraph_get(), context.scene)
-    store_warnings(context.scene.name, warnings)
-    return warnings
-
-
-def _recheck():
-    _DIRTY["flag"] = False
-    context = bpy.context
-    scene = getattr(context, "scene", None)
-    if scene is None or scene.render.engine != "SAMPLING_LAB":
-        return None
-    try:
-        check_scene(context)
-    except Exception as exc:          # a check must never break the UI
-        store_warnings(scene.name, [f"error: scene check failed: {exc}"])
-    for window in getattr(context.window_manager, "windows", ()):
-        for area in window.screen.areas:
-            if area.type == "PROPERTIES":
-                area.tag_redraw()
-    return None
-
-
-@persistent
-def _on_depsgraph_update(scene, depsgraph):
-    if scene.render.engine != "SAMPLING_LAB" or bpy.app.background:
-        return
-    if not _DIRTY["flag"]:
-        _DIRTY["flag"] = True
-        bpy.app.timers.register(_recheck, first_interval=RECHECK_SECONDS)
+def draw_choice(layout, settings, name, state) -> None:
+    row = layout.row()
+    row.active = state.active
+    row.alert = state.alert
+    row.prop(settings, name)
 
 
 class SamplingLabPanel:
@@ -79,24 +46,10 @@ class SAMPLING_LAB_PT_sampling(SamplingLabPanel, bpy.types.Panel):
         layout.use_property_split = True
         layout.use_property_decorate = False
         layout.prop(s, "sampler")
-        row = layout.row()
-        valid = VALID_RANDOMIZATIONS.get(s.sampler, ())
-        row.active = len(valid) > 1
-        row.alert = s.randomize not in valid
-        row.prop(s, "randomize")
-        if s.randomize not in valid:
-            col = layout.column(align=True)
-            col.alert = True
-            col.label(text=f"{s.sampler} supports: {', '.join(valid)}", icon="ERROR")
-        elif len(valid) == 1:
-            layout.label(text=f"{s.sampler} is not randomized", icon="INFO")
-        maps = VALID_MAPPINGS.get(s.sampler, ())
-        row = layout.row()
-        row.active = len(maps) > 1
-        row.alert = s.mapping not in maps
-        row.prop(s, "mapping")
-        if s.mapping not in maps:
-            layout.label(text=f"{s.sampler} supports the {', '.join(maps)} mapping", icon="ERROR")
+        draw_choice(layout, s, "randomize", hints.randomize_row(s))
+        draw_hints(layout.column(align=True), hints.randomize_hints(s))
+        draw_choice(layout, s, "mapping", hints.mapping_row(s))
+        draw_hints(layout, hints.mapping_hints(s))
         layout.prop(s, "spp")
         layout.prop(s, "seed")
 
@@ -112,23 +65,7 @@ class SAMPLING_LAB_PT_light_paths(SamplingLabPanel, bpy.types.Panel):
         layout.prop(s, "integrator")
         layout.prop(s, "max_depth")
         layout.prop(s, "rr_start_depth")
-        if s.rr_start_depth == 0 and s.max_depth == 0:
-            box = layout.box()
-            box.alert = True
-            box.label(text="Russian roulette off needs a bounce limit", icon="ERROR")
-        if s.integrator == "path" and any(_unhittable_light(o) for o in context.scene.objects):
-            layout.label(text="Path: lights without a radius or angle need Next-Event Estimation", icon="INFO")
-
-
-def _unhittable_light(obj):
-    """A light the path integrator never hits: point or spot without a radius, or a
-    sun of zero angle (the exporter makes the others disks, cones or light objects)."""
-    if obj.type != "LIGHT":
-        return False
-    light = obj.data
-    if light.type in {"POINT", "SPOT"}:
-        return light.shadow_soft_size == 0.0
-    return light.type == "SUN" and light.angle == 0.0
+        draw_hints(layout, hints.light_path_hints(s, context.scene.objects))
 
 
 class SAMPLING_LAB_PT_performance(SamplingLabPanel, bpy.types.Panel):
@@ -160,48 +97,16 @@ class SAMPLING_LAB_PT_warnings(SamplingLabPanel, bpy.types.Panel):
     bl_label = "Scene Check"
 
     def draw_header(self, context):
-        warnings = scene_warnings(context.scene.name)
-        if warnings:
+        if scene_check.scene_warnings(context.scene.name):
             self.layout.label(text="", icon="ERROR")
 
     def draw(self, context):
         layout = self.layout
-        warnings = scene_warnings(context.scene.name)
-        row = layout.row()
-        row.operator("sampling_lab.check_scene", icon="VIEWZOOM")
-        if warnings is None:
-            layout.label(text="Not checked yet")
-            return
-        if not warnings:
-            layout.label(text="Everything in this scene is modelled", icon="CHECKMARK")
-            return
-        col = layout.column(align=True)
-        for line in warnings[:MAX_LINES]:
-            fatal = line.startswith("error:")
-            sub = col.row()
-            sub.alert = fatal
-            sub.label(text=line, icon="CANCEL" if fatal else "ERROR")
-        if len(warnings) > MAX_LINES:
-            col.label(text=f"... and {len(warnings) - MAX_LINES} more (see the console after Check Scene)")
+        layout.row().operator("sampling_lab.check_scene", icon="VIEWZOOM")
+        draw_hints(layout.column(align=True), hints.scene_check_hints(scene_check.scene_warnings(context.scene.name)))
 
 
 CLASSES = (SAMPLING_LAB_PT_sampling, SAMPLING_LAB_PT_light_paths, SAMPLING_LAB_PT_performance,
            SAMPLING_LAB_PT_output, SAMPLING_LAB_PT_warnings)
 
-
-_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
-
-
-def register():
-    _register_classes()
-    if _on_depsgraph_update not in bpy.app.handlers.depsgraph_update_post:
-        bpy.app.handlers.depsgraph_update_post.append(_on_depsgraph_update)
-
-
-def unregister():
-    if _on_depsgraph_update in bpy.app.handlers.depsgraph_update_post:
-        bpy.app.handlers.depsgraph_update_post.remove(_on_depsgraph_update)
-    if bpy.app.timers.is_registered(_recheck):
-        bpy.app.timers.unregister(_recheck)
-    _DIRTY["flag"] = True
-    _unregister_classes()
+register, unregister = bpy.utils.register_classes_factory(CLASSES)

@@ -39,6 +39,8 @@ import weakref
 
 import numpy as np
 
+from .render_job import error_text
+
 REDRAW_SECONDS = 0.1
 STOP_JOIN_SECONDS = 2.0
 PREVIEW_PIXELS = 320 * 240      # larger views first get one 1-spp pass at a reduced resolution
@@ -138,7 +140,7 @@ class ViewportSession:
         self.kwargs = None
         self.settings_key = None
         self.view_key = None
-        self.sampler_label = ""
+        self.sampler_names = ("", "")    # (sampler, randomize) of the stats line
         self.display = None
         self._thread = threading.Thread(target=self._loop, name="sampling-lab-viewport", daemon=True)
         self._thread.start()
@@ -209,7 +211,7 @@ class ViewportSession:
                 traceback.print_exc()
                 with self._cond:
                     if gen == self.generation:
-                        self.error = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
+                        self.error = error_text(exc)
                         self.version += 1
             finally:
                 with self._cond:
@@ -230,17 +232,19 @@ class ViewportSession:
 
     def stats_text(self) -> str:
         from . import runtime
+        from .prepare import PREFIX
         from .render_job import stats_line
+        from ..tracer.labels import sampler_label
         if self.error:
-            return f"Sampling Lab: {self.error}"
+            return f"{PREFIX}{self.error}"
         f = self.frame
         if f is None or f.generation != self.generation:
             if f is None and not runtime.kernels_warm():
                 return "compiling kernels (first run only)"
             return "rendering"
         if f.preview > 1:
-            return f"preview at 1/{f.preview} resolution · {self.sampler_label[0]}/{self.sampler_label[1]}"
-        return stats_line(f.done, f.total, *self.sampler_label, f.samples_per_second)
+            return f"preview at 1/{f.preview} resolution · {sampler_label(*self.sampler_names)}"
+        return stats_line(f.done, f.total, *self.sampler_names, f.samples_per_second)
 
 
 def preview_factor(width: int, height: int) -> int:
@@ -290,10 +294,10 @@ class GPUDisplay:
             return
         import gpu
         from gpu_extras.presets import draw_texture_2d
-        from .engine import _rgba
+        from .passes import rgba_rows
         h, w = frame.image.shape[:2]
         if version != self._version or self._texture is None:
-            data = _rgba(frame.image).ravel()   # bottom-up rows, as a texture
+            data = rgba_rows(frame.image).ravel()   # bottom-up rows, as a texture
             buf = gpu.types.Buffer("FLOAT", data.size, data)
             self._texture = gpu.types.GPUTexture((w, h), format="RGBA16F", data=buf)
             self._version = version
@@ -316,36 +320,30 @@ def session_of(engine, create=False):
 
 def view_update(engine, context, depsgraph) -> None:
     """Re-export and restart when the scene, its settings or the camera changed."""
-    from .export import ExportError, export_depsgraph
+    from .prepare import PrepareError, check, prepare_render
     scene = context.scene
     session = session_of(engine, create=True)
     try:
-        kwargs = scene.sampling_lab.render_kwargs()
-    except ValueError as exc:
-        kwargs = None
-        error = str(exc)
-    key = settings_key(scene, kwargs if kwargs is not None else error)
+        key = settings_key(scene, check(scene))
+    except PrepareError as exc:
+        key = settings_key(scene, str(exc))
     changed = (session.base_scene is None or key != session.settings_key
                or any(update_is_relevant(u) for u in depsgraph.updates))
     if not changed:
         return
     session.settings_key = key
-    if kwargs is None:
-        session.base_scene = None
-        _set_error(session, error)
-        return
     # The exported camera is a placeholder: view_draw gives each render the view's camera.
     camera = view_camera(context.region_data, max(1, context.region.width), max(1, context.region.height)) \
         or _placeholder_camera()
     try:
-        exported = export_depsgraph(depsgraph, scene=scene, settings=kwargs, camera=camera)
-    except ExportError as exc:
+        prepared = prepare_render(depsgraph, scene, camera=camera)
+    except PrepareError as exc:
         session.base_scene = None
         _set_error(session, str(exc))
         return
-    session.base_scene = exported.scene
-    session.kwargs = kwargs
-    session.sampler_label = (scene.sampling_lab.sampler, scene.sampling_lab.randomize)
+    session.base_scene = prepared.scene
+    session.kwargs = prepared.kwargs
+    session.sampler_names = (prepared.kwargs["sampler"], prepared.kwargs["randomize"])
     session.view_key = None                 # view_draw submits with the view it draws
 
 
@@ -400,6 +398,9 @@ def free(engine) -> None:
 
 
 def stop_all() -> None:
-    """Unregister: end every viewport worker."""
+    """Unregister: end every viewport worker and remove the redraw timer."""
+    import bpy
     for session in list(_SESSIONS):
         session.stop(join=True)
+    if bpy.app.timers.is_registered(_redraw_timer):
+        bpy.app.timers.unregister(_redraw_timer)

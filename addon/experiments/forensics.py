@@ -12,6 +12,9 @@ from __future__ import annotations
 import bpy
 from bpy.props import BoolProperty, IntProperty, PointerProperty, StringProperty
 
+from .. import hints
+from ..ui import draw_hints
+
 IMAGE_NAME = "Sampling Lab Pixel"
 FORENSICS_STATUS: dict = {}      # scene name -> list of text lines (or one "error: ..." line)
 
@@ -49,12 +52,11 @@ def run_forensics(context, settings):
     from ...tracer.experiments.pixel_forensics import pixel_forensics, summary_lines
     from ...tracer.experiments.specs import parse_pair
     from ...tracer.experiments.view import pretty_dimension
-    from ..export import export_depsgraph
+    from ..prepare import prepare_render
     from .images import canvas_to_image, show
     scene = context.scene
-    kwargs = scene.sampling_lab.render_kwargs()
-    exported = export_depsgraph(context.evaluated_depsgraph_get(), scene=scene)
-    tscene = exported.scene
+    prepared = prepare_render(context.evaluated_depsgraph_get(), scene)
+    tscene, kwargs = prepared.scene, prepared.kwargs
     w, h = tscene.camera.width, tscene.camera.height
     if settings.use_cursor and getattr(context, "space_data", None) is not None \
             and getattr(context.space_data, "type", "") == "IMAGE_EDITOR":
@@ -97,14 +99,16 @@ class SAMPLING_LAB_OT_pixel_forensics(bpy.types.Operator):
         return hasattr(scene, "sampling_lab_forensics") and hasattr(scene, "sampling_lab")
 
     def execute(self, context):
-        from ..export import ExportError
+        from ..prepare import PREFIX, PrepareError
         scene = context.scene
         try:
-            run_forensics(context, scene.sampling_lab_forensics)
-        except (ValueError, ExportError) as exc:
+            rep = run_forensics(context, scene.sampling_lab_forensics)
+        except (ValueError, PrepareError) as exc:
             FORENSICS_STATUS[scene.name] = [f"error: {exc}"]
-            self.report({"ERROR"}, f"Sampling Lab: {exc}")
+            self.report({"ERROR"}, f"{PREFIX}{exc}")
             return {"CANCELLED"}
+        x, y = rep["pixel"]
+        self.report({"INFO"}, f"{PREFIX}pixel {x},{y} analysed ({rep['spp']} spp; Pixel Forensics panel)")
         return {"FINISHED"}
 
 
@@ -135,11 +139,9 @@ class SAMPLING_LAB_PT_forensics(bpy.types.Panel):
         col.prop(f, "replicates")
         col.prop(f, "size")
         layout.operator("sampling_lab.pixel_forensics", icon="VIEWZOOM")
-        lines = FORENSICS_STATUS.get(context.scene.name)
+        lines = hints.report_hints(FORENSICS_STATUS.get(context.scene.name))
         if lines:
-            box = layout.box()
-            for line in lines:
-                box.label(text=line, icon="ERROR" if line.startswith("error") else "NONE")
+            draw_hints(layout.box(), lines)
 
 
 CLASSES = (SamplingLabForensicsSettings, SAMPLING_LAB_OT_pixel_forensics, SAMPLING_LAB_PT_forensics)

@@ -6,6 +6,7 @@ import os
 import bpy
 
 from ..modal_job import WorkerJobOperator
+from ..prepare import PREFIX, property_name
 from .images import canvas_to_image, show
 
 # Running comparisons by scene name (the worker jobs; not stored in the .blend).
@@ -27,15 +28,28 @@ class SAMPLING_LAB_OT_draw_projection(bpy.types.Operator):
         return context.scene is not None
 
     def execute(self, context):
-        from .properties import VIEWER_STATUS
+        from .status import VIEWER_STATUS
         from .viewer import update_viewer
         image = update_viewer(context.scene, context)
         status = VIEWER_STATUS.get(context.scene.name, "")
         if image is None:
-            self.report({"ERROR"}, f"Sampling Lab: {status}")
+            self.report({"ERROR"}, f"{PREFIX}{status}")
             return {"CANCELLED"}
-        self.report({"INFO"}, f"Sampling Lab: {status} (image '{image.name}')")
+        self.report({"INFO"}, f"{PREFIX}{status} (image '{image.name}')")
         return {"FINISHED"}
+
+
+# What Compare Samplers takes from the scene's render settings (prepare_render resolves them).
+STUDY_RENDER_ARGUMENTS = ("integrator", "max_depth", "mapping", "threads")
+
+
+def _check_mapping(specs, render_settings):
+    """Every listed sampler must support the scene's mapping (ValueError naming the first that does not)."""
+    from ..properties import combination_problem
+    for spec in specs:
+        problem = combination_problem(spec.sampler, spec.randomize, render_settings.mapping)
+        if problem:
+            raise ValueError(f"{property_name(render_settings, 'mapping')}: {problem}")
 
 
 def _output_dir(scene, settings):
@@ -50,10 +64,12 @@ def publish_results(context, scene, summary, outdir):
     """Charts and crop montage as images (and PNGs in ``outdir``); summary rows into the settings."""
     from ...tracer.experiments import charts
     from ...tracer.experiments.raster import write_png
+    from ...tracer.experiments.sampler_spec import SamplerSpec
     from ...tracer.experiments.study import _load_crops
+    from ...tracer.labels import is_sampler_label
     settings = scene.sampling_lab_compare
     settings.rows.clear()
-    labels = [k for k, v in summary.items() if ":" in k and isinstance(v, dict)]
+    labels = [k for k, v in summary.items() if is_sampler_label(k) and isinstance(v, dict)]
     for k, label in enumerate(labels):
         e = summary[label]
         per = e.get("per_spp") or []
@@ -72,8 +88,7 @@ def publish_results(context, scene, summary, outdir):
         write_png(os.path.join(outdir, f"chart_error_vs_{key}.png"), canvas)
         images.append(canvas_to_image(canvas, CHART_IMAGES[key]))
     run = summary.get("run", {})
-    from ...tracer.experiments.specs import SamplerSpec
-    specs = [SamplerSpec(*label.split(":", 1)) for label in labels]
+    specs = [SamplerSpec.from_label(label) for label in labels]
     crops = _load_crops(os.path.join(outdir, "crops"), specs, run.get("crop_spp"))
     if crops:
         canvas = charts.montage([c for _, c in crops])
@@ -110,29 +125,29 @@ Esc stops after the current render and keeps the finished rows"""
     def _start(self, context):
         from ...tracer.experiments.specs import parse_int_list, parse_sampler_specs
         from ...tracer.experiments.study import small_scene
-        from ..export import ExportError, export_depsgraph
+        from ..prepare import PrepareError, prepare_render
         from .compare_job import CompareJob
         scene = context.scene
         cs = scene.sampling_lab_compare
-        rs = scene.sampling_lab
         cluster = cs.cluster.strip() or None
         try:
-            specs = parse_sampler_specs(cs.samplers)
-            spps = parse_int_list(cs.spp, flag="Samples")
+            specs = parse_sampler_specs(cs.samplers, flag=property_name(cs, "samplers"))
+            spps = parse_int_list(cs.spp, flag=property_name(cs, "spp"))
+            _check_mapping(specs, scene.sampling_lab)
             if cluster:
                 from ...tracer.experiments.cluster import check_cluster_args
                 check_cluster_args(cluster, None)       # address and dask installed: one line, before export
-            exported = export_depsgraph(context.evaluated_depsgraph_get(), scene=scene)
-        except (ValueError, ExportError) as exc:
-            self.report({"ERROR"}, f"Sampling Lab: {exc}")
+            # The scene's sampler is not used (the list above is), its light paths, mapping and threads are.
+            prepared = prepare_render(context.evaluated_depsgraph_get(), scene, sampler=False)
+        except (ValueError, PrepareError) as exc:
+            self.report({"ERROR"}, f"{PREFIX}{exc}")
             return None
-        tscene = exported.scene
+        tscene = prepared.scene
         if cs.resolution:
             tscene = small_scene(tscene, cs.resolution)
         outdir = _output_dir(scene, cs)
-        opts = {"integrator": rs.integrator, "max_depth": rs.max_depth or None, "mapping": rs.mapping,
-                "threads": rs.threads or None, "same_pattern": cs.same_pattern,
-                "scene_path": f"blend:{bpy.data.filepath}:{scene.name}"}
+        opts = {name: prepared.kwargs[name] for name in STUDY_RENDER_ARGUMENTS}
+        opts.update(same_pattern=cs.same_pattern, scene_path=f"blend:{bpy.data.filepath}:{scene.name}")
         self._outdir = outdir
         cs.status = (f"running {len(specs)} samplers x {len(spps)} spp x {cs.seeds} seeds"
                      + (f" on {cluster}" if cluster else ""))
@@ -148,7 +163,7 @@ Esc stops after the current render and keeps the finished rows"""
         if job.error is not None:
             print(job.traceback)
             cs.status = f"failed: {job.error}"
-            self.report({"ERROR"}, f"Sampling Lab: Compare samplers failed: {job.error}")
+            self.report({"ERROR"}, f"{PREFIX}Compare samplers failed: {job.error}")
             return {"CANCELLED"}
         summary = job.summary
         publish_results(context, context.scene, summary, self._outdir)
@@ -156,7 +171,7 @@ Esc stops after the current render and keeps the finished rows"""
         state = "complete" if run["complete"] else "stopped"
         cs.status = f"{state}: {run['rows']} renders in {self._outdir}"
         cs.progress = 1.0 if run["complete"] else cs.progress
-        self.report({"INFO"}, f"Sampling Lab: comparison {state}, {run['rows']} renders -> {self._outdir}")
+        self.report({"INFO"}, f"{PREFIX}comparison {state}, {run['rows']} renders -> {self._outdir}")
         return {"FINISHED"}
 
     def execute(self, context):
@@ -201,10 +216,9 @@ class SAMPLING_LAB_OT_stop_compare(bpy.types.Operator):
         return context.scene is not None and context.scene.name in ACTIVE_JOBS
 
     def execute(self, context):
-        job = ACTIVE_JOBS.get(context.scene.name)
-        if job is not None:
-            job.stop()
+        ACTIVE_JOBS[context.scene.name].stop()
         context.scene.sampling_lab_compare.status = "stopping after the current render"
+        self.report({"INFO"}, f"{PREFIX}the comparison stops after the current render (finished rows are kept)")
         return {"FINISHED"}
 
 

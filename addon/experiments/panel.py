@@ -3,7 +3,10 @@ from __future__ import annotations
 
 import bpy
 
-from ..properties import combination_problem
+from .. import hints
+from ..ui import draw_hints
+from .operators import ACTIVE_JOBS
+from .status import VIEWER_STATUS
 
 
 class SAMPLING_LAB_PT_viewer(bpy.types.Panel):
@@ -18,7 +21,6 @@ class SAMPLING_LAB_PT_viewer(bpy.types.Panel):
         return context.scene is not None and hasattr(context.scene, "sampling_lab_viewer")
 
     def draw(self, context):
-        from .properties import VIEWER_STATUS
         v = context.scene.sampling_lab_viewer
         layout = self.layout
         layout.use_property_split = True
@@ -26,9 +28,7 @@ class SAMPLING_LAB_PT_viewer(bpy.types.Panel):
         col = layout.column()
         col.prop(v, "sampler")
         col.prop(v, "randomize")
-        problem = combination_problem(v.sampler, v.randomize)
-        if problem:
-            col.label(text=problem, icon="ERROR")
+        draw_hints(col, hints.viewer_hints(v))
         col.prop(v, "pairs")
         if v.pairs:
             col.prop(v, "pairs_upper")
@@ -47,11 +47,9 @@ class SAMPLING_LAB_PT_viewer(bpy.types.Panel):
         col.prop(v, "png_path")
         col.prop(v, "auto_update")
         layout.operator("sampling_lab.draw_projection", icon="IMAGE_DATA")
-        status = VIEWER_STATUS.get(context.scene.name)
-        if status:
-            box = layout.box()
-            for line in _wrap(status, 44):
-                box.label(text=line, icon="ERROR" if status.startswith("error") else "NONE")
+        lines = hints.status_hints(VIEWER_STATUS.get(context.scene.name))
+        if lines:
+            draw_hints(layout.box(), lines)
 
 
 class SAMPLING_LAB_PT_compare(bpy.types.Panel):
@@ -66,7 +64,6 @@ class SAMPLING_LAB_PT_compare(bpy.types.Panel):
         return context.scene is not None and hasattr(context.scene, "sampling_lab_compare")
 
     def draw(self, context):
-        from .operators import ACTIVE_JOBS
         cs = context.scene.sampling_lab_compare
         layout = self.layout
         col = layout.column()
@@ -80,9 +77,9 @@ class SAMPLING_LAB_PT_compare(bpy.types.Panel):
         col.prop(cs, "same_pattern")
         col.prop(cs, "cluster")
         col.prop(cs, "output_dir")
-        rs = getattr(context.scene, "sampling_lab", None)
-        if rs is not None:
-            col.label(text=f"Integrator: {rs.integrator}, mapping: {rs.mapping} (Render Properties)")
+        settings_hint = hints.compare_settings_hint(getattr(context.scene, "sampling_lab", None))
+        if settings_hint is not None:
+            draw_hints(col, [settings_hint])
         if context.scene.name in ACTIVE_JOBS:
             if hasattr(layout, "progress"):
                 layout.progress(factor=cs.progress, type="BAR", text=cs.status or "running")
@@ -104,19 +101,6 @@ class SAMPLING_LAB_PT_compare(bpy.types.Panel):
                 row.label(text=f"{r.slope:+.2f} [{r.slope_lo:+.2f},{r.slope_hi:+.2f}]")
                 row.label(text=f"{r.rmse:.3g}")
                 row.label(text=f"{r.seconds:.2f}")
-
-
-def _wrap(text, width):
-    words, lines, cur = text.split(), [], ""
-    for w in words:
-        if len(cur) + len(w) + 1 > width and cur:
-            lines.append(cur)
-            cur = w
-        else:
-            cur = f"{cur} {w}".strip()
-    if cur:
-        lines.append(cur)
-    return lines
 
 
 CLASSES = (SAMPLING_LAB_PT_viewer, SAMPLING_LAB_PT_compare)

@@ -7,16 +7,13 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
                        PointerProperty, StringProperty)
 
 from ..properties import RANDOMIZATIONS, SAMPLERS
-
-# Messages of the last viewer update per scene (shown in the panel; update callbacks never raise).
-VIEWER_STATUS: dict = {}
+from .viewer import update_viewer
 
 
 def _redraw(self, context):
-    if not self.auto_update:
-        return
-    from .viewer import update_viewer
-    update_viewer(context.scene, context)
+    """Update callback of the viewer's controls (never raises: problems go to the viewer's status)."""
+    if self.auto_update:
+        update_viewer(context.scene, context)
 
 
 class SamplingLabViewerSettings(bpy.types.PropertyGroup):

@@ -4,7 +4,7 @@ from __future__ import annotations
 import bpy
 
 from .images import canvas_to_image, show
-from .properties import VIEWER_STATUS
+from .status import VIEWER_STATUS
 
 IMAGE_NAME = "Sampling Lab Projection"
 

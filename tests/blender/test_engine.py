@@ -10,6 +10,7 @@ import pytest
 import scene_builders as sb
 from sampling_lab import tracer
 from sampling_lab.addon import output, properties
+from sampling_lab.addon.prepare import PrepareError, render_arguments
 from sampling_lab.addon.export import export_depsgraph
 from sampling_lab.addon.render_job import RenderJob, stats_line
 
@@ -63,11 +64,13 @@ def test_switching_sampler_keeps_a_valid_randomization(empty_scene):
 def test_invalid_combination_is_explained(empty_scene):
     s = empty_scene.sampling_lab
     s.sampler, s.randomize = "random", "owen"
-    with pytest.raises(ValueError, match=r"random does not support owen randomization; choose one of: none"):
-        s.render_kwargs()
+    with pytest.raises(PrepareError, match=r"^Randomization: random does not support owen randomization; "
+                                           r"choose one of: none$"):
+        render_arguments(s)
     s.randomize, s.rr_start_depth, s.max_depth = "none", 0, 0
-    with pytest.raises(ValueError, match="Russian roulette is off and there is no bounce limit"):
-        s.render_kwargs()
+    with pytest.raises(PrepareError, match=r"^Max Depth: Russian roulette is off \(Russian Roulette From = 0\) "
+                                           r"and there is no bounce limit \(Max Depth = 0\)"):
+        render_arguments(s)
 
 
 def test_register_unregister_register(addon):
@@ -100,16 +103,17 @@ def test_f12_renders_writes_exr_and_matches_the_tracer(empty_scene, tmp_path, ca
     assert output.LAST_RENDERS["Scene"] == str(tmp_path / "ours.exr")
     # The same export rendered directly is bit-identical (deterministic, nothing lost in the hand-off).
     exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene)
-    direct = tracer.render(exported.scene, **scene.sampling_lab.render_kwargs())
+    direct = tracer.render(exported.scene, **render_arguments(scene.sampling_lab))
     assert np.array_equal(direct.image, ours)
     out = capfd.readouterr().out
-    assert "Sampling Lab | pass 4/4 · random/none ·" in out and "M samples/s" in out
+    assert "Sampling Lab | pass 4/4 · random:none ·" in out and "M samples/s" in out
+    assert "Sampling Lab | 4 spp in " in out and " s · random:none · " in out          # the last line
 
 
 def test_errors_surface_as_render_errors(empty_scene):
     small_scene(empty_scene)
     empty_scene.sampling_lab.randomize = "owen"
-    with pytest.raises(RuntimeError, match="Sampling Lab: random does not support owen"):
+    with pytest.raises(RuntimeError, match="Sampling Lab: Randomization: random does not support owen"):
         bpy.ops.render.render()
     empty_scene.sampling_lab.randomize = "none"
     bpy.data.objects.remove(bpy.data.objects["Camera"])
@@ -119,14 +123,14 @@ def test_errors_surface_as_render_errors(empty_scene):
 
 
 def test_stats_line_format():
-    assert stats_line(12, 64, "sobol", "owen", 1.34e6) == "pass 12/64 · sobol/owen · 1.3 M samples/s"
+    assert stats_line(12, 64, "sobol", "owen", 1.34e6) == "pass 12/64 · sobol:owen · 1.3 M samples/s"
 
 
 def test_render_job_cancel_keeps_whole_passes(empty_scene):
     scene = small_scene(empty_scene)
     sb.set_resolution(64, 48)
     exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene)
-    kwargs = dict(scene.sampling_lab.render_kwargs(), spp=1 << 16)
+    kwargs = dict(render_arguments(scene.sampling_lab), spp=1 << 16)
     job = RenderJob(exported.scene, kwargs).start()
     seen = threading.Event()
     while job.running:
@@ -201,7 +205,7 @@ def test_esc_during_f12_cancels_and_keeps_the_samples_done(empty_scene, tmp_path
     assert 2 <= spp < 1 << 16                                # stopped early, whole passes kept
     # The picture shown and written is exactly the first `spp` samples, rendered directly.
     exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene)
-    direct = tracer.render(exported.scene, **dict(scene.sampling_lab.render_kwargs(), spp=spp))
+    direct = tracer.render(exported.scene, **dict(render_arguments(scene.sampling_lab), spp=spp))
     np.testing.assert_array_equal(image, direct.image)
     final = fake.shown[-1].reshape(48, 64, 4)
     np.testing.assert_array_equal(final[..., 3], 1.0)
@@ -215,7 +219,7 @@ def test_export_operator_writes_a_scene_the_cli_reads(empty_scene, tmp_path):
     loaded = tracer.load_scene(path)
     exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene).scene
     assert loaded.render["sampler"] == "random" and loaded.render["spp"] == 4
-    kwargs = scene.sampling_lab.render_kwargs()
+    kwargs = render_arguments(scene.sampling_lab)
     assert np.array_equal(tracer.render(loaded, **kwargs).image, tracer.render(exported, **kwargs).image)
 
 
@@ -233,7 +237,7 @@ def test_render_with_sampler_operator_loads_the_image(empty_scene, tmp_path):
 
 
 def test_scene_check_lists_problems_before_rendering(empty_scene):
-    from sampling_lab.addon import ui
+    from sampling_lab.addon import scene_check
     small_scene(empty_scene)
     tex = sb.new_material("Toon")
     nt = tex.node_tree
@@ -242,11 +246,11 @@ def test_scene_check_lists_problems_before_rendering(empty_scene):
                  nt.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
     bpy.data.objects["Block"].data.materials[0] = tex
     assert bpy.ops.sampling_lab.check_scene() == {"FINISHED"}
-    assert ui.scene_warnings("Scene") == [
+    assert scene_check.scene_warnings("Scene") == [
         "material 'Toon': node 'Toon BSDF' (Toon BSDF) is not supported: replaced by a grey diffuse (albedo 0.8)"]
     bpy.data.objects.remove(bpy.data.objects["Camera"])
     bpy.ops.sampling_lab.check_scene()
-    assert ui.scene_warnings("Scene") == ["error: scene 'Scene' has no active camera (Scene Properties > Camera)"]
+    assert scene_check.scene_warnings("Scene") == ["error: scene 'Scene' has no active camera (Scene Properties > Camera)"]
 
 
 @pytest.mark.parametrize("kind,settings,unhittable", [
@@ -255,12 +259,12 @@ def test_scene_check_lists_problems_before_rendering(empty_scene):
     ("SUN", {"angle": 0.0}, True), ("SUN", {"angle": 0.01}, False), ("AREA", {"size": 0.5}, False)])
 def test_path_integrator_hint_names_exactly_the_lights_it_cannot_hit(empty_scene, kind, settings, unhittable):
     # The panel's hint must agree with what the tracer itself reports for the exported scene.
-    from sampling_lab.addon.ui import _unhittable_light
+    from sampling_lab.addon.hints import unhittable_light
     sb.add_camera(location=(0, -5, 0.5))
     sb.set_resolution(4, 3)
     sb.add_box("Floor", (-3, -3, -1.1), (3, 3, -1.0), sb.new_material("Grey", color=(0.5, 0.5, 0.5)))
     light = sb.add_light("L", kind, 10.0, (0, -1, 3), **settings)
-    assert _unhittable_light(light) is unhittable
+    assert unhittable_light(light) is unhittable
     exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=empty_scene)
     res = tracer.render(exported.scene, sampler="random", spp=1, integrator="path", max_depth=2)
     assert any("cannot hit" in w for w in res.warnings) is unhittable, res.warnings

@@ -53,12 +53,12 @@ def test_viewer_draws_rasteriser_image_and_png(addon, empty_scene, tmp_path):
     assert np.array_equal(raster.read_png(v.png_path), want)
     got = np.round(_pixels(img) * 255).astype(np.uint8)
     assert np.array_equal(got, want)
-    from sampling_lab.addon.experiments.properties import VIEWER_STATUS
+    from sampling_lab.addon.experiments.status import VIEWER_STATUS
     assert "0 cells off" in VIEWER_STATUS[empty_scene.name]          # Owen-scrambled Sobol is a (0,m,2)-net
 
 
 def test_viewer_updates_on_property_change_and_reports_errors(addon, empty_scene):
-    from sampling_lab.addon.experiments.properties import VIEWER_STATUS
+    from sampling_lab.addon.experiments.status import VIEWER_STATUS
     v = empty_scene.sampling_lab_viewer
     v.auto_update = True
     v.sampler, v.randomize, v.count, v.size = "halton", "none", 64, 128

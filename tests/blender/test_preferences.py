@@ -8,6 +8,7 @@ import bpy
 import pytest
 
 from sampling_lab.addon import preferences, runtime
+from sampling_lab.addon.prepare import render_arguments
 
 
 @pytest.fixture
@@ -32,14 +33,14 @@ def test_defaults_follow_the_issue(prefs):
 
 def test_default_threads_apply_when_the_scene_says_0(prefs, empty_scene):
     s = empty_scene.sampling_lab
-    assert s.threads == 0 and s.render_kwargs()["threads"] is None          # all cores
+    assert s.threads == 0 and render_arguments(s)["threads"] is None          # all cores
     prefs.default_threads = 1
-    assert s.render_kwargs()["threads"] == 1
+    assert render_arguments(s)["threads"] == 1
     s.threads = 2
-    assert s.render_kwargs()["threads"] == 2                                # the scene's own value wins
+    assert render_arguments(s)["threads"] == 2                                # the scene's own value wins
     prefs.default_threads = 4096
     s.threads = 0
-    assert s.render_kwargs()["threads"] == os.cpu_count()                   # never more than the cores
+    assert render_arguments(s)["threads"] == os.cpu_count()                   # never more than the cores
 
 
 def test_cache_folder_preference_gets_its_own_subfolder(prefs, tmp_path):

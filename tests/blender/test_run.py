@@ -87,6 +87,9 @@ def test_overrides_from_the_command_line(blend, user_dir, tmp_path):
     (["--", "--sampler", "nope"], "error: --sampler: unknown value 'nope'; valid: random, xorshift"),
     (["--", "--spp", "0"], "error: --spp: 0 is outside [1, 1048576]"),
     (["--", "--bogus"], "error: addon/run.py --: unrecognized arguments: --bogus"),
+    # valid values, an invalid combination: the add-on's prepare_render line, before anything is rendered
+    (["--", "--sampler", "sobol", "--randomize", "jitter"],
+     "error: Randomization: sobol does not support jitter randomization; choose one of: none, cranley-patterson"),
 ])
 def test_bad_arguments_exit_2_with_one_line(blend, user_dir, tmp_path, args, message):
     proc = run([blend, *args], user_dir, tmp_path)

@@ -21,6 +21,7 @@ import scene_builders as sb
 from sampling_lab import tracer
 from sampling_lab.addon import viewport
 from sampling_lab.addon.export import export_depsgraph
+from sampling_lab.addon.prepare import render_arguments
 
 W, H = 40, 30
 
@@ -89,7 +90,7 @@ def _drive(engine, context, display, timeout=120.0):
 
 def _f12_image(scene, **overrides):
     exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene)
-    return exported.scene, tracer.render(exported.scene, **dict(scene.sampling_lab.render_kwargs(), **overrides))
+    return exported.scene, tracer.render(exported.scene, **dict(render_arguments(scene.sampling_lab), **overrides))
 
 
 @pytest.fixture
@@ -135,7 +136,7 @@ def test_progressive_passes_end_in_the_f12_image(engine, empty_scene):
     final = display.frames[-1][0].image
     assert final.shape == (H, W, 3)
     np.testing.assert_allclose(final, ref.image, rtol=1e-4, atol=1e-5)
-    assert engine.stats[-1].startswith("pass 8/8 · halton/owen · ")        # the F12 stats line
+    assert engine.stats[-1].startswith("pass 8/8 · halton:owen · ")        # the F12 stats line
 
 
 def test_navigation_and_setting_changes_restart(engine, empty_scene):
@@ -162,7 +163,7 @@ def test_navigation_and_setting_changes_restart(engine, empty_scene):
     engine.view_update(ctx, bpy.context.evaluated_depsgraph_get())
     _drive(engine, ctx, display)
     assert session.generation > gen
-    assert engine.stats[-1].startswith("pass 4/4 · sobol/owen · ")
+    assert engine.stats[-1].startswith("pass 4/4 · sobol:owen · ")
     _, ref = _f12_image(scene)
     np.testing.assert_allclose(display.frames[-1][0].image, ref.image, rtol=1e-4, atol=1e-5)
 

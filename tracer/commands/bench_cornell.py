@@ -10,6 +10,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from ..labels import sampler_label
+
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -32,7 +34,7 @@ def run(args):
     check_render_memory(w, h, "--resolution")
     spp, depth = args.spp, args.max_depth
     print(f"Cornell box {w}x{h}, {spp} spp, max depth {depth}, integrator {args.integrator}, "
-          f"sampler {args.sampler}/{args.randomize or 'default'}")
+          f"sampler {sampler_label(args.sampler, args.randomize or 'default')}")
     with tempfile.TemporaryDirectory() as cache:
         cold = _startup_seconds(cache)
         warm = _startup_seconds(cache)

@@ -4,6 +4,8 @@ from __future__ import annotations
 import sys
 import time
 
+from ..labels import sampler_label
+
 
 def register(sub):
     p = sub.add_parser("render", help="render a scene file (default: the bundled Cornell box)",
@@ -130,7 +132,7 @@ def cmd_render(args):
     if result.cancelled:
         print(f"interrupted: kept the {result.spp} of {settings['spp']} spp finished in {args.output}",
               file=sys.stderr)
-    print(f"{args.output}: {result.spp} spp · {result.params['sampler']}/{result.params['randomize']} · "
+    print(f"{args.output}: {result.spp} spp · {sampler_label(result.params['sampler'], result.params['randomize'])} · "
           f"{result.seconds:.2f} s ({time.perf_counter() - t0:.2f} s with start-up) · "
           f"{result.samples_per_second / 1e6:.2f} M samples/s · {result.dims_used} dimensions used")
     return 128 + stop.signum if result.cancelled else 0

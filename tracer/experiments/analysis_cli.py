@@ -7,16 +7,17 @@ from __future__ import annotations
 
 import os
 
+from ..labels import split_sampler_label
 from .cli import _level, _out_dir, _progress, load_scene_arg
 from .specs import parse_pair
 
 
 def _spec(text, flag):
     from . import sources
-    name, _, rnd = text.partition(":")
+    name, rnd = split_sampler_label(text)
     if not name:
         raise ValueError(f"{flag}: expected name[:randomize], got {text!r}")
-    return sources.resolve(name, rnd or None)
+    return sources.resolve(name, rnd)
 
 
 # -------------------------------------------------------------------- spectrum

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from ..labels import is_sampler_label
 from . import raster
 
 # Distinct hues (Green's cubehelix at evenly spaced phases would be too dark); plain RGB choices.
@@ -75,7 +76,7 @@ def summary_chart(summary, *, xcol, use_seconds=False, width=640, height=440):
     """RMSE vs ``xcol`` (or seconds) for every ``sampler:randomize`` of a study/integrate summary."""
     series = []
     for label, e in summary.items():
-        if ":" not in label or not isinstance(e, dict):
+        if not is_sampler_label(label) or not isinstance(e, dict):
             continue
         per = e.get("per_" + xcol) or []
         if not per:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 
 from ..cli import available_memory, check_render_memory, fit_resolution, parse_resolution
+from ..labels import is_sampler_label, split_sampler_label
 from .specs import parse_int_list, parse_pair, parse_range_upper, parse_sampler_specs
 
 VIEW_SIZES = (64, 8192)       # --size: the raster backend's smallest legible plot .. a sane largest
@@ -63,7 +64,7 @@ def _progress(args):
 
 def _print_slopes(summary, xcol):
     for label, e in summary.items():
-        if ":" not in label or not isinstance(e, dict):
+        if not is_sampler_label(label) or not isinstance(e, dict):
             continue
         if e.get("slope") is None:
             print(f"{label:28s} slope: n/a ({e.get('fit_note', '')})")
@@ -210,8 +211,8 @@ def _add_integrate(sub):
 # ------------------------------------------------------------------------ view
 def _cmd_view(args):
     from . import view, sources
-    name, _, rnd = args.sampler.partition(":")
-    spec = sources.resolve(name, args.randomize or (rnd or None))
+    name, rnd = split_sampler_label(args.sampler)
+    spec = sources.resolve(name, args.randomize or rnd)
     if args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
     if not VIEW_SIZES[0] <= args.size <= VIEW_SIZES[1]:

@@ -380,7 +380,7 @@ def _opts(opts):
 
 
 def _spec(pair):
-    from .specs import SamplerSpec
+    from .sampler_spec import SamplerSpec
     return SamplerSpec(*pair)
 
 

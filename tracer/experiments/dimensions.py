@@ -41,6 +41,7 @@ import time
 
 import numpy as np
 
+from ..labels import sampler_label
 MIN_SEEDS = 3
 MAX_MASK_DIMS = 8192      # the last group reaches this far (paths deeper than it are hashed anyway)
 
@@ -310,7 +311,7 @@ def write_dimensions(result, outdir, *, plots=True):
     write_json(files[1], result)
     if plots:
         from .analysis_plots import dimensions_plot
-        title = (f"{result['sampler']}:{result['randomize']}  {result['spp']} spp  {result['seeds']} seeds  "
+        title = (f"{sampler_label(result['sampler'], result['randomize'])}  {result['spp']} spp  {result['seeds']} seeds  "
                  f"{result['width']}x{result['height']}")
         files.append(dimensions_plot(result["rows"], os.path.join(outdir, "dimensions.png"), title=title))
     return files

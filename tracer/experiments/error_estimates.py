@@ -269,7 +269,7 @@ class StudyEstimates:
         ref = self.reference
         rows, calib, spectra = [], {}, {}
         for spec in specs:
-            label = f"{spec.sampler}:{spec.randomize}"
+            label = spec.label
             calib[label] = {}
             for spp in spps:
                 seeds, images, iid, half = self._load(spec, spp)
@@ -351,7 +351,7 @@ class StudyEstimates:
                 continue
             rep = replicate_variance_loo(np.stack(images))[0]
             sl = _crop_slices(self.crop, self.reference.shape)
-            panels.append((f"{spec.sampler}:{spec.randomize}",
+            panels.append((spec.label,
                            [((images[0] - self.reference) ** 2)[sl].mean(axis=-1), iid[0][sl].mean(axis=-1),
                             rep[sl].mean(axis=-1), half[0][sl].mean(axis=-1)]))
         if panels:

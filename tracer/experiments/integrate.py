@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from ..labels import sampler_label
 from . import sources
 from .integrands import integrand as make_integrand
 from .runner import Cancelled, add_predictions, series_summary, stats_row, stop_check
@@ -215,7 +216,7 @@ def _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_ta
     for label, entry in summary.items():
         per = entry["per_n"]
         randomized = any(int(r["replicates"]) > 1 for r in table.rows
-                         if f"{r['sampler']}:{r['randomize']}" == label)
+                         if sampler_label(r["sampler"], r["randomize"]) == label)
         entry["randomized"] = randomized
         if randomized:
             # |bias| within 4 standard errors at every n (Sidak-safe for a handful of n).

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..labels import sampler_label
 from .error_estimates import half_split_variance, iid_variance, replicate_variance
 
 
@@ -88,7 +89,7 @@ def summary_lines(report):
     shown = ", ".join(str(i) for i in idx[:6]) + (", ..." if len(idx) > 6 else "")
     s = report["sigma"]
     lines = [f"pixel {x},{y}: RGB {v[0]:.4g} {v[1]:.4g} {v[2]:.4g}",
-             f"{report['sampler']}:{report['randomize']}  seed {report['seed']}  {report['spp']} spp  "
+             f"{sampler_label(report['sampler'], report['randomize'])}  seed {report['seed']}  {report['spp']} spp  "
              f"key {report['key']:#018x}",
              f"sample indices {shown}",
              f"dimensions used {len(report['dimension_names'])}",

@@ -10,6 +10,7 @@ import os
 
 import numpy as np
 
+from ..labels import is_sampler_label, sampler_label
 
 def _figure(w=6.4, h=4.6):
     from matplotlib.figure import Figure
@@ -30,7 +31,7 @@ def _save(fig, path):
 
 
 def _entries(summary):
-    return [(k, v) for k, v in summary.items() if isinstance(v, dict) and ":" in k]
+    return [(k, v) for k, v in summary.items() if isinstance(v, dict) and is_sampler_label(k)]
 
 
 def _reference_lines(ax, x0, y0, xs, slopes=(-0.5, -1.0, -1.5)):
@@ -110,7 +111,7 @@ def koksma_hlawka_plot(rows, path, *, title):
     ax = fig.add_subplot(1, 1, 1)
     groups = {}
     for r in rows:
-        groups.setdefault(f"{r['sampler']}:{r['randomize']}", []).append(r)
+        groups.setdefault(sampler_label(r["sampler"], r["randomize"]), []).append(r)
     lo, hi = np.inf, 0.0
     for label, rs in groups.items():
         b = np.array([float(r["bound"]) for r in rs])

@@ -5,6 +5,7 @@ import math
 import sys
 import time
 
+from ..labels import sampler_label
 from .convergence import error_stats, fit_slope
 
 
@@ -63,7 +64,7 @@ def series_summary(rows, *, xcol, level, seconds_col="seconds", extra=None):
     """
     groups = {}
     for row in rows:
-        groups.setdefault(f"{row['sampler']}:{row['randomize']}", []).append(row)
+        groups.setdefault(sampler_label(row["sampler"], row["randomize"]), []).append(row)
     out = {}
     for label, rs in groups.items():
         rs = sorted(rs, key=lambda r: r[xcol])

@@ -9,7 +9,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .specs import SamplerSpec
+from .sampler_spec import SamplerSpec
 
 
 def _sampling():

@@ -1,19 +1,11 @@
 """Parsing of the experiment commands' list arguments (user errors -> ValueError)."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from ..labels import split_sampler_label
+from . import sources
+from .sampler_spec import SamplerSpec
 
-
-@dataclass(frozen=True)
-class SamplerSpec:
-    """A sampler with its randomization, as typed ``name[:randomize]``."""
-
-    sampler: str
-    randomize: str
-
-    @property
-    def label(self):
-        return f"{self.sampler}:{self.randomize}"
+__all__ = ["SamplerSpec", "parse_int_list", "parse_pair", "parse_range_upper", "parse_sampler_specs"]
 
 
 def parse_int_list(text, *, flag, minimum=1):
@@ -103,15 +95,12 @@ def parse_sampler_specs(text, *, flag="--samplers"):
     combinations are checked against the sampler library (its message lists the
     valid values).
     """
-    from . import sources
-
     specs = []
     for item in str(text).split(","):
         item = item.strip()
         if not item:
             continue
-        name, _, rnd = item.partition(":")
-        spec = sources.resolve(name.strip(), rnd.strip() or None)
+        spec = sources.resolve(*split_sampler_label(item))
         if spec in specs:
             raise ValueError(f"{flag}: {spec.label} is listed twice")
         specs.append(spec)

@@ -1,0 +1,167 @@
+"""The one preparation of every Sampling Lab render in Blender.
+
+The render engine (F12, ``blender -b ... -f``, the Rendered viewport) and
+every operator that renders or exports (Render with sampler, Export Scene,
+Compare Samplers, Analyse Pixel, and ``addon/run.py`` before it starts a
+render) call :func:`prepare_render`, which
+
+1. checks that the tracer's packages can be imported (renders only),
+2. resolves ``scene.sampling_lab`` into the keyword arguments of
+   ``tracer.render`` (:func:`render_arguments`: sampler, randomization,
+   mapping, spp, seed, integrator, max depth, Russian roulette, threads with
+   the add-on preference's default),
+3. exports the evaluated scene (the settings are stored in the scene file's
+   ``render`` block, so ``python -m tracer render`` renders it the same way)
+   and files the exporter's warnings for the Scene Check panel.
+
+Anything that stops the render raises :class:`PrepareError` whose text is one
+line naming the property (by its label in the panel) or the scene element; the
+callers show ``"Sampling Lab: " + str(error)`` through ``self.report`` /
+``error_set``, the viewport's stats line or ``run.py``'s stderr.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+PREFIX = "Sampling Lab: "
+WARNINGS_SHOWN = 5            # export warnings reported one by one; the rest are counted
+
+
+class PrepareError(Exception):
+    """A setting, the scene or a missing package stops the render (one line)."""
+
+
+@dataclass
+class PreparedRender:
+    scene: object                # tracer.scene.Scene, ready for tracer.render
+    kwargs: dict                 # tracer.render keyword arguments
+    warnings: list               # the exporter's warnings (also in the Scene Check panel)
+    export_seconds: float
+    triangles: int
+
+    @property
+    def label(self) -> str:
+        """``sampler:randomize`` of this render (tracer/labels.py)."""
+        from ..tracer.labels import sampler_label
+        return sampler_label(self.kwargs["sampler"], self.kwargs["randomize"])
+
+
+def property_name(settings, identifier: str) -> str:
+    """The label a property has in the panel ("Max Depth" for ``max_depth``)."""
+    rna = getattr(settings, "bl_rna", None)
+    prop = rna.properties.get(identifier) if rna is not None else None
+    return prop.name if prop is not None else identifier
+
+
+def settings_problem(settings, *, sampler=True) -> str | None:
+    """The first setting that cannot be rendered, as one line naming it, or None.
+
+    ``sampler=False`` leaves out the sampler, randomization and mapping (Compare
+    Samplers brings its own samplers and checks its list itself).
+    """
+    from .properties import VALID_RANDOMIZATIONS, combination_problem
+    if sampler:
+        problem = combination_problem(settings.sampler, settings.randomize, settings.mapping)
+        if problem:
+            valid = VALID_RANDOMIZATIONS.get(settings.sampler)
+            wrong = "sampler" if valid is None else "randomize" if settings.randomize not in valid else "mapping"
+            return f"{property_name(settings, wrong)}: {problem}"
+    if settings.rr_start_depth == 0 and settings.max_depth == 0:
+        return (f"{property_name(settings, 'max_depth')}: Russian roulette is off "
+                f"({property_name(settings, 'rr_start_depth')} = 0) and there is no bounce limit "
+                f"({property_name(settings, 'max_depth')} = 0): paths would never end; "
+                "set Max Depth or turn Russian roulette on")
+    return None
+
+
+def render_arguments(settings, *, sampler=True) -> dict:
+    """``tracer.render`` keyword arguments of ``scene.sampling_lab`` (validated: PrepareError).
+
+    0 in Max Depth means no limit (None); 0 Threads means the add-on
+    preference's Default Threads (None: all cores).
+    """
+    problem = settings_problem(settings, sampler=sampler)
+    if problem:
+        raise PrepareError(problem)
+    threads = int(settings.threads)
+    if threads <= 0:
+        from .runtime import default_threads
+        threads = default_threads()
+    return {
+        "sampler": settings.sampler, "randomize": settings.randomize, "mapping": settings.mapping,
+        "spp": int(settings.spp), "seed": int(settings.seed), "integrator": settings.integrator,
+        "max_depth": int(settings.max_depth) if settings.max_depth > 0 else None,
+        "rr_start_depth": int(settings.rr_start_depth), "threads": threads,
+    }
+
+
+def _threads_problem(settings, threads) -> str | None:
+    """Threads beyond what the tracer runs (Numba's thread count) cannot be rendered."""
+    if threads is None:
+        return None
+    import numba
+    limit = int(numba.config.NUMBA_NUM_THREADS)
+    if threads > limit:
+        return (f"{property_name(settings, 'threads')}: {threads} is more than the {limit} threads the tracer "
+                "runs on this computer; set 0 for all of them")
+    return None
+
+
+def check(scene, *, render=True, sampler=True) -> dict:
+    """Steps 1 and 2 of :func:`prepare_render` (no export): the tracer arguments, or PrepareError."""
+    from . import runtime
+    if render:
+        problem = runtime.dependency_problem()
+        if problem:
+            raise PrepareError(problem)
+    settings = scene.sampling_lab
+    kwargs = render_arguments(settings, sampler=sampler)
+    if render:
+        problem = _threads_problem(settings, kwargs["threads"])
+        if problem:
+            raise PrepareError(problem)
+    return kwargs
+
+
+def prepare_render(depsgraph, scene=None, *, render=True, sampler=True, camera=None,
+                   resolution=None) -> PreparedRender:
+    """Check, resolve the settings and export: everything a render needs (PrepareError otherwise).
+
+    Parameters
+    ----------
+    depsgraph : bpy.types.Depsgraph
+        The render depsgraph or ``context.evaluated_depsgraph_get()``.
+    scene : bpy.types.Scene, optional
+        Defaults to ``depsgraph.scene``.
+    render : bool
+        False for an export only (no kernels needed: the packages and the
+        thread count are not checked).
+    sampler : bool
+        False: the scene's sampler settings are not used (Compare Samplers).
+    camera : tracer Camera, optional
+        Instead of the scene camera (the Rendered viewport's view).
+    resolution : (width, height), optional
+        The size Blender asks the engine for, when it differs from the camera's.
+    """
+    from .export import ExportError, export_depsgraph
+    from .scene_check import store_warnings
+    scene = scene or depsgraph.scene
+    kwargs = check(scene, render=render, sampler=sampler)
+    try:
+        exported = export_depsgraph(depsgraph, scene=scene, settings=kwargs, camera=camera)
+    except ExportError as exc:
+        raise PrepareError(str(exc)) from None
+    store_warnings(scene.name, exported.warnings)
+    cam = exported.scene.camera
+    if resolution is not None and (cam.width, cam.height) != tuple(resolution):
+        cam.width, cam.height = int(resolution[0]), int(resolution[1])
+    return PreparedRender(scene=exported.scene, kwargs=kwargs, warnings=list(exported.warnings),
+                          export_seconds=exported.seconds, triangles=exported.triangles)
+
+
+def report_warnings(report, warnings, limit: int = WARNINGS_SHOWN) -> None:
+    """``report({"WARNING"}, line)`` for the first ``limit`` export warnings, then one line counting the rest."""
+    for w in warnings[:limit]:
+        report({"WARNING"}, w)
+    if len(warnings) > limit:
+        report({"WARNING"}, f"... {len(warnings) - limit} more export warnings (Scene Check panel)")
