@@ -3,7 +3,8 @@
 ``render()`` exports the evaluated scene on the calling thread, starts the
 tracer in a worker thread (nogil kernels) and polls it: progress bar, stats
 line, Esc (``test_break``) cancels and keeps the samples done so far, the
-Render Result refreshes after passes.  Errors go to ``report``/``error_set``.
+Render Result refreshes after passes.  Errors go to ``report`` as one line (not also
+``error_set``, which Blender repeats as a second report when the render ends).
 No per-render state lives on the class (instances are not persistent).
 ``view_update``/``view_draw`` delegate to :mod:`.viewport`.
 """

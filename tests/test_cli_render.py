@@ -28,6 +28,7 @@ def test_render_default_cornell_box(tmp_path):
     assert header["tracer_version"] == tracer.__version__
     assert float(header["seconds"]) > 0
     assert png.stat().st_size > 100
+    assert p.stdout.startswith(f"{out}: 2 spp · random:none · ")      # the sampler:randomize label
     # The same render through the API is bit-identical.
     ref = tracer.render(tracer.cornell_box(16, 16), sampler="random", spp=2, seed=3, integrator="nee").image
     np.testing.assert_array_equal(img, ref)

@@ -224,4 +224,16 @@ class SAMPLING_LAB_OT_stop_compare(bpy.types.Operator):
 
 CLASSES = (SAMPLING_LAB_OT_draw_projection, SAMPLING_LAB_OT_compare_samplers, SAMPLING_LAB_OT_stop_compare)
 
-register, unregister = bpy.utils.register_classes_factory(CLASSES)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
+def register():
+    _register_classes()
+
+
+def unregister():
+    """Running comparisons stop after their current render (finished rows are kept), then the classes go."""
+    for job in ACTIVE_JOBS.values():
+        job.stop()
+    ACTIVE_JOBS.clear()
+    _unregister_classes()

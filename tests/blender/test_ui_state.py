@@ -87,11 +87,16 @@ def test_a_change_schedules_one_recheck_until_it_ran(empty_scene):
 
 def test_unregister_leaves_no_handler_timer_or_class(addon, empty_scene):
     from sampling_lab.addon import viewport
+    from sampling_lab.addon.experiments import operators
     session = viewport.ViewportSession()             # a Rendered viewport: registers the redraw timer
     assert bpy.app.timers.is_registered(viewport._redraw_timer)
+    job = SimpleNamespace(stopped=False)             # a running Compare Samplers
+    job.stop = lambda: setattr(job, "stopped", True)
+    operators.ACTIVE_JOBS["Elsewhere"] = job
     addon.unregister()
     try:
         assert not session.alive
+        assert job.stopped and operators.ACTIVE_JOBS == {}
         assert not bpy.app.timers.is_registered(viewport._redraw_timer)
         assert not bpy.app.timers.is_registered(scene_check._recheck)
         assert scene_check._on_depsgraph_update not in bpy.app.handlers.depsgraph_update_post
