@@ -39,12 +39,6 @@ class PreparedRender:
     export_seconds: float
     triangles: int
 
-    @property
-    def label(self) -> str:
-        """``sampler:randomize`` of this render (tracer/labels.py)."""
-        from ..tracer.labels import sampler_label
-        return sampler_label(self.kwargs["sampler"], self.kwargs["randomize"])
-
 
 def property_name(settings, identifier: str) -> str:
     """The label a property has in the panel ("Max Depth" for ``max_depth``)."""
@@ -95,16 +89,20 @@ def render_arguments(settings, *, sampler=True) -> dict:
     }
 
 
-def _threads_problem(settings, threads) -> str | None:
-    """Threads beyond what the tracer runs (Numba's thread count) cannot be rendered."""
+def _fit_threads(settings, kwargs) -> None:
+    """Threads beyond what the tracer runs (Numba's thread count) cannot be rendered: the scene's
+    own value is refused (PrepareError naming Threads), the preference's default is capped."""
+    threads = kwargs["threads"]
     if threads is None:
-        return None
+        return
     import numba
     limit = int(numba.config.NUMBA_NUM_THREADS)
-    if threads > limit:
-        return (f"{property_name(settings, 'threads')}: {threads} is more than the {limit} threads the tracer "
-                "runs on this computer; set 0 for all of them")
-    return None
+    if threads <= limit:
+        return
+    if settings.threads > 0:
+        raise PrepareError(f"{property_name(settings, 'threads')}: {threads} is more than the {limit} threads "
+                           "the tracer runs on this computer; set 0 for all of them")
+    kwargs["threads"] = limit
 
 
 def check(scene, *, render=True, sampler=True) -> dict:
@@ -117,9 +115,7 @@ def check(scene, *, render=True, sampler=True) -> dict:
     settings = scene.sampling_lab
     kwargs = render_arguments(settings, sampler=sampler)
     if render:
-        problem = _threads_problem(settings, kwargs["threads"])
-        if problem:
-            raise PrepareError(problem)
+        _fit_threads(settings, kwargs)
     return kwargs
 
 
