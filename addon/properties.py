@@ -55,11 +55,11 @@ def plugin_entry(path: str):
     the problem."""
     import os
     if not path:
-        raise ValueError("Sampler Module: choose the Python file of your sampler (the sampler is 'Plug-in File')")
+        raise ValueError("choose the Python file of your sampler (the sampler is 'Plug-in File')")
     try:
         stamp = os.stat(path).st_mtime_ns
     except OSError:
-        raise ValueError(f"Sampler Module {path}: no such file") from None
+        raise ValueError(f"{path}: no such file") from None
     hit = _entry_cache.get(path)
     if hit is None or hit[0] != stamp:
         hit = (stamp, _catalogue.read_entry(path, default_sid=_catalogue.PLUGIN_SID_BASE))
@@ -79,6 +79,11 @@ def capabilities(settings):
 
 def _abspath(path):
     return bpy.path.abspath(path) if path else path
+
+
+def plugin_path(settings) -> str:
+    """The absolute path of the settings' Sampler Module file."""
+    return _abspath(settings.sampler_module)
 
 
 def combination_problem(sampler: str, randomize: str, mapping: str = "per-pixel") -> str | None:
@@ -137,43 +142,6 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
                              description="Where the finished image is written as EXR with the render "
                                          "parameters in its header; empty = next to the .blend file "
                                          "(//sampling_lab_<scene>.exr) or the add-on's user folder")
-
-    def render_kwargs(self) -> dict:
-        """Keyword arguments for ``tracer.render`` (validated: raises ValueError)."""
-        if self.sampler == PLUGIN:
-            name, rands, maps, _default = capabilities(self)
-            if self.randomize not in rands:
-                raise ValueError(f"{name} does not support {self.randomize} randomization; "
-                                 f"choose one of: {', '.join(rands)}")
-            if self.mapping not in maps:
-                raise ValueError(f"{name} does not support the {self.mapping} mapping; "
-                                 f"choose one of: {', '.join(maps)}")
-        else:
-            problem = combination_problem(self.sampler, self.randomize, self.mapping)
-            if problem:
-                raise ValueError(problem)
-        if self.rr_start_depth == 0 and self.max_depth == 0:
-            raise ValueError("Russian roulette is off and there is no bounce limit: paths would never end; "
-                             "set Max Depth or turn Russian roulette on")
-        kwargs = settings_kwargs(self)
-        if self.sampler == PLUGIN:
-            kwargs["sampler"] = capabilities(self)[0]
-            kwargs["sampler_module"] = _abspath(self.sampler_module)
-        if kwargs["threads"] is None:
-            from .runtime import default_threads
-            kwargs["threads"] = default_threads()
-        return kwargs
-
-
-def settings_kwargs(s) -> dict:
-    """tracer.render keyword arguments from a settings object (PropertyGroup or namespace)."""
-    return {
-        "sampler": s.sampler, "randomize": s.randomize, "mapping": s.mapping, "spp": int(s.spp),
-        "seed": int(s.seed), "integrator": s.integrator,
-        "max_depth": int(s.max_depth) if s.max_depth > 0 else None,
-        "rr_start_depth": int(s.rr_start_depth),
-        "threads": int(s.threads) if s.threads > 0 else None,
-    }
 
 
 CLASSES = (SamplingLabSettings,)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 
+from ..labels import split_sampler_label
 from .cli import _level, _out_dir, _progress, load_scene_arg
 from .specs import parse_pair
 from ..cli import add_sampler_module_argument
@@ -14,10 +15,10 @@ from ..cli import add_sampler_module_argument
 
 def _spec(text, flag):
     from . import sources
-    name, _, rnd = text.partition(":")
+    name, rnd = split_sampler_label(text)
     if not name:
         raise ValueError(f"{flag}: expected name[:randomize], got {text!r}")
-    return sources.resolve(name, rnd or None)
+    return sources.resolve(name, rnd)
 
 
 # -------------------------------------------------------------------- spectrum
