@@ -28,13 +28,13 @@ def run(args=None) -> int:
     from . import points
     n, d = 1 << ns.log2n, ns.dims
     cases = [
-        ("sobol/none", lambda: points("sobol", n, d, randomize="none"),
+        ("sobol:none", lambda: points("sobol", n, d, randomize="none"),
          "Sobol(scramble=False)", lambda: qmc.Sobol(d, scramble=False).random_base2(ns.log2n)),
-        ("sobol/owen", lambda: points("sobol", n, d, randomize="owen", seed=1),
+        ("sobol:owen", lambda: points("sobol", n, d, randomize="owen", seed=1),
          "Sobol(scramble=True) (LMS+shift)", lambda: qmc.Sobol(d, scramble=True, seed=1).random_base2(ns.log2n)),
-        ("halton/none", lambda: points("halton", n, d, randomize="none"),
+        ("halton:none", lambda: points("halton", n, d, randomize="none"),
          "Halton(scramble=False)", lambda: qmc.Halton(d, scramble=False).random(n)),
-        ("halton/permute-digits", lambda: points("halton", n, d, randomize="permute-digits", seed=1),
+        ("halton:permute-digits", lambda: points("halton", n, d, randomize="permute-digits", seed=1),
          "Halton(scramble=True)", lambda: qmc.Halton(d, scramble=True, seed=1).random(n)),
     ]
     import numba
