@@ -1,0 +1,232 @@
+"""Faure's (0, s)-sequence in a prime base b >= s, with digit randomizations.
+
+Construction (Faure 1982, "Discrépance de suites associées à un système de
+numération (en dimension s)", Acta Arith. 41, 337-351; Niederreiter 1992,
+"Random Number Generation and Quasi-Monte Carlo Methods", §4.2): write the
+index as i = sum_k a_k b^k.  Coordinate j (0 <= j < b) has the digits
+y_r = sum_{k >= r} C_j[r, k] a_k mod b and the value sum_r y_r b^-(r+1), with
+the generator matrix C_j = P^j, where P[r, k] = binom(k, r) mod b is the
+upper-triangular Pascal matrix (the transpose of the lower-triangular one, so
+C_j = (P^T)^j in that convention) and P^0 = I: coordinate 0 is the van der
+Corput sequence in base b.  ``build`` forms P by Pascal's rule and its powers
+by matrix products mod b (P^j[r, k] = binom(k, r) j^(k-r) mod b, which the tests
+check independently).  For a prime b the b coordinates form a (0, b)-sequence:
+for all k, m >= 0 the points k b^m .. (k+1) b^m - 1 are a (0, m, s)-net in base
+b for every s <= b.
+
+Base and dimensions (options): ``dims=s`` takes the smallest prime b >= s
+(Faure's choice); ``base=b`` takes a prime b directly; with neither, s =
+DEFAULT_DIMS = 5 (b = 5: pixel position plus one bounce, and the 2D and 4D
+integrand test bed).  Either way the sampler provides all b coordinates of
+the base (ip[IP_MAX_DIMS] = b); dimensions >= b come from ``hashed_uniform``.
+With ``dims`` and ``base`` both given, base must be a prime >= dims.
+
+Digits: the index's digits are extracted exactly (integer division,
+:func:`tracer.sampling.radical_inverse.divmod_u64`); K output digits are
+formed, b^K <= 2^53 the largest such power, and the value is R / b^K for the
+integer R of those digits (exact while b^K <= 2^53, rounded once).  Unscrambled
+values are therefore exact for indices below b^K (K = 53 for b = 2, 33 for
+b = 3, 22 for b = 5); beyond, output digits past K are dropped (an error below
+b^-K).  Indices up to 2^64 - 1 are accepted.
+
+Randomizations, all applied to the output digits y_r of coordinate j with the
+key of (pixel, j), and all keeping every (0, m, s)-net property except
+Cranley-Patterson:
+
+* ``owen``: nested uniform scrambling (Owen 1995, "Randomly permuted
+  (t, m, s)-nets and (t, s)-sequences"): digit r is permuted by a uniformly
+  random permutation of {0..b-1} chosen by its node of the tree, i.e. by r and
+  the digits y_0 .. y_{r-1} above it (hashed per node like Halton's base-b
+  Owen scrambling, :func:`tracer.sampling.radical_inverse.owen_node_key`).
+* ``permute-digits``: one independent random permutation per coordinate and
+  digit position (Matoušek 1998, "On the L2-discrepancy for anchored boxes").
+* ``digit-shift``: y_r + e_r mod b with independent uniform digits e_r.
+* ``faure``: Faure's deterministic permutation sigma_b (Faure 1992; the one
+  Halton uses, :mod:`tracer.sampling.faure`) at every digit; the same for
+  every seed and pixel (not a randomization in the statistical sense).
+* ``cranley-patterson``: a random toroidal shift (x + u mod 1); it does not
+  keep the net property.
+* ``none``: the plain sequence.
+
+Random permutations are :func:`tracer.sampling.hashing.permutation_element`
+(exactly uniform over S_b for b <= 8192, given ideal hash words).  Digits
+beyond the index's leading digit are zero before scrambling and are scrambled
+too (a random permutation does not fix 0), so every randomized value has K
+random digits.
+"""
+import numpy as np
+from numba import njit
+
+from ..catalogue import SamplerInfo
+from ..context import (IP_A, IP_B, IP_C, IP_MAX_DIMS, IP_RANDOMIZE, IP_SEED, IP_TU_AUX, RAND_CRANLEY_PATTERSON,
+                       RAND_DIGIT_SHIFT, RAND_FAURE, RAND_OWEN, RAND_PERMUTE_DIGITS)
+from ..base2 import cp_shift_float
+from ..faure import faure_element
+from ..hashing import clamp_unit, dim_key, mix64, permutation_element_mixed, uniform_below
+from ..kernel import hashed_uniform
+from ..radical_inverse import digit_permutation_key, divmod_u64, owen_node_key
+
+INFO = SamplerInfo(
+    name="faure-sequence", sid=16, kind="sequence",
+    randomizations=("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen"),
+    default="owen", mappings=("per-pixel",), max_dims=1021, max_index=1 << 64,
+    summary="Faure (0, s)-sequence in a prime base b >= s: generator matrices P^j (Pascal matrix mod b); "
+            "option dims=s (b = smallest prime >= s, default s = 5) or base=b",
+    padding="dimensions >= b (the base, 5 by default, at most 1021) come from hashed_uniform",
+    label="Faure (0,s)-Sequence",
+    description="Faure's (0, s)-sequence: powers of the Pascal matrix in a prime base b >= s",
+    reference="Faure 1982, Discrepance de suites associees a un systeme de numeration (en dimension s), "
+              "Acta Arith. 41; Niederreiter 1992, §4.2",
+    options=("dims", "base"),
+)
+
+DEFAULT_DIMS = 5
+MAX_BASE = 1021          # the largest prime below 1024 (INFO.max_dims)
+
+_SHIFT_SALT = np.uint64(0x2545F4914F6CDD1D)
+_PERM_SALT = np.uint64(0x7C3F1A2B5D9E8F61)
+
+
+def _is_prime(n: int) -> bool:
+    return n >= 2 and all(n % p for p in range(2, int(n ** 0.5) + 1))
+
+
+def _option_int(cfg, name, value, lo, hi):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"sampler {cfg.name!r}: option {name} must be an integer, got {value!r}")
+    if not lo <= int(value) <= hi:
+        raise ValueError(f"sampler {cfg.name!r}: option {name} must be in [{lo}, {hi}], got {value}")
+    return int(value)
+
+
+def choose_base(cfg) -> int:
+    """The prime base from the options ``dims`` / ``base`` (popped from cfg.options)."""
+    dims = cfg.options.pop("dims", None)
+    base = cfg.options.pop("base", None)
+    if dims is not None:
+        dims = _option_int(cfg, "dims", dims, 1, MAX_BASE)
+    if base is None:
+        base = max(DEFAULT_DIMS if dims is None else dims, 2)
+        while not _is_prime(base):
+            base += 1
+        return base
+    base = _option_int(cfg, "base", base, 2, MAX_BASE)
+    if not _is_prime(base):
+        raise ValueError(f"sampler {cfg.name!r}: option base must be a prime, got {base}")
+    if dims is not None and base < dims:
+        raise ValueError(f"sampler {cfg.name!r}: option base={base} must be >= dims={dims} "
+                         f"(a (0, s)-sequence in base b needs s <= b)")
+    return base
+
+
+def digit_counts(b: int):
+    """(K, D): K output digits (the largest K with b^K <= 2^53) and D index
+    digits (the smallest D with b^D >= 2^64)."""
+    k = 0
+    while b ** (k + 1) <= 1 << 53:
+        k += 1
+    d = 0
+    while b ** d < 1 << 64:
+        d += 1
+    return k, d
+
+
+def pascal_matrix(b: int, size: int) -> np.ndarray:
+    """P[r, k] = binom(k, r) mod b (size x size, upper triangular), by Pascal's
+    rule binom(k, r) = binom(k-1, r-1) + binom(k-1, r)."""
+    p = np.zeros((size, size), dtype=np.int64)
+    p[0, :] = 1
+    for k in range(1, size):
+        p[1:k + 1, k] = (p[0:k, k - 1] + p[1:k + 1, k - 1]) % b
+    return p
+
+
+def generator_matrices(b: int, count: int, size: int) -> np.ndarray:
+    """C_j = P^j mod b for j < count, shape (count, size, size) (C_0 = I)."""
+    p = pascal_matrix(b, size)
+    out = np.empty((count, size, size), dtype=np.int64)
+    c = np.eye(size, dtype=np.int64)
+    for j in range(count):
+        out[j] = c
+        c = (p @ c) % b        # entries < b <= 1021: sums of size products fit easily
+    return out
+
+
+def build(cfg, tables):
+    """Generator matrices of all b coordinates: rows r < K (output digits),
+    columns k < D (index digits), uint32[b, K, D] at IP_TU_AUX."""
+    b = choose_base(cfg)
+    k_out, d_in = digit_counts(b)
+    mats = generator_matrices(b, b, max(k_out, d_in))[:, :k_out, :d_in]
+    tables.ip[IP_A] = b
+    tables.ip[IP_B] = k_out
+    tables.ip[IP_C] = d_in
+    tables.ip[IP_TU_AUX] = tables.add_u32(mats)
+    tables.ip[IP_MAX_DIMS] = b
+    tables.custom_index = False
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _output_digit(tu, row, hi, b, inv_b):
+    """y_r = sum_{k >= r} C[r, k] a_k mod b, with hi = i // b^r (its digits are
+    a_r, a_{r+1}, ...) and ``row`` the offset of C[r, r] in tu."""
+    acc = np.uint64(0)
+    t = hi
+    k = row
+    while t != np.uint64(0):
+        t, d = divmod_u64(t, b, inv_b)
+        acc += np.uint64(tu[k]) * d         # < 64 * 1021^2: no overflow
+        k += 1
+    return acc % b
+
+
+@njit(cache=True, nogil=True)
+def faure_value(ip, tu, index, dim, mode, kd):
+    """Coordinate ``dim`` of point ``index`` under randomization ``mode`` with
+    the coordinate's key ``kd`` (float64 in [0, 1), before clamping)."""
+    b = np.uint64(ip[IP_A])
+    n_out = ip[IP_B]
+    n_in = ip[IP_C]
+    inv_b = 1.0 / np.float64(b)
+    mat = ip[IP_TU_AUX] + dim * n_out * n_in
+    kp = mix64(kd ^ _PERM_SALT)
+    ks = mix64(kd ^ _SHIFT_SALT)
+    hi = np.uint64(index)
+    r_int = np.uint64(0)       # the digits so far, as an integer
+    q = np.uint64(0)           # unscrambled digits so far: the Owen-tree node
+    big_b = np.uint64(1)       # b^r
+    plain = mode != RAND_OWEN and mode != RAND_PERMUTE_DIGITS and mode != RAND_DIGIT_SHIFT
+    for r in range(n_out):
+        if hi == np.uint64(0) and plain:
+            break              # y_r = 0 from here on, and sigma_b(0) = 0
+        y = _output_digit(tu, mat + r * n_in + r, hi, b, inv_b)
+        if hi != np.uint64(0):
+            hi, _ = divmod_u64(hi, b, inv_b)
+        if mode == RAND_OWEN:
+            z = permutation_element_mixed(y, b, owen_node_key(kp, r, q))
+            q += y * big_b
+        elif mode == RAND_PERMUTE_DIGITS:
+            z = permutation_element_mixed(y, b, digit_permutation_key(kp, r))
+        elif mode == RAND_DIGIT_SHIFT:
+            z = y + uniform_below(ks, r, b)
+            if z >= b:
+                z -= b
+        elif mode == RAND_FAURE:
+            z = faure_element(b, y)
+        else:
+            z = y
+        r_int = r_int * b + z
+        big_b = big_b * b
+    return np.float64(r_int) / np.float64(big_b)
+
+
+@njit(cache=True, nogil=True)
+def value(ip, tu, tf, px, py, index, dim, key):
+    if dim >= ip[IP_A]:
+        return hashed_uniform(ip[IP_SEED], px, py, index, dim)     # beyond the base's b coordinates
+    mode = ip[IP_RANDOMIZE]
+    kd = dim_key(key, dim)
+    x = faure_value(ip, tu, index, dim, mode, kd)
+    if mode == RAND_CRANLEY_PATTERSON:
+        return cp_shift_float(x, kd)
+    return clamp_unit(x)
