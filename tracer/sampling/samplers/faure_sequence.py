@@ -22,7 +22,8 @@ the base (ip[IP_MAX_DIMS] = b); dimensions >= b come from ``hashed_uniform``.
 With ``dims`` and ``base`` both given, base must be a prime >= dims.
 
 Digits: the index's digits are extracted exactly (integer division,
-:func:`tracer.sampling.radical_inverse.divmod_u64`); K output digits are
+:func:`tracer.sampling.radical_inverse.divmod_u64`) once and packed into two
+64-bit words (bit_length(b - 1) bits a digit); K output digits are
 formed, b^K <= 2^53 the largest such power, and the value is R / b^K for the
 integer R of those digits (exact while b^K <= 2^53, rounded once).  Unscrambled
 values are therefore exact for indices below b^K (K = 53 for b = 2, 33 for
@@ -39,7 +40,9 @@ Cranley-Patterson:
   the digits y_0 .. y_{r-1} above it (hashed per node like Halton's base-b
   Owen scrambling, :func:`tracer.sampling.radical_inverse.owen_node_key`).
 * ``permute-digits``: one independent random permutation per coordinate and
-  digit position (Matoušek 1998, "On the L2-discrepancy for anchored boxes").
+  digit position (Matoušek 1998, "On the L2-discrepancy for anchored boxes");
+  for b <= 12 several digits' Fisher-Yates shuffles share one accepted hash
+  word, as Halton's (:mod:`tracer.sampling.radical_inverse`).
 * ``digit-shift``: y_r + e_r mod b with independent uniform digits e_r.
 * ``faure``: Faure's deterministic permutation sigma_b (Faure 1992; the one
   Halton uses, :mod:`tracer.sampling.faure`) at every digit; the same for
@@ -58,11 +61,12 @@ import numpy as np
 from numba import njit
 
 from ..catalogue import SamplerInfo
-from ..context import (IP_A, IP_B, IP_C, IP_MAX_DIMS, IP_RANDOMIZE, IP_SEED, IP_TU_AUX, RAND_CRANLEY_PATTERSON,
+from ..context import (IP_A, IP_B, IP_C, IP_D, IP_MAX_DIMS, IP_RANDOMIZE, IP_SEED, IP_TU_AUX, RAND_CRANLEY_PATTERSON,
                        RAND_DIGIT_SHIFT, RAND_FAURE, RAND_OWEN, RAND_PERMUTE_DIGITS)
 from ..base2 import cp_shift_float
 from ..faure import faure_element
-from ..hashing import clamp_unit, dim_key, mix64, permutation_element_mixed, uniform_below
+from ..hashing import (FY_PACK_MAX_N, FY_PACKED_PER_WORD, FY_PACKED_RANGE, accepted_word, clamp_unit, dim_key,
+                       fisher_yates_from_word, mix64, permutation_element_mixed, uniform_below)
 from ..kernel import hashed_uniform
 from ..radical_inverse import digit_permutation_key, divmod_u64, owen_node_key
 
@@ -154,30 +158,29 @@ def generator_matrices(b: int, count: int, size: int) -> np.ndarray:
 
 def build(cfg, tables):
     """Generator matrices of all b coordinates: rows r < K (output digits),
-    columns k < D (index digits), uint32[b, K, D] at IP_TU_AUX."""
+    columns k < D (index digits), uint32[b, K, D] at IP_TU_AUX; ip[IP_A] = b,
+    IP_B = K, IP_C = D, IP_D = bits of a packed index digit."""
     b = choose_base(cfg)
     k_out, d_in = digit_counts(b)
     mats = generator_matrices(b, b, max(k_out, d_in))[:, :k_out, :d_in]
     tables.ip[IP_A] = b
     tables.ip[IP_B] = k_out
     tables.ip[IP_C] = d_in
+    bits = (b - 1).bit_length()
+    assert d_in <= 2 * (64 // bits), b          # the index's digits fit two packed words
+    tables.ip[IP_D] = bits
     tables.ip[IP_TU_AUX] = tables.add_u32(mats)
     tables.ip[IP_MAX_DIMS] = b
     tables.custom_index = False
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _output_digit(tu, row, hi, b, inv_b):
-    """y_r = sum_{k >= r} C[r, k] a_k mod b, with hi = i // b^r (its digits are
-    a_r, a_{r+1}, ...) and ``row`` the offset of C[r, r] in tu."""
-    acc = np.uint64(0)
-    t = hi
-    k = row
-    while t != np.uint64(0):
-        t, d = divmod_u64(t, b, inv_b)
-        acc += np.uint64(tu[k]) * d         # < 64 * 1021^2: no overflow
-        k += 1
-    return acc % b
+def _digit(lo, hi, k, bits, per_word):
+    """Index digit a_k from the two packed words (``bits`` bits a digit)."""
+    mask = (np.uint64(1) << np.uint64(bits)) - np.uint64(1)
+    if k < per_word:
+        return (lo >> np.uint64(k * bits)) & mask
+    return (hi >> np.uint64((k - per_word) * bits)) & mask
 
 
 @njit(cache=True, nogil=True)
@@ -187,26 +190,58 @@ def faure_value(ip, tu, index, dim, mode, kd):
     b = np.uint64(ip[IP_A])
     n_out = ip[IP_B]
     n_in = ip[IP_C]
+    bits = ip[IP_D]
+    per_word = 64 // bits
     inv_b = 1.0 / np.float64(b)
+    # the index's digits a_0 .. a_{n_dig-1}, packed into two words (build checks they fit)
+    lo = np.uint64(0)
+    hi = np.uint64(0)
+    n_dig = 0
+    a = np.uint64(index)
+    while a != np.uint64(0):
+        a, d = divmod_u64(a, b, inv_b)
+        if n_dig < per_word:
+            lo |= d << np.uint64(n_dig * bits)
+        else:
+            hi |= d << np.uint64((n_dig - per_word) * bits)
+        n_dig += 1
     mat = ip[IP_TU_AUX] + dim * n_out * n_in
     kp = mix64(kd ^ _PERM_SALT)
     ks = mix64(kd ^ _SHIFT_SALT)
-    hi = np.uint64(index)
     r_int = np.uint64(0)       # the digits so far, as an integer
     q = np.uint64(0)           # unscrambled digits so far: the Owen-tree node
     big_b = np.uint64(1)       # b^r
+    packed = b <= np.uint64(FY_PACK_MAX_N)
+    per_perm_word = FY_PACKED_PER_WORD[np.int64(b)] if packed else 0
+    word_range = FY_PACKED_RANGE[np.int64(b)] if packed else np.uint64(1)
+    left = 0
+    w = 0
+    u = np.uint64(0)
     plain = mode != RAND_OWEN and mode != RAND_PERMUTE_DIGITS and mode != RAND_DIGIT_SHIFT
     for r in range(n_out):
-        if hi == np.uint64(0) and plain:
+        if r >= n_dig and plain:
             break              # y_r = 0 from here on, and sigma_b(0) = 0
-        y = _output_digit(tu, mat + r * n_in + r, hi, b, inv_b)
-        if hi != np.uint64(0):
-            hi, _ = divmod_u64(hi, b, inv_b)
+        # y_r = sum_{k >= r} C_j[r, k] a_k mod b (< 64 * 1021^2 before the mod)
+        acc = np.uint64(0)
+        row = mat + r * n_in
+        for k in range(r, n_dig):
+            acc += np.uint64(tu[row + k]) * _digit(lo, hi, k, bits, per_word)
+        _, y = divmod_u64(acc, b, inv_b)
         if mode == RAND_OWEN:
             z = permutation_element_mixed(y, b, owen_node_key(kp, r, q))
             q += y * big_b
         elif mode == RAND_PERMUTE_DIGITS:
-            z = permutation_element_mixed(y, b, digit_permutation_key(kp, r))
+            if packed:
+                # b <= FY_PACK_MAX_N: several digits' Fisher-Yates shuffles per accepted word
+                if left == 0:
+                    u = accepted_word(kp, w, word_range)
+                    w += 1
+                    left = per_perm_word
+                pz, u = fisher_yates_from_word(np.int64(y), np.int64(b), u)
+                z = np.uint64(pz)
+                left -= 1
+            else:
+                z = permutation_element_mixed(y, b, digit_permutation_key(kp, r))
         elif mode == RAND_DIGIT_SHIFT:
             z = y + uniform_below(ks, r, b)
             if z >= b:
