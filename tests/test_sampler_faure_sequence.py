@@ -13,8 +13,22 @@ import pytest
 
 from tracer.sampling.catalogue import RANDOMIZATION_IDS
 from tracer.sampling.context import IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_SEED
-from tracer.sampling.samplers import faure_sequence as mod
 from tracer.sampling.tables import BuildConfig, TableWriter
+
+
+class _Lazy:
+    """The sampler module, imported at first use: importing ``tracer.sampling.samplers``
+    while tests are being collected would make the package attribute ``samplers``
+    the subpackage for test modules collected later."""
+
+    def __getattr__(self, name):
+        if name.startswith("_") or name.startswith("pytest"):
+            raise AttributeError(name)          # pytest's probes while collecting
+        import importlib
+        return getattr(importlib.import_module("tracer.sampling.samplers.faure_sequence"), name)
+
+
+mod = _Lazy()
 
 NET_RANDOMIZATIONS = ("none", "owen", "permute-digits", "digit-shift", "faure")
 
@@ -103,8 +117,8 @@ def test_generator_matrices_are_pascal_powers_closed_form(b):
     assert np.array_equal(p_b, np.eye(size, dtype=np.int64))
 
 
-@pytest.mark.parametrize("opts,b", [({"dims": 2}, 2), ({"dims": 3}, 3), ({"base": 5}, 5), ({"dims": 6}, 7),
-                                    ({"dims": 12}, 13)])
+@pytest.mark.parametrize("opts,b", [({"dimensions": 2}, 2), ({"dimensions": 3}, 3), ({"base": 5}, 5),
+                                    ({"dimensions": 6}, 7), ({"dimensions": 12}, 13)])
 def test_unrandomized_values_equal_the_definition(opts, b):
     ctx = _context("none", **opts)
     assert ctx[0][IP_MAX_DIMS] == b
@@ -118,7 +132,7 @@ def test_unrandomized_values_equal_the_definition(opts, b):
 
 def test_huge_indices_keep_the_leading_digits():
     # Beyond b^K output digits past K are dropped (module doc); indices up to 2^64 - 1 are valid.
-    ctx = _context("none", dims=3)
+    ctx = _context("none", dimensions=3)
     idx = [2 ** 64 - 1, 2 ** 63 + 5, 3 ** 40 + 2]
     digits, k_out = _exact_digits(_values(ctx, idx, 3, key=0), 3)
     for row, i in enumerate(idx):
@@ -127,8 +141,8 @@ def test_huge_indices_keep_the_leading_digits():
 
 
 @pytest.mark.parametrize("rand", NET_RANDOMIZATIONS)
-@pytest.mark.parametrize("opts,b,m,lams", [({"dims": 2}, 2, 6, (1, 3)), ({"dims": 3}, 3, 4, (1, 2)),
-                                           ({"dims": 4}, 5, 3, (1, 3)), ({"dims": 7}, 7, 2, (1, 4))])
+@pytest.mark.parametrize("opts,b,m,lams", [({"dimensions": 2}, 2, 6, (1, 3)), ({"dimensions": 3}, 3, 4, (1, 2)),
+                                           ({"dimensions": 4}, 5, 3, (1, 3)), ({"dimensions": 7}, 7, 2, (1, 4))])
 def test_every_prefix_of_lambda_b_m_points_is_a_net(rand, opts, b, m, lams):
     ctx = _context(rand, seed=3, **opts)
     n = max(lams) * b ** m
@@ -143,7 +157,7 @@ def test_every_prefix_of_lambda_b_m_points_is_a_net(rand, opts, b, m, lams):
 @pytest.mark.parametrize("rand", ["none", "owen"])
 def test_later_blocks_are_nets_too(rand):
     # (0, s)-sequence: points k b^m .. (k+1) b^m - 1 are a (0, m, s)-net for every k
-    ctx = _context(rand, dims=3)
+    ctx = _context(rand, dimensions=3)
     for k in (1, 5, 31):
         digits, k_out = _exact_digits(_values(ctx, range(k * 27, (k + 1) * 27), 3, key=5), 3)
         assert _net_counts_ok(digits, k_out, 3, 3, 1), k
@@ -151,7 +165,7 @@ def test_later_blocks_are_nets_too(rand):
 
 def test_cranley_patterson_breaks_the_net_property():
     # the checker is not vacuous: a toroidal shift is not digital
-    ctx = _context("cranley-patterson", dims=3)
+    ctx = _context("cranley-patterson", dimensions=3)
     broken = 0
     for key in range(10):
         digits, k_out = _exact_digits(_values(ctx, range(27), 3, key), 3)
@@ -173,7 +187,7 @@ def test_owen_scrambles_digits_by_tree_node_permute_digits_does_not():
     b, trials = 5, 400
     same = {}
     for rand in ("owen", "permute-digits"):
-        ctx = _context(rand, dims=4)
+        ctx = _context(rand, dimensions=4)
         hits = 0
         for key in range(trials):
             d1 = _first_two_digits(ctx, 1, key, 0, b)
@@ -191,7 +205,7 @@ def test_randomized_digits_are_uniform(rand):
     # One point, many keys: its first digit in every coordinate is uniform on {0..b-1}
     # (chi-square, 4 degrees of freedom: 18.47 is the 0.999 quantile).
     b, trials = 5, 1000
-    ctx = _context(rand, dims=5)
+    ctx = _context(rand, dimensions=5)
     vals = _values(ctx, [0], 5, key=0)      # warm-up
     counts = np.zeros((5, b))
     for key in range(trials):
@@ -205,35 +219,99 @@ def test_randomized_digits_are_uniform(rand):
 @pytest.mark.parametrize("rand", ["owen", "permute-digits", "digit-shift", "cranley-patterson"])
 def test_randomized_estimates_are_unbiased(rand):
     # f(x) = prod_j 3 x_j^2 integrates to 1 over [0,1)^4; 200 replicates of n = 125 points
-    ctx = _context(rand, dims=4)
+    ctx = _context(rand, dimensions=4)
     reps = 200
     est = np.array([np.prod(3 * _values(ctx, range(125), 4, key) ** 2, axis=1).mean() for key in range(reps)])
     assert abs(est.mean() - 1) < 4 * est.std(ddof=1) / np.sqrt(reps) + 1e-12
 
 
 def test_values_are_float32_safe_and_deterministic():
-    ctx = _context("owen", dims=3)
+    ctx = _context("owen", dimensions=3)
     v = _values(ctx, [0, 1, 2 ** 33, 2 ** 64 - 1], 3, key=3)
     assert np.all(v >= 0) and np.all(v.astype(np.float32) < 1)
     assert np.array_equal(v, _values(ctx, [0, 1, 2 ** 33, 2 ** 64 - 1], 3, key=3))
     assert not np.array_equal(v, _values(ctx, [0, 1, 2 ** 33, 2 ** 64 - 1], 3, key=4))
 
 
-@pytest.mark.parametrize("opts,b", [({}, 5), ({"dims": 1}, 2), ({"dims": 4}, 5), ({"dims": 5}, 5), ({"dims": 8}, 11),
-                                    ({"base": 3}, 3), ({"dims": 3, "base": 7}, 7), ({"base": 1021}, 1021)])
+@pytest.mark.parametrize("opts,b", [({}, 5), ({"dimensions": 1}, 2), ({"dimensions": 4}, 5), ({"dimensions": 5}, 5),
+                                    ({"dimensions": 8}, 11), ({"base": 3}, 3), ({"dimensions": 3, "base": 7}, 7),
+                                    ({"base": 1021}, 1021)])
 def test_base_choice(opts, b):
     ip = _context("none", **opts)[0]
     assert ip[IP_MAX_DIMS] == b
 
 
 @pytest.mark.parametrize("opts,fragment", [({"base": 9}, "base must be a prime, got 9"),
-                                           ({"base": 3, "dims": 4}, "base=3 must be >= dims=4"),
-                                           ({"dims": 0}, "option dims must be in [1, 1021], got 0"),
-                                           ({"dims": 2000}, "option dims must be in [1, 1021], got 2000"),
+                                           ({"base": 3, "dimensions": 4}, "base=3 must be >= dimensions=4"),
+                                           ({"dimensions": 0}, "option dimensions must be in [1, 1021], got 0"),
+                                           ({"dimensions": 2000}, "option dimensions must be in [1, 1021], got 2000"),
                                            ({"base": 1031}, "option base must be in [2, 1021], got 1031"),
-                                           ({"dims": 2.5}, "option dims must be an integer, got 2.5"),
+                                           ({"dimensions": 2.5}, "option dimensions must be an integer, got 2.5"),
                                            ({"base": True}, "option base must be an integer, got True")])
 def test_bad_options_are_one_line_errors(opts, fragment):
     with pytest.raises(ValueError, match="faure-sequence") as err:
         _context("none", **opts)
     assert fragment in str(err.value) and "\n" not in str(err.value)
+
+
+# ---------------------------------------------------------------------------
+# Through the public API: points(), the renderer's kernels, a tiny render
+
+
+def test_points_unrandomized_equal_the_definition_and_catalogue_row():
+    import tracer
+    from tracer.sampling.points import samplers   # tracer.samplers: shadowed by the subpackage once imported
+    row = {s["name"]: s for s in samplers()}["faure-sequence"]
+    assert (row["sid"], row["kind"], row["default_randomization"], row["max_dims"]) == (16, "sequence", "owen", 1021)
+    p = tracer.points("faure-sequence", 140, 5, randomize="none", dimensions=4, pixel=(3, 2))
+    digits, k_out = _exact_digits(p, 5)
+    for i in range(140):
+        assert [int(v) for v in digits[i]] == [_definition(i, j, 5, k_out) for j in range(5)]
+
+
+def test_points_owen_prefixes_are_nets_and_dims_beyond_the_base_are_hashed():
+    import tracer
+    from tracer.sampling import hashed_uniform
+    p = tracer.points("faure-sequence", 250, 5, seed=4, pixel=(2, 7), base=5)
+    digits, k_out = _exact_digits(p, 5)
+    assert _net_counts_ok(digits, k_out, 5, 3, 2)
+    q = tracer.points("faure-sequence", 8, 7, seed=4, pixel=(2, 7))      # default base 5
+    assert np.array_equal(q[:, :5], p[:8])
+    assert all(q[i, d] == hashed_uniform(4, 2, 7, i, d) for i in range(8) for d in (5, 6))
+    with pytest.raises(ValueError, match="option base must be a prime, got 4"):
+        tracer.points("faure-sequence", 4, 2, base=4)
+
+
+def test_renderer_consumption_equals_points():
+    from numba import njit
+    from tracer.sampling import make_context, pixel_sample_index, points, sample_value
+
+    @njit
+    def render_like(ip, tu, tf, px, py, n, dims, out):
+        for j in range(n):
+            idx = pixel_sample_index(ip, tu, tf, px, py, j)
+            for d in range(dims):
+                out[j, d] = sample_value(ip, tu, tf, px, py, idx, d)
+
+    for rand in ("owen", "permute-digits", "none"):
+        ctx = make_context("faure-sequence", rand, seed=9, width=8, height=8, dimensions=3)
+        got = np.empty((16, 6))
+        render_like(ctx.ip, ctx.tu, ctx.tf, 5, 3, 16, 6, got)
+        want = points("faure-sequence", 16, 6, seed=9, randomize=rand, pixel=(5, 3), width=8, height=8,
+                      dimensions=3)
+        np.testing.assert_array_equal(got, want)
+
+
+def test_tiny_render_matches_the_analytic_irradiance():
+    # Every pixel is an independent randomization (per-pixel keys), so the pixel mean has a
+    # standard error from the pixels; the small emitter's irradiance is a closed form.
+    import math
+    import tracer
+    from tracer_scenes import rectangle_irradiance, small_light_scene
+    half, h, le, albedo = 0.05, 1.0, 100.0, 0.5
+    expected = albedo / math.pi * le * 4 * rectangle_irradiance(half, half, h)
+    r = tracer.render(small_light_scene(half, h, le, albedo, size=8), sampler="faure-sequence", spp=25, seed=5,
+                      integrator="nee", max_depth=1, rr_start_depth=0)
+    v = r.image[..., 0].astype(np.float64).ravel()
+    assert r.nonfinite == 0 and np.all(np.isfinite(v))
+    assert abs(v.mean() - expected) < 4 * v.std(ddof=1) / math.sqrt(v.size) + 1e-5 * expected

@@ -11,8 +11,22 @@ from scipy.stats import qmc
 from tracer.discrepancies import discrepancy
 from tracer.sampling.catalogue import RANDOMIZATION_IDS
 from tracer.sampling.context import IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_SEED
-from tracer.sampling.samplers import larcher_pillichshammer as mod
 from tracer.sampling.tables import BuildConfig, TableWriter
+
+
+class _Lazy:
+    """The sampler module, imported at first use: importing ``tracer.sampling.samplers``
+    while tests are being collected would make the package attribute ``samplers``
+    the subpackage for test modules collected later."""
+
+    def __getattr__(self, name):
+        if name.startswith("_") or name.startswith("pytest"):
+            raise AttributeError(name)          # pytest's probes while collecting
+        import importlib
+        return getattr(importlib.import_module("tracer.sampling.samplers.larcher_pillichshammer"), name)
+
+
+mod = _Lazy()
 
 RANDOMIZATIONS = ("none", "owen", "owen-exact", "digit-shift")
 
@@ -172,3 +186,56 @@ def test_owen_scrambled_3d_net_has_lower_mean_square_l2_star_than_sobol():
     sob = np.mean([discrepancy(points("sobol", n, 3, randomize="owen", seed=s), "L2-star") ** 2
                    for s in range(reps)])
     assert lp / sob < 0.93
+
+
+# ---------------------------------------------------------------------------
+# Through the public API: points(), the renderer's kernels, a tiny render
+
+
+def test_points_are_nets_and_catalogue_row():
+    import tracer
+    from tracer.sampling.points import samplers   # tracer.samplers: shadowed by the subpackage once imported
+    row = {s["name"]: s for s in samplers()}["larcher-pillichshammer"]
+    assert (row["sid"], row["kind"], row["default_randomization"]) == (17, "set", "owen")
+    for rand in ("none", "owen"):
+        p = tracer.points("larcher-pillichshammer", 128, 6, seed=2, randomize=rand, pixel=(4, 1))
+        bits = _bits(p)
+        assert _is_net(bits[:, :3], 7) and _is_net(bits[:, 3:], 7)
+    want = np.array([_lp_reference(i, 7) for i in range(128)], dtype=np.int64)
+    assert np.array_equal(_bits(tracer.points("larcher-pillichshammer", 128, 3, randomize="none")), want)
+    with pytest.raises(ValueError, match="power of two <= 2\\^31, got 48"):
+        tracer.points("larcher-pillichshammer", 48, 2)
+
+
+def test_renderer_consumption_equals_points():
+    from numba import njit
+    from tracer.sampling import make_context, pixel_sample_index, points, sample_value
+
+    @njit
+    def render_like(ip, tu, tf, px, py, n, dims, out):
+        for j in range(n):
+            idx = pixel_sample_index(ip, tu, tf, px, py, j)
+            for d in range(dims):
+                out[j, d] = sample_value(ip, tu, tf, px, py, idx, d)
+
+    for rand in RANDOMIZATIONS:
+        ctx = make_context("larcher-pillichshammer", rand, seed=9, n=16, width=8, height=8)
+        got = np.empty((16, 7))
+        render_like(ctx.ip, ctx.tu, ctx.tf, 5, 3, 16, 7, got)
+        want = points("larcher-pillichshammer", 16, 7, seed=9, randomize=rand, pixel=(5, 3), width=8, height=8)
+        np.testing.assert_array_equal(got, want)
+
+
+def test_tiny_render_matches_the_analytic_irradiance():
+    import math
+    import tracer
+    from tracer_scenes import rectangle_irradiance, small_light_scene
+    half, h, le, albedo = 0.05, 1.0, 100.0, 0.5
+    expected = albedo / math.pi * le * 4 * rectangle_irradiance(half, half, h)
+    r = tracer.render(small_light_scene(half, h, le, albedo, size=8), sampler="larcher-pillichshammer", spp=16,
+                      seed=5, integrator="nee", max_depth=1, rr_start_depth=0)
+    v = r.image[..., 0].astype(np.float64).ravel()
+    assert r.nonfinite == 0 and np.all(np.isfinite(v))
+    assert abs(v.mean() - expected) < 4 * v.std(ddof=1) / math.sqrt(v.size) + 1e-5 * expected
+    with pytest.raises(ValueError, match="power of two"):
+        tracer.render(small_light_scene(size=4), sampler="larcher-pillichshammer", spp=12)

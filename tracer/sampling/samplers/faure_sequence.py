@@ -14,12 +14,14 @@ check independently).  For a prime b the b coordinates form a (0, b)-sequence:
 for all k, m >= 0 the points k b^m .. (k+1) b^m - 1 are a (0, m, s)-net in base
 b for every s <= b.
 
-Base and dimensions (options): ``dims=s`` takes the smallest prime b >= s
-(Faure's choice); ``base=b`` takes a prime b directly; with neither, s =
-DEFAULT_DIMS = 5 (b = 5: pixel position plus one bounce, and the 2D and 4D
-integrand test bed).  Either way the sampler provides all b coordinates of
-the base (ip[IP_MAX_DIMS] = b); dimensions >= b come from ``hashed_uniform``.
-With ``dims`` and ``base`` both given, base must be a prime >= dims.
+Base and dimensions (options): ``dimensions=s`` takes the smallest prime
+b >= s (Faure's choice); ``base=b`` takes a prime b directly; with neither,
+s = DEFAULT_DIMS = 5 (b = 5: pixel position plus one bounce, and the 2D and
+4D integrand test bed).  Either way the sampler provides all b coordinates
+of the base (ip[IP_MAX_DIMS] = b); dimensions >= b come from
+``hashed_uniform``.  With both options, base must be a prime >= dimensions.
+(``dimensions``, not ``dims``: ``points(name, n, dims, **options)`` takes
+``dims`` itself.)
 
 Digits: the index's digits are extracted exactly (integer division,
 :func:`tracer.sampling.radical_inverse.divmod_u64`) once and packed into two
@@ -75,13 +77,13 @@ INFO = SamplerInfo(
     randomizations=("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen"),
     default="owen", mappings=("per-pixel",), max_dims=1021, max_index=1 << 64,
     summary="Faure (0, s)-sequence in a prime base b >= s: generator matrices P^j (Pascal matrix mod b); "
-            "option dims=s (b = smallest prime >= s, default s = 5) or base=b",
+            "option dimensions=s (b = smallest prime >= s, default s = 5) or base=b",
     padding="dimensions >= b (the base, 5 by default, at most 1021) come from hashed_uniform",
     label="Faure (0,s)-Sequence",
     description="Faure's (0, s)-sequence: powers of the Pascal matrix in a prime base b >= s",
     reference="Faure 1982, Discrepance de suites associees a un systeme de numeration (en dimension s), "
               "Acta Arith. 41; Niederreiter 1992, §4.2",
-    options=("dims", "base"),
+    options=("dimensions", "base"),
 )
 
 DEFAULT_DIMS = 5
@@ -104,11 +106,11 @@ def _option_int(cfg, name, value, lo, hi):
 
 
 def choose_base(cfg) -> int:
-    """The prime base from the options ``dims`` / ``base`` (popped from cfg.options)."""
-    dims = cfg.options.pop("dims", None)
+    """The prime base from the options ``dimensions`` / ``base`` (popped from cfg.options)."""
+    dims = cfg.options.pop("dimensions", None)
     base = cfg.options.pop("base", None)
     if dims is not None:
-        dims = _option_int(cfg, "dims", dims, 1, MAX_BASE)
+        dims = _option_int(cfg, "dimensions", dims, 1, MAX_BASE)
     if base is None:
         base = max(DEFAULT_DIMS if dims is None else dims, 2)
         while not _is_prime(base):
@@ -118,7 +120,7 @@ def choose_base(cfg) -> int:
     if not _is_prime(base):
         raise ValueError(f"sampler {cfg.name!r}: option base must be a prime, got {base}")
     if dims is not None and base < dims:
-        raise ValueError(f"sampler {cfg.name!r}: option base={base} must be >= dims={dims} "
+        raise ValueError(f"sampler {cfg.name!r}: option base={base} must be >= dimensions={dims} "
                          f"(a (0, s)-sequence in base b needs s <= b)")
     return base
 
