@@ -315,3 +315,44 @@ def test_tiny_render_matches_the_analytic_irradiance():
     v = r.image[..., 0].astype(np.float64).ravel()
     assert r.nonfinite == 0 and np.all(np.isfinite(v))
     assert abs(v.mean() - expected) < 4 * v.std(ddof=1) / math.sqrt(v.size) + 1e-5 * expected
+
+
+@pytest.mark.parametrize("base,w,h", [(2, 5, 3), (3, 10, 9), (5, 7, 4), (7, 50, 8)])
+def test_global_mapping_puts_each_sample_in_its_pixel(base, w, h):
+    # Sample j of pixel (x, y) has index j b^m + l, l < b^m; the index's coordinates 0 and 1
+    # (from the definition) lie in cell (x, y) of the b^ex x b^ey grid, and dimensions 0, 1
+    # are the exact in-pixel offsets frac(b^ex x_0), frac(b^ey x_1).
+    from tracer.sampling import make_context, pixel_sample_index, sample_value
+    ctx = make_context("faure-sequence", "owen", mapping="global", width=w, height=h, seed=3, base=base)
+    ex = next(e for e in range(20) if base ** e >= w)
+    ey = next(e for e in range(20) if base ** e >= h)
+    k_out = mod.digit_counts(base)[0]
+    seen = set()
+    for py in range(h):
+        for px in range(w):
+            for j in range(3):
+                i = int(pixel_sample_index(*ctx.args, px, py, j))
+                assert i // base ** (ex + ey) == j and i not in seen
+                seen.add(i)
+                r0, r1 = _definition(i, 0, base, k_out), _definition(i, 1, base, k_out)
+                q0, q1 = base ** (k_out - ex), base ** (k_out - ey)
+                assert (r0 // q0, r1 // q1) == (px, py)
+                assert sample_value(*ctx.args, px, py, i, 0) == (r0 % q0) / q0
+                assert sample_value(*ctx.args, px, py, i, 1) == (r1 % q1) / q1
+
+
+def test_global_mapping_errors_and_render():
+    import math
+    import tracer
+    from tracer_scenes import rectangle_irradiance, small_light_scene
+    with pytest.raises(ValueError, match="global mapping supports images up to 65536"):
+        tracer.points("faure-sequence", 1, 2, mapping="global", width=70000, height=2)
+    half, h, le, albedo = 0.05, 1.0, 100.0, 0.5
+    expected = albedo / math.pi * le * 4 * rectangle_irradiance(half, half, h)
+    r = tracer.render(small_light_scene(half, h, le, albedo, size=8), sampler="faure-sequence", spp=25, seed=5,
+                      integrator="nee", max_depth=1, rr_start_depth=0, mapping="global")
+    v = r.image[..., 0].astype(np.float64)
+    assert r.nonfinite == 0 and np.all(np.isfinite(v))
+    # One randomization for the whole image (pixels not independent): the per-pixel bound, which
+    # the measured errors (|rel. error| <= 1.3e-5 for seeds 0-3, bound ~8e-5) meet easily.
+    assert abs(v.mean() - expected) < 4 * v.std(ddof=1) / math.sqrt(v.size) + 1e-5 * expected

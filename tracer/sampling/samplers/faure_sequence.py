@@ -32,6 +32,21 @@ values are therefore exact for indices below b^K (K = 53 for b = 2, 33 for
 b = 3, 22 for b = 5); beyond, output digits past K are dropped (an error below
 b^-K).  Indices up to 2^64 - 1 are accepted.
 
+Global mapping (one sequence laid over the image, as pbrt's Sobol' sampler
+does in base 2): the unit square is cut into b^ex x b^ey cells, b^ex >=
+width and b^ey >= height (images up to 65536 pixels a side), and pixel
+(x, y) is cell (x, y).  Coordinates 0 and 1 form a (0, m, 2)-net in every
+block of b^m indices (m = ex + ey), so block j holds exactly one point per
+cell: sample j of the pixel is the index j b^m + l, where the block offset
+l (m base-b digits) solves A l = t - c_j mod b, A being the first ex rows of
+C_0 and ey rows of C_1 restricted to the columns < m (invertible by the net
+property; ``build`` stores A^-1 mod b), t the digits of x and y (most
+significant first) and c_j what the digits of j contribute through the
+columns >= m.  Dimensions 0 and 1 are then the unscrambled in-pixel offsets
+frac(b^ex x_0) and frac(b^ey x_1) (as pbrt's Halton and Sobol' samplers),
+dimensions >= 2 use one randomization for the whole image; j is limited to
+b^(K-m) so that every index stays exact.
+
 Randomizations, all applied to the output digits y_r of coordinate j with the
 key of (pixel, j), and all keeping every (0, m, s)-net property except
 Cranley-Patterson:
@@ -63,8 +78,9 @@ import numpy as np
 from numba import njit
 
 from ..catalogue import SamplerInfo
-from ..context import (IP_A, IP_B, IP_C, IP_D, IP_MAX_DIMS, IP_RANDOMIZE, IP_SEED, IP_TU_AUX, RAND_CRANLEY_PATTERSON,
-                       RAND_DIGIT_SHIFT, RAND_FAURE, RAND_OWEN, RAND_PERMUTE_DIGITS)
+from ..context import (IP_A, IP_B, IP_C, IP_D, IP_E, IP_F, IP_J_LIMIT, IP_MAPPING, IP_MAX_DIMS, IP_RANDOMIZE,
+                       IP_SEED, IP_TU_AUX, IP_TU_AUX2, MAPPING_GLOBAL, RAND_CRANLEY_PATTERSON, RAND_DIGIT_SHIFT,
+                       RAND_FAURE, RAND_NONE, RAND_OWEN, RAND_PERMUTE_DIGITS)
 from ..base2 import cp_shift_float
 from ..faure import faure_element
 from ..hashing import (FY_PACK_MAX_N, FY_PACKED_PER_WORD, FY_PACKED_RANGE, accepted_word, clamp_unit, dim_key,
@@ -75,7 +91,7 @@ from ..radical_inverse import digit_permutation_key, divmod_u64, owen_node_key
 INFO = SamplerInfo(
     name="faure-sequence", sid=16, kind="sequence",
     randomizations=("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen"),
-    default="owen", mappings=("per-pixel",), max_dims=1021, max_index=1 << 64,
+    default="owen", mappings=("per-pixel", "global"), max_dims=1021, max_index=1 << 64,
     summary="Faure (0, s)-sequence in a prime base b >= s: generator matrices P^j (Pascal matrix mod b); "
             "option dimensions=s (b = smallest prime >= s, default s = 5) or base=b",
     padding="dimensions >= b (the base, 5 by default, at most 1021) come from hashed_uniform",
@@ -174,6 +190,8 @@ def build(cfg, tables):
     tables.ip[IP_TU_AUX] = tables.add_u32(mats)
     tables.ip[IP_MAX_DIMS] = b
     tables.custom_index = False
+    if cfg.mapping == "global":
+        _global_tables(cfg, tables, b, mats, k_out)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -186,9 +204,9 @@ def _digit(lo, hi, k, bits, per_word):
 
 
 @njit(cache=True, nogil=True)
-def faure_value(ip, tu, index, dim, mode, kd):
-    """Coordinate ``dim`` of point ``index`` under randomization ``mode`` with
-    the coordinate's key ``kd`` (float64 in [0, 1), before clamping)."""
+def faure_digits(ip, tu, index, dim, mode, kd):
+    """(R, B): coordinate ``dim`` of point ``index`` under randomization
+    ``mode`` with the coordinate's key ``kd`` is R / B, B = b^(digits formed)."""
     b = np.uint64(ip[IP_A])
     n_out = ip[IP_B]
     n_in = ip[IP_C]
@@ -254,13 +272,135 @@ def faure_value(ip, tu, index, dim, mode, kd):
             z = y
         r_int = r_int * b + z
         big_b = big_b * b
+    return r_int, big_b
+
+
+@njit(cache=True, nogil=True, inline="always")
+def faure_value(ip, tu, index, dim, mode, kd):
+    """Coordinate ``dim`` of point ``index`` (float64 in [0, 1), before clamping)."""
+    r_int, big_b = faure_digits(ip, tu, index, dim, mode, kd)
     return np.float64(r_int) / np.float64(big_b)
+
+
+# ---------------------------------------------------------------------------
+# Global mapping: one sequence over the image (as pbrt's Sobol'/Halton samplers)
+
+
+def inverse_mod(a, b: int) -> np.ndarray:
+    """Inverse of the square integer matrix ``a`` modulo the prime b (Gauss-Jordan)."""
+    m = a.shape[0]
+    aug = np.concatenate([np.asarray(a, dtype=np.int64) % b, np.eye(m, dtype=np.int64)], axis=1)
+    for c in range(m):
+        piv = next((r for r in range(c, m) if aug[r, c] % b), None)
+        if piv is None:
+            raise ValueError(f"matrix is singular modulo {b}")
+        aug[[c, piv]] = aug[[piv, c]]
+        aug[c] = aug[c] * pow(int(aug[c, c]), -1, b) % b
+        for r in range(m):
+            if r != c and aug[r, c]:
+                aug[r] = (aug[r] - aug[r, c] * aug[c]) % b
+    return aug[:, m:]
+
+
+def _global_tables(cfg, tables, b, mats, k_out):
+    """Pixel cells b^-ex x b^-ey of the unit square (b^ex >= width, b^ey >= height):
+    in every block of b^m indices (m = ex + ey) each cell holds one point, because
+    coordinates 0 and 1 form a (0, m, 2)-net.  The block offset l of pixel (x, y)
+    in block s solves A l = t - (the digits of s's contribution) mod b, A = the
+    first ex rows of C_0 and ey rows of C_1 (columns < m), t = the digits of x
+    and y, most significant first; A^-1 mod b is stored (uint32[m, m])."""
+    ex = ey = 0
+    while b ** ex < cfg.width:
+        ex += 1
+    while b ** ey < cfg.height:
+        ey += 1
+    m = ex + ey
+    bits = (b - 1).bit_length()
+    if cfg.width > 65536 or cfg.height > 65536 or m * bits > 64 or m > k_out:
+        raise ValueError(f"sampler {cfg.name!r}: the global mapping supports images up to 65536 pixels "
+                         f"wide and high, got {cfg.width}x{cfg.height}")
+    a = np.concatenate([mats[0][:ex, :m], mats[1][:ey, :m]], axis=0)
+    ip = tables.ip
+    ip[IP_E] = ex
+    ip[IP_F] = ey
+    ip[IP_TU_AUX2] = tables.add_u32(inverse_mod(a, b) if m else np.zeros(1))
+    ip[IP_J_LIMIT] = min(b ** (k_out - m), 1 << 62)     # indices below b^K: exact values
+    tables.custom_index = True
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _pixel_target(ip, tu, r, x, y, s):
+    """Row r of the system: target digit minus the contribution of the block number s."""
+    b = np.uint64(ip[IP_A])
+    inv_b = 1.0 / np.float64(b)
+    ex = ip[IP_E]
+    m = ex + ip[IP_F]
+    if r < ex:
+        c, row, v, nd = 0, r, x, ex
+    else:
+        c, row, v, nd = 1, r - ex, y, ip[IP_F]
+    for _ in range(nd - 1 - row):          # digit nd-1-row of v (most significant first)
+        v, _d = divmod_u64(v, b, inv_b)
+    _, t = divmod_u64(v, b, inv_b)
+    n_in = ip[IP_C]
+    base = ip[IP_TU_AUX] + c * ip[IP_B] * n_in + row * n_in + m
+    acc = np.uint64(0)
+    col = base
+    a = np.uint64(s)
+    while a != np.uint64(0):
+        a, d = divmod_u64(a, b, inv_b)
+        acc += np.uint64(tu[col]) * d
+        col += 1
+    _, acc = divmod_u64(acc, b, inv_b)
+    return t + b - acc if t < acc else t - acc
+
+
+@njit(cache=True, nogil=True)
+def sample_index(ip, tu, tf, px, py, j):
+    """Index of sample j of pixel (px, py) under the global mapping: j b^m + l."""
+    b = np.uint64(ip[IP_A])
+    inv_b = 1.0 / np.float64(b)
+    m = ip[IP_E] + ip[IP_F]
+    bits = np.uint64(ip[IP_D])
+    x = np.uint64(px)
+    y = np.uint64(py)
+    s = np.uint64(j)
+    rhs = np.uint64(0)                       # the m target digits, packed (build checks m * bits <= 64)
+    for r in range(m):
+        rhs |= _pixel_target(ip, tu, r, x, y, s) << (np.uint64(r) * bits)
+    mask = (np.uint64(1) << bits) - np.uint64(1)
+    inv = ip[IP_TU_AUX2]
+    l_int = np.uint64(0)
+    big_b = np.uint64(1)
+    for c in range(m):
+        acc = np.uint64(0)
+        for r in range(m):
+            acc += np.uint64(tu[inv + c * m + r]) * ((rhs >> (np.uint64(r) * bits)) & mask)
+        _, lc = divmod_u64(acc, b, inv_b)
+        l_int += lc * big_b
+        big_b *= b
+    return s * big_b + l_int
+
+
+@njit(cache=True, nogil=True)
+def _in_pixel(ip, tu, index, dim):
+    """Dimension 0/1 under the global mapping: frac(b^e x) of the unscrambled coordinate."""
+    r_int, big_b = faure_digits(ip, tu, index, dim, RAND_NONE, np.uint64(0))
+    cell = np.uint64(1)
+    for _ in range(ip[IP_E] if dim == 0 else ip[IP_F]):
+        cell *= np.uint64(ip[IP_A])
+    if big_b <= cell:
+        return 0.0
+    q = big_b // cell
+    return np.float64(r_int % q) / np.float64(q)
 
 
 @njit(cache=True, nogil=True)
 def value(ip, tu, tf, px, py, index, dim, key):
     if dim >= ip[IP_A]:
         return hashed_uniform(ip[IP_SEED], px, py, index, dim)     # beyond the base's b coordinates
+    if dim < 2 and ip[IP_MAPPING] == MAPPING_GLOBAL:
+        return clamp_unit(_in_pixel(ip, tu, index, dim))
     mode = ip[IP_RANDOMIZE]
     kd = dim_key(key, dim)
     x = faure_value(ip, tu, index, dim, mode, kd)
