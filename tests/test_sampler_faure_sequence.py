@@ -293,12 +293,13 @@ def test_renderer_consumption_equals_points():
             for d in range(dims):
                 out[j, d] = sample_value(ip, tu, tf, px, py, idx, d)
 
-    for rand in ("owen", "permute-digits", "none"):
-        ctx = make_context("faure-sequence", rand, seed=9, width=8, height=8, dimensions=3)
+    for rand, mapping in (("owen", "per-pixel"), ("permute-digits", "per-pixel"), ("none", "per-pixel"),
+                          ("owen", "global"), ("digit-shift", "global")):
+        ctx = make_context("faure-sequence", rand, seed=9, width=8, height=8, dimensions=3, mapping=mapping)
         got = np.empty((16, 6))
         render_like(ctx.ip, ctx.tu, ctx.tf, 5, 3, 16, 6, got)
         want = points("faure-sequence", 16, 6, seed=9, randomize=rand, pixel=(5, 3), width=8, height=8,
-                      dimensions=3)
+                      dimensions=3, mapping=mapping)
         np.testing.assert_array_equal(got, want)
 
 
