@@ -13,22 +13,9 @@ import pytest
 
 from tracer.sampling.catalogue import RANDOMIZATION_IDS
 from tracer.sampling.context import IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_SEED
+from tracer.sampling.samplers import faure_sequence as mod
 from tracer.sampling.tables import BuildConfig, TableWriter
 
-
-class _Lazy:
-    """The sampler module, imported at first use: importing ``tracer.sampling.samplers``
-    while tests are being collected would make the package attribute ``samplers``
-    the subpackage for test modules collected later."""
-
-    def __getattr__(self, name):
-        if name.startswith("_") or name.startswith("pytest"):
-            raise AttributeError(name)          # pytest's probes while collecting
-        import importlib
-        return getattr(importlib.import_module("tracer.sampling.samplers.faure_sequence"), name)
-
-
-mod = _Lazy()
 
 NET_RANDOMIZATIONS = ("none", "owen", "permute-digits", "digit-shift", "faure")
 
@@ -260,8 +247,7 @@ def test_bad_options_are_one_line_errors(opts, fragment):
 
 def test_points_unrandomized_equal_the_definition_and_catalogue_row():
     import tracer
-    from tracer.sampling.points import samplers   # tracer.samplers: shadowed by the subpackage once imported
-    row = {s["name"]: s for s in samplers()}["faure-sequence"]
+    row = {s["name"]: s for s in tracer.samplers()}["faure-sequence"]
     assert (row["sid"], row["kind"], row["default_randomization"], row["max_dims"]) == (16, "sequence", "owen", 1021)
     p = tracer.points("faure-sequence", 140, 5, randomize="none", dimensions=4, pixel=(3, 2))
     digits, k_out = _exact_digits(p, 5)

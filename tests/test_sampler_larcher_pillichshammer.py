@@ -11,22 +11,9 @@ from scipy.stats import qmc
 from tracer.discrepancies import discrepancy
 from tracer.sampling.catalogue import RANDOMIZATION_IDS
 from tracer.sampling.context import IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_SEED
+from tracer.sampling.samplers import larcher_pillichshammer as mod
 from tracer.sampling.tables import BuildConfig, TableWriter
 
-
-class _Lazy:
-    """The sampler module, imported at first use: importing ``tracer.sampling.samplers``
-    while tests are being collected would make the package attribute ``samplers``
-    the subpackage for test modules collected later."""
-
-    def __getattr__(self, name):
-        if name.startswith("_") or name.startswith("pytest"):
-            raise AttributeError(name)          # pytest's probes while collecting
-        import importlib
-        return getattr(importlib.import_module("tracer.sampling.samplers.larcher_pillichshammer"), name)
-
-
-mod = _Lazy()
 
 RANDOMIZATIONS = ("none", "owen", "owen-exact", "digit-shift")
 
@@ -194,8 +181,7 @@ def test_owen_scrambled_3d_net_has_lower_mean_square_l2_star_than_sobol():
 
 def test_points_are_nets_and_catalogue_row():
     import tracer
-    from tracer.sampling.points import samplers   # tracer.samplers: shadowed by the subpackage once imported
-    row = {s["name"]: s for s in samplers()}["larcher-pillichshammer"]
+    row = {s["name"]: s for s in tracer.samplers()}["larcher-pillichshammer"]
     assert (row["sid"], row["kind"], row["default_randomization"]) == (17, "set", "owen")
     for rand in ("none", "owen"):
         p = tracer.points("larcher-pillichshammer", 128, 6, seed=2, randomize=rand, pixel=(4, 1))

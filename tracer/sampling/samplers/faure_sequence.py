@@ -103,6 +103,7 @@ INFO = SamplerInfo(
 )
 
 DEFAULT_DIMS = 5
+DEFAULT_BASE = 5         # the smallest prime >= DEFAULT_DIMS
 MAX_BASE = 1021          # the largest prime below 1024 (INFO.max_dims)
 
 _SHIFT_SALT = np.uint64(0x2545F4914F6CDD1D)
@@ -172,6 +173,12 @@ def generator_matrices(b: int, count: int, size: int) -> np.ndarray:
         out[j] = c
         c = (p @ c) % b        # entries < b <= 1021: sums of size products fit easily
     return out
+
+
+def digit_base(dim):
+    """Base of dimension ``dim``'s digits (the viewer's elementary-interval grids):
+    the default base (callers of this hook pass no options)."""
+    return DEFAULT_BASE
 
 
 def build(cfg, tables):
