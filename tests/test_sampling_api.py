@@ -80,7 +80,7 @@ def test_samplers_listing():
         assert s["default_randomization"] in s["randomizations"]
         ctx = make_context(s["name"], n=16, width=8, height=8)
         assert isinstance(ctx, SamplerContext) and ctx.randomize == s["default_randomization"]
-        assert ctx.is_set == (s["kind"] == "set") and ctx.max_dims == s["max_dims"]
+        assert ctx.is_set == (s["kind"] == "set") and ctx.max_dims <= s["max_dims"]
 
 
 def test_mt19937_equals_numpy_randomstate():

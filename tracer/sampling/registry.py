@@ -161,6 +161,6 @@ def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=
     ip_arr, tu, tf = tables.arrays()
     is_set = spec.is_set or ip[C.IP_N] > 0      # e.g. the Fibonacci lattice
     return SamplerContext(name=spec.name, randomize=rand, mapping=mapping, ip=ip_arr, tu=tu, tf=tf,
-                          max_dims=spec.max_dims, is_set=is_set, n=n if is_set else 0,
+                          max_dims=int(ip_arr[C.IP_MAX_DIMS]), is_set=is_set, n=n if is_set else 0,
                           options=dict(user_options, decorrelate=decorrelate), seed=seed,
                           width=width, height=height, set_size=n, entries=fns)
