@@ -50,14 +50,12 @@ REFERENCE_SEED = 7919
 # Reference candidates by family, tried in order: the first whose family the study does not use.
 _REFERENCE_CANDIDATES = (("halton", "owen", "halton"), ("sobol", "owen", "sobol"), ("random", None, "random"),
                          ("lattice", "cranley-patterson", "lattice"))
-_FAMILIES = {"halton": "halton", "hammersley": "halton", "sobol": "sobol", "padded": "sobol", "zsobol": "sobol",
-             "pmj02": "sobol", "random": "random", "xorshift": "random", "mt19937": "random", "rand15": "random",
-             "lattice": "lattice", "stratified": "stratified", "latin-hypercube": "stratified",
-             "cmj": "stratified"}
-
-
 def family(sampler):
-    return _FAMILIES.get(sampler, sampler)
+    """The sampler's construction family (its catalogue entry's ``family``)."""
+    try:
+        return sources.sampler_info(sampler).get("family") or sampler
+    except ValueError:
+        return sampler
 
 
 def small_scene(scene, width, height=None):

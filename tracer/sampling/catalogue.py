@@ -75,6 +75,10 @@ class SamplerInfo:
         The paper or book section the construction follows.
     options : tuple of str
         Sampler-specific keyword options ``build`` accepts (documentation).
+    family : str
+        Samplers of one family share their construction (e.g. ``padded`` and
+        ``zsobol`` are Sobol'); a study's automatic reference is rendered with a
+        family the study does not compare.  Default: the sampler's own name.
     """
 
     name: str
@@ -91,6 +95,7 @@ class SamplerInfo:
     description: str = ""
     reference: str = ""
     options: tuple = ()
+    family: str = ""
     module: str = field(default="", compare=False)     # import path (set by the catalogue)
     path: str = field(default="", compare=False)       # source file
 
@@ -137,7 +142,7 @@ class SamplerInfo:
                     mappings=list(self.mappings), max_dims=self.max_dims, max_index=self.max_index,
                     summary=self.summary, padding=self.padding, label=self.label or self.name,
                     description=self.description or self.summary, reference=self.reference,
-                    options=list(self.options), plugin=not self.module.startswith(_PACKAGE_PREFIX))
+                    options=list(self.options), family=self.family or self.name, plugin=not self.module.startswith(_PACKAGE_PREFIX))
 
 
 _PACKAGE_PREFIX = (__package__ or "tracer.sampling") + ".samplers."

@@ -24,7 +24,7 @@ from ..hashing import dim_key, permutation_element
 from ..stratified import jittered, most_square_factors
 
 INFO = SamplerInfo(
-    name="cmj", sid=10, kind="set", randomizations=("jitter", "cranley-patterson", "none"),
+    name="cmj", family="stratified", sid=10, kind="set", randomizations=("jitter", "cranley-patterson", "none"),
     default="jitter", mappings=("per-pixel",), max_dims=1 << 16, max_index=1 << 21,
     summary="Kensler's correlated multi-jittered m×n set",
     padding="pairs (2p, 2p+1): independent permutations and jitter per pair",

@@ -89,7 +89,7 @@ from ..kernel import hashed_uniform
 from ..radical_inverse import digit_permutation_key, divmod_u64, owen_node_key
 
 INFO = SamplerInfo(
-    name="faure-sequence", sid=16, kind="sequence",
+    name="faure-sequence", family="faure-sequence", sid=16, kind="sequence",
     randomizations=("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen"),
     default="owen", mappings=("per-pixel", "global"), max_dims=1021, max_index=1 << 64,
     summary="Faure (0, s)-sequence in a prime base b >= s: generator matrices P^j (Pascal matrix mod b); "

@@ -17,7 +17,7 @@ from ..hashing import dim_key
 from ..primes import first_primes
 
 INFO = SamplerInfo(
-    name="halton", sid=6, kind="sequence",
+    name="halton", family="halton", sid=6, kind="sequence",
     randomizations=("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen"),
     default="permute-digits", mappings=("per-pixel", "global"), max_dims=1000, max_index=1 << 64,
     summary="radical inverse in the d-th prime base (dimension 0 = van der Corput)",

@@ -19,7 +19,7 @@ from ..hashing import clamp_unit, dim_key
 from ..primes import first_primes
 
 INFO = SamplerInfo(
-    name="hammersley", sid=7, kind="set",
+    name="hammersley", family="halton", sid=7, kind="set",
     randomizations=("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen"),
     default="permute-digits", mappings=("per-pixel",), max_dims=1001, max_index=1 << 32,
     summary="Hammersley set: i/N then radical inverses in the primes 2, 3, 5, ...",

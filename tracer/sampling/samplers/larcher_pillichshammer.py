@@ -46,7 +46,7 @@ from ..hashing import M32, dim_key, hash2, mix64, permutation_element_mixed, rev
 from ..sobol import inverse_gray_code
 
 INFO = SamplerInfo(
-    name="larcher-pillichshammer", sid=17, kind="set",
+    name="larcher-pillichshammer", family="sobol", sid=17, kind="set",
     randomizations=("owen", "owen-exact", "digit-shift", "none"), default="owen",
     mappings=("per-pixel",), max_dims=65536, max_index=1 << 31,
     summary="Larcher-Pillichshammer (0,m,2)-net (i/N, LP) with the Grunschloss-Keller third coordinate: "

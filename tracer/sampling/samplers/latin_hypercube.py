@@ -13,7 +13,7 @@ from ..hashing import dim_key, permutation_element
 from ..stratified import jittered
 
 INFO = SamplerInfo(
-    name="latin-hypercube", sid=5, kind="set", randomizations=("jitter", "cranley-patterson", "none"),
+    name="latin-hypercube", family="stratified", sid=5, kind="set", randomizations=("jitter", "cranley-patterson", "none"),
     default="jitter", mappings=("per-pixel",), max_dims=1 << 16, max_index=1 << 21,
     summary="Latin hypercube (N-rooks): each dimension an independent permutation of n strata",
     padding="native: every dimension independently permuted",

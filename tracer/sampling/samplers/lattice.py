@@ -25,7 +25,7 @@ from ..context import IP_A, IP_N, IP_RANDOMIZE, IP_TU_AUX, RAND_CRANLEY_PATTERSO
 from ..hashing import M32, clamp_unit, dim_key, reverse_bits32
 
 INFO = SamplerInfo(
-    name="lattice", sid=9, kind="sequence", randomizations=("cranley-patterson", "none"),
+    name="lattice", family="lattice", sid=9, kind="sequence", randomizations=("cranley-patterson", "none"),
     default="cranley-patterson", mappings=("per-pixel",), max_dims=1024, max_index=1 << 32,
     summary="rank-1 lattice: extensible Korobov (a = 233) in radical-inverse order, or Fibonacci set "
             "(option vector='fibonacci', n a Fibonacci number)",

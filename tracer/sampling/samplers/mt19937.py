@@ -12,7 +12,7 @@ from ..hashing import M32, clamp_unit, hash2
 from ..mt19937 import mt19937_at, mt19937_fill
 
 INFO = SamplerInfo(
-    name="mt19937", sid=2, kind="sequence", randomizations=("none",), default="none",
+    name="mt19937", family="random", sid=2, kind="sequence", randomizations=("none",), default="none",
     mappings=("per-pixel",), max_dims=113, max_index=1 << 64,
     summary="Mersenne Twister; points() without pixel= is numpy.random.RandomState(seed)'s stream",
     padding="native: renderer mode seeds one generator per (pixel, sample), 113 dimensions",

@@ -22,7 +22,7 @@ from ..sobol import sobol_u32_tables
 from ..sobol_matrices import sobol_byte_tables
 
 INFO = SamplerInfo(
-    name="padded", sid=12, kind="sequence", randomizations=("owen", "owen-exact", "digit-shift"),
+    name="padded", family="sobol", sid=12, kind="sequence", randomizations=("owen", "owen-exact", "digit-shift"),
     default="owen", mappings=("per-pixel",), max_dims=1 << 16, max_index=1 << 32,
     summary="padded 2D Owen-scrambled Sobol' (Burley 2020; Cycles Sobol-Burley, pbrt PaddedSobol)",
     padding="pairs (2p, 2p+1): Sobol' dims 0/1 at an Owen-shuffled index, per-pair seeds",

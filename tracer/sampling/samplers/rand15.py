@@ -12,7 +12,7 @@ from ..hashing import M32
 from ..rand15 import rand15_at
 
 INFO = SamplerInfo(
-    name="rand15", sid=3, kind="sequence", randomizations=("none",), default="none",
+    name="rand15", family="random", sid=3, kind="sequence", randomizations=("none",), default="none",
     mappings=("per-pixel",), max_dims=256, max_index=1 << 24,
     summary="the C standard's sample rand(): 15-bit outputs of a 2^32 LCG (deliberately bad)",
     padding="native: number index * 256 + dim of one stream per pixel",

@@ -12,7 +12,7 @@ from ..hashing import clamp_unit, mix64, u32_to_unit
 from ..pcg32 import pcg32_advance, pcg32_at, pcg32_output, pcg32_seed, pcg32_step
 
 INFO = SamplerInfo(
-    name="random", sid=0, kind="sequence", randomizations=("none",), default="none",
+    name="random", family="random", sid=0, kind="sequence", randomizations=("none",), default="none",
     mappings=("per-pixel",), max_dims=65536, max_index=1 << 48,
     summary="PCG32 (O'Neill 2014); stream = hash(seed, pixel), position = index * 65536 + dim",
     padding="native: 65536 dimensions per sample",

@@ -26,7 +26,7 @@ from ..sobol import (global_inverse_columns, gray_code, inverse_gray_code, sobol
 from ..sobol_matrices import sobol_byte_tables, sobol_matrices
 
 INFO = SamplerInfo(
-    name="sobol", sid=8, kind="sequence",
+    name="sobol", family="sobol", sid=8, kind="sequence",
     randomizations=("none", "cranley-patterson", "digit-shift", "permute-digits", "owen", "owen-exact"),
     default="owen", mappings=("per-pixel", "global"), max_dims=1024, max_index=1 << 32,
     summary="Sobol' with Joe–Kuo direction numbers (derived from scipy), Gray-code order like scipy",

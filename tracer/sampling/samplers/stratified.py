@@ -20,7 +20,7 @@ from ..hashing import dim_key, permutation_element
 from ..stratified import jittered, most_square_factors
 
 INFO = SamplerInfo(
-    name="stratified", sid=4, kind="set", randomizations=("jitter", "cranley-patterson", "none"),
+    name="stratified", family="stratified", sid=4, kind="set", randomizations=("jitter", "cranley-patterson", "none"),
     default="jitter", mappings=("per-pixel",), max_dims=1 << 16, max_index=1 << 21,
     summary="jittered kx×ky grid per pixel (kx·ky = n, most square)",
     padding="pairs (2p, 2p+1): the same construction on an independent shuffle of the strata",

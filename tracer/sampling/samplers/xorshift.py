@@ -9,7 +9,7 @@ from ..hashing import clamp_unit, u32_to_unit
 from ..xorshift import xorshift32_at, xorshift32_seed, xorshift32_step
 
 INFO = SamplerInfo(
-    name="xorshift", sid=1, kind="sequence", randomizations=("none",), default="none",
+    name="xorshift", family="random", sid=1, kind="sequence", randomizations=("none",), default="none",
     mappings=("per-pixel",), max_dims=4096, max_index=1 << 64,
     summary="Marsaglia xorshift32 (13, 17, 5), seeded per (pixel, sample); zero state remapped",
     padding="native: dimension d = output d + 1 of the sample's stream (4096 at most)",

@@ -27,7 +27,7 @@ from ..sobol import sobol_u32_tables
 from ..sobol_matrices import sobol_byte_tables
 
 INFO = SamplerInfo(
-    name="zsobol", sid=13, kind="set", randomizations=("owen", "owen-exact", "digit-shift", "none"),
+    name="zsobol", family="sobol", sid=13, kind="set", randomizations=("owen", "owen-exact", "digit-shift", "none"),
     default="owen", mappings=("per-pixel",), max_dims=1 << 16, max_index=1 << 32,
     summary="ZSobol (Ahmed & Wonka 2020): Morton-ordered Sobol' with per-level base-4 permutations",
     padding="pairs (2p, 2p+1): index permuted per pair, Sobol' dims 0/1 with per-pair seeds",
