@@ -20,9 +20,7 @@ LATIN = ("multi-jitter", "correlated-multi-jitter")
 
 
 def sampler_module(name):
-    """The sampler's module, imported when a test runs: importing the subpackage
-    tracer.sampling.samplers at collection would rebind the name
-    tracer.sampling.samplers (the function) for test modules collected later."""
+    """The sampler's module, imported when a test runs (as the other sampler tests do)."""
     import importlib
     return importlib.import_module("tracer.sampling.samplers." + name.replace("-", "_"))
 
@@ -288,9 +286,8 @@ def test_bush_default_strength(n, q, t):
 # Through the public API: points(), samplers() and a render
 
 def test_catalogue_rows():
-    # (tracer.sampling.samplers is the sampler subpackage once a sampler module is imported)
-    from tracer.sampling.points import samplers
-    rows = {r["name"]: r for r in samplers()}
+    import tracer
+    rows = {r["name"]: r for r in tracer.samplers()}
     assert rows["oa-bose"]["sid"] == 14 and rows["oa-bush"]["sid"] == 15
     for name in ("oa-bose", "oa-bush"):
         assert set(rows[name]["randomizations"]) == {"none", "jitter", "multi-jitter", "correlated-multi-jitter",

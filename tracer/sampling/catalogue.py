@@ -75,6 +75,10 @@ class SamplerInfo:
         The paper or book section the construction follows.
     options : tuple of str
         Sampler-specific keyword options ``build`` accepts (documentation).
+    family : str
+        Samplers of one family share their construction (e.g. ``padded`` and
+        ``zsobol`` are Sobol'); a study's automatic reference is rendered with a
+        family the study does not compare.  Default: the sampler's own name.
     """
 
     name: str
@@ -91,6 +95,7 @@ class SamplerInfo:
     description: str = ""
     reference: str = ""
     options: tuple = ()
+    family: str = ""
     module: str = field(default="", compare=False)     # import path (set by the catalogue)
     path: str = field(default="", compare=False)       # source file
 
@@ -137,7 +142,7 @@ class SamplerInfo:
                     mappings=list(self.mappings), max_dims=self.max_dims, max_index=self.max_index,
                     summary=self.summary, padding=self.padding, label=self.label or self.name,
                     description=self.description or self.summary, reference=self.reference,
-                    options=list(self.options), plugin=not self.module.startswith(_PACKAGE_PREFIX))
+                    options=list(self.options), family=self.family or self.name, plugin=not self.module.startswith(_PACKAGE_PREFIX))
 
 
 _PACKAGE_PREFIX = (__package__ or "tracer.sampling") + ".samplers."
@@ -308,3 +313,26 @@ def get_entry(name) -> SamplerInfo:
 
 def sampler_names() -> list:
     return list(entries())
+
+
+def samplers():
+    """Every sampler with its valid randomizations, mappings and limits (no Numba import).
+
+    Returns
+    -------
+    list of dict
+        Keys: ``name``, ``sid`` (stable integer id), ``kind`` ("sequence" or
+        "set"), ``is_set``, ``randomizations``, ``default_randomization``,
+        ``mappings``, ``max_dims``, ``max_index`` (exclusive bound on sample
+        indices; sets: N), ``summary``, ``padding`` (how dimensions beyond the
+        construction are produced), ``label``, ``description``, ``reference``,
+        ``options`` (sampler-specific keyword options), ``plugin`` (True for
+        samplers registered from outside the package).
+
+    Examples
+    --------
+    >>> import tracer
+    >>> [s["name"] for s in tracer.samplers()][:3]
+    ['random', 'xorshift', 'mt19937']
+    """
+    return [e.as_dict() for e in entries().values()]

@@ -17,7 +17,7 @@ from ..hashing import dim_key
 from ..primes import first_primes
 
 INFO = SamplerInfo(
-    name="halton", sid=6, kind="sequence",
+    name="halton", family="halton", sid=6, kind="sequence",
     randomizations=("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen"),
     default="permute-digits", mappings=("per-pixel", "global"), max_dims=1000, max_index=1 << 64,
     summary="radical inverse in the d-th prime base (dimension 0 = van der Corput)",
@@ -25,6 +25,11 @@ INFO = SamplerInfo(
     label="Halton", description="Radical inverses in successive prime bases",
     reference="Halton 1960; pbrt-v4 §8.6 HaltonSampler",
 )
+
+
+def digit_base(dim):
+    """Base of dimension ``dim``'s digits (the viewer's elementary-interval grids)."""
+    return int(first_primes()[dim])
 
 
 def build(cfg, tables):

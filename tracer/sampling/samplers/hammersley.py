@@ -19,7 +19,7 @@ from ..hashing import clamp_unit, dim_key
 from ..primes import first_primes
 
 INFO = SamplerInfo(
-    name="hammersley", sid=7, kind="set",
+    name="hammersley", family="halton", sid=7, kind="set",
     randomizations=("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen"),
     default="permute-digits", mappings=("per-pixel",), max_dims=1001, max_index=1 << 32,
     summary="Hammersley set: i/N then radical inverses in the primes 2, 3, 5, ...",
@@ -27,6 +27,11 @@ INFO = SamplerInfo(
     label="Hammersley", description="Halton with the sample index as first coordinate (needs the sample count)",
     reference="Hammersley 1960; pbrt-v3 §7.4",
 )
+
+
+def digit_base(dim):
+    """Base of dimension ``dim``'s digits: i/N is drawn in base 2, then the primes."""
+    return 2 if dim == 0 else int(first_primes()[dim - 1])
 
 
 def build(cfg, tables):
