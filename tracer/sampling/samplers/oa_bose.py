@@ -20,7 +20,6 @@ Offsets inside the level strata (paper §4):
                             compares the variants
 n must be q^2 with q a prime power (4, 9, 16, 25, 49, 64, 81, 121, ...); no rounding.
 """
-import numpy as np
 from numba import njit
 
 from ..catalogue import SamplerInfo
