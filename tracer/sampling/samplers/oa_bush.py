@@ -32,7 +32,7 @@ from ..catalogue import SamplerInfo
 from ..orthogonal_arrays import integer_root, oa_block, oa_sizes_near, oa_value, prime_power, store_params
 
 INFO = SamplerInfo(
-    name="oa-bush", sid=15, kind="set",
+    name="oa-bush", family="orthogonal-array", sid=15, kind="set",
     randomizations=("correlated-multi-jitter", "multi-jitter", "jitter", "cranley-patterson", "none"),
     default="correlated-multi-jitter",
     mappings=("per-pixel",),
