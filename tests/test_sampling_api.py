@@ -160,7 +160,7 @@ def test_rand15_c_standard_values():
     (lambda: make_context("stratified", n=4, mapping="global"), "mapping 'global' is not valid"),
     (lambda: make_context("sobol", colour=3), "unknown option(s) for sampler 'sobol': colour"),
     (lambda: make_context("zsobol", n=12), "power of two"),
-    (lambda: make_context("pmj02", n=1 << 15), "pmj02 supports n <= 16384"),
+    (lambda: make_context("pmj02", n=(1 << 16) + 1), "pmj02 supports n <= 65536"),
     (lambda: make_context("lattice", vector="fibonacci", n=10), "Fibonacci number"),
     (lambda: make_context("sobol", mapping="global", n=1 << 13, width=1024, height=768),
      "supports at most 4096 samples per pixel"),

@@ -37,7 +37,13 @@ from .hashing import M32, dim_key, mix64
 from .owen import shuffle_index
 
 PMJ02_TABLES = 8
-PMJ02_MAX_N = 16384
+# Tables are generated lazily, once per (size, seed) and process (``pmj02_tables``);
+# a table of 2^m points is the first 2^m points of every longer one, so extending
+# the limit changes no value of a smaller n.  Generation time grows about 8x per
+# doubling near the top (one table, one core: 2^14 0.8 s, 2^15 1.9 s, 2^16 15 s):
+# 2^17 would take minutes per table, hence the limit 2^16 (pbrt-v4's PMJ02BN
+# tables also hold 65536 points).
+PMJ02_MAX_N = 65536
 _cache = {}
 
 
