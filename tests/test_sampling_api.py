@@ -71,7 +71,8 @@ def test_dims_beyond_max_use_hashed_uniform():
 def test_samplers_listing():
     info = {s["name"]: s for s in samplers()}
     assert set(info) == {"random", "xorshift", "mt19937", "rand15", "stratified", "latin-hypercube",
-                         "halton", "hammersley", "sobol", "lattice", "cmj", "pmj02", "padded", "zsobol"}
+                         "halton", "hammersley", "sobol", "lattice", "cmj", "pmj02", "padded", "zsobol",
+                         "sobol-bluenoise", "pmj02-bluenoise", "padded-pmj02"}
     assert info["sobol"]["default_randomization"] == "owen" and info["sobol"]["max_dims"] >= 1024
     assert info["sobol"]["mappings"] == ["per-pixel", "global"]
     assert info["halton"]["max_dims"] == 1000 and "faure" in info["halton"]["randomizations"]

@@ -76,15 +76,38 @@ def test_catalogue_entries_parse():
                                     ("pmj02-bluenoise", 64), ("pmj02-bluenoise", 16),
                                     ("padded-pmj02", 64)])
 def test_power_of_two_prefixes_are_nets(name, n):
+    from tracer import points
     m_max = n.bit_length() - 1
     for seed in (0, 7):
-        mod, arrays = _context(name, n, seed)
         for px, py in ((0, 0), (13, 50), (1000, 3)):
+            pts = points(name, n, 76, seed=seed, pixel=(px, py), width=1024, height=64)
+            assert np.all((pts >= 0) & (pts < 1)) and np.all(pts.astype(np.float32) < 1)
             for pair in (0, 1, 3, 37):
-                pts = _points(mod, arrays, px, py, n, (2 * pair, 2 * pair + 1), seed)
-                assert np.all((pts >= 0) & (pts < 1))
                 for m in range(m_max + 1):
-                    assert _is_net(pts[: 1 << m], m), (name, seed, px, py, pair, m)
+                    assert _is_net(pts[: 1 << m, 2 * pair: 2 * pair + 2], m), (name, seed, px, py, pair, m)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_points_equal_the_module_values(name):
+    from tracer import points
+    mod, arrays = _context(name, 8, seed=5)
+    for px, py in ((0, 0), (70, 3)):
+        assert np.array_equal(points(name, 8, 10, seed=5, pixel=(px, py), width=80, height=8),
+                              _points(mod, arrays, px, py, 8, tuple(range(10)), seed=5))
+
+
+def test_pairs_read_distinct_keys_and_seeds_move_the_tile():
+    """Pairs p < T^2 of one pixel read distinct tile entries (an odd stride on Z_{T^2});
+    decorrelate=False gives every pixel the same points."""
+    from tracer import points
+    from tracer.sampling.bluenoise import load_tables, shift_base, shift_stride
+    t = int(load_tables()["tile"])
+    offsets = (shift_base(3, t) + np.arange(t * t) * shift_stride(t)) % (t * t)
+    assert np.unique(offsets).size == t * t
+    a = points("sobol-bluenoise", 4, 8, seed=3, pixel=(2, 1), width=8, height=8, decorrelate=False)
+    b = points("sobol-bluenoise", 4, 8, seed=3, pixel=(7, 5), width=8, height=8, decorrelate=False)
+    c = points("sobol-bluenoise", 4, 8, seed=3, pixel=(7, 5), width=8, height=8)
+    assert np.array_equal(a, b) and not np.array_equal(b, c)
 
 
 @pytest.mark.parametrize("randomize", ["owen", "owen-exact", "digit-shift"])

@@ -15,8 +15,8 @@ from ..pmj02 import PMJ02_MAX_N, PMJ02_TABLES, pmj02_tables, pmj02_value
 
 INFO = SamplerInfo(
     name="pmj02", sid=11, kind="set", randomizations=("digit-shift", "owen", "cranley-patterson", "none"),
-    default="digit-shift", mappings=("per-pixel",), max_dims=1 << 16, max_index=1 << 14,
-    summary="progressive multi-jittered (0,2) sequence (Christensen et al. 2018), n <= 16384",
+    default="digit-shift", mappings=("per-pixel",), max_dims=1 << 16, max_index=1 << 16,
+    summary="progressive multi-jittered (0,2) sequence (Christensen et al. 2018), n <= 65536 (tables generated lazily)",
     padding="pairs (2p, 2p+1): one of 8 independent tables, index shuffled within octaves [2^h, 2^(h+1))",
     label="Progressive Multi-Jittered (0,2)",
     description="Christensen et al.'s progressive multi-jittered (0,2) sequence",
