@@ -2,7 +2,7 @@
 """Optimize the per-pixel key (and rank) tiles of ``sobol-bluenoise`` and ``pmj02-bluenoise``.
 
     PYTHONPATH=. python scripts/optimize_bluenoise_keys.py [--seed 1] [--tile 64]
-        [--integrands 256] [--swaps 300] [-o tracer/sampling/data/bluenoise_keys.npz]
+        [--integrands 1024] [--swaps 300] [-o tracer/sampling/data/bluenoise_keys.npz]
 
 Deterministic from ``--seed``: every random draw is a SplitMix64 stream of the
 seed (no platform RNG), every sum has a fixed order.
@@ -34,10 +34,13 @@ OpenQMC's optimiser, AcademySoftwareFoundation/openqmc ``src/tools/lib/optimise.
   B_p = sum_d w(d) e_{p+d} kept up to date (O(M R^2) per accepted swap).  The
   N-sample point set of a Sobol' configuration does not depend on its rank
   (i XOR r for i < N covers [0, N)).
-* Ranks stage (Sobol' only), for b = log2 N - 1 down to 0: every pixel decides
-  whether to flip bit b of its rank (which half of its 2^(b+1)-sample block comes
-  first), by greedy sweeps in random order on the 2^b-sample errors, until no
-  flip helps (at most ``--sweeps``).  Each power-of-two prefix <= N is then blue.
+* Ranks (Sobol' only) are random, independent of the keys.  ``--optimize-ranks``
+  instead lets every pixel decide, for b = log2 N - 1 down to 0, whether to flip
+  bit b of its rank (which half of its 2^(b+1)-sample block comes first), by
+  greedy sweeps on the 2^b-sample errors (OpenQMC's ranks stage): the smaller
+  prefixes become blue too, but the choice depends on the points, which biases
+  their distribution (measured, tile 64, N = 16: the first sample's x below 0.1
+  in 12.8% of the pixels instead of 10%, six standard errors), so it is off.
   pmj02 prefixes are fixed sets: its tiles are optimized for N only.
 
 Output: an .npz with ``tile``, ``levels`` (N = 1, 2, 4, 8, 16), ``sobol_keys``
@@ -46,8 +49,8 @@ uint32[L, T, T], ``sobol_ranks`` uint8[L, T, T], ``pmj02_keys`` uint32[L, T, T],
 were fitted to), the parameters and, per sampler and level, rho before and after
 on the training integrands and on M held-out ones.  Written atomically.
 
-Run time (tile 64, 256 integrands, 300 swaps per pixel, one core of the shared
-development machine): about 2 minutes for all ten tiles (printed at the end).
+Run time (tile 64, 1024 integrands, 300 swaps per pixel, the shared 2-core
+development machine under load): 5 to 9 minutes for all ten tiles (printed at the end).
 """
 from __future__ import annotations
 
@@ -336,7 +339,7 @@ def optimize_sobol(level, t, h_train, h_test, w, args, sob):
     after = rho(e, t, w)
     keys = keys[perm]
     ranks = (_words(n_pix, stream_state(args.seed, 3, level)) % np.uint32(level)).astype(np.uint32)
-    b = level.bit_length() - 2
+    b = level.bit_length() - 2 if args.optimize_ranks else -1
     while b >= 0:
         bit = np.uint32(1 << b)
         e0 = sobol_estimates(keys, ranks, 1 << b, sob, h_train)
@@ -375,9 +378,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--tile", type=int, default=64, help="tile side T, a power of two (64)")
-    ap.add_argument("--integrands", type=int, default=256, help="test integrands M (256)")
+    ap.add_argument("--integrands", type=int, default=1024, help="test integrands M (1024)")
     ap.add_argument("--swaps", type=int, default=300, help="candidate swaps per pixel (300)")
     ap.add_argument("--sweeps", type=int, default=20, help="at most this many rank sweeps per bit (20)")
+    ap.add_argument("--optimize-ranks", action="store_true",
+                    help="optimize the ranks for the smaller prefixes (biased, see above)")
     ap.add_argument("-o", "--output", default=TABLE_PATH)
     args = ap.parse_args(argv)
     t = args.tile
@@ -394,7 +399,8 @@ def main(argv=None):
     ntab = PMJ02_TABLES
     tab16 = pmj02_tables(4, pmj_seed, ntab)
     tab = np.ascontiguousarray(tab16).ravel()
-    out = {"tile": np.int64(t), "levels": np.array(LEVELS, np.int64), "seed": np.int64(args.seed),
+    out = {"tile": np.int64(t), "optimize_ranks": np.int64(args.optimize_ranks),
+           "levels": np.array(LEVELS, np.int64), "seed": np.int64(args.seed),
            "integrands": np.int64(args.integrands), "swaps_per_pixel": np.int64(args.swaps),
            "sigma": np.float64(SIGMA), "radius": np.int64(RADIUS),
            "pmj02_seed": np.int64(pmj_seed), "pmj02_tables": np.int64(ntab),

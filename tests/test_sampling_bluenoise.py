@@ -169,26 +169,25 @@ def _rho(e):
     return num / (wsum * np.sum(e * e))
 
 
-@pytest.mark.parametrize("name,n,prefix", [("sobol-bluenoise", 1, 1), ("sobol-bluenoise", 4, 4),
-                                           ("sobol-bluenoise", 16, 1), ("pmj02-bluenoise", 1, 1),
-                                           ("pmj02-bluenoise", 4, 4)])
-def test_key_tiles_make_neighbouring_errors_anticorrelated(name, n, prefix):
+@pytest.mark.parametrize("name,n", [("sobol-bluenoise", 1), ("sobol-bluenoise", 4), ("pmj02-bluenoise", 1),
+                                    ("pmj02-bluenoise", 4)])
+@pytest.mark.parametrize("randomize,bound", [("none", -0.02), ("owen", -0.012)])
+def test_key_tiles_make_neighbouring_errors_anticorrelated(name, n, randomize, bound):
     from tracer.sampling.bluenoise import load_tables
     tile = int(load_tables()["tile"])
     rng = np.random.default_rng(20260515)          # held-out integrands, not the optimizer's
     h = _heavisides(48, rng)
-    mod, arrays = _context(name, n, seed=11)
-    rho_opt = _rho(_tile_errors(mod, arrays, tile, prefix, h, pair=2))
+    mod, arrays = _context(name, n, seed=11, randomize=randomize)
+    rho_opt = _rho(_tile_errors(mod, arrays, tile, n, h, pair=2))
     ip, tu, tf = arrays
     tu = tu.copy()
     tu[ip[IP_TU_AUX]: ip[IP_TU_AUX] + tile * tile] = rng.integers(0, 1 << 32, tile * tile, dtype=np.uint64)
-    if name == "sobol-bluenoise":
-        tu[ip[IP_TU_AUX2]: ip[IP_TU_AUX2] + tile * tile] = rng.integers(0, n, tile * tile)
-    rho_rand = _rho(_tile_errors(mod, (ip, tu, tf), tile, prefix, h, pair=2))
-    # Random keys: independent pixels, rho = 0 up to sampling noise (about 0.003 for
+    rho_rand = _rho(_tile_errors(mod, (ip, tu, tf), tile, n, h, pair=2))
+    # Random keys: independent pixels, rho = 0 up to sampling noise (about 0.002 for
     # 4096 pixels x 48 integrands); the theoretical minimum is about -1/W = -0.072.
-    assert abs(rho_rand) < 0.012, rho_rand
-    assert rho_opt < -0.02, rho_opt
+    # The extra per-seed scramble of 'owen' keeps about 70% of the anticorrelation.
+    assert abs(rho_rand) < 0.008, rho_rand
+    assert rho_opt < bound, rho_opt
 
 
 # ----------------------------------------------------------------------- pmj02 > 16384

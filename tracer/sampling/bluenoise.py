@@ -9,23 +9,29 @@ table, read at a toroidally shifted pixel per dimension pair):
 * every pixel of a T x T tile holds a 32-bit *key*, the whole randomization of
   its point set (scramble seeds, index shuffle, pmj02 table choice), and a
   *rank* r < N that is XOR-ed into the sample index (it chooses which aligned
-  sub-block of the pixel's N points comes first);
+  sub-block of the pixel's N points comes first; random, see the script);
 * the keys are a permutation of random keys, arranged by
   ``scripts/optimize_bluenoise_keys.py`` so that the per-pixel errors of test
   integrands are negatively correlated between neighbouring pixels (blue
-  noise); the ranks are then chosen bit by bit for every smaller power of two;
+  noise) for N samples;
 * pair p of dimensions of pixel (x, y) reads the tile at ((x + dx_p) mod T,
   (y + dy_p) mod T): the shift o_p = (base + p * SHIFT_STRIDE) mod T^2, dx_p =
   o_p mod T, dy_p = o_p div T, base = hash(seed).  The stride is odd, so pairs
   p < T^2 get distinct shifts (distinct keys) for every seed; a shifted tile is
-  as blue as the tile.  A seed changes only the shifts: over seeds a pixel's
-  pair gets a uniformly drawn key of the tile, so the estimate is unbiased up
-  to the finite key pool (T^2 keys).
+  as blue as the tile.
+* randomization ``owen`` (default): base = hash(seed), and every coordinate is
+  then nested-scrambled once more with a seed of (seed, dimension) that is the
+  same for all pixels (Owen 1995 scrambling composed with the pixel's own keeps
+  every (0, m, 2)-net).  Over seeds a pixel's points are then uniformly
+  distributed (an RQMC randomization, unbiased), while neighbouring pixels
+  still differ by the optimized keys: measured on held-out Heavisides, the
+  neighbour anticorrelation keeps about 70% of its value at 1 and 4 spp.  ``none``: base = 0 and no extra scramble, the optimized tile as it is
+  (deterministic; the strongest blue noise).
 
 The tables (``data/bluenoise_keys.npz``) hold one key tile (and, for Sobol',
 one rank tile) per target sample count N in ``LEVELS``; a sampler built for n
-samples per pixel uses the smallest level >= n (the last for larger n: blue at
-every power-of-two prefix up to it, white-noise-like beyond).
+samples per pixel uses the smallest level >= n (the last for larger n); the
+blue noise is optimized for exactly N = n samples (shorter prefixes are not).
 """
 from __future__ import annotations
 
@@ -44,7 +50,8 @@ TABLE_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "b
 _SOBOL_KEY_MIX = np.uint64(0x6A09E667F3BCC909)
 _PMJ_KEY_MIX = np.uint64(0xBB67AE8584CAA73B)
 _AXIS_MIX = np.uint64(0x3C6EF372FE94F82B)
-_SHIFT_MIX = 0xA54FF53A5F1D36F1
+_SHIFT_MIX = np.uint64(0xA54FF53A5F1D36F1)
+_GLOBAL_MIX = np.uint64(0x510E527FADE682D1)
 _cache = {}
 
 
@@ -55,9 +62,16 @@ def shift_stride(tile: int) -> int:
     return s % (tile * tile) if tile > 1 else 0
 
 
+@njit(cache=True, nogil=True, inline="always")
+def seed_shift_base(seed, log2t):
+    """Seed-dependent start of the shift sequence in [0, T^2) (SplitMix64 of the seed);
+    computed from ip[IP_SEED] at run time, so the seed acts like every sampler's."""
+    return np.int64(mix64(np.uint64(seed) ^ _SHIFT_MIX) & np.uint64((np.int64(1) << (2 * log2t)) - 1))
+
+
 def shift_base(seed: int, tile: int) -> int:
-    """Seed-dependent start of the shift sequence in [0, T^2) (SplitMix64 of the seed)."""
-    return int(mix64(np.uint64((int(seed) ^ _SHIFT_MIX) & ((1 << 64) - 1)))) % (tile * tile)
+    """:func:`seed_shift_base` for a tile side ``tile`` (Python)."""
+    return int(seed_shift_base(np.uint64(seed), int(tile).bit_length() - 1))
 
 
 def load_tables(path: str = TABLE_PATH) -> dict:
@@ -95,6 +109,13 @@ def pmj02_prefix_crc(tables: np.ndarray) -> int:
     """CRC-32 of the first 16 points of every pmj02 table (uint32[count, >=16, 2]): the
     tables the pmj02 keys were optimized for must be the ones the sampler generates."""
     return zlib.crc32(np.ascontiguousarray(tables[:, :16, :], dtype="<u4").tobytes())
+
+
+@njit(cache=True, nogil=True, inline="always")
+def global_scramble_seed(seed, dim):
+    """Seed of the per-seed nested scramble of dimension ``dim`` (the same for every
+    pixel): the randomization ``owen`` on top of the tile (see module doc)."""
+    return mix64(mix64(np.uint64(seed) ^ _GLOBAL_MIX) + np.uint64(dim) * np.uint64(0x9E3779B97F4A7C15)) & M32
 
 
 @njit(cache=True, nogil=True, inline="always")
