@@ -11,9 +11,23 @@ import time
 
 
 def stats_line(done: int, total: int, sampler: str, randomize: str, samples_per_second: float) -> str:
-    """The status text shared by the render window and ``-b`` output."""
+    """The status text shared by the render window, the viewport and ``-b`` output."""
+    from ..tracer.labels import sampler_label
     rate = samples_per_second / 1e6
-    return f"pass {done}/{total} · {sampler}/{randomize} · {rate:.1f} M samples/s"
+    return f"pass {done}/{total} · {sampler_label(sampler, randomize)} · {rate:.1f} M samples/s"
+
+
+def done_line(result) -> str:
+    """What a finished (or cancelled) render says: spp, seconds, ``sampler:randomize``, rate."""
+    from ..tracer.labels import sampler_label
+    label = sampler_label(result.params["sampler"], result.params["randomize"])
+    text = f"{result.spp} spp in {result.seconds:.2f} s · {label} · {result.samples_per_second / 1e6:.1f} M samples/s"
+    return "cancelled: kept " + text if result.cancelled else text
+
+
+def error_text(exc: BaseException) -> str:
+    """One line for a failed render: the message of a setting error, else the exception's type too."""
+    return str(exc) if isinstance(exc, (ValueError, RuntimeError)) else f"{type(exc).__name__}: {exc}"
 
 
 class RenderJob:
@@ -29,6 +43,7 @@ class RenderJob:
         self.result = None
         self.error = None
         self.started = None
+        self.note = None                # e.g. "compiling sampler 'r2' (first use ...)", set by the worker
         self._thread = threading.Thread(target=self._run, name="sampling-lab-render", daemon=True)
 
     # -- worker side -------------------------------------------------------
@@ -37,8 +52,14 @@ class RenderJob:
             self._progress = (int(p.done_spp), int(p.total_spp), p.image, float(p.samples_per_second))
             self._version += 1
 
+    def _announce(self, message):
+        print(f"Sampling Lab: {message}", flush=True)
+        self.note = message
+
     def _run(self):
         try:
+            from ..tracer.sampling import entries
+            entries.announce = self._announce          # a plug-in sampler's first compile
             from ..tracer import render
             self.result = render(self.scene, progress=self._on_progress, cancel=self.cancel_event, **self.kwargs)
         except BaseException as exc:          # reported on the main thread
@@ -72,3 +93,6 @@ class RenderJob:
 
     def join(self) -> None:
         self._thread.join()
+
+    def error_text(self) -> str:
+        return error_text(self.error)

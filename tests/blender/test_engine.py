@@ -6,10 +6,12 @@ import threading
 import bpy
 import numpy as np
 import pytest
+from pathlib import Path
 
 import scene_builders as sb
 from sampling_lab import tracer
 from sampling_lab.addon import output, properties
+from sampling_lab.addon.prepare import PrepareError, render_arguments
 from sampling_lab.addon.export import export_depsgraph
 from sampling_lab.addon.render_job import RenderJob, stats_line
 
@@ -38,13 +40,48 @@ def test_settings_enums_have_explicit_unique_ids(addon):
     assert [e.value for e in rna["sampler"].enum_items] == [i[3] for i in properties.SAMPLERS]
 
 
-def test_sampler_table_matches_tracer(addon):
-    table = {d["name"]: (set(d["randomizations"]), set(d["mappings"]), d["default_randomization"])
-             for d in tracer.samplers()}
-    assert table == {k: (set(r), set(m), d) for k, (r, m, d) in properties.SAMPLER_CAPABILITIES.items()}
-    assert {i[0] for i in properties.SAMPLERS} == set(table)
-    used = {r for rands, _, _ in properties.SAMPLER_CAPABILITIES.values() for r in rands}
-    assert used == {i[0] for i in properties.RANDOMIZATIONS}
+HISTORICAL_IDS = {"random": 0, "xorshift": 1, "mt19937": 2, "rand15": 3, "stratified": 4, "latin-hypercube": 5,
+                  "halton": 6, "hammersley": 7, "sobol": 8, "lattice": 9, "cmj": 10, "pmj02": 11, "padded": 12,
+                  "zsobol": 13}
+R2 = Path(__file__).resolve().parents[2] / "docs" / "examples" / "r2_sampler.py"
+
+
+def test_sampler_enum_is_the_tracer_catalogue_with_stable_ids(addon):
+    rna = bpy.types.Scene.bl_rna.properties["sampling_lab"].fixed_type.properties
+    ids = {e.identifier: e.value for e in rna["sampler"].enum_items}
+    assert {k: ids[k] for k in HISTORICAL_IDS} == HISTORICAL_IDS       # what saved .blend files hold
+    assert ids["plugin"] == 999
+    assert set(ids) - {"plugin"} == {d["name"] for d in tracer.samplers() if not d["plugin"]}
+    rids = {e.identifier: e.value for e in rna["randomize"].enum_items}
+    assert {k: rids[k] for k in ("none", "cranley-patterson", "digit-shift", "permute-digits", "faure", "owen",
+                                 "jitter", "owen-exact")} == {"none": 0, "cranley-patterson": 1, "digit-shift": 2,
+                                                              "permute-digits": 3, "faure": 4, "owen": 5,
+                                                              "jitter": 6, "owen-exact": 7}
+
+
+def test_plugin_file_sampler_renders_with_f12(empty_scene, tmp_path, capfd):
+    scene = small_scene(empty_scene, spp=4)
+    s = scene.sampling_lab
+    s.sampler = "plugin"
+    with pytest.raises(PrepareError, match="Sampler Module: choose the Python file"):
+        render_arguments(s)
+    s.sampler_module = str(tmp_path / "nope.py")
+    with pytest.raises(PrepareError, match="nope.py: no such file"):
+        render_arguments(s)
+    s.sampler_module = str(R2)
+    s.randomize = "owen"
+    with pytest.raises(PrepareError, match="Randomization: r2 does not support owen randomization; choose one of: "
+                                           "cranley-patterson, none"):
+        render_arguments(s)
+    s.randomize = "none"
+    kwargs = render_arguments(s)
+    assert kwargs["sampler"] == "r2" and kwargs["sampler_module"] == str(R2)
+    s.exr_path = str(tmp_path / "r2.exr")
+    bpy.ops.render.render(write_still=False)
+    img, header = tracer.read_exr(tmp_path / "r2.exr")
+    assert header["sampler"] == "r2" and np.isfinite(img).all() and img.max() > 0
+    direct = tracer.render(export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene).scene, **kwargs)
+    assert np.array_equal(direct.image, img)                    # the plug-in's own points, deterministically
 
 
 def test_switching_sampler_keeps_a_valid_randomization(empty_scene):
@@ -63,11 +100,13 @@ def test_switching_sampler_keeps_a_valid_randomization(empty_scene):
 def test_invalid_combination_is_explained(empty_scene):
     s = empty_scene.sampling_lab
     s.sampler, s.randomize = "random", "owen"
-    with pytest.raises(ValueError, match=r"random does not support owen randomization; choose one of: none"):
-        s.render_kwargs()
+    with pytest.raises(PrepareError, match=r"^Randomization: random does not support owen randomization; "
+                                           r"choose one of: none$"):
+        render_arguments(s)
     s.randomize, s.rr_start_depth, s.max_depth = "none", 0, 0
-    with pytest.raises(ValueError, match="Russian roulette is off and there is no bounce limit"):
-        s.render_kwargs()
+    with pytest.raises(PrepareError, match=r"^Max Depth: Russian roulette is off \(Russian Roulette From = 0\) "
+                                           r"and there is no bounce limit \(Max Depth = 0\)"):
+        render_arguments(s)
 
 
 def test_register_unregister_register(addon):
@@ -100,16 +139,17 @@ def test_f12_renders_writes_exr_and_matches_the_tracer(empty_scene, tmp_path, ca
     assert output.LAST_RENDERS["Scene"] == str(tmp_path / "ours.exr")
     # The same export rendered directly is bit-identical (deterministic, nothing lost in the hand-off).
     exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene)
-    direct = tracer.render(exported.scene, **scene.sampling_lab.render_kwargs())
+    direct = tracer.render(exported.scene, **render_arguments(scene.sampling_lab))
     assert np.array_equal(direct.image, ours)
     out = capfd.readouterr().out
-    assert "Sampling Lab | pass 4/4 · random/none ·" in out and "M samples/s" in out
+    assert "Sampling Lab | pass 4/4 · random:none ·" in out and "M samples/s" in out
+    assert "Sampling Lab | 4 spp in " in out and " s · random:none · " in out          # the last line
 
 
 def test_errors_surface_as_render_errors(empty_scene):
     small_scene(empty_scene)
     empty_scene.sampling_lab.randomize = "owen"
-    with pytest.raises(RuntimeError, match="Sampling Lab: random does not support owen"):
+    with pytest.raises(RuntimeError, match="Sampling Lab: Randomization: random does not support owen"):
         bpy.ops.render.render()
     empty_scene.sampling_lab.randomize = "none"
     bpy.data.objects.remove(bpy.data.objects["Camera"])
@@ -119,14 +159,14 @@ def test_errors_surface_as_render_errors(empty_scene):
 
 
 def test_stats_line_format():
-    assert stats_line(12, 64, "sobol", "owen", 1.34e6) == "pass 12/64 · sobol/owen · 1.3 M samples/s"
+    assert stats_line(12, 64, "sobol", "owen", 1.34e6) == "pass 12/64 · sobol:owen · 1.3 M samples/s"
 
 
 def test_render_job_cancel_keeps_whole_passes(empty_scene):
     scene = small_scene(empty_scene)
     sb.set_resolution(64, 48)
     exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene)
-    kwargs = dict(scene.sampling_lab.render_kwargs(), spp=1 << 16)
+    kwargs = dict(render_arguments(scene.sampling_lab), spp=1 << 16)
     job = RenderJob(exported.scene, kwargs).start()
     seen = threading.Event()
     while job.running:
@@ -201,7 +241,7 @@ def test_esc_during_f12_cancels_and_keeps_the_samples_done(empty_scene, tmp_path
     assert 2 <= spp < 1 << 16                                # stopped early, whole passes kept
     # The picture shown and written is exactly the first `spp` samples, rendered directly.
     exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene)
-    direct = tracer.render(exported.scene, **dict(scene.sampling_lab.render_kwargs(), spp=spp))
+    direct = tracer.render(exported.scene, **dict(render_arguments(scene.sampling_lab), spp=spp))
     np.testing.assert_array_equal(image, direct.image)
     final = fake.shown[-1].reshape(48, 64, 4)
     np.testing.assert_array_equal(final[..., 3], 1.0)
@@ -215,7 +255,7 @@ def test_export_operator_writes_a_scene_the_cli_reads(empty_scene, tmp_path):
     loaded = tracer.load_scene(path)
     exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=scene).scene
     assert loaded.render["sampler"] == "random" and loaded.render["spp"] == 4
-    kwargs = scene.sampling_lab.render_kwargs()
+    kwargs = render_arguments(scene.sampling_lab)
     assert np.array_equal(tracer.render(loaded, **kwargs).image, tracer.render(exported, **kwargs).image)
 
 
@@ -233,7 +273,7 @@ def test_render_with_sampler_operator_loads_the_image(empty_scene, tmp_path):
 
 
 def test_scene_check_lists_problems_before_rendering(empty_scene):
-    from sampling_lab.addon import ui
+    from sampling_lab.addon import scene_check
     small_scene(empty_scene)
     tex = sb.new_material("Toon")
     nt = tex.node_tree
@@ -242,11 +282,11 @@ def test_scene_check_lists_problems_before_rendering(empty_scene):
                  nt.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
     bpy.data.objects["Block"].data.materials[0] = tex
     assert bpy.ops.sampling_lab.check_scene() == {"FINISHED"}
-    assert ui.scene_warnings("Scene") == [
+    assert scene_check.scene_warnings("Scene") == [
         "material 'Toon': node 'Toon BSDF' (Toon BSDF) is not supported: replaced by a grey diffuse (albedo 0.8)"]
     bpy.data.objects.remove(bpy.data.objects["Camera"])
     bpy.ops.sampling_lab.check_scene()
-    assert ui.scene_warnings("Scene") == ["error: scene 'Scene' has no active camera (Scene Properties > Camera)"]
+    assert scene_check.scene_warnings("Scene") == ["error: scene 'Scene' has no active camera (Scene Properties > Camera)"]
 
 
 @pytest.mark.parametrize("kind,settings,unhittable", [
@@ -255,12 +295,12 @@ def test_scene_check_lists_problems_before_rendering(empty_scene):
     ("SUN", {"angle": 0.0}, True), ("SUN", {"angle": 0.01}, False), ("AREA", {"size": 0.5}, False)])
 def test_path_integrator_hint_names_exactly_the_lights_it_cannot_hit(empty_scene, kind, settings, unhittable):
     # The panel's hint must agree with what the tracer itself reports for the exported scene.
-    from sampling_lab.addon.ui import _unhittable_light
+    from sampling_lab.addon.hints import unhittable_light
     sb.add_camera(location=(0, -5, 0.5))
     sb.set_resolution(4, 3)
     sb.add_box("Floor", (-3, -3, -1.1), (3, 3, -1.0), sb.new_material("Grey", color=(0.5, 0.5, 0.5)))
     light = sb.add_light("L", kind, 10.0, (0, -1, 3), **settings)
-    assert _unhittable_light(light) is unhittable
+    assert unhittable_light(light) is unhittable
     exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=empty_scene)
     res = tracer.render(exported.scene, sampler="random", spp=1, integrator="path", max_depth=2)
     assert any("cannot hit" in w for w in res.warnings) is unhittable, res.warnings

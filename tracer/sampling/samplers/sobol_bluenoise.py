@@ -38,7 +38,7 @@ INFO = SamplerInfo(
     randomizations=("owen", "none"), default="owen",
     mappings=("per-pixel",),
     max_dims=8192, max_index=1 << 32,
-    summary="Owen-scrambled Sobol' pairs with optimized per-pixel scrambling and ranking keys "
+    summary="Owen-scrambled Sobol' pairs with optimized per-pixel scrambling keys (and random ranking keys) "
             "(errors as blue noise in screen space; tiles for N = 1, 2, 4, 8, 16 spp)",
     padding="pairs (2p, 2p+1): the key/rank tile read at a distinct toroidal shift per pair "
             "(4096 pairs), Sobol' dims 0/1 at a shuffled index",
