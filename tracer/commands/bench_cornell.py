@@ -1,9 +1,14 @@
-"""`python -m tracer bench`: the Cornell box at 256x256 (by default 16 bounces,
-next-event estimation, sobol), with Blender Cycles on the same scene in the same
-run for the ratio.  Prints numbers; never fails on speed."""
+"""`python -m tracer bench`: the Cornell box at 256x256 (by default max depth 16,
+next-event estimation, sobol), with Blender Cycles in the same run for the ratio.
+
+Both renderers render one .blend (``--blend``, default the bundled
+``sample_scenes/cornell.blend``): Cycles the file itself through bpy (a warmed-up
+server process, :class:`tracer.experiments.cycles.PeerServer`, its first render
+not timed), the tracer the add-on's export of it.  (Cycles used to render a
+scene rebuilt from the tracer's data, which it renders about half as fast as
+the Cornell box built in Blender.)  Prints numbers; never fails on speed."""
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -24,42 +29,65 @@ def _startup_seconds(cache_dir):
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def _scene(args, tmp):
+    """The scene both renderers render: the add-on's export of the .blend (bpy), else -- no bpy,
+    default .blend -- the bundled export of it, ``sample_scenes/cornell.json``."""
+    import importlib.util
+    from .. import load_scene
+    from ..experiments.time_to_error import DEFAULT_BLEND
+    blend = args.blend or DEFAULT_BLEND
+    if not os.path.isfile(blend):
+        raise ValueError(f"--blend {blend}: no such file")
+    if importlib.util.find_spec("bpy") is None:
+        if args.blend:
+            raise ValueError(f"--blend {blend}: exporting it needs the bpy module (pip install bpy==5.0.1)")
+        return load_scene(REPO / "sample_scenes" / "cornell.json"), None
+    from ..experiments.cycles import export_blend_scene
+    return load_scene(export_blend_scene(blend, tmp)), blend
+
+
 def run(args):
     from ..cli import check_render_memory, fit_resolution, parse_resolution
     from .. import render          # the package's function (importing ..render first would rebind it)
-    from ..scenes import cornell_box
-    w, h = fit_resolution(parse_resolution(args.resolution), 1, 1)     # a bare width: square, as the box
-    check_render_memory(w, h, "--resolution")
+    from ..experiments.study import small_scene
+    parsed = parse_resolution(args.resolution)
     spp, depth = args.spp, args.max_depth
-    print(f"Cornell box {w}x{h}, {spp} spp, max depth {depth}, integrator {args.integrator}, "
-          f"sampler {args.sampler}/{args.randomize or 'default'}")
-    with tempfile.TemporaryDirectory() as cache:
-        cold = _startup_seconds(cache)
-        warm = _startup_seconds(cache)
-    print(f"start-up (import + compile + 1 spp of 8x8): cold cache {cold:.2f} s, cached {warm:.2f} s")
-    scene = cornell_box(w, h)
-    render(scene, spp=1, sampler=args.sampler, randomize=args.randomize, integrator=args.integrator,
-           max_depth=depth)                                                  # warm up
-    r = render(scene, spp=spp, sampler=args.sampler, randomize=args.randomize, integrator=args.integrator,
-               max_depth=depth)
-    ours = r.samples_per_second
-    print(f"sampling-lab: {ours / 1e6:.3f} M path samples/s, {r.rays_per_second / 1e6:.2f} M rays/s "
-          f"({r.seconds:.2f} s, {r.params['threads']} threads), mean {r.image.mean(axis=(0, 1)).round(4).tolist()}")
-    if args.no_cycles:
-        return 0
-    script = REPO / "benchmarks" / "cycles_cornell.py"
+    if depth < 1:
+        raise ValueError(f"--max-depth must be >= 1 for the Cycles comparison (bounces = max depth - 1), got {depth}")
     with tempfile.TemporaryDirectory() as tmp:
-        scene_path = Path(tmp) / "cornell.json"
-        from ..scene_io import save_scene
-        save_scene(scene, scene_path)
-        proc = subprocess.run([sys.executable, str(script), str(scene_path), str(spp), str(depth)],
-                              capture_output=True, text=True, cwd=REPO)
-    line = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
-    if proc.returncode != 0 or not line:
-        print(f"Cycles comparison unavailable ({(proc.stderr or proc.stdout).strip().splitlines()[-1:]})")
-        return 0
-    cyc = json.loads(line[-1])
-    print(f"Cycles CPU:   {cyc['samples_per_second'] / 1e6:.3f} M path samples/s ({cyc['seconds']:.2f} s, "
-          f"{cyc['threads']} threads), mean {cyc['mean']}")
-    print(f"ratio sampling-lab / Cycles: {ours / cyc['samples_per_second']:.2f}x")
+        scene, blend = _scene(args, tmp)
+        w, h = fit_resolution(parsed, scene.camera.width, scene.camera.height)
+        check_render_memory(w, h, "--resolution")
+        scene = small_scene(scene, w, h)
+        print(f"{Path(blend).name if blend else 'sample_scenes/cornell.json'} {w}x{h}, {spp} spp, max depth {depth} "
+              f"(Cycles: {depth - 1} bounces), integrator {args.integrator}, "
+              f"sampler {args.sampler}/{args.randomize or 'default'}")
+        with tempfile.TemporaryDirectory() as cache:
+            cold = _startup_seconds(cache)
+            warm = _startup_seconds(cache)
+        print(f"start-up (import + compile + 1 spp of 8x8): cold cache {cold:.2f} s, cached {warm:.2f} s")
+        kw = dict(sampler=args.sampler, randomize=args.randomize, integrator=args.integrator, max_depth=depth,
+                  threads=args.threads)
+        render(scene, spp=1, **kw)                                                 # warm up
+        r = render(scene, spp=spp, **kw)
+        ours = r.samples_per_second
+        print(f"sampling-lab: {ours / 1e6:.3f} M path samples/s, {r.rays_per_second / 1e6:.2f} M rays/s "
+              f"({r.seconds:.2f} s, {r.params['threads']} threads), mean {r.image.mean(axis=(0, 1)).round(4).tolist()}")
+        if args.no_cycles:
+            return 0
+        if blend is None:
+            print("Cycles comparison unavailable (needs the bpy module: pip install bpy==5.0.1)")
+            return 0
+        from ..experiments.cycles import cycles_server
+        from ..imageio import read_exr
+        threads = args.threads or os.cpu_count() or 1
+        with cycles_server(blend, width=w, height=h, bounces=depth - 1, threads=threads,
+                           pattern=args.cycles_pattern) as cyc:          # its warm-up render is not timed
+            out = os.path.join(tmp, "cycles.exr")
+            reply = cyc.render(spp, 0, out)
+            img, _ = read_exr(out)
+    cyc_rate = w * h * spp / reply["seconds"]
+    print(f"Cycles CPU:   {cyc_rate / 1e6:.3f} M path samples/s ({reply['seconds']:.2f} s, {reply['threads']} threads, "
+          f"{args.cycles_pattern}), mean {img.mean(axis=(0, 1)).round(4).tolist()}")
+    print(f"ratio sampling-lab / Cycles: {ours / cyc_rate:.2f}x")
     return 0

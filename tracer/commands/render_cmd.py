@@ -1,6 +1,7 @@
 """`python -m tracer render` and `python -m tracer bench`."""
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -27,16 +28,44 @@ def register(sub):
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_render)
 
-    b = sub.add_parser("bench", help="benchmarks: the Cornell box (default) or the samplers",
-                       description="Performance benchmarks; they print numbers and ratios, they do not fail.")
-    b.add_argument("what", nargs="?", default="cornell", choices=["cornell", "samplers"])
-    b.add_argument("--spp", type=int, default=64)
+    b = sub.add_parser("bench", help="benchmarks: the Cornell box (default), the samplers, or time to error",
+                       description="Performance benchmarks; they print numbers and ratios, they do not fail.  "
+                                   "cornell: path samples/s against Cycles on one .blend; samplers: sample "
+                                   "generation against scipy; time-to-error: RMSE per spp and per second against "
+                                   "Cycles (and Mitsuba 3 when installed) on one .blend.")
+    b.add_argument("what", nargs="?", default="cornell", choices=["cornell", "samplers", "time-to-error"])
+    b.add_argument("--spp", default=None,
+                   help="samples per pixel (cornell: one number, default 64; time-to-error: a list, "
+                        "default 64,256,1024)")
     b.add_argument("--resolution", default="256", metavar="WxH", help="film size, WxH or a width (default 256)")
-    b.add_argument("--max-depth", type=int, default=16)
+    b.add_argument("--max-depth", type=int, default=16, help="cornell: our max depth (Cycles: one bounce less)")
     b.add_argument("--sampler", default="sobol")
     b.add_argument("--randomize", default=None)
     b.add_argument("--integrator", default="nee", choices=["path", "nee"])
-    b.add_argument("--no-cycles", action="store_true", help="skip the Cycles comparison")
+    b.add_argument("--no-cycles", action="store_true", help="skip the Cycles comparison (cornell)")
+    b.add_argument("--blend", default=None, metavar="FILE.blend",
+                   help="the scene both renderers render (default: the bundled sample_scenes/cornell.blend)")
+    t = b.add_argument_group("time-to-error")
+    t.add_argument("--samplers", default="sobol:owen", help="our samplers, name[:randomize],... (default sobol:owen)")
+    t.add_argument("--bounces", type=int, default=16, help="Cycles bounces (default 16; our max depth = bounces + 1)")
+    t.add_argument("--reference-spp", type=int, default=8192,
+                   help="spp of the cached Cycles reference (default 8192; lower for quick runs)")
+    t.add_argument("--reference-cache", default=None, metavar="DIR",
+                   help="folder of cached references (default ~/.cache/sampling-lab/references)")
+    t.add_argument("--repeats", type=int, default=2, help="interleaved runs, seeds 0..R-1 (default 2)")
+    t.add_argument("--threads", type=int, default=None, help="threads of every renderer (default: all cores)")
+    t.add_argument("--cycles-pattern", default="tabulated-sobol", choices=["tabulated-sobol", "blue-noise",
+                                                                           "automatic"])
+    t.add_argument("--target-spp", type=int, default=256, help="the target is Cycles' RMSE at this spp (256)")
+    t.add_argument("--fit", default="loglog", choices=["loglog", "sqrt"],
+                   help="time-to-error fit: loglog (RMSE = c t^b, default) or sqrt (RMSE = a t^-1/2)")
+    t.add_argument("--mitsuba", default="auto", choices=["auto", "off", "llvm_ad_rgb", "scalar_rgb"],
+                   help="Mitsuba 3 peer: auto (llvm_ad_rgb, else scalar_rgb, else skipped), off, or a variant")
+    t.add_argument("--mitsuba-sampler", default="independent", help="Mitsuba sampler plugin (default independent)")
+    t.add_argument("-o", "--output", default="out/time-to-error", metavar="DIR",
+                   help="output folder (default out/time-to-error)")
+    t.add_argument("--overwrite", action="store_true", help="discard the finished runs in DIR")
+    t.add_argument("-q", "--quiet", action="store_true", help="only the final table")
     b.set_defaults(func=cmd_bench)
 
 
@@ -140,5 +169,32 @@ def cmd_bench(args):
     if args.what == "samplers":
         from ..sampling import bench
         return bench.run(args) or 0
+    if args.what == "time-to-error":
+        return _time_to_error(args)
     from .bench_cornell import run
+    if args.spp is None:
+        args.spp = 64
+    else:
+        try:
+            args.spp = int(args.spp)
+        except ValueError:
+            raise ValueError(f"--spp: expected one integer for bench cornell, got {args.spp!r}") from None
     return run(args) or 0
+
+
+def _time_to_error(args):
+    from ..cli import parse_resolution
+    from ..experiments.specs import parse_int_list, parse_sampler_specs
+    from ..experiments.time_to_error import DEFAULT_BLEND, Settings, run_time_to_error
+    settings = Settings(blend=args.blend or DEFAULT_BLEND, output=args.output,
+                        spps=parse_int_list(args.spp or "64,256,1024", flag="--spp"),
+                        samplers=parse_sampler_specs(args.samplers), resolution=parse_resolution(args.resolution),
+                        bounces=args.bounces, integrator=args.integrator, reference_spp=args.reference_spp,
+                        reference_cache=args.reference_cache, repeats=args.repeats, threads=args.threads,
+                        cycles_pattern=args.cycles_pattern, target_spp=args.target_spp, fit=args.fit,
+                        mitsuba=args.mitsuba, mitsuba_sampler=args.mitsuba_sampler, overwrite=args.overwrite)
+    progress = (lambda line: None) if args.quiet else (lambda line: print(line, flush=True))
+    run_time_to_error(settings, log=progress, report=print)
+    print(f"wrote {os.path.join(args.output, 'time_to_error.csv')}, time_to_error_fit.csv, runs.csv, "
+          "summary.json and time_to_error.png")
+    return 0
