@@ -40,12 +40,26 @@ def _reference_lines(ax, x0, y0, xs, slopes=(-0.5, -1.0, -1.5)):
         ax.plot(xs, y0 * (xs / x0) ** s, color="0.45", lw=0.9, ls=styles.get(s, ":"), label=f"slope {s:g}")
 
 
+def _peer_entries(summary):
+    """The peer renderers' curves of a study (``summary["peers"]``, e.g. Cycles for
+    ``--reference cycles``): (label, entry) with the renderer named."""
+    peers = summary.get("peers") or {}
+    return [(f"{k.split(':')[0].capitalize()} ({k.split(':', 1)[1] or 'default'}), same run", v)
+            for k, v in peers.items() if isinstance(v, dict)]
+
+
 def error_plot(summary, path, *, xcol, xlabel, title, use_seconds=False):
-    """Log-log RMSE vs ``xcol`` (or vs seconds) with CI bands and reference slopes."""
+    """Log-log RMSE vs ``xcol`` (or vs seconds) with CI bands and reference slopes; peer
+    renderers (``summary["peers"]``) as black dashed curves."""
     fig = _figure()
     ax = fig.add_subplot(1, 1, 1)
     firsts, all_x = [], []
-    for label, e in _entries(summary):
+    peer_labels = set()
+    entries = _entries(summary)
+    for label, e in _peer_entries(summary):
+        peer_labels.add(label)
+        entries.append((label, e))
+    for label, e in entries:
         per = e.get("per_" + xcol, [])
         if not per:
             continue
@@ -59,11 +73,13 @@ def error_plot(summary, path, *, xcol, xlabel, title, use_seconds=False):
         slope = e.get("slope")
         ci = e.get("slope_ci")
         text = label if slope is None or use_seconds else f"{label}  {slope:+.2f} [{ci[0]:+.2f}, {ci[1]:+.2f}]"
-        line, = ax.plot(x[ok], y[ok], marker="o", ms=3, lw=1.3, label=text)
+        style = dict(color="k", ls="--", marker="s") if label in peer_labels else dict(marker="o")
+        line, = ax.plot(x[ok], y[ok], ms=3, lw=1.3, label=text, **style)
         band = ok & (lo > 0)
         if band.sum() > 1:
             ax.fill_between(x[band], lo[band], hi[band], color=line.get_color(), alpha=0.18, lw=0)
-        firsts.append((x[ok][0], y[ok][0]))
+        if label not in peer_labels:
+            firsts.append((x[ok][0], y[ok][0]))
         all_x.extend(x[ok].tolist())
     if firsts and not use_seconds:
         x0 = min(f[0] for f in firsts)
@@ -75,7 +91,7 @@ def error_plot(summary, path, *, xcol, xlabel, title, use_seconds=False):
     ax.set_ylabel("RMSE")
     ax.set_title(title, fontsize=10)
     ax.grid(True, which="both", alpha=0.25)
-    if firsts:
+    if all_x:
         ax.legend(fontsize=7, loc="best")
     return _save(fig, path)
 

@@ -19,7 +19,9 @@ independent renders whose spread estimates the reference's own MSE, each kept
 in DIR/reference_splits as soon as it is finished so that an interrupted run
 resumes it, reused by later runs; rows are scored against the stored float32
 image), or ``cycles`` (rendered by Blender Cycles through bpy, needs a
-``.blend`` SCENE).  Points where the measured MSE is below 4x the reference's
+``.blend`` SCENE; Cycles then also renders the .blend at every spp for every
+seed, timed in a warmed-up server process, into ``DIR/cycles.csv`` and
+``summary["peers"]``, and the error plots show its curve next to the samplers').  Points where the measured MSE is below 4x the reference's
 estimated MSE are left out of the slope fit (they measure the reference's noise).
 
 ``client=`` (a ``distributed.Client``) or ``cluster=`` (``tcp://host:port``,
@@ -273,8 +275,48 @@ def auto_reference(scene, specs, outdir, spp, opts, progress=None, cancel=None, 
 def cycles_reference(scene_path, outdir, spp, opts, width):
     from .cycles import render_cycles_reference
     path = os.path.join(outdir, "reference.exr")
-    render_cycles_reference(scene_path, path, spp=spp, max_depth=opts["max_depth"], width=width)
+    # its own seed: the timed Cycles renders (seeds 0..R-1) are independent of it
+    render_cycles_reference(scene_path, path, spp=spp, max_depth=opts["max_depth"], width=width, seed=REFERENCE_SEED)
     return path
+
+
+CYCLES_COLUMNS = ["renderer", "sampler", "randomize", "spp", "seed", "seconds", "rmse", "relmse", "bias",
+                  "samples_per_s", "threads"]
+
+
+def cycles_timings(scene_path, scene, spps, seeds, outdir, opts, ref_image, nthreads, cancel=None, progress=None):
+    """Cycles' own error-vs-seconds curve for ``--reference cycles``: Cycles renders the .blend at
+    every spp for seeds 0..R-1 in a warmed-up server (its first render not timed; ``seconds`` is
+    the render call), each scored against the reference like our rows; ``DIR/cycles.csv``
+    (resumed like results.csv).  Returns the table's rows."""
+    from .cycles import cycles_server
+    from .. import read_exr
+    table = ResultTable(os.path.join(outdir, "cycles.csv"), CYCLES_COLUMNS, ["spp", "seed"],
+                        types={"renderer": str, "sampler": str, "randomize": str, "spp": int, "seed": int,
+                               "threads": int})
+    todo = [(spp, seed) for spp in spps for seed in range(seeds) if not table.has(spp=spp, seed=seed)]
+    if not todo:
+        return table.rows
+    stop = stop_check(cancel)
+    bounces = 1024 if opts["max_depth"] is None else max(int(opts["max_depth"]) - 1, 0)
+    w, h = scene.camera.width, scene.camera.height
+    with cycles_server(scene_path, width=w, height=h, bounces=bounces, threads=nthreads) as cyc:
+        pattern = str(cyc.info.get("pattern", "")).lower()
+        for i, (spp, seed) in enumerate(todo):
+            if stop():
+                raise Cancelled
+            out = os.path.join(outdir, "cycles_timing.exr")
+            reply = cyc.render(spp, seed, out)
+            image, _ = read_exr(out)
+            os.unlink(out)
+            err = image_errors(np.asarray(image, np.float64), ref_image)
+            table.add({"renderer": "cycles", "sampler": "cycles", "randomize": pattern, "spp": spp, "seed": seed,
+                       "seconds": float(reply["seconds"]), "rmse": err["rmse"], "relmse": err["relmse"],
+                       "bias": err["bias"], "samples_per_s": w * h * spp / float(reply["seconds"]),
+                       "threads": int(reply["threads"])})
+            if progress:
+                progress(i + 1, len(todo), f"cycles spp={spp} seed={seed}")
+    return table.rows
 
 
 def default_crop(scene, size=64):
@@ -397,6 +439,7 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
     ref_info = {}
     complete = False
     summary = None
+    peer_rows = []
     try:
         t0 = time.perf_counter()
         if reference == "auto":
@@ -448,6 +491,9 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
                 progress(done, total, f"{spec.label} spp={spp} seed={seed}{where}")
         if progress:
             progress(done, total, "done")
+        if reference == "cycles":
+            peer_rows = cycles_timings(scene_path, scene, spps, seeds, outdir, opts, ref_image, nthreads,
+                                       cancel=cancel, progress=progress)
         complete = True
     except Cancelled:
         pass
@@ -455,7 +501,7 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
         executor.close()
         t_over = time.perf_counter()
         summary = _summarize(table, specs, spps, seeds, level, ref_info, target_rmse, complete, crop, crop_spp,
-                             nthreads, opts)
+                             nthreads, opts, peer_rows)
         summary["run"]["cluster"] = ({"address": cluster or "client", "workers": executor.workers}
                                      if executor.remote else None)
         write_json(os.path.join(outdir, "summary.json"), summary)
@@ -525,7 +571,8 @@ def aggregate(rows, level):
     return out
 
 
-def _summarize(table, specs, spps, seeds, level, ref_info, target_rmse, complete, crop, crop_spp, nthreads, opts):
+def _summarize(table, specs, spps, seeds, level, ref_info, target_rmse, complete, crop, crop_spp, nthreads, opts,
+               peer_rows=()):
     agg = aggregate(table.rows, level)
     ref_mse = ref_info.get("mse_estimate")
     fit_rows = [r for r in agg if not (ref_mse and r["rmse"] ** 2 < 4 * ref_mse)]
@@ -554,6 +601,10 @@ def _summarize(table, specs, spps, seeds, level, ref_info, target_rmse, complete
            "target_rmse": target}
     out = {"run": run}
     out.update(summary)
+    if peer_rows:
+        # Cycles' curve (--reference cycles): under "peers", not a "sampler:randomize" entry
+        out["peers"] = series_summary(aggregate(peer_rows, level), xcol="spp", level=level,
+                                      extra=("relmse", "samples_per_s", "replicates"))
     return out
 
 
