@@ -185,3 +185,58 @@ def test_mitsuba_peer_agrees_with_the_cycles_reference(tmp_path):
     # and per channel the image means agree within their noise (units, emitter side)
     d = (imgs[0] + imgs[1]) / 2 - ref
     assert np.all(np.abs(d.reshape(-1, 3).mean(0)) <= 4 * d.reshape(-1, 3).std(0, ddof=1) / math.sqrt(256))
+
+
+# ------------------------------------------------------ study --reference cycles
+@pytest.mark.skipif(not HAS_BPY, reason="needs the bpy module (Cycles)")
+def test_study_with_cycles_reference_gets_cycles_own_curve(tmp_path):
+    out = tmp_path / "study"
+    rc, _, err = run_cli(["study", BLEND, "--samplers", "random", "--spp", "4,16", "--seeds", "2", "--reference",
+                          "cycles", "--reference-spp", "64", "--resolution", "16", "--integrator", "nee",
+                          "--max-depth", "5", "-o", str(out), "-q"])
+    assert rc == 0, err
+    with open(out / "results.csv", newline="") as fh:
+        assert len(list(csv.DictReader(fh))) == 4            # our rows: unchanged
+    with open(out / "cycles.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert sorted((int(r["spp"]), int(r["seed"])) for r in rows) == [(4, 0), (4, 1), (16, 0), (16, 1)]
+    with open(out / "summary.json") as fh:
+        peers = json.load(fh)["peers"]
+    (label, entry), = peers.items()
+    assert label.startswith("cycles:")
+    per = {p["spp"]: p["rmse"] for p in entry["per_spp"]}
+    for spp in (4, 16):
+        mse = [float(r["rmse"]) ** 2 for r in rows if int(r["spp"]) == spp]
+        assert per[spp] == pytest.approx(math.sqrt(sum(mse) / len(mse)), rel=1e-9)
+    # 4x the samples: at the Monte Carlo rate Cycles' MSE against the 64-spp reference would fall by
+    # (1/4 + 1/64) / (1/16 + 1/64) = 3.4 (the reference's own noise included); its QMC pattern falls
+    # faster (about 15x seen), never slower than about 2x (2 x 768 values per spp)
+    assert (per[4] / per[16]) ** 2 > 2.0
+    assert (out / "error_vs_seconds.png").stat().st_size > 0
+
+
+# ------------------------------------------------------------ server protocol
+_FAKE_SERVER = r'''
+import json, sys
+print("some log line", flush=True)
+print("\x1b[31mWARN coloured\n\x1b[0m@@sampling-lab " + json.dumps({"ready": True}), flush=True)
+for line in sys.stdin:
+    if not line.strip():
+        break
+    job = json.loads(line)
+    if job["spp"] < 0:
+        print("error: negative spp", file=sys.stderr)
+        sys.exit(2)
+    print("@@sampling-lab " + json.dumps({"seconds": 0.5, "spp": job["spp"] * 2}), flush=True)
+'''
+
+
+def test_peer_server_protocol_log_noise_and_a_dying_server(tmp_path):
+    from tracer.experiments.cycles import PeerServer
+    script = tmp_path / "fake.py"
+    script.write_text(_FAKE_SERVER)
+    with PeerServer([os.sys.executable, str(script)], "fake") as srv:
+        assert srv.info == {"ready": True}            # found behind the escape code of a coloured log line
+        assert srv.render(3, 0, "x.exr")["spp"] == 6
+        with pytest.raises(ValueError, match="fake failed: error: negative spp"):
+            srv.render(-1, 0, "x.exr")

@@ -84,8 +84,11 @@ class PeerServer:
 
     def _drain(self):
         for line in self.proc.stdout:
-            if line.startswith(PROTOCOL_PREFIX):
-                self._replies.put(json.loads(line[len(PROTOCOL_PREFIX):]))
+            # anywhere in the line: a renderer's coloured log line ends with an escape code that
+            # lands before the next line (Mitsuba's warnings do)
+            at = line.find(PROTOCOL_PREFIX)
+            if at >= 0:
+                self._replies.put(json.loads(line[at + len(PROTOCOL_PREFIX):]))
         self._replies.put(None)
 
     def _reply(self):

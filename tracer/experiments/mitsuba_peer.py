@@ -148,6 +148,7 @@ def serve(args):
     import dataclasses
     from .. import load_scene, write_exr
     mi.set_variant(args.variant)
+    mi.set_log_level(mi.LogLevel.Error)      # e.g. the orthogonal sampler's rounding note on every render
     if args.threads:
         dr.set_thread_count(int(args.threads))
     scene = load_scene(args.scene)

@@ -21,7 +21,8 @@ resumes it, reused by later runs; rows are scored against the stored float32
 image), or ``cycles`` (rendered by Blender Cycles through bpy, needs a
 ``.blend`` SCENE; Cycles then also renders the .blend at every spp for every
 seed, timed in a warmed-up server process, into ``DIR/cycles.csv`` and
-``summary["peers"]``, and the error plots show its curve next to the samplers').  Points where the measured MSE is below 4x the reference's
+``summary["peers"]``, and the error plots show its curve next to the
+samplers').  Points where the measured MSE is below 4x the reference's
 estimated MSE are left out of the slope fit (they measure the reference's noise).
 
 ``client=`` (a ``distributed.Client``) or ``cluster=`` (``tcp://host:port``,

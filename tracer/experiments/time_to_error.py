@@ -350,8 +350,10 @@ def run_time_to_error(s, log=print, report=print):
     scene = small_scene(scene, w, h)
     blend_sha = file_sha256(s.blend)
     cache = s.reference_cache or default_cache_dir()
-    if s.overwrite and os.path.exists(os.path.join(s.output, "runs.csv")):
-        os.unlink(os.path.join(s.output, "runs.csv"))
+    if s.overwrite:
+        for name in ("runs.csv", "run.json"):
+            if os.path.exists(os.path.join(s.output, name)):
+                os.unlink(os.path.join(s.output, name))
     check_run_config(s.output, {"command": "bench time-to-error", "fixed": {
         "blend_sha256": blend_sha, "width": w, "height": h, "bounces": s.bounces, "integrator": s.integrator,
         "threads": threads, "reference_spp": s.reference_spp, "cycles_pattern": s.cycles_pattern,
