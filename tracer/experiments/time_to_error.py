@@ -484,6 +484,6 @@ def _plot(table, fits, path, s):
     ax2.set_xlabel("seconds")
     ax1.set_title(f"RMSE vs spp ({s.bounces} bounces)", fontsize=10)
     ax2.set_title(f"RMSE vs seconds, {s.fit} fit, target: Cycles at {s.target_spp} spp", fontsize=10)
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.11, top=0.92, wspace=0.22)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.11, top=0.92, wspace=0.24)
     _save(fig, path)
     return path
