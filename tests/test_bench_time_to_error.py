@@ -139,18 +139,24 @@ def test_tiny_cycles_vs_tracer_run_tables_cache_and_agreement(tmp_path):
     assert "reference: reusing" in out2 or summary2["reference"]["path"] == ref_path
     assert os.stat(ref_path).st_mtime_ns == mtime
 
-    # Our renders (iid "random", seeds 0 and 1) of the bench's export agree with the Cycles reference.
     ref, header = tracer.read_exr(ref_path)
     ref = np.asarray(ref, np.float64)
     scene = tracer.load_scene(str(folder / "scene" / "scene.json"))
     from tracer.experiments.study import small_scene
     scene = small_scene(scene, 16, 16)
-    a, b = (np.asarray(tracer.render(scene, sampler="random", spp=16, seed=s, integrator="nee",
-                                     max_depth=17).image, np.float64) for s in (0, 1))
+
+    def ours(sampler, spp, seed):
+        return np.asarray(tracer.render(scene, sampler=sampler, spp=spp, seed=seed, integrator="nee",
+                                        max_depth=17).image, np.float64)
     with open(folder / "runs.csv", newline="") as fh:
-        ours = [r for r in csv.DictReader(fh) if r["renderer"] == "sampling-lab" and r["spp"] == "16"]
+        row = [r for r in csv.DictReader(fh) if r["renderer"] == "sampling-lab" and r["spp"] == "16"][0]
     # the bench scored exactly this render (seed 0, max depth = bounces + 1) against this reference
-    assert float(ours[0]["rmse"]) == pytest.approx(math.sqrt(np.mean((a - ref) ** 2)), rel=1e-6)
+    assert float(row["rmse"]) == pytest.approx(math.sqrt(np.mean((ours("random", 16, 0) - ref) ** 2)), rel=1e-6)
+    # Two independent Owen-scrambled Sobol' renders of the bench's export agree with the Cycles
+    # reference: the cross statistic (module doc), and per channel the image means.
+    a, b = ours("sobol", 256, 1), ours("sobol", 256, 2)
+    d = ((a + b) / 2 - ref).reshape(-1, 3)
+    assert np.all(np.abs(d.mean(0)) <= 4 * d.std(0, ddof=1) / math.sqrt(d.shape[0]))
     m, se = _cross(a, b, ref)
     ref_mse = float(header["mse_estimate"])
     se_ref = ref_mse * math.sqrt(2.0 / (tte.REFERENCE_SPLITS - 1) / ref.size)   # chi^2_3 per value, a guide
