@@ -22,6 +22,16 @@ index, dimension) -- see :mod:`tracer.layout` for which dimension is which.
 Dimensions beyond the sampler's limit come from a hashed PRNG and the path is
 counted.  Non-finite sample values (and values beyond the float32 range) are
 dropped (counted as zero radiance) and counted.
+
+The kernels take the argument structs of :mod:`tracer.kernel_args` (scene,
+film, sampler, settings).  :func:`trace_path` is the loop over the vertices of
+one path; each step of it is a function of its own: :func:`camera_ray`,
+:func:`collect_emission` (light objects and hittable lights passed, the
+background or the emitter hit), :func:`shading_point`, :func:`next_event`
+(light sampling, MIS-weighted), :func:`sample_bsdf` and :func:`russian_roulette`.
+Radiance ``L`` and throughput ``beta`` are RGB tuples; every step adds to ``L``
+in the same order, with the same operations, as the single loop before it, so
+images are bit-identical.
 """
 import math
 
@@ -29,27 +39,32 @@ import numpy as np
 from numba import njit, prange
 
 from .bsdf import C_TYPE, C_WEIGHT, eval_lobe, is_delta, sample_material
+from .borrow import borrowed
 from .bvh import intersect_bvh, ray_meets_node
 from .frame import orthonormal_basis, to_local, to_world
-from .layout import LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT, LY_RR_START
+from .kernel_args import (A_SUM, A_SUM_SQ, N_ACCUM_MOMENTS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT,
+                          O_RR_CAP_DEPTH, O_SAFETY_DEPTH, S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS, S_TRUNCATED)
+from .layout import (DIM_PIXEL_X, DIM_PIXEL_Y, LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT,
+                     LY_RR_START)
 from .lights import (L_CAMERA_VISIBLE, L_RGB, L_TRI, L_TYPE, LIGHT_TRIANGLE, choose_light, hittable_light_emission,
                      sample_light, triangle_light_pdf)
 from .sampling.context import IP_MAX_DIMS
 from .sampling.block import sample_block
 from .sampling.kernel import pixel_sample_index, randomization_key
-from .scene_arrays import M_CAMERA_VISIBLE, M_COUNT, M_EMIT, M_FIRST, M_TWO_SIDED
+from .scene_arrays import (CAM_APERTURE, CAM_FILM_X0, CAM_FILM_X1, CAM_FILM_Y0, CAM_FILM_Y1, CAM_FOCUS, CAM_M00,
+                           CAM_M01, CAM_M02, CAM_M03, CAM_M10, CAM_M11, CAM_M12, CAM_M13, CAM_M20, CAM_M21, CAM_M22,
+                           CAM_M23, M_CAMERA_VISIBLE, M_COUNT, M_EMIT, M_FIRST, M_TWO_SIDED, TI_LIGHT, TI_MATERIAL,
+                           TI_SMOOTH)
 from .warps import sample_uniform_disk_concentric
 
-# Integer settings (``opts``).
-O_NEE, O_MAX_DEPTH, O_POWER, O_SAFETY_DEPTH, O_ROOT, O_LIGHT_ROOT, O_RR_CAP_DEPTH = 0, 1, 2, 3, 4, 5, 6
-N_OPTS = 7
-# Per-row statistics.
-S_OVERFLOW, S_DIMS, S_NONFINITE, S_TRUNCATED, S_RAYS = 0, 1, 2, 3, 4
-N_STATS = 5
 FLOAT32_MAX = float(np.finfo(np.float32).max)
+# The steps of trace_path are inlined into it by Numba (as the one loop they came from).
+_STEP = dict(cache=True, nogil=True, inline="always")
 
 
-@njit(cache=True, nogil=True, inline="always")
+# ---------------------------------------------------------------- small helpers
+
+@njit(**_STEP)
 def _fill(ip, tu, tf, x, y, idx, d0, count, key, ubuf, rec, rec_row):
     """Draw dimensions d0 .. d0+count-1 of this path into ubuf[:count] (one
     sampler call per block) and record them for the watched pixel."""
@@ -60,7 +75,7 @@ def _fill(ip, tu, tf, x, y, idx, d0, count, key, ubuf, rec, rec_row):
                 rec[rec_row, d0 + k] = ubuf[k]
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(**_STEP)
 def _mis(pa, pb, power):
     if power:
         a = pa * pa
@@ -68,19 +83,86 @@ def _mis(pa, pb, power):
     return pa / (pa + pb)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(**_STEP)
 def _bounce_base(layout, k):
+    """First dimension of bounce k (see DimensionLayout.bounce_base)."""
     rr_start = layout[LY_RR_START]
     rr = max(0, k - rr_start) if rr_start > 0 else 0
     return layout[LY_BASE] + (k - 1) * layout[LY_BLOCK] + rr
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(**_STEP)
+def _roulette_at(layout, k):
+    """Whether bounce k plays Russian roulette (and so has the rr dimension)."""
+    rr_start = layout[LY_RR_START]
+    return rr_start > 0 and k >= rr_start
+
+
+@njit(**_STEP)
+def _offset(p, ng, eps, w):
+    """Move p off its surface by eps along the side of ng that w leaves into."""
+    s = eps if (w[0] * ng[0] + w[1] * ng[1] + w[2] * ng[2]) > 0.0 else -eps
+    return (p[0] + ng[0] * s, p[1] + ng[1] * s, p[2] + ng[2] * s)
+
+
+@njit(**_STEP)
+def _interpolate(a, tri, b0, b1, b2):
+    """Barycentric interpolation of the three corners (columns 0-2, 3-5, 6-8)
+    of row ``tri`` of a (T, 9) corner table."""
+    return (b0 * a[tri, 0] + b1 * a[tri, 3] + b2 * a[tri, 6],
+            b0 * a[tri, 1] + b1 * a[tri, 4] + b2 * a[tri, 7],
+            b0 * a[tri, 2] + b1 * a[tri, 5] + b2 * a[tri, 8])
+
+
+@njit(**_STEP)
+def _add_scaled(L, beta, e):
+    """L + beta * e, per channel."""
+    return (L[0] + beta[0] * e[0], L[1] + beta[1] * e[1], L[2] + beta[2] * e[2])
+
+
+# ---------------------------------------------------------------- camera
+
+@njit(**_STEP)
+def camera_ray(cam, layout, ubuf, x, y, width, height):
+    """The camera ray through pixel (x, y) at the position in the pixel that
+    the camera block ``ubuf`` holds (and the lens position, when the layout has
+    a lens): (origin, unit direction)."""
+    ux = ubuf[DIM_PIXEL_X]
+    uy = ubuf[DIM_PIXEL_Y]
+    fx = cam[CAM_FILM_X0] + (x + ux) / width * (cam[CAM_FILM_X1] - cam[CAM_FILM_X0])
+    fy = cam[CAM_FILM_Y1] - (y + uy) / height * (cam[CAM_FILM_Y1] - cam[CAM_FILM_Y0])
+    ox = 0.0
+    oy = 0.0
+    dx = fx
+    dy = fy
+    dz = -1.0
+    lens = layout[LY_LENS]
+    if lens >= 0:
+        lx, ly = sample_uniform_disk_concentric(ubuf[lens], ubuf[lens + 1])
+        ox = lx * cam[CAM_APERTURE]
+        oy = ly * cam[CAM_APERTURE]
+        f = cam[CAM_FOCUS]
+        dx = fx * f - ox
+        dy = fy * f - oy
+        dz = -f
+    # A shutter adds the time dimension (drawn and recorded), but nothing in a scene moves yet.
+    o = (cam[CAM_M00] * ox + cam[CAM_M01] * oy + cam[CAM_M03], cam[CAM_M10] * ox + cam[CAM_M11] * oy + cam[CAM_M13],
+         cam[CAM_M20] * ox + cam[CAM_M21] * oy + cam[CAM_M23])
+    d = (cam[CAM_M00] * dx + cam[CAM_M01] * dy + cam[CAM_M02] * dz,
+         cam[CAM_M10] * dx + cam[CAM_M11] * dy + cam[CAM_M12] * dz,
+         cam[CAM_M20] * dx + cam[CAM_M21] * dy + cam[CAM_M22] * dz)
+    inv = 1.0 / math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    return o, (d[0] * inv, d[1] * inv, d[2] * inv)
+
+
+# ---------------------------------------------------------------- emission along a ray
+
+@njit(**_STEP)
 def _emitted(tri, t, d, camera_ray, nee, prev_delta, prev_pdf, power, tri_i, tri_ng, mat, lights):
     """Radiance emitted by triangle ``tri`` towards the ray o + t d that hit it,
     times the MIS weight of the BSDF strategy; zero for a non-emitter, for the
     back of a one-sided emitter and for a light object hidden from the camera."""
-    m = tri_i[tri, 0]
+    m = tri_i[tri, TI_MATERIAL]
     er = mat[m, M_EMIT]
     eg = mat[m, M_EMIT + 1]
     eb = mat[m, M_EMIT + 2]
@@ -91,7 +173,7 @@ def _emitted(tri, t, d, camera_ray, nee, prev_delta, prev_pdf, power, tri_i, tri
         return 0.0, 0.0, 0.0
     w = 1.0
     if nee and not prev_delta:
-        w = _mis(prev_pdf, triangle_light_pdf(lights, tri_i[tri, 2], abs(cos_o), t * t), power)
+        w = _mis(prev_pdf, triangle_light_pdf(lights, tri_i[tri, TI_LIGHT], abs(cos_o), t * t), power)
     return er * w, eg * w, eb * w
 
 
@@ -116,20 +198,207 @@ def _light_objects_emission(o, d, t_max, camera_ray, nee, prev_delta, prev_pdf, 
         t_lo = tl
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _offset(p, ng, eps, w):
-    """Move p off its surface by eps along the side of ng that w leaves into."""
-    s = eps if (w[0] * ng[0] + w[1] * ng[1] + w[2] * ng[2]) > 0.0 else -eps
-    return (p[0] + ng[0] * s, p[1] + ng[1] * s, p[2] + ng[2] * s)
+@njit(**_STEP)
+def collect_emission(o, d, tri, t, camera_ray, nee, prev_delta, prev_pdf, power, light_root, L, beta,
+                     tri_v, tri_i, tri_ng, tri_eps, node_bounds, node_info, mat, lights, hittable, background,
+                     stack):
+    """Add to L (weighted by beta) what the ray o + t d that hit ``tri`` at t
+    (tri < 0: escaped) receives: the light objects in front of the hit, the
+    hittable lights (disks of point/spot lights with a radius in front of the
+    hit, suns of non-zero angle for an escaped ray), then the background (escaped)
+    or the emission of the triangle hit; MIS-weighted against NEE."""
+    # Light objects in front of the hit (or of the sky): collect their emission, pass through.
+    # A light in the plane of the surface hit (an area light flush with a ceiling) counts as in
+    # front: ties within the surface's ray-offset scale go to the light, for NEE and BSDF rays alike.
+    t_light = t + 4.0 * tri_eps[tri] if tri >= 0 else t
+    if light_root >= 0 and ray_meets_node(o, d, t_light, node_bounds, light_root):
+        L = _add_scaled(L, beta, _light_objects_emission(o, d, t_light, camera_ray, nee, prev_delta, prev_pdf,
+                                                         power, light_root, tri_v, tri_i, tri_ng, node_bounds,
+                                                         node_info, mat, lights, stack))
+    # Lights rays can hit: point and spot lights with a radius (disks facing the ray's origin,
+    # transparent) in front of the hit, and suns of non-zero angle seen by a ray that escaped.
+    for s in range(hittable.shape[0]):
+        l = hittable[s]
+        if camera_ray and lights[l, L_CAMERA_VISIBLE] == 0.0:
+            continue
+        k, pdf_l = hittable_light_emission(lights, l, o, d, t_light, tri < 0)
+        if k > 0.0:
+            w = 1.0
+            if nee and not prev_delta:
+                w = _mis(prev_pdf, pdf_l, power)
+            L = (L[0] + beta[0] * lights[l, L_RGB] * k * w, L[1] + beta[1] * lights[l, L_RGB + 1] * k * w,
+                 L[2] + beta[2] * lights[l, L_RGB + 2] * k * w)
+    if tri < 0:
+        return _add_scaled(L, beta, (background[0], background[1], background[2]))
+    # Emission picked up by hitting a light.
+    return _add_scaled(L, beta, _emitted(tri, t, d, False, nee, prev_delta, prev_pdf, power, tri_i, tri_ng, mat,
+                                         lights))
 
 
-@njit(cache=True, nogil=True)
-def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
-               tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info,
-               mat, comp, lights, light_cdf, hittable, background, cam, width, height,
-               stack, ubuf, rec, rec_row):
+# ---------------------------------------------------------------- the surface hit
+
+@njit(**_STEP)
+def shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i):
+    """The hit point p on ``tri`` (barycentrics b0, b1, b2) of the ray with
+    direction d; the geometric normal ngo and the shading normal ns on the
+    side of wo = -d; whether wo is on the front side."""
+    ng = (tri_ng[tri, 0], tri_ng[tri, 1], tri_ng[tri, 2])
+    cos_o = -(d[0] * ng[0] + d[1] * ng[1] + d[2] * ng[2])   # > 0: arriving on the front side
+    p = _interpolate(tri_v, tri, b0, b1, b2)
+    front = cos_o > 0.0
+    sg = 1.0 if front else -1.0
+    ngo = (ng[0] * sg, ng[1] * sg, ng[2] * sg)
+    ns = ngo
+    if tri_i[tri, TI_SMOOTH] != 0:
+        nx, ny, nz = _interpolate(tri_n, tri, b0, b1, b2)
+        nl = math.sqrt(nx * nx + ny * ny + nz * nz)
+        if nl > 0.0:
+            cand = (nx / nl * sg, ny / nl * sg, nz / nl * sg)
+            if -(d[0] * cand[0] + d[1] * cand[1] + d[2] * cand[2]) > 0.0:
+                ns = cand
+    return p, ngo, ns, front
+
+
+@njit(**_STEP)
+def _lobe_totals(comp, first, n_comp):
+    """Summed weight of a material's lobes and the number of non-delta ones."""
+    w_total = 0.0
+    n_smooth = 0
+    for c in range(first, first + n_comp):
+        w_total += comp[c, C_WEIGHT]
+        if not is_delta(comp[c, C_TYPE]):
+            n_smooth += 1
+    return w_total, n_smooth
+
+
+@njit(**_STEP)
+def _eval_material(comp, first, n_comp, w_total, wo, wi):
+    """f cos (RGB) of the material's non-delta lobes for (wo, wi), local frame,
+    and the BSDF strategy's pdf of wi (for MIS)."""
+    fr = 0.0
+    fg = 0.0
+    fb = 0.0
+    pdf_b = 0.0
+    for c in range(first, first + n_comp):
+        if is_delta(comp[c, C_TYPE]):
+            continue
+        fc, pc = eval_lobe(comp, c, wo, wi)
+        wc = comp[c, C_WEIGHT]
+        fr += wc * fc[0]
+        fg += wc * fc[1]
+        fb += wc * fc[2]
+        pdf_b += wc / w_total * pc
+    return fr, fg, fb, pdf_b
+
+
+# ---------------------------------------------------------------- next-event estimation
+
+@njit(**_STEP)
+def _shadow_ray(l, p, q, wi, dist, lights, tri_ng, tri_eps):
+    """Direction and length of the shadow ray from q (p offset) towards the
+    point of light l sampled at distance ``dist`` along wi (inf: a sun)."""
+    if not dist < math.inf:
+        return wi, math.inf
+    # Aim the shadow ray from the offset origin at the light point, itself
+    # moved off the light's surface towards p, and stop just short of it.
+    tx = (p[0] + wi[0] * dist, p[1] + wi[1] * dist, p[2] + wi[2] * dist)
+    if lights[l, L_TYPE] == LIGHT_TRIANGLE:
+        lt = int(lights[l, L_TRI])
+        nl = (tri_ng[lt, 0], tri_ng[lt, 1], tri_ng[lt, 2])
+        el = tri_eps[lt] if ((p[0] - tx[0]) * nl[0] + (p[1] - tx[1]) * nl[1]
+                             + (p[2] - tx[2]) * nl[2]) > 0.0 else -tri_eps[lt]
+        tx = (tx[0] + nl[0] * el, tx[1] + nl[1] * el, tx[2] + nl[2] * el)
+    sx = tx[0] - q[0]
+    sy = tx[1] - q[1]
+    sz = tx[2] - q[2]
+    sl = math.sqrt(sx * sx + sy * sy + sz * sz)
+    return (sx / sl, sy / sl, sz / sl), sl * (1.0 - 1e-9)
+
+
+@njit(**_STEP)
+def next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp, w_total, L, beta,
+               tri_v, tri_ng, tri_eps, node_bounds, node_info, comp, lights, light_cdf, stack):
+    """Next-event estimation at p on ``tri``: sample a light (choice and
+    position from the bounce's light slots), trace the shadow ray, add the
+    MIS-weighted contribution to L.  Returns (L, shadow rays traced)."""
+    l = 0
+    if layout[LY_CHOICE] >= 0:
+        l = choose_light(light_cdf, ubuf[layout[LY_CHOICE]])
+    u0 = 0.5
+    u1 = 0.5
+    if layout[LY_LIGHT] >= 0:
+        u0 = ubuf[layout[LY_LIGHT]]
+        u1 = ubuf[layout[LY_LIGHT] + 1]
+    wi, dist, li, pdf_l, delta_l, ok = sample_light(lights, l, tri_v, tri_ng, p, u0, u1)
+    if not (ok and pdf_l > 0.0 and (wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]) > 0.0):
+        return L, 0
+    fr, fg, fb, pdf_b = _eval_material(comp, first, n_comp, w_total, wo, to_local(wi, fs, ft, ns))
+    if not fr + fg + fb > 0.0:
+        return L, 0
+    q = _offset(p, ngo, eps, wi)
+    sdir, t_shadow = _shadow_ray(l, p, q, wi, dist, lights, tri_ng, tri_eps)
+    blocker, _t, _b0, _b1, _b2 = intersect_bvh(q, sdir, 0.0, t_shadow, tri, True, root, tri_v, node_bounds,
+                                               node_info, stack)
+    if blocker >= 0:
+        return L, 1
+    w = 1.0 if delta_l else _mis(pdf_l, pdf_b, power)
+    s = w / pdf_l
+    return (L[0] + beta[0] * fr * li[0] * s, L[1] + beta[1] * fg * li[1] * s, L[2] + beta[2] * fb * li[2] * s), 1
+
+
+# ---------------------------------------------------------------- BSDF sampling and Russian roulette
+
+@njit(**_STEP)
+def sample_bsdf(comp, layout, ubuf, first, n_comp, w_total, wo, front, fs, ft, ns, ngo):
+    """Choose a lobe (the bounce's component slot) and sample a direction (its
+    BSDF slots).  Returns (ok, wi in world space, weight f cos / pdf (RGB),
+    pdf, delta); not ok when sampling failed or the shading normal sent the
+    ray through the geometry."""
+    uc = ubuf[layout[LY_COMP]] if layout[LY_COMP] >= 0 else 0.0
+    wl, wgt, pdf, delta, ok = sample_material(comp, first, n_comp, w_total, wo, uc, ubuf[layout[LY_BSDF]],
+                                              ubuf[layout[LY_BSDF] + 1], front)
+    if not ok:
+        return False, wl, wgt, pdf, delta
+    wi = to_world(wl, fs, ft, ns)
+    side = wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]
+    if (wl[2] > 0.0) != (side > 0.0) or side == 0.0:
+        return False, wi, wgt, pdf, delta
+    return True, wi, wgt, pdf, delta
+
+
+@njit(**_STEP)
+def russian_roulette(beta, u, k, cap_depth):
+    """Survival with probability q = min(1, max(beta)), capped at 1 - 1/cap_depth
+    from bounce cap_depth on; a survivor's beta is divided by q.
+    Returns (beta, survived)."""
+    q = min(1.0, max(beta[0], max(beta[1], beta[2])))
+    if k >= cap_depth:
+        q = min(q, 1.0 - 1.0 / cap_depth)
+    if not u < q:
+        return beta, False
+    return (beta[0] / q, beta[1] / q, beta[2] / q), True
+
+
+# ---------------------------------------------------------------- one path
+
+# Compiled without Numba's reference counting (_nrt=False): the path loop allocates
+# nothing, and the increments and decrements of every array handed to an inlined step
+# (atomics, and barriers to the optimizer) made the loop 1.4-1.6x slower.
+@njit(cache=True, nogil=True, _nrt=False)
+def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, ubuf):
     """Radiance of one camera path.  ``key`` is the pixel's randomization key
-    (computed once per pixel).  Returns (r, g, b, dims_used, truncated, rays)."""
+    (computed once per pixel); ``rec_row`` >= 0: record the values drawn in
+    that row of ``film.rec``.  Returns (r, g, b, dims_used, truncated, rays)."""
+    # The structs are unpacked once per path; the inlined steps take the arrays they read.
+    tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info = (scene.tri_v, scene.tri_n, scene.tri_ng,
+                                                                     scene.tri_i, scene.tri_eps, scene.node_bounds,
+                                                                     scene.node_info)
+    mat, comp, lights, light_cdf, hittable, background = (scene.mat, scene.comp, scene.lights, scene.light_cdf,
+                                                          scene.hittable, scene.background)
+    ip, tu, tf = sampler.ip, sampler.tu, sampler.tf
+    layout = settings.layout
+    opts = settings.opts
+    rec = film.rec
     nee = opts[O_NEE] != 0
     max_depth = opts[O_MAX_DEPTH]        # < 0: unlimited
     power = opts[O_POWER] != 0
@@ -139,39 +408,9 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
     n_base = layout[LY_BASE]
     _fill(ip, tu, tf, x, y, idx, 0, n_base, key, ubuf, rec, rec_row)
     top = n_base
-    # ---- camera ray (pixel, lens, time)
-    ux = ubuf[0]
-    uy = ubuf[1]
-    fx = cam[12] + (x + ux) / width * (cam[13] - cam[12])
-    fy = cam[15] - (y + uy) / height * (cam[15] - cam[14])
-    ox = 0.0
-    oy = 0.0
-    dx = fx
-    dy = fy
-    dz = -1.0
-    lens = layout[LY_LENS]
-    if lens >= 0:
-        lx, ly = sample_uniform_disk_concentric(ubuf[lens], ubuf[lens + 1])
-        ox = lx * cam[16]
-        oy = ly * cam[16]
-        f = cam[17]
-        dx = fx * f - ox
-        dy = fy * f - oy
-        dz = -f
-    # A shutter adds the time dimension (drawn and recorded), but nothing in a scene moves yet.
-    o = (cam[0] * ox + cam[1] * oy + cam[3], cam[4] * ox + cam[5] * oy + cam[7],
-         cam[8] * ox + cam[9] * oy + cam[11])
-    d = (cam[0] * dx + cam[1] * dy + cam[2] * dz, cam[4] * dx + cam[5] * dy + cam[6] * dz,
-         cam[8] * dx + cam[9] * dy + cam[10] * dz)
-    inv = 1.0 / math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-    d = (d[0] * inv, d[1] * inv, d[2] * inv)
-
-    lr = 0.0
-    lg = 0.0
-    lb = 0.0
-    br = 1.0
-    bg = 1.0
-    bb = 1.0
+    o, d = camera_ray(scene.cam, layout, ubuf, x, y, film.width, film.height)
+    L = (0.0, 0.0, 0.0)
+    beta = (1.0, 1.0, 1.0)
     prev_delta = True
     prev_pdf = 0.0
     skip = -1
@@ -180,224 +419,131 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
     truncated = 0
     while True:
         rays += 1
-        tri, t, b0, b1, b2 = intersect_bvh(o, d, 0.0, math.inf, skip, False, root, tri_v, node_bounds,
-                                           node_info, stack)
-        # ---- light objects in front of the hit (or of the sky): collect their emission, pass through.
-        # A light in the plane of the surface hit (an area light flush with a ceiling) counts as in
-        # front: ties within the surface's ray-offset scale go to the light, for NEE and BSDF rays alike.
-        t_light = t + 4.0 * tri_eps[tri] if tri >= 0 else t
-        if light_root >= 0 and ray_meets_node(o, d, t_light, node_bounds, light_root):
-            er, eg, eb = _light_objects_emission(o, d, t_light, depth == 0, nee, prev_delta, prev_pdf, power,
-                                                 light_root, tri_v, tri_i, tri_ng, node_bounds, node_info,
-                                                 mat, lights, stack)
-            lr += br * er
-            lg += bg * eg
-            lb += bb * eb
-        # ---- lights rays can hit: point and spot lights with a radius (disks facing the ray's origin,
-        # transparent) in front of the hit, and suns of non-zero angle seen by a ray that escaped
-        for s in range(hittable.shape[0]):
-            l = hittable[s]
-            if depth == 0 and lights[l, L_CAMERA_VISIBLE] == 0.0:
-                continue
-            k, pdf_l = hittable_light_emission(lights, l, o, d, t_light, tri < 0)
-            if k > 0.0:
-                w = 1.0
-                if nee and not prev_delta:
-                    w = _mis(prev_pdf, pdf_l, power)
-                lr += br * lights[l, L_RGB] * k * w
-                lg += bg * lights[l, L_RGB + 1] * k * w
-                lb += bb * lights[l, L_RGB + 2] * k * w
-        if tri < 0:
-            lr += br * background[0]
-            lg += bg * background[1]
-            lb += bb * background[2]
-            break
-        m = tri_i[tri, 0]
-        ng = (tri_ng[tri, 0], tri_ng[tri, 1], tri_ng[tri, 2])
-        cos_o = -(d[0] * ng[0] + d[1] * ng[1] + d[2] * ng[2])   # > 0: arriving on the front side
-        # ---- emission picked up by hitting a light
-        er, eg, eb = _emitted(tri, t, d, False, nee, prev_delta, prev_pdf, power, tri_i, tri_ng, mat, lights)
-        lr += br * er
-        lg += bg * eg
-        lb += bb * eb
-        if depth == max_depth:
+        tri, t, b0, b1, b2 = intersect_bvh(o, d, 0.0, math.inf, skip, False, root, tri_v, node_bounds, node_info,
+                                           stack)
+        L = collect_emission(o, d, tri, t, depth == 0, nee, prev_delta, prev_pdf, power, light_root, L, beta,
+                             tri_v, tri_i, tri_ng, tri_eps, node_bounds, node_info, mat, lights, hittable,
+                             background, stack)
+        if tri < 0 or depth == max_depth:
             break
         if depth >= opts[O_SAFETY_DEPTH]:
             truncated = 1
             break
+        m = tri_i[tri, TI_MATERIAL]
         n_comp = int(mat[m, M_COUNT])
         if n_comp == 0:
             break
         first = int(mat[m, M_FIRST])
         k = depth + 1
-        base = _bounce_base(layout, k)
-        # ---- local frame on the side of wo
-        p = (b0 * tri_v[tri, 0] + b1 * tri_v[tri, 3] + b2 * tri_v[tri, 6],
-             b0 * tri_v[tri, 1] + b1 * tri_v[tri, 4] + b2 * tri_v[tri, 7],
-             b0 * tri_v[tri, 2] + b1 * tri_v[tri, 5] + b2 * tri_v[tri, 8])
-        front = cos_o > 0.0
-        sg = 1.0 if front else -1.0
-        ngo = (ng[0] * sg, ng[1] * sg, ng[2] * sg)
-        ns = ngo
-        if tri_i[tri, 1] != 0:
-            nx = b0 * tri_n[tri, 0] + b1 * tri_n[tri, 3] + b2 * tri_n[tri, 6]
-            ny = b0 * tri_n[tri, 1] + b1 * tri_n[tri, 4] + b2 * tri_n[tri, 7]
-            nz = b0 * tri_n[tri, 2] + b1 * tri_n[tri, 5] + b2 * tri_n[tri, 8]
-            nl = math.sqrt(nx * nx + ny * ny + nz * nz)
-            if nl > 0.0:
-                cand = (nx / nl * sg, ny / nl * sg, nz / nl * sg)
-                if -(d[0] * cand[0] + d[1] * cand[1] + d[2] * cand[2]) > 0.0:
-                    ns = cand
+        p, ngo, ns, front = shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i)
         fs, ft = orthonormal_basis(ns)
         wo = to_local((-d[0], -d[1], -d[2]), fs, ft, ns)
         if wo[2] <= 0.0:
             break
         eps = tri_eps[tri]
-        w_total = 0.0
-        n_smooth = 0
-        for c in range(first, first + n_comp):
-            w_total += comp[c, C_WEIGHT]
-            if not is_delta(comp[c, C_TYPE]):
-                n_smooth += 1
-        rr_start = layout[LY_RR_START]
-        count = layout[LY_BLOCK] + (1 if rr_start > 0 and k >= rr_start else 0)
+        w_total, n_smooth = _lobe_totals(comp, first, n_comp)
+        base = _bounce_base(layout, k)
+        count = layout[LY_BLOCK] + (1 if _roulette_at(layout, k) else 0)
         _fill(ip, tu, tf, x, y, idx, base, count, key, ubuf, rec, rec_row)
         top = base + count
-        # ---- next-event estimation
         if nee and n_lights > 0 and n_smooth > 0:
-            l = 0
-            if layout[LY_CHOICE] >= 0:
-                l = choose_light(light_cdf, ubuf[layout[LY_CHOICE]])
-            u0 = 0.5
-            u1 = 0.5
-            if layout[LY_LIGHT] >= 0:
-                u0 = ubuf[layout[LY_LIGHT]]
-                u1 = ubuf[layout[LY_LIGHT] + 1]
-            wi, dist, li, pdf_l, delta_l, ok = sample_light(lights, l, tri_v, tri_ng, p, u0, u1)
-            if ok and pdf_l > 0.0 and (wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]) > 0.0:
-                wl = to_local(wi, fs, ft, ns)
-                fr = 0.0
-                fg = 0.0
-                fb = 0.0
-                pdf_b = 0.0
-                for c in range(first, first + n_comp):
-                    if is_delta(comp[c, C_TYPE]):
-                        continue
-                    fc, pc = eval_lobe(comp, c, wo, wl)
-                    wc = comp[c, C_WEIGHT]
-                    fr += wc * fc[0]
-                    fg += wc * fc[1]
-                    fb += wc * fc[2]
-                    pdf_b += wc / w_total * pc
-                if fr + fg + fb > 0.0:
-                    q = _offset(p, ngo, eps, wi)
-                    rays += 1
-                    sdir = wi
-                    t_shadow = math.inf
-                    if dist < math.inf:
-                        # Aim the shadow ray from the offset origin at the light point, itself
-                        # moved off the light's surface towards p, and stop just short of it.
-                        tx = (p[0] + wi[0] * dist, p[1] + wi[1] * dist, p[2] + wi[2] * dist)
-                        if lights[l, L_TYPE] == LIGHT_TRIANGLE:
-                            lt = int(lights[l, L_TRI])
-                            nl = (tri_ng[lt, 0], tri_ng[lt, 1], tri_ng[lt, 2])
-                            el = tri_eps[lt] if ((p[0] - tx[0]) * nl[0] + (p[1] - tx[1]) * nl[1]
-                                                 + (p[2] - tx[2]) * nl[2]) > 0.0 else -tri_eps[lt]
-                            tx = (tx[0] + nl[0] * el, tx[1] + nl[1] * el, tx[2] + nl[2] * el)
-                        sx_ = tx[0] - q[0]
-                        sy_ = tx[1] - q[1]
-                        sz_ = tx[2] - q[2]
-                        sl = math.sqrt(sx_ * sx_ + sy_ * sy_ + sz_ * sz_)
-                        sdir = (sx_ / sl, sy_ / sl, sz_ / sl)
-                        t_shadow = sl * (1.0 - 1e-9)
-                    blocker, _t, _b0, _b1, _b2 = intersect_bvh(q, sdir, 0.0, t_shadow, tri, True, root,
-                                                               tri_v, node_bounds, node_info, stack)
-                    if blocker < 0:
-                        w = 1.0 if delta_l else _mis(pdf_l, pdf_b, power)
-                        s = w / pdf_l
-                        lr += br * fr * li[0] * s
-                        lg += bg * fg * li[1] * s
-                        lb += bb * fb * li[2] * s
-        # ---- choose a lobe and sample a direction
-        uc = ubuf[layout[LY_COMP]] if layout[LY_COMP] >= 0 else 0.0
-        wl, wgt, pdf, delta, ok = sample_material(comp, first, n_comp, w_total, wo, uc, ubuf[layout[LY_BSDF]],
-                                                  ubuf[layout[LY_BSDF] + 1], front)
+            L, shadow_rays = next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp,
+                                        w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds, node_info, comp,
+                                        lights, light_cdf, stack)
+            rays += shadow_rays
+        ok, wi, wgt, pdf, delta = sample_bsdf(comp, layout, ubuf, first, n_comp, w_total, wo, front, fs, ft, ns, ngo)
         if not ok:
             break
-        wi = to_world(wl, fs, ft, ns)
-        side = wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]
-        if (wl[2] > 0.0) != (side > 0.0) or side == 0.0:
-            break                       # shading normal sent the ray through the geometry
         if not delta:
             prev_pdf = pdf              # the BSDF strategy's pdf of wi (for MIS)
-        br *= wgt[0]
-        bg *= wgt[1]
-        bb *= wgt[2]
+        beta = (beta[0] * wgt[0], beta[1] * wgt[1], beta[2] * wgt[2])
         prev_delta = delta
-        # ---- Russian roulette
-        if rr_start > 0 and k >= rr_start:
-            u = ubuf[layout[LY_BLOCK]]
-            q = min(1.0, max(br, max(bg, bb)))
-            cap_depth = opts[O_RR_CAP_DEPTH]
-            if k >= cap_depth:
-                q = min(q, 1.0 - 1.0 / cap_depth)
-            if not u < q:
+        if _roulette_at(layout, k):
+            beta, survived = russian_roulette(beta, ubuf[layout[LY_BLOCK]], k, opts[O_RR_CAP_DEPTH])
+            if not survived:
                 break
-            br /= q
-            bg /= q
-            bb /= q
-        if not max(br, max(bg, bb)) > 0.0:
+        if not max(beta[0], max(beta[1], beta[2])) > 0.0:
             break
         o = _offset(p, ngo, eps, wi)
         d = wi
         skip = tri
         depth += 1
-    return lr, lg, lb, top, truncated, rays
+    return L[0], L[1], L[2], top, truncated, rays
+
+
+# ---------------------------------------------------------------- the film
+
+@njit(cache=True, nogil=True)
+def _add_sample(accum, stats, y, x, r, g, b):
+    """Sum one sample into pixel (x, y) of the film, or drop and count it when
+    it is non-finite or beyond the float32 range (the mean of the samples kept
+    then always fits the float32 film)."""
+    if abs(r) <= FLOAT32_MAX and abs(g) <= FLOAT32_MAX and abs(b) <= FLOAT32_MAX:
+        accum[y, x, A_SUM] += r
+        accum[y, x, A_SUM + 1] += g
+        accum[y, x, A_SUM + 2] += b
+        if accum.shape[2] == N_ACCUM_MOMENTS:     # render(moments=True): sums of squares for the iid variance
+            accum[y, x, A_SUM_SQ] += r * r
+            accum[y, x, A_SUM_SQ + 1] += g * g
+            accum[y, x, A_SUM_SQ + 2] += b * b
+    else:
+        stats[y, S_NONFINITE] += 1
+
+
+@njit(cache=True, nogil=True)
+def _count_path(stats, y, top, truncated, rays, max_dims):
+    stats[y, S_RAYS] += rays
+    stats[y, S_TRUNCATED] += truncated
+    if top > stats[y, S_DIMS]:
+        stats[y, S_DIMS] = top
+    if top > max_dims:
+        stats[y, S_OVERFLOW] += 1
+
+
+@njit(cache=True, nogil=True)
+def render_rows(y0, y1, j0, j1, scene, film, sampler, settings):
+    """Add samples j0..j1-1 of every pixel in rows y0..y1-1 to ``film.accum``
+    (see :func:`_render_rows`), with the arrays of the structs borrowed (no
+    reference counting, see :mod:`tracer.borrow`: the caller holds them)."""
+    _render_rows(y0, y1, j0, j1, borrowed(scene), borrowed(film), borrowed(sampler), borrowed(settings))
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def render_rows(y0, y1, j0, j1, ip, tu, tf, layout, opts,
-                tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info, stack_size,
-                mat, comp, lights, light_cdf, hittable, background, cam, width, height,
-                accum, stats, rec, rec_x, rec_y):
-    """Add samples j0..j1-1 of every pixel in rows y0..y1-1 to ``accum`` (H, W, 3),
-    or (H, W, 6) to add the squared values to channels 3..5 as well.
+def _render_rows(y0, y1, j0, j1, scene, film, sampler, settings):
+    """Add samples j0..j1-1 of every pixel in rows y0..y1-1 to ``film.accum``
+    (H, W, N_ACCUM), or (H, W, N_ACCUM_MOMENTS) to add the squared values to the
+    A_SUM_SQ channels as well.
 
     Rows run in parallel; each pixel sums its samples in index order, so the
     image is bit-identical whatever the thread count or pass split.  Samples
     with a non-finite value, or one beyond the float32 range of the image (a
     point light almost touching a surface), are dropped (they add zero) and
-    counted: the mean of the samples kept always fits the float32 film.
-    ``stats`` (H, N_STATS) receives per-row counters; ``rec`` (spp, D) the values
-    consumed by pixel (rec_x, rec_y)."""
+    counted.  ``film.stats`` (H, N_STATS) receives per-row counters; ``film.rec``
+    (spp, D) the values consumed by pixel (film.rec_x, film.rec_y)."""
+    # The arrays the loop body writes are taken out of the structs first: Numba 0.6x
+    # loses writes through a struct field made inside a prange body (film.accum[...] += v).
+    accum = film.accum
+    stats = film.stats
+    ip, tu, tf = sampler.ip, sampler.tu, sampler.tf
+    width = film.width
+    rec_x = film.rec_x
+    rec_y = film.rec_y
+    n_rec = film.rec.shape[0]
+    max_dims = ip[IP_MAX_DIMS]
+    stack_size = settings.stack_size
+    n_ubuf = max(settings.layout[LY_BASE], settings.layout[LY_BLOCK] + 1)   # the camera's or a bounce's block
     for y in prange(y0, y1):
         stack = np.empty(stack_size, dtype=np.int64)
-        ubuf = np.empty(max(layout[LY_BASE], layout[LY_BLOCK] + 1), dtype=np.float64)
+        ubuf = np.empty(n_ubuf, dtype=np.float64)
         for x in range(width):
             recording = x == rec_x and y == rec_y
             key = randomization_key(ip, x, y)
             for j in range(j0, j1):
                 idx = pixel_sample_index(ip, tu, tf, x, y, j)
-                rec_row = j if recording and j < rec.shape[0] else -1
-                r, g, b, top, trunc, rays = trace_path(
-                    x, y, idx, key, ip, tu, tf, layout, opts, tri_v, tri_n, tri_ng, tri_i, tri_eps,
-                    node_bounds, node_info, mat, comp, lights, light_cdf, hittable, background, cam,
-                    width, height, stack, ubuf, rec, rec_row)
-                stats[y, S_RAYS] += rays
-                stats[y, S_TRUNCATED] += trunc
-                if top > stats[y, S_DIMS]:
-                    stats[y, S_DIMS] = top
-                if top > ip[IP_MAX_DIMS]:
-                    stats[y, S_OVERFLOW] += 1
+                rec_row = j if recording and j < n_rec else -1
+                r, g, b, top, trunc, rays = trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings,
+                                                       stack, ubuf)
+                _count_path(stats, y, top, trunc, rays, max_dims)
                 # Summed straight into the film in sample order: a render continued
                 # in more passes is bit-identical to one done in a single pass.
-                if abs(r) <= FLOAT32_MAX and abs(g) <= FLOAT32_MAX and abs(b) <= FLOAT32_MAX:
-                    accum[y, x, 0] += r
-                    accum[y, x, 1] += g
-                    accum[y, x, 2] += b
-                    if accum.shape[2] == 6:     # render(moments=True): sums of squares for the iid variance
-                        accum[y, x, 3] += r * r
-                        accum[y, x, 4] += g * g
-                        accum[y, x, 5] += b * b
-                else:
-                    stats[y, S_NONFINITE] += 1
+                _add_sample(accum, stats, y, x, r, g, b)

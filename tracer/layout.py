@@ -24,8 +24,18 @@ from dataclasses import dataclass
 import numpy as np
 
 # Slots of the int64 array the kernel reads.
-LY_BASE, LY_LENS, LY_TIME, LY_BLOCK, LY_CHOICE, LY_LIGHT, LY_COMP, LY_BSDF, LY_RR_START = range(9)
+LY_BASE = 0        # dimensions of the camera (pixel, lens, time): bounce 1 starts there
+LY_LENS = 1        # first lens dimension (-1: pinhole)
+LY_TIME = 2        # time dimension (-1: no shutter)
+LY_BLOCK = 3       # dimensions of a bounce's block without rr (rr, where played, is the slot after it)
+LY_CHOICE = 4      # light choice within the block (-1: none)
+LY_LIGHT = 5       # light u, v within the block (-1: none)
+LY_COMP = 6        # component choice within the block (-1: none)
+LY_BSDF = 7        # BSDF u, v within the block
+LY_RR_START = 8    # first bounce that plays Russian roulette (0: off)
 LY_SIZE = 9
+# The pixel position is always the first two dimensions of a path.
+DIM_PIXEL_X, DIM_PIXEL_Y = 0, 1
 
 
 @dataclass(frozen=True)

@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import __version__
-from .integrator import (N_OPTS, N_STATS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT, O_RR_CAP_DEPTH,
-                         O_SAFETY_DEPTH, S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS, S_TRUNCATED, render_rows)
+from .integrator import render_rows
+from .kernel_args import (A_SUM, A_SUM_SQ, N_ACCUM, N_ACCUM_MOMENTS, N_STATS, S_DIMS, S_NONFINITE, S_OVERFLOW,
+                          S_RAYS, S_TRUNCATED, FilmArgs, make_settings, sampler_args, scene_args)
 from .scene import Scene
 from .scene_arrays import flatten_scene
 from .scene_io import validate_scene
@@ -101,14 +102,20 @@ class RenderResult:
 
 
 class _Film:
-    def __init__(self, h, w, channels=3):
-        self.accum = np.zeros((h, w, channels), dtype=np.float64)   # 6: sums of squares in 3..5
+    def __init__(self, h, w, channels=N_ACCUM):
+        self.accum = np.zeros((h, w, channels), dtype=np.float64)   # N_ACCUM_MOMENTS: with the sums of squares
         self.spp = 0
 
     def image(self):
         if self.spp == 0:
             return np.zeros(self.accum.shape[:2] + (3,), dtype=np.float32)
-        return (self.accum[..., :3] / self.spp).astype(np.float32)
+        return (self.sums() / self.spp).astype(np.float32)
+
+    def sums(self):
+        return self.accum[..., A_SUM:A_SUM + 3]
+
+    def sums_of_squares(self):
+        return self.accum[..., A_SUM_SQ:A_SUM_SQ + 3]
 
 
 _compiled = {"done": False, "seconds": 0.0}
@@ -218,7 +225,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     if state is None:
         validate_scene(scene)
         arrays = flatten_scene(scene)
-        film = _Film(arrays.height, arrays.width, 6 if moments else 3)
+        film = _Film(arrays.height, arrays.width, N_ACCUM_MOMENTS if moments else N_ACCUM)
         stats = np.zeros((arrays.height, N_STATS), dtype=np.int64)
     else:
         if state["scene"] is not scene or state["settings"] != settings:
@@ -233,15 +240,10 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
         raise ValueError(f"sampler {sampler!r} is a set built for {state['n']} samples per pixel; it cannot be "
                          f"continued to {spp}: render again with spp={spp}")
     layout = arrays.layout(integrator, rr_start_depth)
-    layout_arr = layout.as_array()
-    opts = np.zeros(N_OPTS, dtype=np.int64)
-    opts[O_NEE] = integrator == "nee"
-    opts[O_MAX_DEPTH] = -1 if max_depth is None else max_depth
-    opts[O_POWER] = mis == "power"
-    opts[O_SAFETY_DEPTH] = SAFETY_DEPTH
-    opts[O_RR_CAP_DEPTH] = RR_CAP_DEPTH
-    opts[O_ROOT] = arrays.root
-    opts[O_LIGHT_ROOT] = arrays.light_root
+    kernel_settings = make_settings(layout.as_array(), nee=integrator == "nee", max_depth=max_depth,
+                                    power=mis == "power", safety_depth=SAFETY_DEPTH, rr_cap_depth=RR_CAP_DEPTH,
+                                    root=arrays.root, light_root=arrays.light_root,
+                                    stack_size=arrays.bvh_depth + 2)
 
     if record_pixel is not None:
         rx, ry = (int(v) for v in record_pixel)
@@ -256,14 +258,12 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
         rec = np.zeros((0, 1))
     prepare_seconds = time.perf_counter() - t_prep
 
-    stack_size = arrays.bvh_depth + 2
+    kernel_scene = scene_args(arrays)
+    kernel_film = FilmArgs(w, h, film.accum, stats, rec, rx, ry)
+    kernel_sampler = sampler_args(ctx)
 
     def run(y0, y1, j0, j1):
-        render_rows(y0, y1, j0, j1, ctx.ip, ctx.tu, ctx.tf, layout_arr, opts,
-                    arrays.tri_v, arrays.tri_n, arrays.tri_ng, arrays.tri_i, arrays.tri_eps,
-                    arrays.node_bounds, arrays.node_info, stack_size, arrays.mat, arrays.comp,
-                    arrays.lights, arrays.light_cdf, arrays.hittable, arrays.background, arrays.cam,
-                    w, h, film.accum, stats, rec, rx, ry)
+        render_rows(y0, y1, j0, j1, kernel_scene, kernel_film, kernel_sampler, kernel_settings)
 
     old_threads = numba.get_num_threads()
     if threads is not None:
@@ -294,7 +294,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
                 break
             film.spp = j1
             if moments and j1 == spp // 2:
-                half_sum = film.accum[..., :3].copy()
+                half_sum = film.sums().copy()
             if progress is not None:
                 el = time.perf_counter() - t_start
                 done = (j1 - passes[0][0]) * w * h
@@ -333,7 +333,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
                         "lights (or suns too narrow for a disk); use 'nee'")
     mom = None
     if moments and film.spp:
-        mom = {"sum": film.accum[..., :3].copy(), "sum_sq": film.accum[..., 3:6].copy(), "half_spp": spp // 2,
+        mom = {"sum": film.sums().copy(), "sum_sq": film.sums_of_squares().copy(), "half_spp": spp // 2,
                "half": half_sum / (spp // 2) if half_sum is not None and not cancelled else None}
     new_state = {"scene": scene, "settings": settings, "arrays": arrays, "film": film, "stats": stats,
                  "n": ctx.n if ctx.is_set else spp, "rec": rec if record_pixel is not None else None,

@@ -21,6 +21,21 @@ from .lights import (L_AREA, L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_PMF, L_POS, L
 M_EMIT, M_TWO_SIDED, M_FIRST, M_COUNT, M_LIGHT_OBJECT, M_CAMERA_VISIBLE = 0, 3, 4, 5, 6, 7
 N_MAT_COLS = 8
 
+# Columns of the triangle integer table tri_i (T, 3).
+TI_MATERIAL, TI_SMOOTH, TI_LIGHT = 0, 1, 2      # material index, 1: interpolate tri_n, light index (-1)
+
+# Slots of the camera array (N_CAM,): the camera-to-world matrix's top three rows
+# (CAM_Mrc = row r, column c; column 3 is the translation), the film rectangle on
+# the plane z = -1 of camera space, the thin lens and the shutter interval.
+CAM_M00, CAM_M01, CAM_M02, CAM_M03 = 0, 1, 2, 3
+CAM_M10, CAM_M11, CAM_M12, CAM_M13 = 4, 5, 6, 7
+CAM_M20, CAM_M21, CAM_M22, CAM_M23 = 8, 9, 10, 11
+CAM_FILM_X0, CAM_FILM_X1, CAM_FILM_Y0, CAM_FILM_Y1 = 12, 13, 14, 15
+CAM_APERTURE = 16          # thin-lens radius (0: pinhole)
+CAM_FOCUS = 17             # focus distance along -Z
+CAM_SHUTTER_OPEN, CAM_SHUTTER_CLOSE = 18, 19
+N_CAM = 20
+
 # Relative offset of spawned ray origins (times the triangle's largest |coordinate|):
 # about 900 times the float64 error bound of a hit point interpolated from the
 # vertices (gamma(7) |p| ~ 8e-16 |p|, pbrt-v4 §6.8.6), and scale-invariant because it
@@ -37,7 +52,7 @@ class SceneArrays:
     tri_v: np.ndarray        # (T, 9) vertices, BVH order
     tri_n: np.ndarray        # (T, 9) shading normals per corner (unused where not smooth)
     tri_ng: np.ndarray       # (T, 3) unit geometric normals
-    tri_i: np.ndarray        # (T, 3) int64: material, smooth flag, light index (-1)
+    tri_i: np.ndarray        # (T, 3) int64: TI_MATERIAL, TI_SMOOTH, TI_LIGHT (-1: not a light)
     tri_eps: np.ndarray      # (T,) origin offset
     tri_area: np.ndarray     # (T,)
     node_bounds: np.ndarray  # both trees: solid geometry, then light objects
@@ -45,13 +60,13 @@ class SceneArrays:
     bvh_depth: int           # the deeper of the two trees
     root: int                # root node of the solid geometry's tree (-1: none)
     light_root: int          # root node of the light objects' tree (-1: none)
-    mat: np.ndarray          # (M, 6)
-    comp: np.ndarray         # (C, 8)
+    mat: np.ndarray          # (M, N_MAT_COLS) M_* columns
+    comp: np.ndarray         # (C, N_COMP_COLS) C_* columns
     lights: np.ndarray       # (L, N_LIGHT_COLS)
     light_cdf: np.ndarray    # (L + 1,)
     hittable: np.ndarray     # (S,) int64: lights rays can hit (suns with an angle, point/spot with a radius)
     background: np.ndarray   # (3,)
-    cam: np.ndarray          # (20,)
+    cam: np.ndarray          # (N_CAM,) CAM_* slots
     width: int
     height: int
     has_mixtures: bool
@@ -265,18 +280,20 @@ def flatten_scene(scene) -> SceneArrays:
     else:
         cdf = np.zeros(1)
 
-    tri_i = np.stack([tri_mat, tri_smooth.astype(np.int64), tri_light], axis=1) if len(tri_v) else \
-        np.zeros((0, 3), np.int64)
+    tri_i = np.zeros((len(tri_v), 3), dtype=np.int64)
+    tri_i[:, TI_MATERIAL] = tri_mat
+    tri_i[:, TI_SMOOTH] = tri_smooth
+    tri_i[:, TI_LIGHT] = tri_light
 
     # ---- camera
     c = scene.camera
-    cam = np.zeros(20)
-    cam[0:12] = np.asarray(c.to_world, dtype=np.float64)[:3, :4].reshape(-1)
-    cam[12:16] = c.film_rect
-    cam[16] = c.aperture_radius
-    cam[17] = c.focus_distance
+    cam = np.zeros(N_CAM)
+    cam[CAM_M00:CAM_M23 + 1] = np.asarray(c.to_world, dtype=np.float64)[:3, :4].reshape(-1)
+    cam[CAM_FILM_X0], cam[CAM_FILM_X1], cam[CAM_FILM_Y0], cam[CAM_FILM_Y1] = c.film_rect
+    cam[CAM_APERTURE] = c.aperture_radius
+    cam[CAM_FOCUS] = c.focus_distance
     if c.shutter is not None:
-        cam[18], cam[19] = c.shutter
+        cam[CAM_SHUTTER_OPEN], cam[CAM_SHUTTER_CLOSE] = c.shutter
     return SceneArrays(tri_v=tri_v, tri_n=tri_n, tri_ng=np.ascontiguousarray(tri_ng), tri_i=tri_i,
                        tri_eps=tri_eps, tri_area=tri_area, node_bounds=node_bounds, node_info=node_info,
                        root=root, light_root=light_root,
