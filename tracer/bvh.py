@@ -197,7 +197,9 @@ def ray_meets_node(o, d, t_max, node_bounds, node):
     return t0 <= t1 * SLAB_INFLATE
 
 
-@njit(cache=True, nogil=True)
+# Without reference counting (it allocates nothing): no atomic increment and decrement
+# of its arrays per ray.
+@njit(cache=True, nogil=True, _nrt=False)
 def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, node_info, stack):
     """Closest (or, with ``any_hit``, any) intersection of the ray o + t d,
     t_min < t < t_max (t_min >= 0), ignoring triangle ``skip`` (the one the ray

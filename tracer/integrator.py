@@ -177,7 +177,7 @@ def _emitted(tri, t, d, camera_ray, nee, prev_delta, prev_pdf, power, tri_i, tri
     return er * w, eg * w, eb * w
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _light_objects_emission(o, d, t_max, camera_ray, nee, prev_delta, prev_pdf, power, light_root,
                             tri_v, tri_i, tri_ng, node_bounds, node_info, mat, lights, stack):
     """Summed emission (MIS-weighted) of the light objects the ray o + t d
@@ -504,12 +504,19 @@ def _count_path(stats, y, top, truncated, rays, max_dims):
 def render_rows(y0, y1, j0, j1, scene, film, sampler, settings):
     """Add samples j0..j1-1 of every pixel in rows y0..y1-1 to ``film.accum``
     (see :func:`_render_rows`), with the arrays of the structs borrowed (no
-    reference counting, see :mod:`tracer.borrow`: the caller holds them)."""
-    _render_rows(y0, y1, j0, j1, borrowed(scene), borrowed(film), borrowed(sampler), borrowed(settings))
+    reference counting, see :mod:`tracer.borrow`: the caller holds them), and
+    a borrowed traversal stack and sample buffer per row."""
+    n_rows = max(0, y1 - y0)
+    stacks = np.empty((n_rows, settings.stack_size), dtype=np.int64)
+    # A buffer holds the camera's or a bounce's block of sample values.
+    ubufs = np.empty((n_rows, max(settings.layout[LY_BASE], settings.layout[LY_BLOCK] + 1)), dtype=np.float64)
+    # stacks and ubufs are passed as well so that they live until the call returns.
+    _render_rows(y0, y1, j0, j1, borrowed(scene), borrowed(film), borrowed(sampler), borrowed(settings),
+                 borrowed(stacks), borrowed(ubufs), stacks, ubufs)
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def _render_rows(y0, y1, j0, j1, scene, film, sampler, settings):
+def _render_rows(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs, _stacks_owner, _ubufs_owner):
     """Add samples j0..j1-1 of every pixel in rows y0..y1-1 to ``film.accum``
     (H, W, N_ACCUM), or (H, W, N_ACCUM_MOMENTS) to add the squared values to the
     A_SUM_SQ channels as well.
@@ -530,11 +537,9 @@ def _render_rows(y0, y1, j0, j1, scene, film, sampler, settings):
     rec_y = film.rec_y
     n_rec = film.rec.shape[0]
     max_dims = ip[IP_MAX_DIMS]
-    stack_size = settings.stack_size
-    n_ubuf = max(settings.layout[LY_BASE], settings.layout[LY_BLOCK] + 1)   # the camera's or a bounce's block
     for y in prange(y0, y1):
-        stack = np.empty(stack_size, dtype=np.int64)
-        ubuf = np.empty(n_ubuf, dtype=np.float64)
+        stack = stacks[y - y0]
+        ubuf = ubufs[y - y0]
         for x in range(width):
             recording = x == rec_x and y == rec_y
             key = randomization_key(ip, x, y)
