@@ -9,7 +9,8 @@ The densities are written here from their definitions, independently of the
 tracer: Lambert cos / pi; GGX visible-normal sampling G1(wo) D(h) / (4 cos_o)
 (Heitz, JCGT 7(4), 2018, eq. 17 with the reflection Jacobian 1 / (4 wo.h));
 a material's lobe mixture sum_c (w_c / W) pdf_c plus the atoms of its delta
-lobes; a triangle sampled by area d^2 / (A cos_l); a disk facing the point
+lobes; a triangle sampled by area d^2 / (A cos_l) or by solid angle 1 / Omega
+(Omega by Girard's theorem, the spherical excess); a disk facing the point
 D^2 / (pi r^2 cos^3) (closed-form cell integrals); a sun cone 1 / (2 pi (1 - cos h)).
 The pdfs the tracer returns with its samples (used by MIS) are compared with the
 same definitions point by point.
@@ -29,7 +30,8 @@ import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numb
 from numba import njit  # noqa: E402
 from tracer.bsdf import (C_ALPHA, C_IOR, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX, MIRROR,
                          N_COMP_COLS, eval_lobe, sample_material)
-from tracer.lights import L_PMF, choose_light, hittable_light_emission, sample_light, triangle_light_pdf
+from tracer.lights import (L_PMF, L_SOLID_ANGLE, SOLID_ANGLE_MAX, SOLID_ANGLE_MIN, choose_light,
+                           hittable_light_emission, sample_light, triangle_light_pdf)
 from tracer.scene import Camera, Light, Material, Mesh, Scene
 from tracer.scene_arrays import flatten_scene
 from tracer.scene_io import validate_scene
@@ -38,7 +40,7 @@ N_V, N_PHI = 20, 40              # light cones
 N_THETA_BSDF, N_PHI_BSDF = 40, 80  # BSDFs: the upper hemisphere in 2.25-degree cells (pbrt: 80 x 160 sphere)
 N_SAMPLES = 200_000
 ALPHA = 0.01
-N_CASES = 29                      # chi-square tests in this file (Sidak correction over all of them)
+N_CASES = 31                      # chi-square tests in this file (Sidak correction over all of them)
 SIDAK = 1.0 - (1.0 - ALPHA) ** (1.0 / N_CASES)
 
 
@@ -512,18 +514,39 @@ def _triangle_hits(q, p, w):
     return t, (d22 * x1 - d12 * x2) / den, (d11 * x2 - d12 * x1) / den, np.abs(dn), area
 
 
+def girard_solid_angle(p, q0, q1, q2):
+    """Solid angle of the triangle q0 q1 q2 seen from p: the spherical excess
+    alpha + beta + gamma - pi of its spherical triangle (Girard's theorem), the
+    angles between the great-circle planes through each vertex."""
+    u = [np.asarray(q, float) - p for q in (q0, q1, q2)]
+    u = [x / np.linalg.norm(x) for x in u]
+    total = 0.0
+    for i in range(3):
+        a, b, c = u[i], u[(i + 1) % 3], u[(i + 2) % 3]
+        n1, n2 = np.cross(a, b), np.cross(a, c)
+        total += math.acos(np.clip(n1 @ n2 / (np.linalg.norm(n1) * np.linalg.norm(n2)), -1.0, 1.0))
+    return total - math.pi
+
+
+@pytest.mark.parametrize("mode", ["area", "solid_angle"])
 @pytest.mark.parametrize("tri,p", [
     ([[-0.5, -0.4, 1.0], [0.6, -0.3, 1.2], [0.1, 0.7, 0.9]], [0.0, 0.0, 0.0]),
     ([[-2.0, 0.1, 0.3], [2.0, 0.1, 0.3], [0.0, 0.2, 0.31]], [0.0, 0.0, 0.0]),     # skinny, seen obliquely
 ])
-def test_triangle_light_sampling_matches_its_pdf(tri, p):
+def test_triangle_light_sampling_matches_its_pdf(tri, p, mode):
     # Cells: the solid angles the M^2 congruent sub-triangles of the light subtend at p.  A
     # direction density d^2 / (A cos_l) gives each the probability (A / M^2) / A = 1 / M^2
-    # (change of variables dw = cos_l dA / d^2), exactly; a direction missing the triangle fails.
+    # (change of variables dw = cos_l dA / d^2), exactly; the density 1 / Omega (solid-angle
+    # sampling) gives it Omega_cell / Omega; a direction missing the triangle fails.
     tri = np.array(tri)
     p = np.array(p, float)
     a = _light_table(meshes=[Mesh("tri", tri, np.array([[0, 1, 2]]), np.zeros(1, dtype=np.int64))])
     assert len(a.lights) == 1
+    omega = girard_solid_angle(p, *tri)
+    if mode == "area":
+        a.lights[:, L_SOLID_ANGLE] = 0.0
+    else:
+        assert SOLID_ANGLE_MIN < omega < SOLID_ANGLE_MAX
     n, m = N_SAMPLES, 20
     rng = np.random.default_rng(3)
     wi, pdf, ok = _sample_lights(a.lights, 0, a.tri_v, a.tri_ng, p, rng.random((n, 2)))
@@ -539,12 +562,30 @@ def test_triangle_light_sampling_matches_its_pdf(tri, p):
     ii, jj = np.divmod(np.arange(m * m), m)
     valid = np.concatenate([ii + jj <= m - 1, ii + jj <= m - 2])      # lower and upper sub-triangles
     assert valid.sum() == m * m and counts[~valid].sum() == 0
-    pv, stat, dof = chi2_pvalue(counts[valid], np.full(m * m, n / (m * m)))
+    if mode == "area":
+        expected = np.full(m * m, n / (m * m))
+        density = t * t / (area * cos_l)
+    else:
+        e1, e2 = (tri[1] - tri[0]) / m, (tri[2] - tri[0]) / m
+        cells = []
+        for lower in (True, False):
+            for i, j in zip(ii, jj):
+                if lower and i + j <= m - 1:
+                    o = tri[0] + i * e1 + j * e2
+                    cells.append(girard_solid_angle(p, o, o + e1, o + e2))
+                elif not lower and i + j <= m - 2:
+                    o = tri[0] + (i + 1) * e1 + (j + 1) * e2
+                    cells.append(girard_solid_angle(p, o, o - e1, o - e2))
+        expected = n * np.array(cells) / omega
+        assert expected.sum() == pytest.approx(n, rel=1e-9)
+        density = np.full(n, 1.0 / omega)
+    pv, stat, dof = chi2_pvalue(counts[valid], expected)
     assert pv > SIDAK, (pv, stat, dof)
-    # The density returned with each sample, and the one MIS uses for a BSDF ray that hits
-    # the triangle, are d^2 / (A cos_l).
-    np.testing.assert_allclose(pdf, t * t / (area * cos_l), rtol=1e-6)
-    mis = [triangle_light_pdf(a.lights, 0, c, tt * tt) for c, tt in zip(cos_l[:100], t[:100])]
+    # The density returned with each sample, and the one MIS uses for a BSDF ray from p that
+    # hits the triangle there, are the same.
+    np.testing.assert_allclose(pdf, density, rtol=1e-6)
+    mis = [triangle_light_pdf(a.lights, 0, c, tt * tt, a.tri_v, (p[0], p[1], p[2]))
+           for c, tt in zip(cos_l[:100], t[:100])]
     np.testing.assert_allclose(mis, pdf[:100], rtol=1e-6)
 
 

@@ -32,8 +32,8 @@ from .bsdf import C_TYPE, C_WEIGHT, eval_lobe, is_delta, sample_material
 from .bvh import intersect_bvh, ray_meets_node
 from .frame import orthonormal_basis, to_local, to_world
 from .layout import LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT, LY_RR_START
-from .lights import (L_CAMERA_VISIBLE, L_RGB, L_TRI, L_TYPE, LIGHT_TRIANGLE, choose_light, hittable_light_emission,
-                     sample_light, triangle_light_pdf)
+from .lights import (L_CAMERA_VISIBLE, L_RGB, L_TRI, L_TYPE, LIGHT_TRIANGLE, hittable_light_emission, sample_light,
+                     select_light, selection_pmf, triangle_light_pdf)
 from .sampling.context import IP_MAX_DIMS
 from .sampling.block import sample_block
 from .sampling.kernel import pixel_sample_index, randomization_key
@@ -76,10 +76,12 @@ def _bounce_base(layout, k):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _emitted(tri, t, d, camera_ray, nee, prev_delta, prev_pdf, power, tri_i, tri_ng, mat, lights):
+def _emitted(tri, t, d, camera_ray, nee, prev_delta, prev_pdf, prev_sel, power, tri_v, tri_i, tri_ng, mat, lights):
     """Radiance emitted by triangle ``tri`` towards the ray o + t d that hit it,
     times the MIS weight of the BSDF strategy; zero for a non-emitter, for the
-    back of a one-sided emitter and for a light object hidden from the camera."""
+    back of a one-sided emitter and for a light object hidden from the camera.
+    ``prev_sel``: (point, normal, importance total) of the vertex the ray left,
+    where NEE chose its light (the light pdf depends on that point)."""
     m = tri_i[tri, 0]
     er = mat[m, M_EMIT]
     eg = mat[m, M_EMIT + 1]
@@ -91,12 +93,14 @@ def _emitted(tri, t, d, camera_ray, nee, prev_delta, prev_pdf, power, tri_i, tri
         return 0.0, 0.0, 0.0
     w = 1.0
     if nee and not prev_delta:
-        w = _mis(prev_pdf, triangle_light_pdf(lights, tri_i[tri, 2], abs(cos_o), t * t), power)
+        l = tri_i[tri, 2]
+        pmf = selection_pmf(lights, l, tri_v, tri_ng, prev_sel[0], prev_sel[1], prev_sel[2])
+        w = _mis(prev_pdf, triangle_light_pdf(lights, l, abs(cos_o), t * t, tri_v, prev_sel[0], pmf), power)
     return er * w, eg * w, eb * w
 
 
 @njit(cache=True, nogil=True)
-def _light_objects_emission(o, d, t_max, camera_ray, nee, prev_delta, prev_pdf, power, light_root,
+def _light_objects_emission(o, d, t_max, camera_ray, nee, prev_delta, prev_pdf, prev_sel, power, light_root,
                             tri_v, tri_i, tri_ng, node_bounds, node_info, mat, lights, stack):
     """Summed emission (MIS-weighted) of the light objects the ray o + t d
     crosses before t_max, nearest first; each is passed through."""
@@ -109,7 +113,8 @@ def _light_objects_emission(o, d, t_max, camera_ray, nee, prev_delta, prev_pdf, 
                                               node_info, stack)
         if lt < 0:
             return er, eg, eb
-        r, g, b = _emitted(lt, tl, d, camera_ray, nee, prev_delta, prev_pdf, power, tri_i, tri_ng, mat, lights)
+        r, g, b = _emitted(lt, tl, d, camera_ray, nee, prev_delta, prev_pdf, prev_sel, power, tri_v, tri_i, tri_ng,
+                           mat, lights)
         er += r
         eg += g
         eb += b
@@ -174,6 +179,7 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
     bb = 1.0
     prev_delta = True
     prev_pdf = 0.0
+    prev_sel = ((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), -1.0)    # where NEE chose a light (see _emitted)
     skip = -1
     depth = 0
     rays = 0
@@ -187,7 +193,7 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
         # front: ties within the surface's ray-offset scale go to the light, for NEE and BSDF rays alike.
         t_light = t + 4.0 * tri_eps[tri] if tri >= 0 else t
         if light_root >= 0 and ray_meets_node(o, d, t_light, node_bounds, light_root):
-            er, eg, eb = _light_objects_emission(o, d, t_light, depth == 0, nee, prev_delta, prev_pdf, power,
+            er, eg, eb = _light_objects_emission(o, d, t_light, depth == 0, nee, prev_delta, prev_pdf, prev_sel, power,
                                                  light_root, tri_v, tri_i, tri_ng, node_bounds, node_info,
                                                  mat, lights, stack)
             lr += br * er
@@ -199,10 +205,11 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
             l = hittable[s]
             if depth == 0 and lights[l, L_CAMERA_VISIBLE] == 0.0:
                 continue
-            k, pdf_l = hittable_light_emission(lights, l, o, d, t_light, tri < 0)
+            k, pdf_l = hittable_light_emission(lights, l, o, d, t_light, tri < 0, 1.0)
             if k > 0.0:
                 w = 1.0
                 if nee and not prev_delta:
+                    pdf_l *= selection_pmf(lights, l, tri_v, tri_ng, prev_sel[0], prev_sel[1], prev_sel[2])
                     w = _mis(prev_pdf, pdf_l, power)
                 lr += br * lights[l, L_RGB] * k * w
                 lg += bg * lights[l, L_RGB + 1] * k * w
@@ -216,7 +223,8 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
         ng = (tri_ng[tri, 0], tri_ng[tri, 1], tri_ng[tri, 2])
         cos_o = -(d[0] * ng[0] + d[1] * ng[1] + d[2] * ng[2])   # > 0: arriving on the front side
         # ---- emission picked up by hitting a light
-        er, eg, eb = _emitted(tri, t, d, False, nee, prev_delta, prev_pdf, power, tri_i, tri_ng, mat, lights)
+        er, eg, eb = _emitted(tri, t, d, False, nee, prev_delta, prev_pdf, prev_sel, power, tri_v, tri_i, tri_ng,
+                              mat, lights)
         lr += br * er
         lg += bg * eg
         lb += bb * eb
@@ -264,16 +272,18 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
         _fill(ip, tu, tf, x, y, idx, base, count, key, ubuf, rec, rec_row)
         top = base + count
         # ---- next-event estimation
+        sel_total = -1.0
         if nee and n_lights > 0 and n_smooth > 0:
-            l = 0
-            if layout[LY_CHOICE] >= 0:
-                l = choose_light(light_cdf, ubuf[layout[LY_CHOICE]])
+            uc = ubuf[layout[LY_CHOICE]] if layout[LY_CHOICE] >= 0 else 0.0
+            l, pmf_l, sel_total = select_light(lights, light_cdf, tri_v, tri_ng, p, ngo, uc)
             u0 = 0.5
             u1 = 0.5
             if layout[LY_LIGHT] >= 0:
                 u0 = ubuf[layout[LY_LIGHT]]
                 u1 = ubuf[layout[LY_LIGHT] + 1]
-            wi, dist, li, pdf_l, delta_l, ok = sample_light(lights, l, tri_v, tri_ng, p, u0, u1)
+            if l < 0:
+                l = 0                   # no light reaches p (pmf_l = 0: nothing is added)
+            wi, dist, li, pdf_l, delta_l, ok = sample_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf_l)
             if ok and pdf_l > 0.0 and (wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]) > 0.0:
                 wl = to_local(wi, fs, ft, ns)
                 fr = 0.0
@@ -330,6 +340,7 @@ def trace_path(x, y, idx, key, ip, tu, tf, layout, opts,
             break                       # shading normal sent the ray through the geometry
         if not delta:
             prev_pdf = pdf              # the BSDF strategy's pdf of wi (for MIS)
+            prev_sel = (p, ngo, sel_total)
         br *= wgt[0]
         bg *= wgt[1]
         bb *= wgt[2]

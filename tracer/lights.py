@@ -1,7 +1,10 @@
 """Light sampling for next-event estimation and the pdfs MIS needs.
 
-One table holds every light: emissive triangles (uniform area sampling,
-converted to solid angle), point and spot lights (delta positions; spot falloff
+One table holds every light: emissive triangles (sampled uniformly in the solid
+angle they subtend -- spherical triangles, Arvo 1995, :mod:`tracer.spherical` --
+where ``use_solid_angle`` says so, else uniformly by area, converted to solid
+angle; the pdf therefore depends on the shading point, and MIS asks the same
+rule at the point a BSDF ray left), point and spot lights (delta positions; spot falloff
 is Cycles' smoothstep over the outer ``blend`` part of the cone; with a radius,
 Cycles' *Soft Falloff* light: a disk centred at the light that always faces the
 shaded point, sampled uniformly by area -- Cycles' ``point_light_sample`` for
@@ -10,8 +13,11 @@ directional lights (delta direction, or a uniformly sampled cone for a sun of
 non-zero angular diameter, described by 1 - cos of its half angle so that a
 narrow sun's solid angle has no cancellation; a sun becomes a delta light only
 where its disk cannot be represented, with the same irradiance).  A light is
-chosen with probability proportional to an estimate of its power (``L_PMF``),
-by inverting the CDF with one number.
+chosen by inverting a CDF with one number: with 2 to
+scene_arrays.LOCAL_SELECTION_MAX_LIGHTS lights in proportion to
+``light_importance`` at the shading point (its unshadowed irradiance on a
+diffuse surface there, 0 only where NEE cannot receive anything from it), with
+more lights in proportion to an estimate of its power (``L_PMF``).
 """
 import math
 
@@ -19,6 +25,7 @@ from numba import njit
 
 from .warps import sample_uniform_cone, sample_uniform_disk_concentric, sample_uniform_triangle
 from .frame import orthonormal_basis, to_world
+from .spherical import projected_solid_angle, sample_spherical_triangle, spherical_triangle_area, triangle_directions
 
 LIGHT_TRIANGLE, LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN = 0, 1, 2, 3
 # Columns of the light table.
@@ -27,7 +34,22 @@ L_RADIUS, L_CAMERA_VISIBLE = 16, 17
 # A sun's cone: 1 - cos(half angle), stored without cancellation (warps.cone_one_minus_cos);
 # 0 for a delta sun.
 L_SUN_OMC = 18
-N_LIGHT_COLS = 19
+# L_SOLID_ANGLE: 1 = a triangle light is sampled by solid angle where the rule
+# ``use_solid_angle`` allows it, 0 = always by area.  L_SEL_LUM: the luminance the
+# per-point selection estimate multiplies (radiance of an emitter, intensity of a
+# point/spot light, irradiance of a sun).  L_LOCAL_SEL: 1 = the table's lights are
+# chosen in proportion to ``light_importance`` at the shading point (same value in
+# every row), 0 = by the power pmf L_PMF.
+L_SOLID_ANGLE, L_SEL_LUM, L_LOCAL_SEL = 19, 20, 21
+N_LIGHT_COLS = 22
+
+# Solid-angle sampling of a triangle light (spherical triangle) is used where the
+# triangle subtends between these solid angles at the shading point, area sampling
+# elsewhere: below, area sampling is as good (d^2 / cos is nearly constant over a
+# small far triangle) and cheaper; near 2 pi the point almost touches the plane of
+# the triangle and Arvo's construction loses precision.  pbrt-v4 uses the same
+# bounds (§6.5.4, Triangle::Sample: 3e-4 and 6.22).
+SOLID_ANGLE_MIN, SOLID_ANGLE_MAX = 3e-4, 6.22
 
 _JIT = dict(cache=True, nogil=True, inline="always")
 
@@ -60,18 +82,44 @@ def spot_falloff(lights, l, cos_axis):
 
 
 @njit(**_JIT)
-def sample_light(lights, l, tri_v, tri_ng, p, u0, u1):
-    """Sample light l as seen from point p.
+def use_solid_angle(lights, l, omega):
+    """The one rule: whether triangle light l, subtending ``omega`` at the shading
+    point, is sampled by solid angle (else by area).  NEE and the MIS weight of a
+    BSDF ray that hits the light both ask it, so their pdfs agree."""
+    return lights[l, L_SOLID_ANGLE] != 0.0 and SOLID_ANGLE_MIN <= omega <= SOLID_ANGLE_MAX
 
-    Returns (wi, dist, radiance-or-intensity factor (rgb), pdf in solid angle
-    including the selection probability, delta, valid).  For delta lights the
-    returned "pdf" is the selection probability and the factor already contains
-    the 1/r^2 falloff."""
-    ltype = lights[l, L_TYPE]
-    pmf = lights[l, L_PMF]
+
+@njit(**_JIT)
+def _triangle_solid_angle(lights, l, tri_v, p):
+    """Unit directions from p to the vertices of triangle light l and its solid
+    angle there (0, not computed, for a light sampled by area only)."""
+    if lights[l, L_SOLID_ANGLE] == 0.0:
+        zero = (0.0, 0.0, 0.0)
+        return zero, zero, zero, 0.0
+    a, b, c, ok = triangle_directions(tri_v, int(lights[l, L_TRI]), p)
+    if not ok:
+        return a, b, c, 0.0
+    return a, b, c, spherical_triangle_area(a, b, c)
+
+
+@njit(**_JIT)
+def _sample_triangle_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf):
     zero = (0.0, 0.0, 0.0)
-    if ltype == LIGHT_TRIANGLE:
-        t = int(lights[l, L_TRI])
+    t = int(lights[l, L_TRI])
+    ng = (tri_ng[t, 0], tri_ng[t, 1], tri_ng[t, 2])
+    a, b, c, omega = _triangle_solid_angle(lights, l, tri_v, p)
+    if use_solid_angle(lights, l, omega):
+        # Spherical triangle (Arvo 1995); the distance from the ray's meeting with the plane.
+        wi, ok = sample_spherical_triangle(a, b, c, omega, u0, u1)
+        dn = wi[0] * ng[0] + wi[1] * ng[1] + wi[2] * ng[2]
+        if not ok or dn == 0.0:
+            return wi, 0.0, zero, 0.0, False, False
+        dist = ((tri_v[t, 0] - p[0]) * ng[0] + (tri_v[t, 1] - p[1]) * ng[1] + (tri_v[t, 2] - p[2]) * ng[2]) / dn
+        if not dist > 0.0:
+            return wi, 0.0, zero, 0.0, False, False
+        cos_l = -dn
+        pdf = pmf / omega
+    else:
         b0, b1, b2 = sample_uniform_triangle(u0, u1)
         q = (b0 * tri_v[t, 0] + b1 * tri_v[t, 3] + b2 * tri_v[t, 6],
              b0 * tri_v[t, 1] + b1 * tri_v[t, 4] + b2 * tri_v[t, 7],
@@ -84,13 +132,31 @@ def sample_light(lights, l, tri_v, tri_ng, p, u0, u1):
             return zero, 0.0, zero, 0.0, False, False
         dist = math.sqrt(d2)
         wi = (dx / dist, dy / dist, dz / dist)
-        cos_l = -(wi[0] * tri_ng[t, 0] + wi[1] * tri_ng[t, 1] + wi[2] * tri_ng[t, 2])
-        if lights[l, L_TWO_SIDED] != 0.0:
-            cos_l = abs(cos_l)
-        if cos_l <= 0.0:
-            return wi, dist, zero, 0.0, False, False
-        pdf = pmf * d2 / (cos_l * lights[l, L_AREA])
-        return wi, dist, (lights[l, L_RGB], lights[l, L_RGB + 1], lights[l, L_RGB + 2]), pdf, False, True
+        cos_l = -(wi[0] * ng[0] + wi[1] * ng[1] + wi[2] * ng[2])
+        pdf = pmf * d2 / (abs(cos_l) * lights[l, L_AREA]) if cos_l != 0.0 else 0.0
+    if lights[l, L_TWO_SIDED] != 0.0:
+        cos_l = abs(cos_l)
+    if cos_l <= 0.0:
+        return wi, dist, zero, 0.0, False, False
+    return wi, dist, (lights[l, L_RGB], lights[l, L_RGB + 1], lights[l, L_RGB + 2]), pdf, False, True
+
+
+@njit(**_JIT)
+def sample_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf=-1.0):
+    """Sample light l as seen from point p; ``pmf`` is the probability with which
+    l was chosen there (< 0: the table's power pmf L_PMF).
+
+    Returns (wi, dist, radiance-or-intensity factor (rgb), pdf in solid angle
+    including the selection probability, delta, valid).  For delta lights the
+    returned "pdf" is the selection probability and the factor already contains
+    the 1/r^2 falloff.  Triangle lights are sampled by solid angle or by area
+    (``use_solid_angle``)."""
+    ltype = lights[l, L_TYPE]
+    if pmf < 0.0:
+        pmf = lights[l, L_PMF]
+    zero = (0.0, 0.0, 0.0)
+    if ltype == LIGHT_TRIANGLE:
+        return _sample_triangle_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf)
     if ltype == LIGHT_SUN:
         axis = (lights[l, L_DIR], lights[l, L_DIR + 1], lights[l, L_DIR + 2])
         rgb = (lights[l, L_RGB], lights[l, L_RGB + 1], lights[l, L_RGB + 2])
@@ -99,7 +165,7 @@ def sample_light(lights, l, tri_v, tri_ng, p, u0, u1):
             return axis, math.inf, rgb, pmf, True, True
         s, tt = orthonormal_basis(axis)
         wi = to_world(sample_uniform_cone(u0, u1, omc), s, tt, axis)
-        return wi, math.inf, rgb, sun_pdf(lights, l), False, True
+        return wi, math.inf, rgb, pmf / (2.0 * math.pi * lights[l, L_SUN_OMC]), False, True
     # point or spot
     radius = lights[l, L_RADIUS]
     dx = lights[l, L_POS] - p[0]
@@ -140,17 +206,27 @@ def sample_light(lights, l, tri_v, tri_ng, p, u0, u1):
 
 
 @njit(**_JIT)
-def triangle_light_pdf(lights, l, cos_l, d2):
-    """Solid-angle pdf (with selection) that NEE gives a point of light triangle l."""
+def triangle_light_pdf(lights, l, cos_l, d2, tri_v, p, pmf=-1.0):
+    """Solid-angle pdf (with selection) that NEE at point p gives the point of
+    light triangle l at squared distance d2 where |cos| at the light is cos_l:
+    pmf / Omega(p) where ``use_solid_angle``, else pmf d2 / (cos_l area).
+    ``pmf``: the selection probability of l at p (< 0: L_PMF)."""
     if cos_l <= 0.0:
         return 0.0
-    return lights[l, L_PMF] * d2 / (cos_l * lights[l, L_AREA])
+    if pmf < 0.0:
+        pmf = lights[l, L_PMF]
+    _a, _b, _c, omega = _triangle_solid_angle(lights, l, tri_v, p)
+    if use_solid_angle(lights, l, omega):
+        return pmf / omega
+    return pmf * d2 / (cos_l * lights[l, L_AREA])
 
 
 @njit(**_JIT)
-def sun_pdf(lights, l):
-    """Solid-angle pdf (with selection) of a direction in the cone of sun l (not a delta sun)."""
-    return lights[l, L_PMF] / (2.0 * math.pi * lights[l, L_SUN_OMC])
+def sun_pdf(lights, l, pmf=-1.0):
+    """Solid-angle pdf (with selection pmf, < 0: L_PMF) of a direction in the cone of sun l (not a delta sun)."""
+    if pmf < 0.0:
+        pmf = lights[l, L_PMF]
+    return pmf / (2.0 * math.pi * lights[l, L_SUN_OMC])
 
 
 @njit(**_JIT)
@@ -199,24 +275,159 @@ def disk_light_hit(lights, l, o, d, t_max):
 
 
 @njit(**_JIT)
-def disk_light_pdf(lights, l, cos_d, t):
-    """Solid-angle pdf (with selection) that NEE gives a point of disk light l at distance t."""
+def disk_light_pdf(lights, l, cos_d, t, pmf=-1.0):
+    """Solid-angle pdf (with selection pmf, < 0: L_PMF) that NEE gives a point of disk light l at distance t."""
+    if pmf < 0.0:
+        pmf = lights[l, L_PMF]
     r = lights[l, L_RADIUS]
-    return lights[l, L_PMF] * t * t / (math.pi * r * r * cos_d)
+    return pmf * t * t / (math.pi * r * r * cos_d)
 
 
 @njit(**_JIT)
-def hittable_light_emission(lights, l, o, d, t_max, escaped):
+def hittable_light_emission(lights, l, o, d, t_max, escaped, pmf=-1.0):
     """What a ray o + t d (t < t_max) receives from hittable light l -- a sun of
     non-zero angle (only for a ray that ``escaped`` the scene) or a point/spot
     light with a radius.  Returns (k, pdf): radiance = the light's RGB * k (0: not
-    hit) and the solid-angle pdf NEE gives that direction (for MIS)."""
+    hit) and the solid-angle pdf NEE gives that direction (for MIS), with the
+    selection probability ``pmf`` (< 0: L_PMF)."""
     if lights[l, L_TYPE] == LIGHT_SUN:
         if escaped and in_sun_cone(lights, l, d):
-            return 1.0, sun_pdf(lights, l)
+            return 1.0, sun_pdf(lights, l, pmf)
         return 0.0, 0.0
     th, cos_d = disk_light_hit(lights, l, o, d, t_max)
     if not th > 0.0:
         return 0.0, 0.0
     r = lights[l, L_RADIUS]
-    return disk_light_falloff(lights, l, d) / (math.pi * r * r), disk_light_pdf(lights, l, cos_d, th)
+    return disk_light_falloff(lights, l, d) / (math.pi * r * r), disk_light_pdf(lights, l, cos_d, th, pmf)
+
+
+# ---------------------------------------------------------------- selection at the shading point
+
+@njit(**_JIT)
+def _triangle_importance(lights, l, tri_v, tri_ng, p, n):
+    """Unshadowed irradiance a surface at p with normal n receives from triangle
+    light l, up to its luminance: the projected solid angle (Lambert's formula)
+    where the triangle is wholly above the surface's tangent plane, else its solid
+    angle times the largest vertex cosine.  0 exactly where NEE gets nothing (the
+    triangle wholly below the plane, or p behind a one-sided emitter)."""
+    t = int(lights[l, L_TRI])
+    side = ((p[0] - tri_v[t, 0]) * tri_ng[t, 0] + (p[1] - tri_v[t, 1]) * tri_ng[t, 1]
+            + (p[2] - tri_v[t, 2]) * tri_ng[t, 2])
+    if lights[l, L_TWO_SIDED] == 0.0 and not side > 0.0:
+        return 0.0
+    a, b, c, ok = triangle_directions(tri_v, t, p)
+    if not ok:
+        return 0.0
+    ca = a[0] * n[0] + a[1] * n[1] + a[2] * n[2]
+    cb = b[0] * n[0] + b[1] * n[1] + b[2] * n[2]
+    cc = c[0] * n[0] + c[1] * n[1] + c[2] * n[2]
+    c_max = max(ca, max(cb, cc))
+    if not c_max > 0.0:
+        return 0.0
+    if min(ca, min(cb, cc)) > 0.0:
+        e = projected_solid_angle(a, b, c, n)
+    else:
+        e = spherical_triangle_area(a, b, c) * c_max
+    # A sliver seen edge-on can round to 0 although part of it lies above the plane.
+    return max(e, 1e-300)
+
+
+@njit(**_JIT)
+def _cone_cos(cos_axis, cos_h, sin_h):
+    """cos(max(theta - h, 0)): the largest cosine to n over a cone of half angle h
+    whose axis makes the angle theta (cos_axis) with n."""
+    if cos_axis >= cos_h:
+        return 1.0
+    sin_axis = math.sqrt(max(0.0, 1.0 - cos_axis * cos_axis))
+    return cos_axis * cos_h + sin_axis * sin_h
+
+
+@njit(**_JIT)
+def light_importance(lights, l, tri_v, tri_ng, p, n):
+    """Estimate of what light l gives a surface at p with (geometric) normal n,
+    ignoring occlusion and the BSDF: luminance x unshadowed irradiance for a
+    diffuse surface (triangles: see ``_triangle_importance``; point/spot lights:
+    I cos / d^2, with the spot's falloff, and for a light with a radius r the
+    largest cosine over its disk and I / (d^2 + r^2); suns: E times the largest
+    cosine over their cone).  Positive wherever NEE can receive light from l
+    (which samples only directions above the plane of n), so choosing lights in
+    proportion to it is unbiased."""
+    lum = lights[l, L_SEL_LUM]
+    ltype = lights[l, L_TYPE]
+    if ltype == LIGHT_TRIANGLE:
+        return lum * _triangle_importance(lights, l, tri_v, tri_ng, p, n)
+    if ltype == LIGHT_SUN:
+        omc = lights[l, L_SUN_OMC]
+        cos_axis = lights[l, L_DIR] * n[0] + lights[l, L_DIR + 1] * n[1] + lights[l, L_DIR + 2] * n[2]
+        k = _cone_cos(cos_axis, 1.0 - omc, math.sqrt(max(0.0, omc * (2.0 - omc))))
+        return lum * k if k > 0.0 else 0.0
+    dx = lights[l, L_POS] - p[0]
+    dy = lights[l, L_POS + 1] - p[1]
+    dz = lights[l, L_POS + 2] - p[2]
+    d2 = dx * dx + dy * dy + dz * dz
+    if not d2 > 0.0:
+        return 0.0
+    dist = math.sqrt(d2)
+    cos_axis = (dx * n[0] + dy * n[1] + dz * n[2]) / dist
+    radius = lights[l, L_RADIUS]
+    if radius > 0.0:
+        h = math.atan2(radius, dist)            # angular radius of the disk facing p
+        k = _cone_cos(cos_axis, math.cos(h), math.sin(h))
+        return lum * k / (d2 + radius * radius) if k > 0.0 else 0.0
+    if not cos_axis > 0.0:
+        return 0.0
+    k = cos_axis / d2
+    if ltype == LIGHT_SPOT:
+        k *= spot_falloff(lights, l, -(dx * lights[l, L_DIR] + dy * lights[l, L_DIR + 1]
+                                        + dz * lights[l, L_DIR + 2]) / dist)
+    return lum * k
+
+
+@njit(**_JIT)
+def local_selection(lights):
+    """Whether lights are chosen by ``light_importance`` at the shading point (set by flatten_scene)."""
+    return lights.shape[0] > 1 and lights[0, L_LOCAL_SEL] != 0.0
+
+
+@njit(**_JIT)
+def select_light(lights, cdf, tri_v, tri_ng, p, n, u):
+    """Choose a light for NEE at p (geometric normal n, on the side NEE samples)
+    with one number u.  Returns (l, pmf, total): pmf is the probability of l, total
+    the sum of the importances at p (``selection_pmf`` needs it), -1 where the
+    power pmf is used (``local_selection`` off, or an importance overflowed).
+    l < 0: no light can reach p.  Both ways invert a CDF over the lights in table
+    order, so the choice stays monotone in u."""
+    if not local_selection(lights):
+        l = choose_light(cdf, u)
+        return l, lights[l, L_PMF], -1.0
+    total = 0.0
+    for k in range(lights.shape[0]):
+        total += light_importance(lights, k, tri_v, tri_ng, p, n)
+    if not total < math.inf:
+        l = choose_light(cdf, u)
+        return l, lights[l, L_PMF], -1.0
+    if not total > 0.0:
+        return -1, 0.0, 0.0
+    target = u * total
+    acc = 0.0
+    last = -1
+    for k in range(lights.shape[0]):
+        w = light_importance(lights, k, tri_v, tri_ng, p, n)
+        if w > 0.0:
+            last = k
+            acc += w
+            if target < acc:
+                return k, w / total, total
+    # u * total rounded to (or past) the last partial sum: the last light with weight
+    return last, light_importance(lights, last, tri_v, tri_ng, p, n) / total, total
+
+
+@njit(**_JIT)
+def selection_pmf(lights, l, tri_v, tri_ng, p, n, total):
+    """The probability ``select_light`` at p (normal n, importance sum ``total``
+    it returned) gave light l: for the MIS weight of a BSDF ray from p that hits l."""
+    if total < 0.0:
+        return lights[l, L_PMF]
+    if not total > 0.0:
+        return 0.0
+    return light_importance(lights, l, tri_v, tri_ng, p, n) / total

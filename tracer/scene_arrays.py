@@ -14,8 +14,9 @@ from .bvh import build_bvh
 from .layout import DimensionLayout
 from .scene_io import MAX_RADIANCE
 from .warps import cone_one_minus_cos
-from .lights import (L_AREA, L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_PMF, L_POS, L_RADIUS, L_RGB, L_SMOOTH, L_SUN_OMC,
-                     L_TRI, L_TWO_SIDED, L_TYPE, LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE, N_LIGHT_COLS)
+from .lights import (L_AREA, L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_LOCAL_SEL, L_PMF, L_POS, L_RADIUS, L_RGB,
+                     L_SEL_LUM, L_SMOOTH, L_SOLID_ANGLE, L_SUN_OMC, L_TRI, L_TWO_SIDED, L_TYPE, LIGHT_POINT,
+                     LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE, N_LIGHT_COLS)
 
 # Columns of the material table (M, 8).
 M_EMIT, M_TWO_SIDED, M_FIRST, M_COUNT, M_LIGHT_OBJECT, M_CAMERA_VISIBLE = 0, 3, 4, 5, 6, 7
@@ -28,6 +29,17 @@ N_MAT_COLS = 8
 # stepped over: plates 1e-7 apart at 1e5 are 1e-8 > offset (1e-9 |p|, the former value,
 # skipped any gap below 1e-4 there).
 RAY_OFFSET = 1e-13
+
+# Light sampling strategies (tracer.lights), written into the light table so the
+# kernel stays one: ``solid_angle`` -- triangle lights sampled by solid angle
+# (spherical triangles) where lights.use_solid_angle allows, else by area;
+# ``local_selection`` -- with 2 to LOCAL_SELECTION_MAX_LIGHTS lights, NEE chooses
+# a light in proportion to lights.light_importance at the shading point, else in
+# proportion to power.  Both are unbiased either way; the switches exist to
+# measure each change alone (scripts/light_sampling_bench.py).
+LIGHT_SAMPLING = {"solid_angle": True, "local_selection": True}
+# The per-point estimate costs two passes over the lights at every NEE vertex.
+LOCAL_SELECTION_MAX_LIGHTS = 16
 
 _LOBE_CODE = {"diffuse": DIFFUSE, "conductor": GGX, "dielectric": DIELECTRIC}
 
@@ -214,6 +226,8 @@ def flatten_scene(scene) -> SceneArrays:
         row[L_TRI] = t
         row[L_RGB:L_RGB + 3] = emit[t]
         row[L_AREA] = tri_area[t]
+        row[L_SOLID_ANGLE] = 1.0 if LIGHT_SAMPLING["solid_angle"] else 0.0
+        row[L_SEL_LUM] = lum[t]
         two = mat[tri_mat[t], M_TWO_SIDED]
         row[L_TWO_SIDED] = two
         tri_light[t] = len(rows)
@@ -229,6 +243,7 @@ def flatten_scene(scene) -> SceneArrays:
             row[L_POS:L_POS + 3] = light.position
             row[L_RGB:L_RGB + 3] = light.intensity
             p = 4.0 * math.pi * float(w_lum @ np.array(light.intensity))
+            row[L_SEL_LUM] = p / (4.0 * math.pi)
             if light.radius > 0.0:
                 row[L_RADIUS] = light.radius
                 row[L_CAMERA_VISIBLE] = 1.0 if light.camera_visible else 0.0
@@ -246,6 +261,7 @@ def flatten_scene(scene) -> SceneArrays:
             row[L_SUN_OMC] = omc
             row[L_RGB:L_RGB + 3] = rgb
             p = math.pi * radius * radius * float(w_lum @ e)
+            row[L_SEL_LUM] = float(w_lum @ e)
         if p <= 0.0:
             continue
         if row[L_RADIUS] > 0.0 or (row[L_TYPE] == LIGHT_SUN and row[L_SUN_OMC] > 0.0):
@@ -254,6 +270,10 @@ def flatten_scene(scene) -> SceneArrays:
         rows.append(row)
         power.append(p)
     lights = np.array(rows) if rows else np.zeros((0, N_LIGHT_COLS))
+    if LIGHT_SAMPLING["local_selection"] and 1 < len(rows) <= LOCAL_SELECTION_MAX_LIGHTS:
+        lights[:, L_LOCAL_SEL] = 1.0
+    # Selection estimates only: overflowing luminances are capped like the powers below.
+    lights[:, L_SEL_LUM] = np.minimum(lights[:, L_SEL_LUM], 1e300)
     # Selection weights only: overflowing estimates (huge but finite intensities) are capped.
     power = np.minimum(np.array(power, dtype=np.float64), 1e300)
     if len(power):
