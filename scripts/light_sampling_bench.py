@@ -7,8 +7,11 @@ tracer.scene_arrays.LIGHT_SAMPLING), ``area`` (area sampling, power pmf), ``sa``
 (solid angle, power pmf), ``sel`` (area, per-point choice), ``both``.  The
 reference is the mean of two independent renders A and B of the same scene;
 its own noise, mean((A - B)^2) / 4 per value, is subtracted from the squared
-error (``rmse_corr``).  Rows go to stdout as CSV.
+error (``rmse_corr``).  Rows go to stdout as CSV: scene, mode, spp, seed, rmse,
+rmse_corr, render seconds, wall seconds, CPU seconds (user + system of the
+process during the render: the cost on a shared machine), compile seconds.
 """
+import resource
 import sys
 import time
 
@@ -34,12 +37,15 @@ def main():
                 scene_arrays.LIGHT_SAMPLING["solid_angle"], scene_arrays.LIGHT_SAMPLING["local_selection"] = \
                     MODES[mode]
             t0 = time.perf_counter()
+            c0 = resource.getrusage(resource.RUSAGE_SELF)
             r = render(scene, sampler="sobol", randomize="owen", spp=spp, seed=seed, integrator="nee",
                        max_depth=16, threads=2)
             wall = time.perf_counter() - t0
+            c1 = resource.getrusage(resource.RUSAGE_SELF)
+            cpu = c1.ru_utime - c0.ru_utime + c1.ru_stime - c0.ru_stime
             mse = float(np.mean((r.image.astype(np.float64) - ref) ** 2))
             print(f"{scene_file},{mode},{spp},{seed},{mse ** 0.5:.6f},{max(mse - ref_var, 0.0) ** 0.5:.6f},"
-                  f"{r.seconds:.2f},{wall:.2f},{r.compile_seconds:.1f}", flush=True)
+                  f"{r.seconds:.2f},{wall:.2f},{cpu:.2f},{r.compile_seconds:.1f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -395,31 +395,39 @@ def select_light(lights, cdf, tri_v, tri_ng, p, n, u):
     with one number u.  Returns (l, pmf, total): pmf is the probability of l, total
     the sum of the importances at p (``selection_pmf`` needs it), -1 where the
     power pmf is used (``local_selection`` off, or an importance overflowed).
-    l < 0: no light can reach p.  Both ways invert a CDF over the lights in table
-    order, so the choice stays monotone in u."""
+    l < 0: no light can reach p.
+
+    Per point: one pass of weighted reservoir sampling driven by the one number
+    (light k replaces the choice with probability w_k / (w_0 + ... + w_k), u
+    rescaled to [0, 1) after each decision), so each importance is evaluated
+    once and l is chosen with probability w_l / total; with two lights the set
+    of u choosing each is an interval, as with CDF inversion."""
     if not local_selection(lights):
         l = choose_light(cdf, u)
         return l, lights[l, L_PMF], -1.0
+    u_in = u
     total = 0.0
-    for k in range(lights.shape[0]):
-        total += light_importance(lights, k, tri_v, tri_ng, p, n)
-    if not total < math.inf:
-        l = choose_light(cdf, u)
-        return l, lights[l, L_PMF], -1.0
-    if not total > 0.0:
-        return -1, 0.0, 0.0
-    target = u * total
-    acc = 0.0
-    last = -1
+    chosen = -1
+    w_chosen = 0.0
     for k in range(lights.shape[0]):
         w = light_importance(lights, k, tri_v, tri_ng, p, n)
-        if w > 0.0:
-            last = k
-            acc += w
-            if target < acc:
-                return k, w / total, total
-    # u * total rounded to (or past) the last partial sum: the last light with weight
-    return last, light_importance(lights, last, tri_v, tri_ng, p, n) / total, total
+        if not w > 0.0:
+            continue
+        total += w
+        q = w / total
+        if u < q:
+            chosen = k
+            w_chosen = w
+            u = u / q
+        else:
+            u = (u - q) / (1.0 - q)
+        u = min(u, 0.9999999999999999)
+    if not total < math.inf:
+        l = choose_light(cdf, u_in)
+        return l, lights[l, L_PMF], -1.0
+    if chosen < 0:
+        return -1, 0.0, 0.0
+    return chosen, w_chosen / total, total
 
 
 @njit(**_JIT)
