@@ -44,7 +44,7 @@ from tracer.frame import orthonormal_basis, to_local
 from tracer.kernel_args import (O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT, O_RR_CAP_DEPTH,
                                 O_SAFETY_DEPTH, FilmArgs, make_settings, sampler_args, scene_args)
 from tracer.layout import LY_BASE, LY_BLOCK, LY_CHOICE, LY_LIGHT
-from tracer.lights import choose_light, sample_light
+from tracer.lights import sample_light, select_light
 from tracer.render import RR_CAP_DEPTH, SAFETY_DEPTH
 from tracer.sampling import make_context
 from tracer.sampling.context import IP_MAX_DIMS
@@ -68,20 +68,21 @@ def cycles(typingctx):
 def _next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp, w_total, L, beta,
                 tri_v, tri_ng, tri_eps, node_bounds, node_info, comp, lights, light_cdf, stack, prof, y):
     """integrator.next_event with the shadow ray timed apart."""
-    l = 0
-    if layout[LY_CHOICE] >= 0:
-        l = choose_light(light_cdf, ubuf[layout[LY_CHOICE]])
+    uc = ubuf[layout[LY_CHOICE]] if layout[LY_CHOICE] >= 0 else 0.0
+    l, pmf_l, sel_total = select_light(lights, light_cdf, tri_v, tri_ng, p, ngo, uc)
     u0 = 0.5
     u1 = 0.5
     if layout[LY_LIGHT] >= 0:
         u0 = ubuf[layout[LY_LIGHT]]
         u1 = ubuf[layout[LY_LIGHT] + 1]
-    wi, dist, li, pdf_l, delta_l, ok = sample_light(lights, l, tri_v, tri_ng, p, u0, u1)
+    if l < 0:
+        l = 0
+    wi, dist, li, pdf_l, delta_l, ok = sample_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf_l)
     if not (ok and pdf_l > 0.0 and (wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]) > 0.0):
-        return L, 0
+        return L, 0, sel_total
     fr, fg, fb, pdf_b = K._eval_material(comp, first, n_comp, w_total, wo, to_local(wi, fs, ft, ns))
     if not fr + fg + fb > 0.0:
-        return L, 0
+        return L, 0, sel_total
     q = K._offset(p, ngo, eps, wi)
     sdir, t_shadow = K._shadow_ray(l, p, q, wi, dist, lights, tri_ng, tri_eps)
     c0 = cycles()
@@ -89,10 +90,11 @@ def _next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, fir
                                                node_info, stack)
     prof[y, P_SHADOW] += cycles() - c0
     if blocker >= 0:
-        return L, 1
+        return L, 1, sel_total
     w = 1.0 if delta_l else K._mis(pdf_l, pdf_b, power)
     s = w / pdf_l
-    return (L[0] + beta[0] * fr * li[0] * s, L[1] + beta[1] * fg * li[1] * s, L[2] + beta[2] * fb * li[2] * s), 1
+    return ((L[0] + beta[0] * fr * li[0] * s, L[1] + beta[1] * fg * li[1] * s, L[2] + beta[2] * fb * li[2] * s), 1,
+            sel_total)
 
 
 @njit(nogil=True, _nrt=False)          # as integrator.trace_path
@@ -125,6 +127,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
     beta = (1.0, 1.0, 1.0)
     prev_delta = True
     prev_pdf = 0.0
+    prev_sel = ((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), -1.0)
     skip = -1
     depth = 0
     rays = 0
@@ -136,7 +139,8 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
                                            stack)
         c1 = cycles()
         prof[y, P_BVH] += c1 - c0
-        L = K.collect_emission(o, d, tri, t, depth == 0, nee, prev_delta, prev_pdf, power, light_root, L, beta,
+        L = K.collect_emission(o, d, tri, t, depth == 0, nee, prev_delta, prev_pdf, prev_sel, power, light_root, L,
+                               beta,
                                tri_v, tri_i, tri_ng, tri_eps, node_bounds, node_info, mat, lights, hittable,
                                background, stack)
         c0 = cycles()
@@ -168,9 +172,10 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
         c0 = cycles()
         prof[y, P_SAMPLER] += c0 - c1
         top = base + count
+        sel_total = -1.0
         if nee and n_lights > 0 and n_smooth > 0:
             s0 = prof[y, P_SHADOW]
-            L, shadow_rays = _next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp,
+            L, shadow_rays, sel_total = _next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp,
                                          w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds, node_info, comp,
                                          lights, light_cdf, stack, prof, y)
             rays += shadow_rays
@@ -184,6 +189,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
             break
         if not delta:
             prev_pdf = pdf
+            prev_sel = (p, ngo, sel_total)
         beta = (beta[0] * wgt[0], beta[1] * wgt[1], beta[2] * wgt[2])
         prev_delta = delta
         if K._roulette_at(layout, k):

@@ -46,8 +46,8 @@ from .kernel_args import (A_SUM, A_SUM_SQ, N_ACCUM_MOMENTS, O_LIGHT_ROOT, O_MAX_
                           O_RR_CAP_DEPTH, O_SAFETY_DEPTH, S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS, S_TRUNCATED)
 from .layout import (DIM_PIXEL_X, DIM_PIXEL_Y, LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT,
                      LY_RR_START)
-from .lights import (L_CAMERA_VISIBLE, L_RGB, L_TRI, L_TYPE, LIGHT_TRIANGLE, choose_light, hittable_light_emission,
-                     sample_light, triangle_light_pdf)
+from .lights import (L_CAMERA_VISIBLE, L_RGB, L_TRI, L_TYPE, LIGHT_TRIANGLE, hittable_light_emission, sample_light,
+                     select_light, selection_pmf, triangle_light_pdf)
 from .sampling.context import IP_MAX_DIMS
 from .sampling.block import sample_block
 from .sampling.kernel import pixel_sample_index, randomization_key
@@ -158,10 +158,12 @@ def camera_ray(cam, layout, ubuf, x, y, width, height):
 # ---------------------------------------------------------------- emission along a ray
 
 @njit(**_STEP)
-def _emitted(tri, t, d, camera_ray, nee, prev_delta, prev_pdf, power, tri_i, tri_ng, mat, lights):
+def _emitted(tri, t, d, camera_ray, nee, prev_delta, prev_pdf, prev_sel, power, tri_v, tri_i, tri_ng, mat, lights):
     """Radiance emitted by triangle ``tri`` towards the ray o + t d that hit it,
     times the MIS weight of the BSDF strategy; zero for a non-emitter, for the
-    back of a one-sided emitter and for a light object hidden from the camera."""
+    back of a one-sided emitter and for a light object hidden from the camera.
+    ``prev_sel``: (point, normal, importance total) of the vertex the ray left,
+    where NEE chose its light (the light pdf depends on that point)."""
     m = tri_i[tri, TI_MATERIAL]
     er = mat[m, M_EMIT]
     eg = mat[m, M_EMIT + 1]
@@ -173,12 +175,14 @@ def _emitted(tri, t, d, camera_ray, nee, prev_delta, prev_pdf, power, tri_i, tri
         return 0.0, 0.0, 0.0
     w = 1.0
     if nee and not prev_delta:
-        w = _mis(prev_pdf, triangle_light_pdf(lights, tri_i[tri, TI_LIGHT], abs(cos_o), t * t), power)
+        l = tri_i[tri, TI_LIGHT]
+        pmf = selection_pmf(lights, l, tri_v, tri_ng, prev_sel[0], prev_sel[1], prev_sel[2])
+        w = _mis(prev_pdf, triangle_light_pdf(lights, l, abs(cos_o), t * t, tri_v, prev_sel[0], pmf), power)
     return er * w, eg * w, eb * w
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _light_objects_emission(o, d, t_max, camera_ray, nee, prev_delta, prev_pdf, power, light_root,
+def _light_objects_emission(o, d, t_max, camera_ray, nee, prev_delta, prev_pdf, prev_sel, power, light_root,
                             tri_v, tri_i, tri_ng, node_bounds, node_info, mat, lights, stack):
     """Summed emission (MIS-weighted) of the light objects the ray o + t d
     crosses before t_max, nearest first; each is passed through."""
@@ -191,7 +195,8 @@ def _light_objects_emission(o, d, t_max, camera_ray, nee, prev_delta, prev_pdf, 
                                               node_info, stack)
         if lt < 0:
             return er, eg, eb
-        r, g, b = _emitted(lt, tl, d, camera_ray, nee, prev_delta, prev_pdf, power, tri_i, tri_ng, mat, lights)
+        r, g, b = _emitted(lt, tl, d, camera_ray, nee, prev_delta, prev_pdf, prev_sel, power, tri_v, tri_i, tri_ng,
+                           mat, lights)
         er += r
         eg += g
         eb += b
@@ -199,7 +204,7 @@ def _light_objects_emission(o, d, t_max, camera_ray, nee, prev_delta, prev_pdf, 
 
 
 @njit(**_STEP)
-def collect_emission(o, d, tri, t, camera_ray, nee, prev_delta, prev_pdf, power, light_root, L, beta,
+def collect_emission(o, d, tri, t, camera_ray, nee, prev_delta, prev_pdf, prev_sel, power, light_root, L, beta,
                      tri_v, tri_i, tri_ng, tri_eps, node_bounds, node_info, mat, lights, hittable, background,
                      stack):
     """Add to L (weighted by beta) what the ray o + t d that hit ``tri`` at t
@@ -213,7 +218,7 @@ def collect_emission(o, d, tri, t, camera_ray, nee, prev_delta, prev_pdf, power,
     t_light = t + 4.0 * tri_eps[tri] if tri >= 0 else t
     if light_root >= 0 and ray_meets_node(o, d, t_light, node_bounds, light_root):
         L = _add_scaled(L, beta, _light_objects_emission(o, d, t_light, camera_ray, nee, prev_delta, prev_pdf,
-                                                         power, light_root, tri_v, tri_i, tri_ng, node_bounds,
+                                                         prev_sel, power, light_root, tri_v, tri_i, tri_ng, node_bounds,
                                                          node_info, mat, lights, stack))
     # Lights rays can hit: point and spot lights with a radius (disks facing the ray's origin,
     # transparent) in front of the hit, and suns of non-zero angle seen by a ray that escaped.
@@ -221,18 +226,19 @@ def collect_emission(o, d, tri, t, camera_ray, nee, prev_delta, prev_pdf, power,
         l = hittable[s]
         if camera_ray and lights[l, L_CAMERA_VISIBLE] == 0.0:
             continue
-        k, pdf_l = hittable_light_emission(lights, l, o, d, t_light, tri < 0)
+        k, pdf_l = hittable_light_emission(lights, l, o, d, t_light, tri < 0, 1.0)
         if k > 0.0:
             w = 1.0
             if nee and not prev_delta:
+                pdf_l *= selection_pmf(lights, l, tri_v, tri_ng, prev_sel[0], prev_sel[1], prev_sel[2])
                 w = _mis(prev_pdf, pdf_l, power)
             L = (L[0] + beta[0] * lights[l, L_RGB] * k * w, L[1] + beta[1] * lights[l, L_RGB + 1] * k * w,
                  L[2] + beta[2] * lights[l, L_RGB + 2] * k * w)
     if tri < 0:
         return _add_scaled(L, beta, (background[0], background[1], background[2]))
     # Emission picked up by hitting a light.
-    return _add_scaled(L, beta, _emitted(tri, t, d, False, nee, prev_delta, prev_pdf, power, tri_i, tri_ng, mat,
-                                         lights))
+    return _add_scaled(L, beta, _emitted(tri, t, d, False, nee, prev_delta, prev_pdf, prev_sel, power, tri_v, tri_i,
+                                         tri_ng, mat, lights))
 
 
 # ---------------------------------------------------------------- the surface hit
@@ -320,30 +326,34 @@ def next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, firs
                tri_v, tri_ng, tri_eps, node_bounds, node_info, comp, lights, light_cdf, stack):
     """Next-event estimation at p on ``tri``: sample a light (choice and
     position from the bounce's light slots), trace the shadow ray, add the
-    MIS-weighted contribution to L.  Returns (L, shadow rays traced)."""
-    l = 0
-    if layout[LY_CHOICE] >= 0:
-        l = choose_light(light_cdf, ubuf[layout[LY_CHOICE]])
+    MIS-weighted contribution to L.  The light is chosen in proportion to its
+    estimated contribution at p (:func:`tracer.lights.select_light`).  Returns
+    (L, shadow rays traced, the importance total of the choice)."""
+    uc = ubuf[layout[LY_CHOICE]] if layout[LY_CHOICE] >= 0 else 0.0
+    l, pmf_l, sel_total = select_light(lights, light_cdf, tri_v, tri_ng, p, ngo, uc)
     u0 = 0.5
     u1 = 0.5
     if layout[LY_LIGHT] >= 0:
         u0 = ubuf[layout[LY_LIGHT]]
         u1 = ubuf[layout[LY_LIGHT] + 1]
-    wi, dist, li, pdf_l, delta_l, ok = sample_light(lights, l, tri_v, tri_ng, p, u0, u1)
+    if l < 0:
+        l = 0                   # no light reaches p (pmf_l = 0: nothing is added)
+    wi, dist, li, pdf_l, delta_l, ok = sample_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf_l)
     if not (ok and pdf_l > 0.0 and (wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]) > 0.0):
-        return L, 0
+        return L, 0, sel_total
     fr, fg, fb, pdf_b = _eval_material(comp, first, n_comp, w_total, wo, to_local(wi, fs, ft, ns))
     if not fr + fg + fb > 0.0:
-        return L, 0
+        return L, 0, sel_total
     q = _offset(p, ngo, eps, wi)
     sdir, t_shadow = _shadow_ray(l, p, q, wi, dist, lights, tri_ng, tri_eps)
     blocker, _t, _b0, _b1, _b2 = intersect_bvh(q, sdir, 0.0, t_shadow, tri, True, root, tri_v, node_bounds,
                                                node_info, stack)
     if blocker >= 0:
-        return L, 1
+        return L, 1, sel_total
     w = 1.0 if delta_l else _mis(pdf_l, pdf_b, power)
     s = w / pdf_l
-    return (L[0] + beta[0] * fr * li[0] * s, L[1] + beta[1] * fg * li[1] * s, L[2] + beta[2] * fb * li[2] * s), 1
+    return ((L[0] + beta[0] * fr * li[0] * s, L[1] + beta[1] * fg * li[1] * s, L[2] + beta[2] * fb * li[2] * s), 1,
+            sel_total)
 
 
 # ---------------------------------------------------------------- BSDF sampling and Russian roulette
@@ -413,6 +423,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
     beta = (1.0, 1.0, 1.0)
     prev_delta = True
     prev_pdf = 0.0
+    prev_sel = ((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), -1.0)    # where NEE chose a light (see _emitted)
     skip = -1
     depth = 0
     rays = 0
@@ -421,7 +432,8 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         rays += 1
         tri, t, b0, b1, b2 = intersect_bvh(o, d, 0.0, math.inf, skip, False, root, tri_v, node_bounds, node_info,
                                            stack)
-        L = collect_emission(o, d, tri, t, depth == 0, nee, prev_delta, prev_pdf, power, light_root, L, beta,
+        L = collect_emission(o, d, tri, t, depth == 0, nee, prev_delta, prev_pdf, prev_sel, power, light_root, L,
+                             beta,
                              tri_v, tri_i, tri_ng, tri_eps, node_bounds, node_info, mat, lights, hittable,
                              background, stack)
         if tri < 0 or depth == max_depth:
@@ -446,8 +458,9 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         count = layout[LY_BLOCK] + (1 if _roulette_at(layout, k) else 0)
         _fill(ip, tu, tf, x, y, idx, base, count, key, ubuf, rec, rec_row)
         top = base + count
+        sel_total = -1.0
         if nee and n_lights > 0 and n_smooth > 0:
-            L, shadow_rays = next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp,
+            L, shadow_rays, sel_total = next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp,
                                         w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds, node_info, comp,
                                         lights, light_cdf, stack)
             rays += shadow_rays
@@ -456,6 +469,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
             break
         if not delta:
             prev_pdf = pdf              # the BSDF strategy's pdf of wi (for MIS)
+            prev_sel = (p, ngo, sel_total)
         beta = (beta[0] * wgt[0], beta[1] * wgt[1], beta[2] * wgt[2])
         prev_delta = delta
         if _roulette_at(layout, k):
