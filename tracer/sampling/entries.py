@@ -91,28 +91,29 @@ def _folder(key: str) -> str:
     return path
 
 
-def _fingerprint():
-    from .. import jit_cache
-    return jit_cache.source_fingerprint()
-
-
 _FP = None
+
+
+def tracer_fingerprint() -> str:
+    """The tracer's source fingerprint (hashing every source file: computed once per process)."""
+    global _FP
+    if _FP is None:
+        from .. import jit_cache
+        _FP = jit_cache.source_fingerprint()
+    return _FP
 
 
 def entries_for(module, key: str | None = None, sampler: str | None = None) -> Entries:
     """The C entries of ``module`` (compiled or loaded from the cache once per
     process).  ``key`` names the sources the wrappers depend on (default: the
     tracer's fingerprint, right for built-in samplers)."""
-    global _FP
     name = module.__name__
     with _lock:
         hit = _cache.get(name)
         if hit is not None:
             return hit
         if key is None:
-            if _FP is None:
-                _FP = _fingerprint()
-            key = _FP
+            key = tracer_fingerprint()
         has_block = callable(getattr(module, "block", None))
         has_index = callable(getattr(module, "sample_index", None))
         source = _TEMPLATE.format(module=name, block=_BLOCK_OWN if has_block else _BLOCK_LOOP,

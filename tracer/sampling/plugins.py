@@ -263,12 +263,12 @@ def cache_key(module):
     name = module.__name__
     if name.startswith(catalogue._PACKAGE_PREFIX):
         return None
-    from .. import jit_cache
+    from .entries import tracer_fingerprint
     digest = getattr(module, "__sampling_lab_hash__", "") or ""
     path = getattr(module, "__file__", None)
     if not digest and path and os.path.isfile(path):
         digest = _content_hash(path)
-    return f"{jit_cache.source_fingerprint()}-{digest or 'nofile'}-{name.replace('.', '_')[-40:]}"
+    return f"{tracer_fingerprint()}-{digest or 'nofile'}-{name.replace('.', '_')[-40:]}"
 
 
 def source_of(name):
