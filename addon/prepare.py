@@ -92,7 +92,8 @@ def render_arguments(settings, *, sampler=True) -> dict:
         "sampler": settings.sampler, "randomize": settings.randomize, "mapping": settings.mapping,
         "spp": int(settings.spp), "seed": int(settings.seed), "integrator": settings.integrator,
         "max_depth": int(settings.max_depth) if settings.max_depth > 0 else None,
-        "rr_start_depth": int(settings.rr_start_depth), "threads": threads,
+        "rr_start_depth": int(settings.rr_start_depth), "rr_threshold": float(settings.rr_threshold),
+        "threads": threads,
     }
     from .properties import PLUGIN, capabilities, plugin_path
     if sampler and settings.sampler == PLUGIN:          # a sampler module file: its own name, registered by render()

@@ -8,7 +8,7 @@ tracer's own names, so ``scene.sampling_lab.sampler = "halton"`` and
 from __future__ import annotations
 
 import bpy
-from bpy.props import EnumProperty, IntProperty, PointerProperty, StringProperty
+from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
 from ..tracer.sampling import catalogue as _catalogue   # Numba-free: parses the sampler modules
 
@@ -130,6 +130,10 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
     rr_start_depth: IntProperty(name="Russian Roulette From", default=1, min=0, max=1024, soft_max=64,
                                 description="First bounce at which Russian roulette may end paths "
                                             "(1 = from the first bounce); 0 = off, which needs a Max Depth")
+    rr_threshold: FloatProperty(name="Roulette Below", default=0.5, min=0.001, max=1.0, precision=3,
+                                description="A path plays Russian roulette once its throughput falls below "
+                                            "this and survives with probability throughput / this; "
+                                            "1 = the lecture's rule (survival = throughput)")
     threads: IntProperty(name="Threads", default=0, min=0, max=1024,
                          description="Worker threads of the tracer; 0 = the add-on preference's "
                                      "Default Threads (all cores unless set)")

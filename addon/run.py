@@ -36,6 +36,7 @@ import pathlib
 import sys
 
 OVERRIDES = ("sampler", "randomize", "mapping", "spp", "seed", "integrator", "max_depth", "rr_start_depth",
+             "rr_threshold",
              "threads")
 
 
@@ -84,6 +85,7 @@ def override_parser() -> argparse.ArgumentParser:
     ap.add_argument("--integrator")
     ap.add_argument("--max-depth", dest="max_depth", type=int)
     ap.add_argument("--rr-start-depth", dest="rr_start_depth", type=int)
+    ap.add_argument("--rr-threshold", dest="rr_threshold", type=float)
     ap.add_argument("--threads", type=int)
     ap.add_argument("--frame", type=int, help="frame to render (default: the file's current frame)")
     ap.add_argument("--scene", help="scene name (default: the active scene)")
@@ -116,7 +118,7 @@ def apply_overrides(scene, args) -> None:
             valid = [item.identifier for item in prop.enum_items]
             if value not in valid:
                 raise RunError(f"--{name.replace('_', '-')}: unknown value {value!r}; valid: {', '.join(valid)}")
-        elif prop.type == "INT" and not (prop.hard_min <= value <= prop.hard_max):
+        elif prop.type in ("INT", "FLOAT") and not (prop.hard_min <= value <= prop.hard_max):
             raise RunError(f"--{name.replace('_', '-')}: {value} is outside [{prop.hard_min}, {prop.hard_max}]")
         setattr(s, name, value)
     if args.output:

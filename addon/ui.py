@@ -69,6 +69,7 @@ class SAMPLING_LAB_PT_light_paths(SamplingLabPanel, bpy.types.Panel):
         layout.prop(s, "integrator")
         layout.prop(s, "max_depth")
         layout.prop(s, "rr_start_depth")
+        layout.prop(s, "rr_threshold")
         draw_hints(layout, hints.light_path_hints(s, context.scene.objects))
 
 

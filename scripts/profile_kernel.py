@@ -42,10 +42,10 @@ from tracer.borrow import borrowed
 from tracer.bvh import intersect_bvh
 from tracer.frame import orthonormal_basis, to_local
 from tracer.kernel_args import (O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT, O_RR_CAP_DEPTH,
-                                O_SAFETY_DEPTH, FilmArgs, make_settings, sampler_args, scene_args)
+                                O_SAFETY_DEPTH, F_RR_THRESHOLD, FilmArgs, make_settings, sampler_args, scene_args)
 from tracer.layout import LY_BASE, LY_BLOCK, LY_CHOICE, LY_LIGHT
 from tracer.lights import sample_light, select_light
-from tracer.render import RR_CAP_DEPTH, SAFETY_DEPTH
+from tracer.render import RR_CAP_DEPTH, RR_THRESHOLD, SAFETY_DEPTH
 from tracer.sampling import make_context
 from tracer.sampling.context import IP_MAX_DIMS
 from tracer.sampling.kernel import pixel_sample_index, randomization_key
@@ -108,6 +108,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
     ip, tu, tf = sampler.ip, sampler.tu, sampler.tf
     layout = settings.layout
     opts = settings.opts
+    rr_threshold = settings.fopts[F_RR_THRESHOLD]
     rec = film.rec
     nee = opts[O_NEE] != 0
     max_depth = opts[O_MAX_DEPTH]
@@ -193,7 +194,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
         beta = (beta[0] * wgt[0], beta[1] * wgt[1], beta[2] * wgt[2])
         prev_delta = delta
         if K._roulette_at(layout, k):
-            beta, survived = K.russian_roulette(beta, ubuf[layout[LY_BLOCK]], k, opts[O_RR_CAP_DEPTH])
+            beta, survived = K.russian_roulette(beta, ubuf[layout[LY_BLOCK]], k, opts[O_RR_CAP_DEPTH], rr_threshold)
             if not survived:
                 prof[y, P_SHADING] += cycles() - c0
                 break
@@ -274,7 +275,8 @@ def main(argv=None):
     ctx = make_context(a.sampler, None, mapping="per-pixel", seed=0, n=a.spp, width=w, height=h)
     settings = make_settings(arrays.layout(a.integrator, 1).as_array(), nee=a.integrator == "nee", max_depth=None,
                              power=True, safety_depth=SAFETY_DEPTH, rr_cap_depth=RR_CAP_DEPTH, root=arrays.root,
-                             light_root=arrays.light_root, stack_size=arrays.bvh_depth + 2)
+                             light_root=arrays.light_root, stack_size=arrays.bvh_depth + 2,
+                             rr_threshold=RR_THRESHOLD)
     accum = np.zeros((h, w, 3))
     film = FilmArgs(w, h, accum, np.zeros((h, 5), np.int64), np.zeros((0, 1)), -1, -1)
     prof = np.zeros((h, len(PARTS)), np.int64)

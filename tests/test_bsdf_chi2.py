@@ -31,7 +31,7 @@ from numba import njit  # noqa: E402
 from tracer.bsdf import (C_ALPHA, C_IOR, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX, MIRROR,
                          N_COMP_COLS, eval_lobe, sample_material)
 from tracer.lights import (L_PMF, L_SOLID_ANGLE, SOLID_ANGLE_MAX, SOLID_ANGLE_MIN, choose_light,
-                           hittable_light_emission, sample_light, triangle_light_pdf)
+                           hittable_light_emission, sample_light, area_light_pdf)
 from tracer.scene import Camera, Light, Material, Mesh, Scene
 from tracer.scene_arrays import flatten_scene
 from tracer.scene_io import validate_scene
@@ -584,7 +584,7 @@ def test_triangle_light_sampling_matches_its_pdf(tri, p, mode):
     # The density returned with each sample, and the one MIS uses for a BSDF ray from p that
     # hits the triangle there, are the same.
     np.testing.assert_allclose(pdf, density, rtol=1e-6)
-    mis = [triangle_light_pdf(a.lights, 0, c, tt * tt, a.tri_v, (p[0], p[1], p[2]))
+    mis = [area_light_pdf(a.lights, 0, c, tt * tt, a.tri_v, (p[0], p[1], p[2]))
            for c, tt in zip(cos_l[:100], t[:100])]
     np.testing.assert_allclose(mis, pdf[:100], rtol=1e-6)
 

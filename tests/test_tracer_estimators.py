@@ -108,3 +108,44 @@ def test_oblique_light_on_one_large_floor_triangle(floor_size, integrator):
     r = tracer.render(s, sampler="random", spp=spp, seed=9, integrator=integrator, max_depth=1, rr_start_depth=0)
     m, se = mean_and_se(r.image)
     assert abs(m - expected) < 4 * se + 1e-4 * expected, (m, se, expected)
+
+
+# ---------------------------------------------------------------- Russian roulette threshold (issue 12)
+
+@pytest.mark.parametrize("integrator", ["path", "nee"])
+@pytest.mark.parametrize("threshold", [0.05, 0.3, 1.0])
+def test_closed_furnace_is_unbiased_for_any_roulette_threshold(integrator, threshold):
+    a, le = 0.5, 1.0
+    r = tracer.render(furnace_scene(a, le), sampler="random", spp=64, seed=7, integrator=integrator,
+                      rr_threshold=threshold)
+    m, se = mean_and_se(r.image)
+    assert abs(m - le / (1 - a)) < 4 * se, (m, se)
+    assert r.params["rr_threshold"] == threshold
+
+
+@pytest.mark.parametrize("a, threshold", [(0.5, 1.0), (0.5, 0.3), (0.8, 0.5), (0.8, 0.05)])
+def test_roulette_threshold_path_length_matches_theory(a, threshold):
+    # Closed diffuse furnace, path integrator: every bounce multiplies the throughput by a
+    # exactly (cosine sampling), so it is a^k until the first bounce K with a^K < threshold,
+    # which survives with q = a^K / threshold and leaves throughput = threshold; each later
+    # bounce survives with q = a.  Survivals N = (K - 1) + B (1 + G), B ~ Bernoulli(q),
+    # G geometric with P(G = g) = a^g (1 - a): E[N] = K - 1 + q / (1 - a),
+    # Var[N] = q (1 + a) / (1 - a)^2 - q^2 / (1 - a)^2; rays per path = 1 + N.
+    k = 1
+    while a ** k >= threshold:
+        k += 1
+    q = a ** k / threshold
+    mean_n = k - 1 + q / (1 - a)
+    var_n = q * (1 + a) / (1 - a) ** 2 - q * q / (1 - a) ** 2
+    spp, size = 64, 16
+    r = tracer.render(furnace_scene(a, 1.0, size=size), sampler="random", spp=spp, seed=11, integrator="path",
+                      rr_threshold=threshold)
+    n = spp * size * size
+    se = math.sqrt(var_n / n)
+    assert abs(r.rays / n - (1 + mean_n)) < 5 * se, (r.rays / n, 1 + mean_n, se)
+
+
+@pytest.mark.parametrize("bad", [0, 0.0, -0.5, 1.5, float("nan"), float("inf"), "0.5", True])
+def test_roulette_threshold_outside_0_1_is_one_clear_error(bad):
+    with pytest.raises(ValueError, match="rr_threshold"):
+        tracer.render(furnace_scene(0.5, 1.0, size=2), spp=1, rr_threshold=bad)

@@ -207,9 +207,11 @@ def test_capped_roulette_is_unbiased_and_bounds_the_path_length(monkeypatch):
 
 def test_paths_cut_at_the_safety_depth_are_counted_and_reported(monkeypatch):
     # With the hard limit lowered to 8 bounces, a path at albedo 0.9 reaches it with
-    # probability 0.9^8 (survival a per bounce, throughput renormalised to 1).
+    # probability 0.9^8 under the lecture's roulette (rr_threshold=1: survival a per bounce,
+    # throughput renormalised to 1).
     monkeypatch.setattr(render_module, "SAFETY_DEPTH", 8)
-    r = tracer.render(furnace_scene(0.9, 1.0, size=16), sampler="random", spp=16, integrator="path", seed=2)
+    r = tracer.render(furnace_scene(0.9, 1.0, size=16), sampler="random", spp=16, integrator="path", seed=2,
+                      rr_threshold=1.0)
     p = 0.9 ** 8
     frac = r.truncated_paths / r.samples
     assert abs(frac - p) < 4 * math.sqrt(p * (1 - p) / r.samples), frac

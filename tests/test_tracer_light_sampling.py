@@ -20,7 +20,7 @@ import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numb
 from numba import njit  # noqa: E402
 from tracer.lights import (L_LOCAL_SEL, L_PMF, L_SOLID_ANGLE, L_TYPE, LIGHT_TRIANGLE, SOLID_ANGLE_MAX,
                            SOLID_ANGLE_MIN, light_importance, sample_light, select_light, selection_pmf,
-                           triangle_light_pdf)
+                           area_light_pdf)
 from tracer.scene import Camera, Light, Material, Mesh, Scene
 from tracer.scene_arrays import flatten_scene
 from tracer.scene_io import validate_scene
@@ -184,7 +184,7 @@ def _pdf_pairs(lights, tri_v, tri_ng, p, u):
             continue
         cos_l = abs(wi[0] * tri_ng[0, 0] + wi[1] * tri_ng[0, 1] + wi[2] * tri_ng[0, 2])
         out[i, 0] = pdf
-        out[i, 1] = triangle_light_pdf(lights, 0, cos_l, dist * dist, tri_v, p, 0.7)
+        out[i, 1] = area_light_pdf(lights, 0, cos_l, dist * dist, tri_v, p, 0.7)
     return out
 
 

@@ -105,8 +105,9 @@ def test_recorded_pixel_uses_layout_dimensions():
     r = tracer.render(scene, sampler="random", spp=4, integrator="nee", record_pixel=(3, 4))
     assert r.recorded.shape[0] == 4
     names = r.dimension_names
-    assert names[:5] == ["pixel.x", "pixel.y", "bounce1.light.choice", "bounce1.light.u", "bounce1.light.v"]
-    assert names[5:8] == ["bounce1.bsdf.u", "bounce1.bsdf.v", "bounce1.rr"]
+    # The ceiling light is one rectangle light: no light choice.
+    assert names[:4] == ["pixel.x", "pixel.y", "bounce1.light.u", "bounce1.light.v"]
+    assert names[4:7] == ["bounce1.bsdf.u", "bounce1.bsdf.v", "bounce1.rr"]
     assert np.all((r.recorded[:, :2] >= 0) & (r.recorded[:, :2] < 1))
 
 

@@ -4,7 +4,9 @@
 ``path`` is the estimator of the lecture slides: BSDF sampling only, emission
 picked up when a path happens to hit a light or leaves to the background,
 Russian roulette with survival probability q = min(1, max component of the
-throughput), the weight divided by q (unbiased for any q > 0).  At albedo
+throughput / ``rr_threshold``), the weight divided by q (unbiased for any
+q > 0; threshold 1 is the lecture's rule, the default 0.5 lets the first
+bounces through, see :func:`russian_roulette`).  At albedo
 a < 1 paths then last 1 / (1 - a) bounces on average, which is unbounded as
 a -> 1; from bounce ``O_RR_CAP_DEPTH`` = D on, q is also capped at 1 - 1/D
 (still unbiased: only the variance grows), so even an albedo-1 enclosure ends
@@ -42,12 +44,13 @@ from .bsdf import C_TYPE, C_WEIGHT, eval_lobe, is_delta, sample_material
 from .borrow import borrowed
 from .bvh import intersect_bvh, ray_meets_node
 from .frame import orthonormal_basis, to_local, to_world
-from .kernel_args import (A_SUM, A_SUM_SQ, N_ACCUM_MOMENTS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT,
-                          O_RR_CAP_DEPTH, O_SAFETY_DEPTH, S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS, S_TRUNCATED)
+from .kernel_args import (A_SUM, A_SUM_SQ, F_RR_THRESHOLD, N_ACCUM_MOMENTS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE,
+                          O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH, S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS,
+                          S_TRUNCATED)
 from .layout import (DIM_PIXEL_X, DIM_PIXEL_Y, LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT,
                      LY_RR_START)
-from .lights import (L_CAMERA_VISIBLE, L_RGB, L_TRI, L_TYPE, LIGHT_TRIANGLE, hittable_light_emission, sample_light,
-                     select_light, selection_pmf, triangle_light_pdf)
+from .lights import (L_CAMERA_VISIBLE, L_RGB, L_TRI, L_TYPE, LIGHT_RECT, LIGHT_TRIANGLE, area_light_pdf,
+                     hittable_light_emission, sample_light, select_light, selection_pmf)
 from .sampling.context import IP_MAX_DIMS
 from .sampling.block import sample_block
 from .sampling.kernel import pixel_sample_index, randomization_key
@@ -177,7 +180,7 @@ def _emitted(tri, t, d, camera_ray, nee, prev_delta, prev_pdf, prev_sel, power, 
     if nee and not prev_delta:
         l = tri_i[tri, TI_LIGHT]
         pmf = selection_pmf(lights, l, tri_v, tri_ng, prev_sel[0], prev_sel[1], prev_sel[2])
-        w = _mis(prev_pdf, triangle_light_pdf(lights, l, abs(cos_o), t * t, tri_v, prev_sel[0], pmf), power)
+        w = _mis(prev_pdf, area_light_pdf(lights, l, abs(cos_o), t * t, tri_v, prev_sel[0], pmf), power)
     return er * w, eg * w, eb * w
 
 
@@ -308,7 +311,7 @@ def _shadow_ray(l, p, q, wi, dist, lights, tri_ng, tri_eps):
     # Aim the shadow ray from the offset origin at the light point, itself
     # moved off the light's surface towards p, and stop just short of it.
     tx = (p[0] + wi[0] * dist, p[1] + wi[1] * dist, p[2] + wi[2] * dist)
-    if lights[l, L_TYPE] == LIGHT_TRIANGLE:
+    if lights[l, L_TYPE] == LIGHT_TRIANGLE or lights[l, L_TYPE] == LIGHT_RECT:
         lt = int(lights[l, L_TRI])
         nl = (tri_ng[lt, 0], tri_ng[lt, 1], tri_ng[lt, 2])
         el = tri_eps[lt] if ((p[0] - tx[0]) * nl[0] + (p[1] - tx[1]) * nl[1]
@@ -377,11 +380,17 @@ def sample_bsdf(comp, layout, ubuf, first, n_comp, w_total, wo, front, fs, ft, n
 
 
 @njit(**_STEP)
-def russian_roulette(beta, u, k, cap_depth):
-    """Survival with probability q = min(1, max(beta)), capped at 1 - 1/cap_depth
-    from bounce cap_depth on; a survivor's beta is divided by q.
-    Returns (beta, survived)."""
-    q = min(1.0, max(beta[0], max(beta[1], beta[2])))
+def russian_roulette(beta, u, k, cap_depth, threshold):
+    """Survival with probability q = min(1, max(beta) / threshold), capped at
+    1 - 1/cap_depth from bounce cap_depth on; a survivor's beta is divided by q.
+    Returns (beta, survived).
+
+    threshold = 1 is the lecture's rule q = min(1, max(beta)).  Below 1 a path
+    plays only once its throughput has fallen under the threshold, and survives
+    with throughput max(beta) = threshold (a weight window's lower bound): the
+    first bounces, which carry most of the image, are not cut short.  Unbiased
+    for any threshold in (0, 1] (E[beta'] = q beta / q)."""
+    q = min(1.0, max(beta[0], max(beta[1], beta[2])) / threshold)
     if k >= cap_depth:
         q = min(q, 1.0 - 1.0 / cap_depth)
     if not u < q:
@@ -408,6 +417,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
     ip, tu, tf = sampler.ip, sampler.tu, sampler.tf
     layout = settings.layout
     opts = settings.opts
+    rr_threshold = settings.fopts[F_RR_THRESHOLD]
     rec = film.rec
     nee = opts[O_NEE] != 0
     max_depth = opts[O_MAX_DEPTH]        # < 0: unlimited
@@ -473,7 +483,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         beta = (beta[0] * wgt[0], beta[1] * wgt[1], beta[2] * wgt[2])
         prev_delta = delta
         if _roulette_at(layout, k):
-            beta, survived = russian_roulette(beta, ubuf[layout[LY_BLOCK]], k, opts[O_RR_CAP_DEPTH])
+            beta, survived = russian_roulette(beta, ubuf[layout[LY_BLOCK]], k, opts[O_RR_CAP_DEPTH], rr_threshold)
             if not survived:
                 break
         if not max(beta[0], max(beta[1], beta[2])) > 0.0:

@@ -9,7 +9,8 @@ arrays and scalars by its fields, and caches kernels that take one):
 ``FilmArgs``     image size, the accumulator, per-row statistics, the recorded pixel
 ``SamplerArgs``  the sampler context's tables (``ip``, ``tu``, ``tf``)
 ``Settings``     the dimension layout (``LY_*`` slots), the integer options
-                 (``O_*`` slots) and the traversal stack size
+                 (``O_*`` slots), the float options (``F_*`` slots) and the
+                 traversal stack size
 
 This module does not import Numba.
 """
@@ -28,6 +29,10 @@ O_ROOT = 4             # root node of the solid geometry's BVH (-1: none)
 O_LIGHT_ROOT = 5       # root node of the light objects' BVH (-1: none)
 O_RR_CAP_DEPTH = 6     # bounce from which the Russian roulette survival is capped at 1 - 1 / it
 N_OPTS = 7
+
+# Slots of the float options array ``Settings.fopts``.
+F_RR_THRESHOLD = 0     # Russian roulette survival min(1, max(beta) / it) (1: the lecture's rule)
+N_FOPTS = 1
 
 # Columns of the per-row statistics ``FilmArgs.stats`` (H, N_STATS).
 S_OVERFLOW = 0         # paths that used more dimensions than the sampler has
@@ -88,6 +93,7 @@ class Settings(NamedTuple):
 
     layout: np.ndarray       # int64 (LY_SIZE,): LY_* slots of the dimension layout
     opts: np.ndarray         # int64 (N_OPTS,): O_* slots
+    fopts: np.ndarray        # float64 (N_FOPTS,): F_* slots
     stack_size: int          # BVH traversal stack entries
 
 
@@ -101,7 +107,7 @@ def sampler_args(ctx) -> SamplerArgs:
 
 
 def make_settings(layout_array, *, nee, max_depth, power, safety_depth, rr_cap_depth, root, light_root,
-                  stack_size) -> Settings:
+                  stack_size, rr_threshold=1.0) -> Settings:
     """``max_depth`` None: unlimited."""
     opts = np.zeros(N_OPTS, dtype=np.int64)
     opts[O_NEE] = bool(nee)
@@ -111,4 +117,6 @@ def make_settings(layout_array, *, nee, max_depth, power, safety_depth, rr_cap_d
     opts[O_RR_CAP_DEPTH] = rr_cap_depth
     opts[O_ROOT] = root
     opts[O_LIGHT_ROOT] = light_root
-    return Settings(np.asarray(layout_array, dtype=np.int64), opts, int(stack_size))
+    fopts = np.zeros(N_FOPTS, dtype=np.float64)
+    fopts[F_RR_THRESHOLD] = rr_threshold
+    return Settings(np.asarray(layout_array, dtype=np.int64), opts, fopts, int(stack_size))

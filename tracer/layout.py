@@ -10,12 +10,15 @@ dimensions.  Only what the scene needs is allocated:
 ``pixel.x, pixel.y``   position inside the pixel (always)
 ``lens.u, lens.v``     thin-lens aperture, only if aperture_radius > 0
 ``time``               only if the camera has a shutter interval
-``bounceK.light.choice``  next-event estimation with more than one light
 ``bounceK.light.u/v``  next-event estimation with an area or wide sun light
-``bounceK.component``  only if some material mixes several lobes
 ``bounceK.bsdf.u/v``   direction sampling (always)
+``bounceK.light.choice``  next-event estimation with more than one light
+``bounceK.component``  only if some material mixes several lobes
 ``bounceK.rr``         Russian roulette, only for K >= rr_start_depth
 =====================  ===================================================
+
+The 2-D pairs of a bounce come first, the one-number choices after them (see
+``block_names``).
 """
 from __future__ import annotations
 
@@ -60,13 +63,17 @@ class DimensionLayout:
     def block_names(self):
         """Names of a bounce's block, without the ``bounceK.`` prefix and without rr."""
         names = []
-        if self.light_choice:
-            names.append("light.choice")
         if self.light_uv:
             names += ["light.u", "light.v"]
+        names += ["bsdf.u", "bsdf.v"]
+        # The one-number choices after the 2-D pairs: a choice in front of them would put
+        # every pair astride two of a pair-padded sampler's 2-D sets (pmj02, padded,
+        # blue noise): on the Cornell box with two light triangles, pmj02's RMSE at
+        # 256 spp was 0.00396 with the choice first, 0.00331 with no choice (issue 12).
+        if self.light_choice:
+            names.append("light.choice")
         if self.component:
             names.append("component")
-        names += ["bsdf.u", "bsdf.v"]
         return names
 
     def bounce_base(self, k: int) -> int:

@@ -4,7 +4,10 @@ One table holds every light: emissive triangles (sampled uniformly in the solid
 angle they subtend -- spherical triangles, Arvo 1995, :mod:`tracer.spherical` --
 where ``use_solid_angle`` says so, else uniformly by area, converted to solid
 angle; the pdf therefore depends on the shading point, and MIS asks the same
-rule at the point a BSDF ray left), point and spot lights (delta positions; spot falloff
+rule at the point a BSDF ray left), emissive rectangles (two triangles of one
+emitter that form a rectangle, merged by :mod:`tracer.scene_arrays`: sampled
+uniformly in solid angle -- spherical rectangles, Ureña et al. 2013,
+:mod:`tracer.spherical_rectangle` -- under the same rule, else by area), point and spot lights (delta positions; spot falloff
 is Cycles' smoothstep over the outer ``blend`` part of the cone; with a radius,
 Cycles' *Soft Falloff* light: a disk centred at the light that always faces the
 shaded point, sampled uniformly by area -- Cycles' ``point_light_sample`` for
@@ -26,8 +29,9 @@ from numba import njit
 from .warps import sample_uniform_cone, sample_uniform_disk_concentric, sample_uniform_triangle
 from .frame import orthonormal_basis, to_world
 from .spherical import projected_solid_angle, sample_spherical_triangle, spherical_triangle_area, triangle_directions
+from .spherical_rectangle import rectangle_frame, sample_spherical_rectangle, spherical_rectangle_angles
 
-LIGHT_TRIANGLE, LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN = 0, 1, 2, 3
+LIGHT_TRIANGLE, LIGHT_POINT, LIGHT_SPOT, LIGHT_SUN, LIGHT_RECT = 0, 1, 2, 3, 4
 # Columns of the light table.
 L_TYPE, L_TRI, L_RGB, L_POS, L_DIR, L_COS_MAX, L_SMOOTH, L_AREA, L_TWO_SIDED, L_PMF = 0, 1, 2, 5, 8, 11, 12, 13, 14, 15
 L_RADIUS, L_CAMERA_VISIBLE = 16, 17
@@ -41,7 +45,12 @@ L_SUN_OMC = 18
 # chosen in proportion to ``light_importance`` at the shading point (same value in
 # every row), 0 = by the power pmf L_PMF.
 L_SOLID_ANGLE, L_SEL_LUM, L_LOCAL_SEL = 19, 20, 21
-N_LIGHT_COLS = 22
+# A rectangle light: corner L_POS, unit edge directions L_DIR (x) and L_EDGE_Y (y,
+# orthogonal to x), unit normal L_RECT_Z = x cross y, edge lengths L_LEN (x, y);
+# L_TRI and L_TRI2 its two triangles (L_TRI: the one whose normal and ray offset the
+# shadow ray uses, the larger offset of the two), L_AREA = the product of the lengths.
+L_EDGE_Y, L_TRI2, L_RECT_Z, L_LEN = 22, 25, 26, 29
+N_LIGHT_COLS = 31
 
 # Solid-angle sampling of a triangle light (spherical triangle) is used where the
 # triangle subtends between these solid angles at the shading point, area sampling
@@ -142,6 +151,59 @@ def _sample_triangle_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf):
 
 
 @njit(**_JIT)
+def _rect_solid_angle(lights, l, p):
+    """The frame of rectangle light l seen from p and its solid angle there
+    (:mod:`tracer.spherical_rectangle`; the angles are zero, not computed, for a
+    light sampled by area only)."""
+    s = (lights[l, L_POS], lights[l, L_POS + 1], lights[l, L_POS + 2])
+    x = (lights[l, L_DIR], lights[l, L_DIR + 1], lights[l, L_DIR + 2])
+    y = (lights[l, L_EDGE_Y], lights[l, L_EDGE_Y + 1], lights[l, L_EDGE_Y + 2])
+    z = (lights[l, L_RECT_Z], lights[l, L_RECT_Z + 1], lights[l, L_RECT_Z + 2])
+    frame = rectangle_frame(s, x, y, z, lights[l, L_LEN], lights[l, L_LEN + 1], p)
+    if lights[l, L_SOLID_ANGLE] == 0.0:
+        return frame, (0.0, 0.0, 0.0, 0.0)
+    return frame, spherical_rectangle_angles(frame[3], frame[4], frame[5], frame[6], frame[7])
+
+
+@njit(**_JIT)
+def _sample_rect_light(lights, l, tri_ng, p, u0, u1, pmf):
+    zero = (0.0, 0.0, 0.0)
+    frame, angles = _rect_solid_angle(lights, l, p)
+    omega = angles[0]
+    if use_solid_angle(lights, l, omega):
+        q, ok = sample_spherical_rectangle(frame, angles, p, u0, u1)
+        if not ok:
+            return zero, 0.0, zero, 0.0, False, False
+        pdf_area = False
+    else:
+        a = u0 * lights[l, L_LEN]
+        b = u1 * lights[l, L_LEN + 1]
+        q = (lights[l, L_POS] + a * lights[l, L_DIR] + b * lights[l, L_EDGE_Y],
+             lights[l, L_POS + 1] + a * lights[l, L_DIR + 1] + b * lights[l, L_EDGE_Y + 1],
+             lights[l, L_POS + 2] + a * lights[l, L_DIR + 2] + b * lights[l, L_EDGE_Y + 2])
+        pdf_area = True
+    dx = q[0] - p[0]
+    dy = q[1] - p[1]
+    dz = q[2] - p[2]
+    d2 = dx * dx + dy * dy + dz * dz
+    if not d2 > 0.0:
+        return zero, 0.0, zero, 0.0, False, False
+    dist = math.sqrt(d2)
+    wi = (dx / dist, dy / dist, dz / dist)
+    t = int(lights[l, L_TRI])
+    cos_l = -(wi[0] * tri_ng[t, 0] + wi[1] * tri_ng[t, 1] + wi[2] * tri_ng[t, 2])
+    if pdf_area:
+        pdf = pmf * d2 / (abs(cos_l) * lights[l, L_AREA]) if cos_l != 0.0 else 0.0
+    else:
+        pdf = pmf / omega
+    if lights[l, L_TWO_SIDED] != 0.0:
+        cos_l = abs(cos_l)
+    if cos_l <= 0.0:
+        return wi, dist, zero, 0.0, False, False
+    return wi, dist, (lights[l, L_RGB], lights[l, L_RGB + 1], lights[l, L_RGB + 2]), pdf, False, True
+
+
+@njit(**_JIT)
 def sample_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf=-1.0):
     """Sample light l as seen from point p; ``pmf`` is the probability with which
     l was chosen there (< 0: the table's power pmf L_PMF).
@@ -150,13 +212,15 @@ def sample_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf=-1.0):
     including the selection probability, delta, valid).  For delta lights the
     returned "pdf" is the selection probability and the factor already contains
     the 1/r^2 falloff.  Triangle lights are sampled by solid angle or by area
-    (``use_solid_angle``)."""
+    (``use_solid_angle``), rectangle lights likewise."""
     ltype = lights[l, L_TYPE]
     if pmf < 0.0:
         pmf = lights[l, L_PMF]
     zero = (0.0, 0.0, 0.0)
     if ltype == LIGHT_TRIANGLE:
         return _sample_triangle_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf)
+    if ltype == LIGHT_RECT:
+        return _sample_rect_light(lights, l, tri_ng, p, u0, u1, pmf)
     if ltype == LIGHT_SUN:
         axis = (lights[l, L_DIR], lights[l, L_DIR + 1], lights[l, L_DIR + 2])
         rgb = (lights[l, L_RGB], lights[l, L_RGB + 1], lights[l, L_RGB + 2])
@@ -206,16 +270,21 @@ def sample_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf=-1.0):
 
 
 @njit(**_JIT)
-def triangle_light_pdf(lights, l, cos_l, d2, tri_v, p, pmf=-1.0):
+def area_light_pdf(lights, l, cos_l, d2, tri_v, p, pmf=-1.0):
     """Solid-angle pdf (with selection) that NEE at point p gives the point of
-    light triangle l at squared distance d2 where |cos| at the light is cos_l:
-    pmf / Omega(p) where ``use_solid_angle``, else pmf d2 / (cos_l area).
-    ``pmf``: the selection probability of l at p (< 0: L_PMF)."""
+    light l (a triangle or a rectangle light) at squared distance d2 where |cos|
+    at the light is cos_l: pmf / Omega(p) where ``use_solid_angle``, else
+    pmf d2 / (cos_l area).  ``pmf``: the selection probability of l at p
+    (< 0: L_PMF)."""
     if cos_l <= 0.0:
         return 0.0
     if pmf < 0.0:
         pmf = lights[l, L_PMF]
-    _a, _b, _c, omega = _triangle_solid_angle(lights, l, tri_v, p)
+    if lights[l, L_TYPE] == LIGHT_RECT:
+        _frame, angles = _rect_solid_angle(lights, l, p)
+        omega = angles[0]
+    else:
+        _a, _b, _c, omega = _triangle_solid_angle(lights, l, tri_v, p)
     if use_solid_angle(lights, l, omega):
         return pmf / omega
     return pmf * d2 / (cos_l * lights[l, L_AREA])
@@ -304,13 +373,12 @@ def hittable_light_emission(lights, l, o, d, t_max, escaped, pmf=-1.0):
 # ---------------------------------------------------------------- selection at the shading point
 
 @njit(**_JIT)
-def _triangle_importance(lights, l, tri_v, tri_ng, p, n):
+def _triangle_importance(lights, l, t, tri_v, tri_ng, p, n):
     """Unshadowed irradiance a surface at p with normal n receives from triangle
-    light l, up to its luminance: the projected solid angle (Lambert's formula)
+    t of light l, up to its luminance: the projected solid angle (Lambert's formula)
     where the triangle is wholly above the surface's tangent plane, else its solid
     angle times the largest vertex cosine.  0 exactly where NEE gets nothing (the
     triangle wholly below the plane, or p behind a one-sided emitter)."""
-    t = int(lights[l, L_TRI])
     side = ((p[0] - tri_v[t, 0]) * tri_ng[t, 0] + (p[1] - tri_v[t, 1]) * tri_ng[t, 1]
             + (p[2] - tri_v[t, 2]) * tri_ng[t, 2])
     if lights[l, L_TWO_SIDED] == 0.0 and not side > 0.0:
@@ -346,7 +414,8 @@ def _cone_cos(cos_axis, cos_h, sin_h):
 def light_importance(lights, l, tri_v, tri_ng, p, n):
     """Estimate of what light l gives a surface at p with (geometric) normal n,
     ignoring occlusion and the BSDF: luminance x unshadowed irradiance for a
-    diffuse surface (triangles: see ``_triangle_importance``; point/spot lights:
+    diffuse surface (triangles: see ``_triangle_importance``, rectangles: the sum
+    over their two triangles; point/spot lights:
     I cos / d^2, with the spot's falloff, and for a light with a radius r the
     largest cosine over its disk and I / (d^2 + r^2); suns: E times the largest
     cosine over their cone).  Positive wherever NEE can receive light from l
@@ -355,7 +424,10 @@ def light_importance(lights, l, tri_v, tri_ng, p, n):
     lum = lights[l, L_SEL_LUM]
     ltype = lights[l, L_TYPE]
     if ltype == LIGHT_TRIANGLE:
-        return lum * _triangle_importance(lights, l, tri_v, tri_ng, p, n)
+        return lum * _triangle_importance(lights, l, int(lights[l, L_TRI]), tri_v, tri_ng, p, n)
+    if ltype == LIGHT_RECT:                     # Lambert's formula adds over the two triangles
+        return lum * (_triangle_importance(lights, l, int(lights[l, L_TRI]), tri_v, tri_ng, p, n)
+                      + _triangle_importance(lights, l, int(lights[l, L_TRI2]), tri_v, tri_ng, p, n))
     if ltype == LIGHT_SUN:
         omc = lights[l, L_SUN_OMC]
         cos_axis = lights[l, L_DIR] * n[0] + lights[l, L_DIR + 1] * n[1] + lights[l, L_DIR + 2] * n[2]

@@ -31,6 +31,11 @@ MAX_PASS_SPP = 16
 # albedo; with plain roulette a path at albedo a reaches it with probability a^SAFETY_DEPTH.
 SAFETY_DEPTH = 1 << 16
 RR_CAP_DEPTH = 1 << 12
+# Default Russian roulette threshold (render(rr_threshold=)): a path plays once max(throughput)
+# falls below it.  Measured on the Cornell box (128^2, 16 bounces, sobol:owen, 256 spp, against
+# Cycles at 8192 spp): RMSE^2 x seconds 57.8e-6 at 1 (the lecture's rule), 40.6e-6 at 0.7,
+# 36.3e-6 at 0.5, 40.2e-6 at 0.35, 43.8e-6 at 0.25, 45.9e-6 at 0.1 (issue 12).
+RR_THRESHOLD = 0.5
 BLOCK_SAMPLES = 1 << 17       # samples per kernel call within a pass (cancel latency)
 RECORD_DIMS = 256
 # Film memory per pixel: the float64 RGB accumulator, its pass snapshot (kept for a
@@ -138,8 +143,18 @@ def _check_int(name, value, lo, hi=None, allow_none=False):
     return int(value)
 
 
+def _check_rr_threshold(value):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"rr_threshold must be a number in (0, 1], got {value!r}")
+    value = float(value)
+    if not 0.0 < value <= 1.0:
+        raise ValueError(f"rr_threshold must be in (0, 1], got {value}")
+    return value
+
+
 def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, integrator="path",
-           max_depth=None, rr_start_depth=1, mapping="per-pixel", threads=None, progress=None, cancel=None,
+           max_depth=None, rr_start_depth=1, rr_threshold=RR_THRESHOLD, mapping="per-pixel", threads=None,
+           progress=None, cancel=None,
            record_pixel=None, mis="power", continue_from=None, sampler_options=None,
            moments=False, sampler_module=None) -> RenderResult:
     """Render ``scene`` progressively.
@@ -169,6 +184,12 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
         First bounce at which Russian roulette runs (1 = from the first
         bounce, as in the lecture); 0 switches it off (then ``max_depth`` is
         required).
+    rr_threshold : float in (0, 1]
+        A path that plays Russian roulette survives with probability
+        min(1, max(throughput) / rr_threshold) (its throughput divided by it).
+        1 is the lecture's rule min(1, max(throughput)); the default 0.5 lets
+        paths through until their throughput has halved, which on the Cornell
+        box gives 1.6x the lecture rule's efficiency (RMSE^2 x time).
     threads : int or None
         Worker threads (None: all cores).  The image does not depend on it.
     progress : callable or None
@@ -215,6 +236,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     seed = _check_int("seed", seed, 0, (1 << 63) - 1)
     max_depth = _check_int("max_depth", max_depth, 0, SAFETY_DEPTH, allow_none=True)
     rr_start_depth = _check_int("rr_start_depth", rr_start_depth, 0)
+    rr_threshold = _check_rr_threshold(rr_threshold)
     if rr_start_depth == 0 and max_depth is None:
         raise ValueError("Russian roulette is off (rr_start_depth=0) and max_depth is None: paths would "
                          "never end; give max_depth")
@@ -226,7 +248,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
 
     state = continue_from._state if continue_from is not None else None
     settings = dict(sampler=sampler, randomize=randomize, mapping=mapping, seed=seed, integrator=integrator,
-                    max_depth=max_depth, rr_start_depth=rr_start_depth, mis=mis,
+                    max_depth=max_depth, rr_start_depth=rr_start_depth, rr_threshold=rr_threshold, mis=mis,
                     sampler_options=dict(sampler_options or {}), moments=bool(moments))
     t_prep = time.perf_counter()
     if state is None:
@@ -250,7 +272,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     kernel_settings = make_settings(layout.as_array(), nee=integrator == "nee", max_depth=max_depth,
                                     power=mis == "power", safety_depth=SAFETY_DEPTH, rr_cap_depth=RR_CAP_DEPTH,
                                     root=arrays.root, light_root=arrays.light_root,
-                                    stack_size=arrays.bvh_depth + 2)
+                                    stack_size=arrays.bvh_depth + 2, rr_threshold=rr_threshold)
 
     if record_pixel is not None:
         rx, ry = (int(v) for v in record_pixel)
@@ -320,7 +342,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     dims_used = int(stats[:, S_DIMS].max()) if h else 0
     params = {"sampler": ctx.name, "randomize": ctx.randomize, "mapping": ctx.mapping, "spp": film.spp,
               "seed": seed, "integrator": integrator, "max_depth": max_depth, "rr_start_depth": rr_start_depth,
-              "mis": mis, "seconds": round(seconds, 6), "samples_per_second": film.spp * w * h / seconds
+              "rr_threshold": rr_threshold, "mis": mis, "seconds": round(seconds, 6), "samples_per_second": film.spp * w * h / seconds
               if seconds > 0 else 0.0, "tracer_version": __version__, "dims_used": dims_used,
               "overflow_paths": int(totals[S_OVERFLOW]), "nonfinite": int(totals[S_NONFINITE]),
               "truncated_paths": int(totals[S_TRUNCATED]),

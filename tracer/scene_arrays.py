@@ -14,9 +14,9 @@ from .bvh import build_bvh
 from .layout import DimensionLayout
 from .scene_io import MAX_RADIANCE
 from .warps import cone_one_minus_cos
-from .lights import (L_AREA, L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_LOCAL_SEL, L_PMF, L_POS, L_RADIUS, L_RGB,
-                     L_SEL_LUM, L_SMOOTH, L_SOLID_ANGLE, L_SUN_OMC, L_TRI, L_TWO_SIDED, L_TYPE, LIGHT_POINT,
-                     LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE, N_LIGHT_COLS)
+from .lights import (L_AREA, L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_EDGE_Y, L_LEN, L_LOCAL_SEL, L_PMF, L_POS,
+                     L_RADIUS, L_RECT_Z, L_RGB, L_SEL_LUM, L_SMOOTH, L_SOLID_ANGLE, L_SUN_OMC, L_TRI, L_TRI2, L_TWO_SIDED, L_TYPE,
+                     LIGHT_POINT, LIGHT_RECT, LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE, N_LIGHT_COLS)
 
 # Columns of the material table (M, 8).
 M_EMIT, M_TWO_SIDED, M_FIRST, M_COUNT, M_LIGHT_OBJECT, M_CAMERA_VISIBLE = 0, 3, 4, 5, 6, 7
@@ -50,9 +50,16 @@ RAY_OFFSET = 1e-13
 # (spherical triangles) where lights.use_solid_angle allows, else by area;
 # ``local_selection`` -- with 2 to LOCAL_SELECTION_MAX_LIGHTS lights of two emitters or more (_emitters), NEE chooses
 # a light in proportion to lights.light_importance at the shading point, else in
-# proportion to power.  Both are unbiased either way; the switches exist to
-# measure each change alone (scripts/light_sampling_bench.py).
-LIGHT_SAMPLING = {"solid_angle": True, "local_selection": True}
+# proportion to power; ``rectangles`` -- two emissive triangles of one material that
+# form a rectangle (a quad light, a Blender area light) are one rectangle light
+# (spherical rectangles, tracer.spherical_rectangle; _rectangle_pairs), so NEE needs no
+# choice between the halves and samples the whole with two numbers.  All are unbiased
+# either way; the switches exist to measure each change alone
+# (scripts/light_sampling_bench.py).
+LIGHT_SAMPLING = {"solid_angle": True, "local_selection": True, "rectangles": True}
+# Relative tolerance of the rectangle test (_rectangle_pairs): float32 vertex
+# positions (Blender's) of an exact rectangle meet it with room to spare.
+RECTANGLE_TOLERANCE = 1e-6
 # The per-point estimate costs two passes over the lights at every NEE vertex.
 LOCAL_SELECTION_MAX_LIGHTS = 16
 
@@ -66,11 +73,46 @@ def _emitters(rows, tri_mat):
     used only when a scene has two emitters or more."""
     seen = set()
     for row in rows:
-        if row[L_TYPE] == LIGHT_TRIANGLE:
+        if row[L_TYPE] == LIGHT_TRIANGLE or row[L_TYPE] == LIGHT_RECT:
             seen.add(("material", int(tri_mat[int(row[L_TRI])])))
         else:
             seen.add(("light", id(row)))
     return len(seen)
+
+
+def _rectangle_pairs(tri_v, tri_ng, tri_mat, emissive):
+    """The emissive triangles that pair into rectangles: {t: (other, corner, ex,
+    ey)} for the first triangle of each pair (the rectangle corner + a ex + b ey,
+    a, b in [0, 1], covers exactly the two triangles) and {other: None} for the
+    second.  Two triangles pair when they share an edge (the same two vertex
+    positions), have the same material and the same normal, and the other two
+    vertices c, d make a parallelogram (c + d = the shared a + b) with a right
+    angle at c, within RECTANGLE_TOLERANCE; each triangle pairs at most once."""
+    tol = RECTANGLE_TOLERANCE
+    by_edge = {}
+    for t in emissive:
+        corners = [tuple(tri_v[t, 3 * i:3 * i + 3]) for i in range(3)]
+        for i in range(3):
+            edge = tuple(sorted((corners[i], corners[(i + 1) % 3])))
+            by_edge.setdefault(edge, []).append((t, corners[(i + 2) % 3]))
+    pairs = {}
+    for (a, b), sharing in by_edge.items():
+        if len(sharing) != 2:
+            continue
+        (t, c), (u, d) = sharing
+        if t in pairs or u in pairs or tri_mat[t] != tri_mat[u] or float(tri_ng[t] @ tri_ng[u]) < 1.0 - tol:
+            continue
+        a, b, c, d = (np.array(v) for v in (a, b, c, d))
+        ex, ey = a - c, b - c
+        lx, ly = float(np.linalg.norm(ex)), float(np.linalg.norm(ey))
+        size = float(np.linalg.norm(a - b))
+        if not (lx > 0.0 and ly > 0.0) or np.linalg.norm(a + b - c - d) > tol * size \
+                or abs(float(ex @ ey)) > tol * lx * ly:
+            continue
+        ey = ey - (ex @ ey) / (lx * lx) * ex          # exactly orthogonal (the sampling's frame)
+        pairs[t] = (u, c, ex, ey)
+        pairs[u] = None
+    return pairs
 
 
 _LOBE_CODE = {"diffuse": DIFFUSE, "conductor": GGX, "dielectric": DIELECTRIC}
@@ -107,7 +149,10 @@ class SceneArrays:
     @property
     def n_delta_lights(self) -> int:
         """Lights no ray can hit: point/spot lights without a radius and delta suns."""
-        return int(np.sum(self.lights[:, L_TYPE] != LIGHT_TRIANGLE)) - len(self.hittable) if len(self.lights) else 0
+        if not len(self.lights):
+            return 0
+        emitters = (self.lights[:, L_TYPE] == LIGHT_TRIANGLE) | (self.lights[:, L_TYPE] == LIGHT_RECT)
+        return int(np.sum(~emitters)) - len(self.hittable)
 
     def layout(self, integrator: str, rr_start: int) -> DimensionLayout:
         nee = integrator == "nee"
@@ -252,7 +297,11 @@ def flatten_scene(scene) -> SceneArrays:
     tri_light = np.full(len(tri_v), -1, dtype=np.int64)
     emit = mat[tri_mat, M_EMIT:M_EMIT + 3] if len(tri_v) else np.zeros((0, 3))
     lum = emit @ np.array([0.2126, 0.7152, 0.0722])
-    for t in np.nonzero(lum > 0)[0]:
+    emissive = np.nonzero(lum > 0)[0]
+    pairs = _rectangle_pairs(tri_v, tri_ng, tri_mat, emissive) if LIGHT_SAMPLING["rectangles"] else {}
+    for t in emissive:
+        if t in pairs and pairs[t] is None:
+            continue                          # the second triangle of a rectangle
         row = np.zeros(N_LIGHT_COLS)
         row[L_TYPE] = LIGHT_TRIANGLE
         row[L_TRI] = t
@@ -263,8 +312,21 @@ def flatten_scene(scene) -> SceneArrays:
         two = mat[tri_mat[t], M_TWO_SIDED]
         row[L_TWO_SIDED] = two
         tri_light[t] = len(rows)
+        if t in pairs:
+            other, corner, ex, ey = pairs[t]
+            first, second = (t, other) if tri_eps[t] >= tri_eps[other] else (other, t)
+            row[L_TYPE] = LIGHT_RECT
+            row[L_TRI], row[L_TRI2] = first, second
+            lx, ly = float(np.linalg.norm(ex)), float(np.linalg.norm(ey))
+            row[L_POS:L_POS + 3] = corner
+            row[L_DIR:L_DIR + 3] = ex / lx
+            row[L_EDGE_Y:L_EDGE_Y + 3] = ey / ly
+            row[L_RECT_Z:L_RECT_Z + 3] = np.cross(ex / lx, ey / ly)
+            row[L_LEN], row[L_LEN + 1] = lx, ly
+            row[L_AREA] = lx * ly
+            tri_light[other] = len(rows)
         rows.append(row)
-        power.append(lum[t] * tri_area[t] * math.pi * (2.0 if two else 1.0))
+        power.append(lum[t] * row[L_AREA] * math.pi * (2.0 if two else 1.0))
     has_area = bool(rows)
     hittable = []
     w_lum = np.array([0.2126, 0.7152, 0.0722])

@@ -23,6 +23,9 @@ def register(sub):
     p.add_argument("--max-depth", type=int, default=None, help="maximum bounces (default: unlimited)")
     p.add_argument("--rr-start-depth", type=int, default=None,
                    help="first bounce with Russian roulette (default 1; 0 = off, needs --max-depth)")
+    p.add_argument("--rr-threshold", type=float, default=None,
+                   help="Russian roulette survival min(1, max throughput / it), in (0, 1] (default 0.5; "
+                        "1 = the lecture's rule)")
     p.add_argument("--mis", default="power", choices=["power", "balance"])
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--resolution", default=None, metavar="WxH",
@@ -127,7 +130,13 @@ def render_settings(defaults, args):
         integrator=args.integrator or defaults.get("integrator", "path"),
         max_depth=args.max_depth if args.max_depth is not None else defaults.get("max_depth"),
         rr_start_depth=args.rr_start_depth if args.rr_start_depth is not None else defaults.get("rr_start_depth", 1),
-        mis=args.mis, threads=args.threads)
+        mis=args.mis, threads=args.threads,
+        **_given(rr_threshold=args.rr_threshold if args.rr_threshold is not None else defaults.get("rr_threshold")))
+
+
+def _given(**kw):
+    """The keyword arguments that are not None (the others keep render()'s defaults)."""
+    return {k: v for k, v in kw.items() if v is not None}
 
 
 def cmd_render(args):
