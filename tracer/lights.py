@@ -7,7 +7,8 @@ angle; the pdf therefore depends on the shading point, and MIS asks the same
 rule at the point a BSDF ray left), emissive rectangles (two triangles of one
 emitter that form a rectangle, merged by :mod:`tracer.scene_arrays`: sampled
 uniformly in solid angle -- spherical rectangles, Ureña et al. 2013,
-:mod:`tracer.spherical_rectangle` -- under the same rule, else by area), point and spot lights (delta positions; spot falloff
+:mod:`tracer.spherical_rectangle` -- under the same rule, else by area),
+point and spot lights (delta positions; spot falloff
 is Cycles' smoothstep over the outer ``blend`` part of the cone; with a radius,
 Cycles' *Soft Falloff* light: a disk centred at the light that always faces the
 shaded point, sampled uniformly by area -- Cycles' ``point_light_sample`` for
@@ -61,6 +62,10 @@ N_LIGHT_COLS = 31
 SOLID_ANGLE_MIN, SOLID_ANGLE_MAX = 3e-4, 6.22
 
 _JIT = dict(cache=True, nogil=True, inline="always")
+# The larger entry points are compiled once and called (not inlined at every call site:
+# each copy is compiled again, and the render kernel calls them from several steps);
+# without reference counting, like intersect_bvh (they allocate nothing).
+_CALL = dict(cache=True, nogil=True, _nrt=False)
 
 
 @njit(**_JIT)
@@ -269,7 +274,7 @@ def sample_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf=-1.0):
     return wi, dist, (lights[l, L_RGB] * k, lights[l, L_RGB + 1] * k, lights[l, L_RGB + 2] * k), pmf, True, True
 
 
-@njit(**_JIT)
+@njit(**_CALL)
 def area_light_pdf(lights, l, cos_l, d2, tri_v, p, pmf=-1.0):
     """Solid-angle pdf (with selection) that NEE at point p gives the point of
     light l (a triangle or a rectangle light) at squared distance d2 where |cos|
@@ -410,7 +415,7 @@ def _cone_cos(cos_axis, cos_h, sin_h):
     return cos_axis * cos_h + sin_axis * sin_h
 
 
-@njit(**_JIT)
+@njit(**_CALL)
 def light_importance(lights, l, tri_v, tri_ng, p, n):
     """Estimate of what light l gives a surface at p with (geometric) normal n,
     ignoring occlusion and the BSDF: luminance x unshadowed irradiance for a
@@ -502,7 +507,7 @@ def select_light(lights, cdf, tri_v, tri_ng, p, n, u):
     return chosen, w_chosen / total, total
 
 
-@njit(**_JIT)
+@njit(**_CALL)
 def selection_pmf(lights, l, tri_v, tri_ng, p, n, total):
     """The probability ``select_light`` at p (normal n, importance sum ``total``
     it returned) gave light l: for the MIS weight of a BSDF ray from p that hits l."""

@@ -15,8 +15,9 @@ from .layout import DimensionLayout
 from .scene_io import MAX_RADIANCE
 from .warps import cone_one_minus_cos
 from .lights import (L_AREA, L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_EDGE_Y, L_LEN, L_LOCAL_SEL, L_PMF, L_POS,
-                     L_RADIUS, L_RECT_Z, L_RGB, L_SEL_LUM, L_SMOOTH, L_SOLID_ANGLE, L_SUN_OMC, L_TRI, L_TRI2, L_TWO_SIDED, L_TYPE,
-                     LIGHT_POINT, LIGHT_RECT, LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE, N_LIGHT_COLS)
+                     L_RADIUS, L_RECT_Z, L_RGB, L_SEL_LUM, L_SMOOTH, L_SOLID_ANGLE, L_SUN_OMC, L_TRI, L_TRI2,
+                     L_TWO_SIDED, L_TYPE, LIGHT_POINT, LIGHT_RECT, LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE,
+                     N_LIGHT_COLS)
 
 # Columns of the material table (M, 8).
 M_EMIT, M_TWO_SIDED, M_FIRST, M_COUNT, M_LIGHT_OBJECT, M_CAMERA_VISIBLE = 0, 3, 4, 5, 6, 7
