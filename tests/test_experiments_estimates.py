@@ -183,4 +183,6 @@ def test_estimates_keep_each_renders_own_seed_when_one_is_missing(tmp_path):
     rows = list(csv.DictReader(open(out / "estimates.csv")))
     assert sorted(int(r["seed"]) for r in rows) == [1, 2, 3]
     for r in rows:
-        assert float(r["true_mse"]) == pytest.approx(results[int(r["seed"])] ** 2, rel=1e-6), r
+        # estimates.csv keeps 6 significant digits (error_estimates writes "{:.6g}"): a relative
+        # rounding error up to 5e-6; another seed's value differs by far more.
+        assert float(r["true_mse"]) == pytest.approx(results[int(r["seed"])] ** 2, rel=1e-5), r
