@@ -69,6 +69,27 @@ def test_fit_table_time_to_cycles_error_and_ratio_closed_form():
         assert fits["cycles"]["ratio_to_cycles"] == pytest.approx(1.0, rel=1e-9)
         assert fits["sampling-lab"]["seconds_to_target"] == pytest.approx(368.64 / 300, rel=1e-9)
         assert fits["sampling-lab"]["ratio_to_cycles"] == pytest.approx(0.48, rel=1e-9)
+        # Fitted time over the longest run (1024 / 300 s): well inside the measurements.
+        assert fits["sampling-lab"]["extrapolation"] == pytest.approx(368.64 / 1024, rel=1e-9)
+
+
+def test_a_flattening_error_is_reported_as_not_reached():
+    # A peer whose error stops falling (its image differs from the reference): rmse
+    # 0.0095, 0.0086, 0.0083 at 10, 30, 135 s never meets Cycles' 256-spp 0.1/16 within
+    # 4x its longest run; the fit's time is still written to the CSV.
+    rows = [{"renderer": "cycles", "sampler": "x", "spp": spp, "seconds": spp / 100.0,
+             "rmse": 0.1 / math.sqrt(spp), "rmse_sqrt_s": 0.01} for spp in (64, 256, 1024)]
+    rows += [{"renderer": "peer", "sampler": "y", "spp": spp, "seconds": t, "rmse": e, "rmse_sqrt_s": 0.03}
+             for spp, t, e in ((64, 10.0, 0.0095), (256, 30.0, 0.0086), (1024, 135.0, 0.0083))]
+    fits = {f["renderer"]: f for f in tte.fit_table(rows, target_spp=256, kind="loglog")}
+    assert fits["peer"]["extrapolation"] > tte.EXTRAPOLATION_LIMIT
+    lines = []
+    reference = {"mse_estimate": 1e-8, "spp": 8192, "rendered": False, "path": "ref.exr"}
+    tte._print_report({"settings": {"target_spp": 256, "fit_description": "d"}, "fits": list(fits.values()),
+                       "reference": reference, "table": [], "notes": []}, lines.append)
+    peer = [ln for ln in lines if ln.startswith("peer")]
+    assert len(peer) == 1 and "not reached" in peer[0]
+    assert any(ln.startswith("cycles") and "ratio to Cycles'" in ln for ln in lines)
 
 
 # --------------------------------------------------------------- bad input

@@ -63,7 +63,12 @@ RUN_COLUMNS = ["renderer", "sampler", "spp", "seed", "seconds", "rmse", "samples
 TABLE_COLUMNS = ["renderer", "sampler", "spp", "actual_spp", "runs", "seconds", "rmse", "rmse_sqrt_s",
                  "samples_per_s"]
 FIT_COLUMNS = ["renderer", "sampler", "fit", "slope", "target_spp", "target_rmse", "seconds_to_target",
-               "cycles_seconds", "ratio_to_cycles", "rmse_sqrt_s"]
+               "cycles_seconds", "ratio_to_cycles", "rmse_sqrt_s", "extrapolation"]
+# A fitted time more than this many times the longest measured run is reported as not
+# reached: the fit then says more about its own extrapolation than about the renderer
+# (an error that flattens -- a renderer whose image differs from the reference's -- gives
+# a slope near 0 and an absurd time).
+EXTRAPOLATION_LIMIT = 4.0
 DEFAULT_BLEND = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
                              "sample_scenes", "cornell.blend")
 
@@ -323,7 +328,8 @@ def fit_table(table, *, target_spp, kind):
                     "intercept": fit["intercept"], "target_spp": target_spp, "target_rmse": target,
                     "seconds_to_target": fit["seconds"], "cycles_seconds": base,
                     "ratio_to_cycles": fit["seconds"] / base,
-                    "rmse_sqrt_s": own["rmse_sqrt_s"] if own else float("nan")})
+                    "rmse_sqrt_s": own["rmse_sqrt_s"] if own else float("nan"),
+                    "extrapolation": fit["seconds"] / max(r["seconds"] for r in rows)})
     return out
 
 
@@ -444,7 +450,12 @@ def _print_report(summary, log):
     fits = summary["fits"]
     log(f"time to Cycles' {st['target_spp']}-spp RMSE ({fits[0]['target_rmse']:.5f}); fit: {st['fit_description']}")
     for f in fits:
-        log(f"{f['renderer']:22s} {f['sampler']:18s} slope {f['slope']:+.3f}  {f['seconds_to_target']:9.2f} s  "
+        head = f"{f['renderer']:22s} {f['sampler']:18s} slope {f['slope']:+.3f}"
+        if not f["extrapolation"] <= EXTRAPOLATION_LIMIT:
+            log(f"{head}  not reached: the fit puts it beyond {EXTRAPOLATION_LIMIT:g}x its longest run "
+                f"(an error that flattens: does its image differ from the reference's?)")
+            continue
+        log(f"{head}  {f['seconds_to_target']:9.2f} s  "
             f"ratio to Cycles' {f['cycles_seconds']:.2f} s: {f['ratio_to_cycles']:.3f}")
 
 
