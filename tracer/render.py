@@ -34,7 +34,7 @@ RR_CAP_DEPTH = 1 << 12
 # Default Russian roulette threshold (render(rr_threshold=)): a path plays once max(throughput)
 # falls below it.  Measured on the Cornell box (128^2, 16 bounces, sobol:owen, 256 spp, against
 # Cycles at 8192 spp): RMSE^2 x seconds 57.8e-6 at 1 (the lecture's rule), 40.6e-6 at 0.7,
-# 36.3e-6 at 0.5, 40.2e-6 at 0.35, 43.8e-6 at 0.25, 45.9e-6 at 0.1 (issue 12).
+# 36.3e-6 at 0.5, 40.2e-6 at 0.35, 43.8e-6 at 0.25, 45.9e-6 at 0.1 (issue 12; scripts/roulette_bench.py).
 RR_THRESHOLD = 0.5
 BLOCK_SAMPLES = 1 << 17       # samples per kernel call within a pass (cancel latency)
 RECORD_DIMS = 256
