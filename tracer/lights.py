@@ -117,6 +117,42 @@ def _triangle_solid_angle(lights, l, tri_v, p):
 
 
 @njit(**_JIT)
+def _emitter_sample(lights, l, wi, dist, cos_l, pdf):
+    """NEE's result for a point of emitter l (a triangle or a rectangle light)
+    in direction wi at distance dist, where cos_l is the cosine at the light
+    (> 0 on its front side) and ``pdf`` the solid-angle pdf: invalid behind a
+    one-sided emitter."""
+    if lights[l, L_TWO_SIDED] != 0.0:
+        cos_l = abs(cos_l)
+    if cos_l <= 0.0:
+        return wi, dist, (0.0, 0.0, 0.0), 0.0, False, False
+    return wi, dist, (lights[l, L_RGB], lights[l, L_RGB + 1], lights[l, L_RGB + 2]), pdf, False, True
+
+
+@njit(**_JIT)
+def _emitter_point(lights, l, ng, p, q, pmf, omega):
+    """NEE's result for the sampled point q (normal ng) of emitter l seen from p,
+    chosen with probability pmf: sampled uniformly in the solid angle omega
+    (pdf pmf / omega), or, for omega = 0, uniformly by area (pdf
+    pmf d^2 / (|cos| area))."""
+    zero = (0.0, 0.0, 0.0)
+    dx = q[0] - p[0]
+    dy = q[1] - p[1]
+    dz = q[2] - p[2]
+    d2 = dx * dx + dy * dy + dz * dz
+    if not d2 > 0.0:
+        return zero, 0.0, zero, 0.0, False, False
+    dist = math.sqrt(d2)
+    wi = (dx / dist, dy / dist, dz / dist)
+    cos_l = -(wi[0] * ng[0] + wi[1] * ng[1] + wi[2] * ng[2])
+    if omega > 0.0:
+        pdf = pmf / omega
+    else:
+        pdf = pmf * d2 / (abs(cos_l) * lights[l, L_AREA]) if cos_l != 0.0 else 0.0
+    return _emitter_sample(lights, l, wi, dist, cos_l, pdf)
+
+
+@njit(**_JIT)
 def _sample_triangle_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf):
     zero = (0.0, 0.0, 0.0)
     t = int(lights[l, L_TRI])
@@ -131,28 +167,12 @@ def _sample_triangle_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf):
         dist = ((tri_v[t, 0] - p[0]) * ng[0] + (tri_v[t, 1] - p[1]) * ng[1] + (tri_v[t, 2] - p[2]) * ng[2]) / dn
         if not dist > 0.0:
             return wi, 0.0, zero, 0.0, False, False
-        cos_l = -dn
-        pdf = pmf / omega
-    else:
-        b0, b1, b2 = sample_uniform_triangle(u0, u1)
-        q = (b0 * tri_v[t, 0] + b1 * tri_v[t, 3] + b2 * tri_v[t, 6],
-             b0 * tri_v[t, 1] + b1 * tri_v[t, 4] + b2 * tri_v[t, 7],
-             b0 * tri_v[t, 2] + b1 * tri_v[t, 5] + b2 * tri_v[t, 8])
-        dx = q[0] - p[0]
-        dy = q[1] - p[1]
-        dz = q[2] - p[2]
-        d2 = dx * dx + dy * dy + dz * dz
-        if not d2 > 0.0:
-            return zero, 0.0, zero, 0.0, False, False
-        dist = math.sqrt(d2)
-        wi = (dx / dist, dy / dist, dz / dist)
-        cos_l = -(wi[0] * ng[0] + wi[1] * ng[1] + wi[2] * ng[2])
-        pdf = pmf * d2 / (abs(cos_l) * lights[l, L_AREA]) if cos_l != 0.0 else 0.0
-    if lights[l, L_TWO_SIDED] != 0.0:
-        cos_l = abs(cos_l)
-    if cos_l <= 0.0:
-        return wi, dist, zero, 0.0, False, False
-    return wi, dist, (lights[l, L_RGB], lights[l, L_RGB + 1], lights[l, L_RGB + 2]), pdf, False, True
+        return _emitter_sample(lights, l, wi, dist, -dn, pmf / omega)
+    b0, b1, b2 = sample_uniform_triangle(u0, u1)
+    q = (b0 * tri_v[t, 0] + b1 * tri_v[t, 3] + b2 * tri_v[t, 6],
+         b0 * tri_v[t, 1] + b1 * tri_v[t, 4] + b2 * tri_v[t, 7],
+         b0 * tri_v[t, 2] + b1 * tri_v[t, 5] + b2 * tri_v[t, 8])
+    return _emitter_point(lights, l, ng, p, q, pmf, 0.0)
 
 
 @njit(**_JIT)
@@ -172,40 +192,22 @@ def _rect_solid_angle(lights, l, p):
 
 @njit(**_JIT)
 def _sample_rect_light(lights, l, tri_ng, p, u0, u1, pmf):
-    zero = (0.0, 0.0, 0.0)
+    t = int(lights[l, L_TRI])
+    ng = (tri_ng[t, 0], tri_ng[t, 1], tri_ng[t, 2])
     frame, angles = _rect_solid_angle(lights, l, p)
     omega = angles[0]
     if use_solid_angle(lights, l, omega):
         q, ok = sample_spherical_rectangle(frame, angles, p, u0, u1)
         if not ok:
+            zero = (0.0, 0.0, 0.0)
             return zero, 0.0, zero, 0.0, False, False
-        pdf_area = False
-    else:
-        a = u0 * lights[l, L_LEN]
-        b = u1 * lights[l, L_LEN + 1]
-        q = (lights[l, L_POS] + a * lights[l, L_DIR] + b * lights[l, L_EDGE_Y],
-             lights[l, L_POS + 1] + a * lights[l, L_DIR + 1] + b * lights[l, L_EDGE_Y + 1],
-             lights[l, L_POS + 2] + a * lights[l, L_DIR + 2] + b * lights[l, L_EDGE_Y + 2])
-        pdf_area = True
-    dx = q[0] - p[0]
-    dy = q[1] - p[1]
-    dz = q[2] - p[2]
-    d2 = dx * dx + dy * dy + dz * dz
-    if not d2 > 0.0:
-        return zero, 0.0, zero, 0.0, False, False
-    dist = math.sqrt(d2)
-    wi = (dx / dist, dy / dist, dz / dist)
-    t = int(lights[l, L_TRI])
-    cos_l = -(wi[0] * tri_ng[t, 0] + wi[1] * tri_ng[t, 1] + wi[2] * tri_ng[t, 2])
-    if pdf_area:
-        pdf = pmf * d2 / (abs(cos_l) * lights[l, L_AREA]) if cos_l != 0.0 else 0.0
-    else:
-        pdf = pmf / omega
-    if lights[l, L_TWO_SIDED] != 0.0:
-        cos_l = abs(cos_l)
-    if cos_l <= 0.0:
-        return wi, dist, zero, 0.0, False, False
-    return wi, dist, (lights[l, L_RGB], lights[l, L_RGB + 1], lights[l, L_RGB + 2]), pdf, False, True
+        return _emitter_point(lights, l, ng, p, q, pmf, omega)
+    a = u0 * lights[l, L_LEN]
+    b = u1 * lights[l, L_LEN + 1]
+    q = (lights[l, L_POS] + a * lights[l, L_DIR] + b * lights[l, L_EDGE_Y],
+         lights[l, L_POS + 1] + a * lights[l, L_DIR + 1] + b * lights[l, L_EDGE_Y + 1],
+         lights[l, L_POS + 2] + a * lights[l, L_DIR + 2] + b * lights[l, L_EDGE_Y + 2])
+    return _emitter_point(lights, l, ng, p, q, pmf, 0.0)
 
 
 @njit(**_JIT)
