@@ -36,6 +36,8 @@ from tracer.scene import Camera, Light, Material, Mesh, Scene
 from tracer.scene_arrays import flatten_scene
 from tracer.scene_io import validate_scene
 
+from test_tracer_light_sampling import girard
+
 N_V, N_PHI = 20, 40              # light cones
 N_THETA_BSDF, N_PHI_BSDF = 40, 80  # BSDFs: the upper hemisphere in 2.25-degree cells (pbrt: 80 x 160 sphere)
 N_SAMPLES = 200_000
@@ -515,17 +517,8 @@ def _triangle_hits(q, p, w):
 
 
 def girard_solid_angle(p, q0, q1, q2):
-    """Solid angle of the triangle q0 q1 q2 seen from p: the spherical excess
-    alpha + beta + gamma - pi of its spherical triangle (Girard's theorem), the
-    angles between the great-circle planes through each vertex."""
-    u = [np.asarray(q, float) - p for q in (q0, q1, q2)]
-    u = [x / np.linalg.norm(x) for x in u]
-    total = 0.0
-    for i in range(3):
-        a, b, c = u[i], u[(i + 1) % 3], u[(i + 2) % 3]
-        n1, n2 = np.cross(a, b), np.cross(a, c)
-        total += math.acos(np.clip(n1 @ n2 / (np.linalg.norm(n1) * np.linalg.norm(n2)), -1.0, 1.0))
-    return total - math.pi
+    """Solid angle of the triangle q0 q1 q2 seen from p (Girard's theorem)."""
+    return girard(np.asarray(p, float), np.array([q0, q1, q2], float))
 
 
 @pytest.mark.parametrize("mode", ["area", "solid_angle"])

@@ -20,13 +20,13 @@ import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numb
 from numba import njit  # noqa: E402
 from tracer import scene_arrays
 from tracer.lights import (L_AREA, L_SOLID_ANGLE, L_TYPE, LIGHT_RECT, LIGHT_TRIANGLE, SOLID_ANGLE_MAX,
-                           SOLID_ANGLE_MIN, area_light_pdf, light_importance, sample_light)
+                           SOLID_ANGLE_MIN, light_importance, sample_light)
 from tracer.scene import Camera, Material, Mesh, Scene
 from tracer.scene_arrays import TI_LIGHT, flatten_scene
 from tracer.scene_io import validate_scene
 from tracer.spherical_rectangle import rectangle_frame, spherical_rectangle_angles
 
-from test_tracer_light_sampling import girard, lambert_irradiance
+from test_tracer_light_sampling import _irradiance_samples, _pdf_pairs, girard, lambert_irradiance
 
 
 def _quad_mesh(q, materials=(0, 0)):
@@ -145,17 +145,6 @@ def test_spherical_rectangle_samples_are_uniform_in_solid_angle(q):
     assert stats.chisquare(observed, expected).pvalue > 1e-3
 
 
-@njit(cache=True)
-def _irradiance(lights, tri_v, tri_ng, p, n, u):
-    out = np.zeros(u.shape[0])
-    for i in range(u.shape[0]):
-        wi, _d, li, pdf, _delta, ok = sample_light(lights, 0, tri_v, tri_ng, p, u[i, 0], u[i, 1], 1.0)
-        c = wi[0] * n[0] + wi[1] * n[1] + wi[2] * n[2]
-        if ok and pdf > 0.0 and c > 0.0:
-            out[i] = li[0] * c / pdf
-    return out
-
-
 @pytest.mark.parametrize("mode", ["solid_angle", "area"])
 @pytest.mark.parametrize("q", RECTS[:2])
 def test_rectangle_light_irradiance_matches_lambert(q, mode):
@@ -163,26 +152,14 @@ def test_rectangle_light_irradiance_matches_lambert(q, mode):
     if mode == "area":
         a.lights[:, L_SOLID_ANGLE] = 0.0
     rng = np.random.default_rng(5)
-    e = _irradiance(a.lights, a.tri_v, a.tri_ng, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), rng.random((200_000, 2)))
+    e = _irradiance_samples(a.lights, a.tri_v, a.tri_ng, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0),
+                            rng.random((200_000, 3)), False)
     expect = lambert_irradiance(ORIGIN, np.array([0.0, 0.0, 1.0]), q, 3.0)
     se = e.std() / math.sqrt(len(e))
     assert abs(e.mean() - expect) < 4 * se, (e.mean(), expect, se)
     # The selection estimate of the rectangle is the same Lambert irradiance (luminance 3).
     imp = light_importance(a.lights, 0, a.tri_v, a.tri_ng, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
     assert imp == pytest.approx(expect, rel=1e-9)
-
-
-@njit(cache=True)
-def _pdf_pairs(lights, tri_v, tri_ng, p, u):
-    out = np.zeros((u.shape[0], 2))
-    for i in range(u.shape[0]):
-        wi, dist, _li, pdf, _delta, ok = sample_light(lights, 0, tri_v, tri_ng, p, u[i, 0], u[i, 1], 0.7)
-        if not ok:
-            continue
-        cos_l = abs(wi[0] * tri_ng[0, 0] + wi[1] * tri_ng[0, 1] + wi[2] * tri_ng[0, 2])
-        out[i, 0] = pdf
-        out[i, 1] = area_light_pdf(lights, 0, cos_l, dist * dist, tri_v, p, 0.7)
-    return out
 
 
 @pytest.mark.parametrize("q", RECTS)
