@@ -107,7 +107,7 @@ def sampler_args(ctx) -> SamplerArgs:
 
 
 def make_settings(layout_array, *, nee, max_depth, power, safety_depth, rr_cap_depth, root, light_root,
-                  stack_size, rr_threshold=1.0) -> Settings:
+                  stack_size, rr_threshold) -> Settings:
     """``max_depth`` None: unlimited."""
     opts = np.zeros(N_OPTS, dtype=np.int64)
     opts[O_NEE] = bool(nee)
