@@ -30,7 +30,7 @@ import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numb
 from numba import njit  # noqa: E402
 from tracer.bsdf import (C_ALPHA, C_IOR, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX, MIRROR,
                          N_COMP_COLS, eval_lobe, sample_material)
-from tracer.lights import (L_PMF, L_SOLID_ANGLE, SOLID_ANGLE_MAX, SOLID_ANGLE_MIN, choose_light,
+from tracer.lights import (L_PMF, L_SA_MIN, L_SOLID_ANGLE, SOLID_ANGLE_MAX, SOLID_ANGLE_MIN, choose_light,
                            hittable_light_emission, sample_light, area_light_pdf)
 from tracer.scene import Camera, Light, Material, Mesh, Scene
 from tracer.scene_arrays import flatten_scene
@@ -540,6 +540,7 @@ def test_triangle_light_sampling_matches_its_pdf(tri, p, mode):
         a.lights[:, L_SOLID_ANGLE] = 0.0
     else:
         assert SOLID_ANGLE_MIN < omega < SOLID_ANGLE_MAX
+        a.lights[:, L_SA_MIN] = 0.0      # solid angle wherever the exact range allows it
     n, m = N_SAMPLES, 20
     rng = np.random.default_rng(3)
     wi, pdf, ok = _sample_lights(a.lights, 0, a.tri_v, a.tri_ng, p, rng.random((n, 2)))
@@ -577,7 +578,7 @@ def test_triangle_light_sampling_matches_its_pdf(tri, p, mode):
     # The density returned with each sample, and the one MIS uses for a BSDF ray from p that
     # hits the triangle there, are the same.
     np.testing.assert_allclose(pdf, density, rtol=1e-6)
-    mis = [area_light_pdf(a.lights, 0, c, tt * tt, a.tri_v, (p[0], p[1], p[2]))
+    mis = [area_light_pdf(a.lights, 0, c, tt * tt, a.tri_v, a.tri_ng, (p[0], p[1], p[2]))
            for c, tt in zip(cos_l[:100], t[:100])]
     np.testing.assert_allclose(mis, pdf[:100], rtol=1e-6)
 

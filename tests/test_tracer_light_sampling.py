@@ -18,11 +18,11 @@ import pytest
 
 import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numba is imported)
 from numba import njit  # noqa: E402
-from tracer.lights import (L_LOCAL_SEL, L_PMF, L_SOLID_ANGLE, L_TYPE, LIGHT_TRIANGLE, SOLID_ANGLE_MAX,
+from tracer.lights import (L_LOCAL_SEL, L_PMF, L_SA_MIN, L_SOLID_ANGLE, L_TYPE, LIGHT_TRIANGLE, SOLID_ANGLE_MAX,
                            SOLID_ANGLE_MIN, light_importance, sample_light, select_light, selection_pmf,
                            area_light_pdf)
 from tracer.scene import Camera, Light, Material, Mesh, Scene
-from tracer.scene_arrays import flatten_scene
+from tracer.scene_arrays import SOLID_ANGLE_SPREAD_MIN, flatten_scene
 from tracer.scene_io import validate_scene
 from tracer.spherical import sample_spherical_triangle, spherical_triangle_area, triangle_directions
 
@@ -168,6 +168,8 @@ def test_triangle_light_irradiance_matches_lambert(q, p, mode):
     a = _table([_tri_mesh(q)], emission=(2.0, 2.0, 2.0), two_sided=True)
     if mode == "area":
         a.lights[:, L_SOLID_ANGLE] = 0.0
+    else:
+        a.lights[:, L_SA_MIN] = 0.0      # solid angle wherever the exact range allows it
     rng = np.random.default_rng(5)
     e = _irradiance_samples(a.lights, a.tri_v, a.tri_ng, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0),
                             rng.random((200_000, 3)), False)
@@ -184,15 +186,16 @@ def _pdf_pairs(lights, tri_v, tri_ng, p, u):
             continue
         cos_l = abs(wi[0] * tri_ng[0, 0] + wi[1] * tri_ng[0, 1] + wi[2] * tri_ng[0, 2])
         out[i, 0] = pdf
-        out[i, 1] = area_light_pdf(lights, 0, cos_l, dist * dist, tri_v, p, 0.7)
+        out[i, 1] = area_light_pdf(lights, 0, cos_l, dist * dist, tri_v, tri_ng, p, 0.7)
     return out
 
 
 @pytest.mark.parametrize("q,p", TRIANGLES)
 def test_mis_pdf_of_a_triangle_light_is_the_sampling_pdf(q, p):
-    # Both regimes of the rule (solid angle for the first three, area for the tiny far one),
-    # checked against the closed-form density of each.
+    # Both regimes of the exact-range rule (solid angle for the first three, area for the tiny
+    # far one; the distance-spread gate off), checked against the closed-form density of each.
     a = _table([_tri_mesh(q)], two_sided=True)
+    a.lights[:, L_SA_MIN] = 0.0
     rng = np.random.default_rng(2)
     pairs = _pdf_pairs(a.lights, a.tri_v, a.tri_ng, (0.0, 0.0, 0.0), rng.random((2000, 2)))
     assert np.all(pairs[:, 0] > 0)
@@ -202,6 +205,40 @@ def test_mis_pdf_of_a_triangle_light_is_the_sampling_pdf(q, p):
         np.testing.assert_allclose(pairs[:, 0], 0.7 / omega, rtol=1e-9)
     else:
         assert omega < SOLID_ANGLE_MIN
+
+
+@pytest.mark.parametrize("q,expect", [
+    (TRIANGLES[0][0], "area"),                                                           # far overhead
+    (np.array([[0.05, -1.0, 0.02], [2.0, -1.0, 0.02], [0.05, 1.0, 0.02]]), "solid_angle"),  # grazing
+])
+def test_triangle_light_is_sampled_by_solid_angle_where_distances_spread(q, expect):
+    # The gate is an upper bound of max d^2 / min d^2 over the triangle: its farthest vertex
+    # over the squared distance to its plane.  Far overhead it is below SOLID_ANGLE_SPREAD_MIN
+    # (area density pmf d^2 / (|cos| A)); at a grazing view even the true spread (brute force
+    # over the triangle) is far above it (solid-angle density pmf / Omega, Girard).
+    normal = np.cross(q[1] - q[0], q[2] - q[0])
+    area = 0.5 * np.linalg.norm(normal)
+    normal /= 2 * area
+    bound = max((v ** 2).sum() for v in q) / (q[0] @ normal) ** 2
+    b = np.random.default_rng(0).dirichlet(np.ones(3), 200_000)
+    d2 = ((b @ q) ** 2).sum(axis=1)
+    if expect == "area":
+        assert bound < SOLID_ANGLE_SPREAD_MIN / 2
+    else:
+        assert d2.max() / d2.min() > 2 * SOLID_ANGLE_SPREAD_MIN
+    a = _table([_tri_mesh(q)], two_sided=True)
+    rng = np.random.default_rng(8)
+    u = rng.random((3000, 2))
+    pairs = _pdf_pairs(a.lights, a.tri_v, a.tri_ng, (0.0, 0.0, 0.0), u)
+    np.testing.assert_allclose(pairs[:, 1], pairs[:, 0], rtol=1e-9)
+    if expect == "solid_angle":
+        np.testing.assert_allclose(pairs[:, 0], 0.7 / girard(np.zeros(3), q), rtol=1e-9)
+    else:
+        assert pairs[:, 0].std() > 0.01 * pairs[:, 0].mean()     # d^2 / |cos| varies: not 1 / Omega
+        # The area density integrates to the selection probability over the triangle's solid
+        # angle: E[1 / pdf] = Omega / 0.7 under the density itself.
+        se = (1 / pairs[:, 0]).std() / math.sqrt(len(u))
+        assert abs((1 / pairs[:, 0]).mean() - girard(np.zeros(3), q) / 0.7) < 4 * se
 
 
 def _multi_light_scene():

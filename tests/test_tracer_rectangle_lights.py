@@ -19,7 +19,7 @@ from scipy import stats
 import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numba is imported)
 from numba import njit  # noqa: E402
 from tracer import scene_arrays
-from tracer.lights import (L_AREA, L_SOLID_ANGLE, L_TYPE, LIGHT_RECT, LIGHT_TRIANGLE, SOLID_ANGLE_MAX,
+from tracer.lights import (L_AREA, L_SA_MIN, L_SOLID_ANGLE, L_TYPE, LIGHT_RECT, LIGHT_TRIANGLE, SOLID_ANGLE_MAX,
                            SOLID_ANGLE_MIN, light_importance, sample_light)
 from tracer.scene import Camera, Material, Mesh, Scene
 from tracer.scene_arrays import TI_LIGHT, flatten_scene
@@ -125,6 +125,7 @@ def _points(lights, tri_v, tri_ng, p, u):
 @pytest.mark.parametrize("q", RECTS[:3])
 def test_spherical_rectangle_samples_are_uniform_in_solid_angle(q):
     a = _table([_quad_mesh(q)])
+    a.lights[:, L_SA_MIN] = 0.0          # solid angle wherever the exact range allows it
     rng = np.random.default_rng(17)
     n = 120_000
     pts = _points(a.lights, a.tri_v, a.tri_ng, (0.0, 0.0, 0.0), rng.random((n, 2)))
@@ -151,6 +152,8 @@ def test_rectangle_light_irradiance_matches_lambert(q, mode):
     a = _table([_quad_mesh(q)], emission=(3.0, 3.0, 3.0))
     if mode == "area":
         a.lights[:, L_SOLID_ANGLE] = 0.0
+    else:
+        a.lights[:, L_SA_MIN] = 0.0
     rng = np.random.default_rng(5)
     e = _irradiance_samples(a.lights, a.tri_v, a.tri_ng, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0),
                             rng.random((200_000, 3)), False)
@@ -165,6 +168,7 @@ def test_rectangle_light_irradiance_matches_lambert(q, mode):
 @pytest.mark.parametrize("q", RECTS)
 def test_mis_pdf_of_a_rectangle_light_is_the_sampling_pdf(q):
     a = _table([_quad_mesh(q)])
+    a.lights[:, L_SA_MIN] = 0.0
     rng = np.random.default_rng(2)
     pairs = _pdf_pairs(a.lights, a.tri_v, a.tri_ng, (0.0, 0.0, 0.0), rng.random((2000, 2)))
     assert np.all(pairs[:, 0] > 0)
@@ -174,6 +178,42 @@ def test_mis_pdf_of_a_rectangle_light_is_the_sampling_pdf(q):
         np.testing.assert_allclose(pairs[:, 0], 0.7 / omega, rtol=1e-9)
     else:
         assert omega < SOLID_ANGLE_MIN
+
+
+def _distance_spread(q, p, n=301):
+    """max d^2 / min d^2 from p over a fine grid of the planar quad q (brute force)."""
+    s, t = np.meshgrid(np.linspace(0, 1, n), np.linspace(0, 1, n))
+    pts = q[0] + s.reshape(-1, 1) * (q[1] - q[0]) + t.reshape(-1, 1) * (q[3] - q[0])
+    d2 = ((pts - p) ** 2).sum(axis=1)
+    return d2.max() / d2.min()
+
+
+@pytest.mark.parametrize("q", [RECTS[0], RECTS[3],                                      # far: by area
+                               _rect([0.1, -0.5, 0.01], [1.9, 0.0, 0.0], [0.0, 1.0, 0.0]),  # grazing
+                               _rect([-0.2, -0.2, 0.05], [0.4, 0.0, 0.0], [0.0, 0.4, 0.0])])  # close overhead
+def test_rectangle_light_is_sampled_by_solid_angle_where_distances_spread(q):
+    # Area sampling's 1 / pdf, d^2 / |cos| = d^3 / h, varies by spread^(3/2) over the light
+    # (spread = max d^2 / min d^2); below SOLID_ANGLE_SPREAD_MIN the density is the area
+    # density pmf d^2 / (|cos| A), above it the solid-angle density pmf / Omega (Girard); a
+    # BSDF ray from p that hits the light gets the same pdf either way.
+    spread = _distance_spread(q, ORIGIN)
+    assert abs(math.log(spread / scene_arrays.SOLID_ANGLE_SPREAD_MIN)) > 0.5     # clear of the threshold
+    a = _table([_quad_mesh(q)])
+    rng = np.random.default_rng(4)
+    u = rng.random((3000, 2))
+    pts = _points(a.lights, a.tri_v, a.tri_ng, (0.0, 0.0, 0.0), u)
+    assert np.isfinite(pts).all()
+    ex, ey = q[1] - q[0], q[3] - q[0]
+    normal = np.cross(ex, ey) / np.linalg.norm(np.cross(ex, ey))
+    d2 = (pts[:, :3] ** 2).sum(axis=1)
+    cos_l = np.abs(pts[:, :3] @ normal) / np.sqrt(d2)
+    if spread >= scene_arrays.SOLID_ANGLE_SPREAD_MIN:
+        np.testing.assert_allclose(pts[:, 3], 1.0 / rect_solid_angle(q, ORIGIN), rtol=1e-9)
+    else:
+        area = np.linalg.norm(ex) * np.linalg.norm(ey)
+        np.testing.assert_allclose(pts[:, 3], d2 / (cos_l * area), rtol=1e-9)
+    pairs = _pdf_pairs(a.lights, a.tri_v, a.tri_ng, (0.0, 0.0, 0.0), u)
+    np.testing.assert_allclose(pairs[:, 1], pairs[:, 0], rtol=1e-9)
 
 
 def test_cornell_box_with_and_without_rectangles_agree(monkeypatch):

@@ -180,7 +180,7 @@ def _emitted(tri, t, d, camera_ray, nee, prev_delta, prev_pdf, prev_sel, power, 
     if nee and not prev_delta:
         l = tri_i[tri, TI_LIGHT]
         pmf = selection_pmf(lights, l, tri_v, tri_ng, prev_sel[0], prev_sel[1], prev_sel[2])
-        w = _mis(prev_pdf, area_light_pdf(lights, l, abs(cos_o), t * t, tri_v, prev_sel[0], pmf), power)
+        w = _mis(prev_pdf, area_light_pdf(lights, l, abs(cos_o), t * t, tri_v, tri_ng, prev_sel[0], pmf), power)
     return er * w, eg * w, eb * w
 
 

@@ -51,7 +51,11 @@ L_SOLID_ANGLE, L_SEL_LUM, L_LOCAL_SEL = 19, 20, 21
 # L_TRI and L_TRI2 its two triangles (L_TRI: the one whose normal and ray offset the
 # shadow ray uses, the larger offset of the two), L_AREA = the product of the lengths.
 L_EDGE_Y, L_TRI2, L_RECT_Z, L_LEN = 22, 25, 26, 29
-N_LIGHT_COLS = 31
+# L_SA_MIN: a triangle or rectangle light is sampled by solid angle only where the
+# squared distances from the shading point to its points differ by at least this
+# factor (``_solid_angle_candidate``; set by :mod:`tracer.scene_arrays`).
+L_SA_MIN = 31
+N_LIGHT_COLS = 32
 
 # Solid-angle sampling of a triangle light (spherical triangle) is used where the
 # triangle subtends between these solid angles at the shading point, area sampling
@@ -104,10 +108,51 @@ def use_solid_angle(lights, l, omega):
 
 
 @njit(**_JIT)
-def _triangle_solid_angle(lights, l, tri_v, p):
+def _triangle_distance_spread(tri_v, tri_ng, t, p):
+    """An upper bound of d_max^2 / d_min^2 over triangle t seen from p: the
+    farthest vertex over the distance to the triangle's plane."""
+    far = 0.0
+    for k in range(3):
+        dx = tri_v[t, 3 * k] - p[0]
+        dy = tri_v[t, 3 * k + 1] - p[1]
+        dz = tri_v[t, 3 * k + 2] - p[2]
+        far = max(far, dx * dx + dy * dy + dz * dz)
+    h = ((tri_v[t, 0] - p[0]) * tri_ng[t, 0] + (tri_v[t, 1] - p[1]) * tri_ng[t, 1]
+         + (tri_v[t, 2] - p[2]) * tri_ng[t, 2])
+    return far / (h * h) if h != 0.0 else math.inf
+
+
+@njit(**_JIT)
+def _rect_distance_spread(frame):
+    """d_max^2 / d_min^2 over the rectangle of ``frame`` (rectangle_frame): its
+    farthest corner over its nearest point."""
+    _x, _y, _z, x0, y0, z0, x1, y1 = frame
+    cx = min(x1, max(x0, 0.0))
+    cy = min(y1, max(y0, 0.0))
+    near = cx * cx + cy * cy + z0 * z0
+    far = max(x0 * x0, x1 * x1) + max(y0 * y0, y1 * y1) + z0 * z0
+    return far / near if near > 0.0 else math.inf
+
+
+@njit(**_JIT)
+def _solid_angle_candidate(lights, l, spread):
+    """Whether the exact solid angle of light l is computed at a point from which
+    the squared distances to the light's points differ by the factor ``spread``
+    (at most): area sampling's 1 / pdf there is d^2 / |cos| = d^3 / h (h: the
+    height above the light's plane), which varies by spread^(3/2) over the
+    light; where that is below L_SA_MIN^(3/2) (a far light) area sampling is
+    about as good at a fraction of the cost (L_SA_MIN, set by
+    :mod:`tracer.scene_arrays`; 0: always a candidate)."""
+    return lights[l, L_SOLID_ANGLE] != 0.0 and spread >= lights[l, L_SA_MIN]
+
+
+@njit(**_JIT)
+def _triangle_solid_angle(lights, l, tri_v, tri_ng, p):
     """Unit directions from p to the vertices of triangle light l and its solid
-    angle there (0, not computed, for a light sampled by area only)."""
-    if lights[l, L_SOLID_ANGLE] == 0.0:
+    angle there (0, not computed, where area sampling is used:
+    ``_solid_angle_candidate``)."""
+    if lights[l, L_SOLID_ANGLE] == 0.0 or not _solid_angle_candidate(
+            lights, l, _triangle_distance_spread(tri_v, tri_ng, int(lights[l, L_TRI]), p)):
         zero = (0.0, 0.0, 0.0)
         return zero, zero, zero, 0.0
     a, b, c, ok = triangle_directions(tri_v, int(lights[l, L_TRI]), p)
@@ -157,7 +202,7 @@ def _sample_triangle_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf):
     zero = (0.0, 0.0, 0.0)
     t = int(lights[l, L_TRI])
     ng = (tri_ng[t, 0], tri_ng[t, 1], tri_ng[t, 2])
-    a, b, c, omega = _triangle_solid_angle(lights, l, tri_v, p)
+    a, b, c, omega = _triangle_solid_angle(lights, l, tri_v, tri_ng, p)
     if use_solid_angle(lights, l, omega):
         # Spherical triangle (Arvo 1995); the distance from the ray's meeting with the plane.
         wi, ok = sample_spherical_triangle(a, b, c, omega, u0, u1)
@@ -176,25 +221,25 @@ def _sample_triangle_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf):
 
 
 @njit(**_JIT)
-def _rect_solid_angle(lights, l, p):
+def _rect_solid_angle(lights, l, tri_v, tri_ng, p):
     """The frame of rectangle light l seen from p and its solid angle there
-    (:mod:`tracer.spherical_rectangle`; the angles are zero, not computed, for a
-    light sampled by area only)."""
+    (:mod:`tracer.spherical_rectangle`; the angles are zero, not computed, where
+    area sampling is used: ``_solid_angle_candidate``)."""
     s = (lights[l, L_POS], lights[l, L_POS + 1], lights[l, L_POS + 2])
     x = (lights[l, L_DIR], lights[l, L_DIR + 1], lights[l, L_DIR + 2])
     y = (lights[l, L_EDGE_Y], lights[l, L_EDGE_Y + 1], lights[l, L_EDGE_Y + 2])
     z = (lights[l, L_RECT_Z], lights[l, L_RECT_Z + 1], lights[l, L_RECT_Z + 2])
     frame = rectangle_frame(s, x, y, z, lights[l, L_LEN], lights[l, L_LEN + 1], p)
-    if lights[l, L_SOLID_ANGLE] == 0.0:
+    if not _solid_angle_candidate(lights, l, _rect_distance_spread(frame)):
         return frame, (0.0, 0.0, 0.0, 0.0)
     return frame, spherical_rectangle_angles(frame[3], frame[4], frame[5], frame[6], frame[7])
 
 
 @njit(**_JIT)
-def _sample_rect_light(lights, l, tri_ng, p, u0, u1, pmf):
+def _sample_rect_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf):
     t = int(lights[l, L_TRI])
     ng = (tri_ng[t, 0], tri_ng[t, 1], tri_ng[t, 2])
-    frame, angles = _rect_solid_angle(lights, l, p)
+    frame, angles = _rect_solid_angle(lights, l, tri_v, tri_ng, p)
     omega = angles[0]
     if use_solid_angle(lights, l, omega):
         q, ok = sample_spherical_rectangle(frame, angles, p, u0, u1)
@@ -227,7 +272,7 @@ def sample_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf=-1.0):
     if ltype == LIGHT_TRIANGLE:
         return _sample_triangle_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf)
     if ltype == LIGHT_RECT:
-        return _sample_rect_light(lights, l, tri_ng, p, u0, u1, pmf)
+        return _sample_rect_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf)
     if ltype == LIGHT_SUN:
         axis = (lights[l, L_DIR], lights[l, L_DIR + 1], lights[l, L_DIR + 2])
         rgb = (lights[l, L_RGB], lights[l, L_RGB + 1], lights[l, L_RGB + 2])
@@ -277,7 +322,7 @@ def sample_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf=-1.0):
 
 
 @njit(**_CALL)
-def area_light_pdf(lights, l, cos_l, d2, tri_v, p, pmf=-1.0):
+def area_light_pdf(lights, l, cos_l, d2, tri_v, tri_ng, p, pmf=-1.0):
     """Solid-angle pdf (with selection) that NEE at point p gives the point of
     light l (a triangle or a rectangle light) at squared distance d2 where |cos|
     at the light is cos_l: pmf / Omega(p) where ``use_solid_angle``, else
@@ -288,10 +333,10 @@ def area_light_pdf(lights, l, cos_l, d2, tri_v, p, pmf=-1.0):
     if pmf < 0.0:
         pmf = lights[l, L_PMF]
     if lights[l, L_TYPE] == LIGHT_RECT:
-        _frame, angles = _rect_solid_angle(lights, l, p)
+        _frame, angles = _rect_solid_angle(lights, l, tri_v, tri_ng, p)
         omega = angles[0]
     else:
-        _a, _b, _c, omega = _triangle_solid_angle(lights, l, tri_v, p)
+        _a, _b, _c, omega = _triangle_solid_angle(lights, l, tri_v, tri_ng, p)
     if use_solid_angle(lights, l, omega):
         return pmf / omega
     return pmf * d2 / (cos_l * lights[l, L_AREA])

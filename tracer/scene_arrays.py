@@ -15,7 +15,7 @@ from .layout import DimensionLayout
 from .scene_io import MAX_RADIANCE
 from .warps import cone_one_minus_cos
 from .lights import (L_AREA, L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_EDGE_Y, L_LEN, L_LOCAL_SEL, L_PMF, L_POS,
-                     L_RADIUS, L_RECT_Z, L_RGB, L_SEL_LUM, L_SMOOTH, L_SOLID_ANGLE, L_SUN_OMC, L_TRI, L_TRI2,
+                     L_RADIUS, L_RECT_Z, L_RGB, L_SA_MIN, L_SEL_LUM, L_SMOOTH, L_SOLID_ANGLE, L_SUN_OMC, L_TRI, L_TRI2,
                      L_TWO_SIDED, L_TYPE, LIGHT_POINT, LIGHT_RECT, LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE,
                      N_LIGHT_COLS)
 
@@ -63,6 +63,11 @@ LIGHT_SAMPLING = {"solid_angle": True, "local_selection": True, "rectangles": Tr
 RECTANGLE_TOLERANCE = 1e-6
 # The per-point estimate costs two passes over the lights at every NEE vertex.
 LOCAL_SELECTION_MAX_LIGHTS = 16
+# Triangle and rectangle lights are sampled by solid angle only where the squared
+# distances from the shading point to the light's points differ by at least this
+# factor (lights._solid_angle_candidate); 0: wherever the exact solid angle is in
+# the range of lights.use_solid_angle.
+SOLID_ANGLE_SPREAD_MIN = 16.0
 
 def _emitters(rows, tri_mat):
     """Number of distinct emitters among the light rows: the triangles of one
@@ -309,6 +314,7 @@ def flatten_scene(scene) -> SceneArrays:
         row[L_RGB:L_RGB + 3] = emit[t]
         row[L_AREA] = tri_area[t]
         row[L_SOLID_ANGLE] = 1.0 if LIGHT_SAMPLING["solid_angle"] else 0.0
+        row[L_SA_MIN] = SOLID_ANGLE_SPREAD_MIN
         row[L_SEL_LUM] = lum[t]
         two = mat[tri_mat[t], M_TWO_SIDED]
         row[L_TWO_SIDED] = two
