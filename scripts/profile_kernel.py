@@ -275,7 +275,7 @@ def main(argv=None):
     ctx = make_context(a.sampler, None, mapping="per-pixel", seed=0, n=a.spp, width=w, height=h)
     settings = make_settings(arrays.layout(a.integrator, 1).as_array(), nee=a.integrator == "nee", max_depth=None,
                              power=True, safety_depth=SAFETY_DEPTH, rr_cap_depth=RR_CAP_DEPTH, root=arrays.root,
-                             light_root=arrays.light_root, stack_size=arrays.bvh_depth + 2,
+                             light_root=arrays.light_root, stack_size=arrays.bvh_stack_size,
                              rr_threshold=RR_THRESHOLD)
     accum = np.zeros((h, w, 3))
     film = FilmArgs(w, h, accum, np.zeros((h, 5), np.int64), np.zeros((0, 1)), -1, -1)

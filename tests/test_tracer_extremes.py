@@ -19,7 +19,9 @@ import numpy as np
 import pytest
 
 import tracer
-from tracer.bvh import build_bvh, intersect_bvh, ray_meets_node
+from numba import njit  # noqa: E402
+from tracer.bvh import _columns, build_bvh, intersect_bvh, ray_meets_tree, safe_inverse
+from tracer.slab4 import slab4
 from tracer.scene import Camera, Component, Light, Material, Mesh, Scene
 from tracer.scene_io import SceneError, load_scene, save_scene, validate_scene
 from tracer.scenes import look_at, quads_to_mesh
@@ -350,22 +352,87 @@ def test_rays_on_box_faces_hit_what_the_triangle_test_hits():
         if got >= 0:
             hits += 1
             assert t == pytest.approx(expect, rel=1e-12)
-            assert ray_meets_node(o, d, math.inf, nb, 0)
+            assert ray_meets_tree(o, d, math.inf, nb, 0)
     assert hits > 100
 
 
-def test_ray_meets_node_is_inclusive_and_exclusive_where_it_must_be():
-    nb = np.array([[0.0, 0.0, 0.0, 1.0, 1.0, 0.0]])          # a flat box: the unit square at z = 0
+def _wide_node(*boxes):
+    """One wide node (1, 24) with the (min xyz, max xyz) ``boxes`` in its first lanes, the rest empty."""
+    nb = np.empty((1, 24))
+    nb[0, :12], nb[0, 12:] = np.inf, -np.inf
+    for j, b in enumerate(boxes):
+        for a in range(3):
+            nb[0, 4 * a + j], nb[0, 12 + 4 * a + j] = b[a], b[3 + a]
+    return nb
+
+
+def test_ray_meets_tree_is_inclusive_and_exclusive_where_it_must_be():
+    nb = _wide_node([0.0, 0.0, 0.0, 1.0, 1.0, 0.0])          # a flat box: the unit square at z = 0
     down = (0.0, 0.0, -1.0)
     for x, y in ((0, 0), (1, 1), (1, 0.5), (0.5, 1), (0, 0.5), (0.5, 0.5)):
-        assert ray_meets_node((float(x), float(y), 1.0), down, math.inf, nb, 0)
+        assert ray_meets_tree((float(x), float(y), 1.0), down, math.inf, nb, 0)
     for x, y in ((1 + 1e-12, 0.5), (-1e-12, 0.5), (0.5, 1.0000001)):
-        assert not ray_meets_node((x, y, 1.0), down, math.inf, nb, 0)
+        assert not ray_meets_tree((x, y, 1.0), down, math.inf, nb, 0)
     # a ray in the plane of the flat box crossing it, and one parallel to it above it
-    assert ray_meets_node((-1.0, 0.5, 0.0), (1.0, 0.0, 0.0), math.inf, nb, 0)
-    assert not ray_meets_node((-1.0, 0.5, 1e-9), (1.0, 0.0, 0.0), math.inf, nb, 0)
+    assert ray_meets_tree((-1.0, 0.5, 0.0), (1.0, 0.0, 0.0), math.inf, nb, 0)
+    assert not ray_meets_tree((-1.0, 0.5, 1e-9), (1.0, 0.0, 0.0), math.inf, nb, 0)
     # t_max before the box
-    assert not ray_meets_node((0.5, 0.5, 1.0), down, 0.5, nb, 0)
+    assert not ray_meets_tree((0.5, 0.5, 1.0), down, 0.5, nb, 0)
+    # an empty node (every lane empty) meets nothing, from anywhere
+    assert not ray_meets_tree((0.5, 0.5, 0.0), down, math.inf, _wide_node(), 0)
+
+
+def _slab_reference(o, d, t_max, box):
+    """The scalar slab test, written out here: (entry t0, hit), NaN distances ignored."""
+    t0, t1 = 0.0, t_max
+    for a in range(3):
+        inv = math.copysign(math.inf, d[a]) if d[a] == 0 else 1.0 / d[a]
+        with np.errstate(invalid="ignore"):
+            near = (np.float64(box[a]) - o[a]) * inv
+            far = (np.float64(box[3 + a]) - o[a]) * inv
+        if inv < 0:
+            near, far = far, near
+        t0 = near if near > t0 else t0
+        t1 = far if far < t1 else t1
+    return t0, t0 <= t1 * 1.0000000000004
+
+
+@njit(cache=True)
+def _entries(nb, o, d, t_max):
+    inv = (safe_inverse(d[0]), safe_inverse(d[1]), safe_inverse(d[2]))
+    n0, n1, n2, f0, f1, f2 = _columns(inv[0], inv[1], inv[2])
+    return slab4(nb, 0, n0, n1, n2, f0, f1, f2, o[0], o[1], o[2], inv[0], inv[1], inv[2], 0.0, t_max)
+
+
+def test_four_lane_slab_test_agrees_with_the_scalar_one_box_by_box():
+    # Random boxes (some flat, some sharing the ray origin's coordinates) and rays (some with
+    # zero components, some lying in box faces): every lane of the vector test agrees with
+    # the scalar test applied to that box alone.
+    rng = np.random.default_rng(11)
+    grid = np.arange(-2.0, 2.5, 0.5)
+    checked = hits = 0
+    for _ in range(400):
+        boxes = []
+        for _ in range(4):
+            lo, hi = np.sort(rng.choice(grid, (2, 3)), axis=0)
+            boxes.append(np.concatenate([lo, hi]))
+        o = tuple(float(x) for x in rng.choice(grid, 3))
+        d = rng.normal(size=3)
+        d[rng.random(3) < 0.3] = 0.0
+        if not d.any():
+            d[0] = -1.0
+        d = tuple(float(x) for x in d / np.linalg.norm(d))
+        nb = _wide_node(*boxes)
+        entries = _entries(nb, o, d, math.inf)
+        for j, box in enumerate(boxes):
+            t0, expect = _slab_reference(o, d, math.inf, box)
+            assert (entries[j] < math.inf) == expect, (o, d, box)
+            if expect:
+                assert entries[j] == t0            # the same operations: bit for bit
+            checked += 1
+            hits += expect
+        assert ray_meets_tree(o, d, math.inf, nb, 0) == any(_slab_reference(o, d, math.inf, b)[1] for b in boxes)
+    assert checked == 1600 and 200 < hits < 1400
 
 
 def test_pbrt_bad_case_triangle_misses_through_the_bvh():

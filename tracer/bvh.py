@@ -1,33 +1,43 @@
-"""Bounding volume hierarchy: binned SAH build, flattened nodes, stack traversal.
+"""Bounding volume hierarchy: binned SAH build, collapsed to a 4-wide tree, stack traversal.
 
 pbrt-v4 §7.3 (BVHAggregate with SAH buckets) and Wald, "On fast Construction of
-SAH-based Bounding Volume Hierarchies" (2007).  Node ``k`` stores its bounds in
-``node_bounds[k] = (min xyz, max xyz)`` and ``node_info[k] = (first, count,
-axis)``: a leaf has ``count > 0`` triangles starting at ``first`` (triangles are
-reordered to leaf order); an interior node has ``count == 0`` and children
-``first`` and ``first + 1``.
+SAH-based Bounding Volume Hierarchies" (2007) build a binary tree
+(:func:`build_binary_bvh`); it is collapsed into a 4-wide tree (each node holds
+up to four children, Wald, Benthin, Boulos, "Getting Rid of Packets", 2008;
+Dammertz et al., "Shallow Bounding Volume Hierarchies", 2008), whose four child
+boxes one vector slab test meets at once (:mod:`tracer.slab4`).
+
+Wide node ``k`` stores, per lane (child) j = 0..3, its box in
+``node_bounds[k, LO + 4 a + j]`` / ``node_bounds[k, HI + 4 a + j]`` (min / max
+along axis a) and in ``node_info[k, j]`` / ``node_info[k, 4 + j]`` (first,
+count): a leaf lane has count > 0 triangles starting at ``first`` (triangles are
+reordered to leaf order), an interior lane count 0 and the child node ``first``,
+an empty lane count -1 (and an empty box, which no ray meets).
 """
 import math
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
+from .slab4 import HI, LANES, LO, ROW, SLAB_INFLATE, slab4
 from .triangle import intersect_triangle, prepare_ray
 
 N_BINS = 12
 MAX_LEAF = 2
-# Far slab distances are scaled by 1 + 2 gamma(3) (pbrt-v4 §6.1.2, Bounds3::IntersectP), so
-# that rounding in the distances never rejects a ray that meets a box's corner or face.
-SLAB_INFLATE = 1.0000000000004
+WIDE_INFO = 2 * LANES        # columns of a wide node's node_info row: first x 4, count x 4
 
 
 @njit(cache=True, nogil=True)
-def build_bvh(tri_v):
-    """Build a BVH over triangles ``tri_v`` (T, 9).
+def build_binary_bvh(tri_v):
+    """Build a binary BVH over triangles ``tri_v`` (T, 9).
 
     Returns (order, node_bounds, node_info, depth): the leaf order of the
-    triangles, the flattened nodes and the tree depth (traversal stacks need
-    ``depth`` entries)."""
+    triangles, the flattened nodes -- ``node_bounds[k] = (min xyz, max xyz)``,
+    ``node_info[k] = (first, count, axis)``: a leaf has count > 0 triangles
+    from ``first``, an interior node count 0 and children ``first``,
+    ``first + 1`` -- and the tree depth."""
     n = tri_v.shape[0]
     bmin = np.empty((n, 3))
     bmax = np.empty((n, 3))
@@ -158,7 +168,7 @@ def safe_inverse(x):
 
     With an infinite reciprocal, a slab distance (bound - o) * inv is -inf/+inf
     for an origin strictly inside/outside the slab and NaN (0 * inf) for one
-    exactly on a face; the slab updates below ignore NaN, so a ray lying in a
+    exactly on a face; the slab updates (:mod:`tracer.slab4`) ignore NaN, so a ray lying in a
     face of a box is inside that slab: the test is inclusive on both faces, like
     the triangle test, which accepts rays through edges (pbrt-v4 §6.1.2,
     Bounds3::IntersectP; Williams et al. 2005)."""
@@ -167,34 +177,139 @@ def safe_inverse(x):
     return 1.0 / x
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _slab_near(t0, near):
-    """max(t0, near), ignoring a NaN ``near`` (a ray in the slab's face)."""
-    return near if near > t0 else t0
+@njit(cache=True, nogil=True)
+def collapse_to_wide(nb, ni):
+    """The 4-wide tree of the binary tree (nb, ni) of :func:`build_binary_bvh`.
+
+    Each wide node takes the children of a binary node and, while it has fewer
+    than four, replaces the interior one of largest surface area by its two
+    children (Wald et al. 2008); leaves stay leaves.  Returns (node_bounds,
+    node_info, depth) in the wide layout (see the module)."""
+    n = nb.shape[0]
+    wb = np.empty((max(1, n), ROW))
+    wi = np.zeros((max(1, n), WIDE_INFO), dtype=np.int64)
+    work = np.empty((max(1, n), 3), dtype=np.int64)   # (wide node, binary node, depth)
+    kids = np.empty(LANES, dtype=np.int64)
+    work[0, 0], work[0, 1], work[0, 2] = 0, 0, 1
+    sp = 1
+    n_wide = 1
+    depth = 1
+    while sp > 0:
+        sp -= 1
+        w, b, dep = work[sp, 0], work[sp, 1], work[sp, 2]
+        depth = max(depth, dep)
+        if ni[b, 1] > 0:                      # a binary leaf as the root: one leaf lane
+            kids[0] = b
+            m = 1
+        else:
+            kids[0] = ni[b, 0]
+            kids[1] = ni[b, 0] + 1
+            m = 2
+        while m < LANES:
+            best = -1
+            best_area = -1.0
+            for j in range(m):
+                c = kids[j]
+                if ni[c, 1] == 0:
+                    a = _half_area(nb[c, 0:3], nb[c, 3:6])
+                    if a > best_area:
+                        best_area = a
+                        best = j
+            if best < 0:
+                break
+            c = kids[best]
+            kids[best] = ni[c, 0]
+            kids[m] = ni[c, 0] + 1
+            m += 1
+        for j in range(LANES):
+            if j >= m:
+                for a in range(3):
+                    wb[w, LO + 4 * a + j] = np.inf
+                    wb[w, HI + 4 * a + j] = -np.inf
+                wi[w, j] = 0
+                wi[w, LANES + j] = -1
+                continue
+            c = kids[j]
+            for a in range(3):
+                wb[w, LO + 4 * a + j] = nb[c, a]
+                wb[w, HI + 4 * a + j] = nb[c, 3 + a]
+            if ni[c, 1] > 0:
+                wi[w, j] = ni[c, 0]
+                wi[w, LANES + j] = ni[c, 1]
+            else:
+                wi[w, j] = n_wide
+                wi[w, LANES + j] = 0
+                work[sp, 0], work[sp, 1], work[sp, 2] = n_wide, c, dep + 1
+                sp += 1
+                n_wide += 1
+    return wb[:n_wide].copy(), wi[:n_wide].copy(), depth
+
+
+def build_bvh(tri_v):
+    """Build the 4-wide BVH over triangles ``tri_v`` (T, 9).
+
+    Returns (order, node_bounds, node_info, stack_size): the leaf order of the
+    triangles, the wide nodes (see the module; root node 0) and the number of
+    int64 entries a traversal stack needs (:func:`intersect_bvh`)."""
+    order, nb, ni, _depth = build_binary_bvh(tri_v)
+    wb, wi, depth = collapse_to_wide(nb, ni)
+    return order, wb, wi, stack_entries(depth)
+
+
+def stack_entries(depth):
+    """int64 entries of the traversal stack of a wide tree of ``depth`` levels: a
+    visit pushes at most LANES (node, entry distance) pairs and pops one."""
+    return 2 * ((LANES - 1) * int(depth) + 1)
+
+
+def offset_tree(node_info, node_offset, triangle_offset):
+    """node_info of a wide tree moved to start at node ``node_offset`` and
+    triangle ``triangle_offset`` of shared tables (several trees in one table)."""
+    out = node_info.copy()
+    first, count = out[:, :LANES], out[:, LANES:]
+    first[count > 0] += triangle_offset
+    first[count == 0] += node_offset
+    return out
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _slab_far(t1, far):
-    """min(t1, far), ignoring a NaN ``far``."""
-    return far if far < t1 else t1
+def _columns(inv0, inv1, inv2):
+    """First columns of the near and far bounds per axis (see slab4) for a ray of
+    reciprocal direction inv: the near side of a negative component is its max."""
+    n0 = HI if inv0 < 0.0 else LO
+    n1 = HI + 4 if inv1 < 0.0 else LO + 4
+    n2 = HI + 8 if inv2 < 0.0 else LO + 8
+    return n0, n1, n2, (LO + HI) - n0, (LO + HI + 8) - n1, (LO + HI + 16) - n2
 
 
 @njit(cache=True, nogil=True, inline="always")
-def ray_meets_node(o, d, t_max, node_bounds, node):
-    """Whether the ray o + t d, 0 <= t < t_max, meets the bounds of ``node``
-    (faces included): the cheap test that lets a caller skip a tree the ray
-    misses altogether."""
-    t0 = 0.0
-    t1 = t_max
-    for a in range(3):
-        inv = safe_inverse(d[a])
-        near = (node_bounds[node, a] - o[a]) * inv
-        far = (node_bounds[node, 3 + a] - o[a]) * inv
-        if inv < 0.0:
-            near, far = far, near
-        t0 = _slab_near(t0, near)
-        t1 = _slab_far(t1, far)
-    return t0 <= t1 * SLAB_INFLATE
+def ray_meets_tree(o, d, t_max, node_bounds, node):
+    """Whether the ray o + t d, 0 <= t < t_max, meets any of the boxes of wide
+    node ``node`` (faces included): the cheap test that lets a caller skip a
+    tree the ray misses altogether."""
+    inv0 = safe_inverse(d[0])
+    inv1 = safe_inverse(d[1])
+    inv2 = safe_inverse(d[2])
+    n0, n1, n2, f0, f1, f2 = _columns(inv0, inv1, inv2)
+    e0, e1, e2, e3 = slab4(node_bounds, node, n0, n1, n2, f0, f1, f2, float(o[0]), float(o[1]), float(o[2]),
+                           inv0, inv1, inv2, 0.0, float(t_max))
+    return min(min(e0, e1), min(e2, e3)) < math.inf
+
+
+@intrinsic
+def _bits(typingctx, x):
+    """The int64 with the bits of float64 x (a stack entry holds a distance)."""
+    if not isinstance(x, types.Float):
+        return None
+    return types.int64(x), lambda context, builder, sig, args: builder.bitcast(args[0], ir.IntType(64))
+
+
+@intrinsic
+def _float(typingctx, i):
+    """The float64 with the bits of int64 i (the inverse of _bits)."""
+    if not isinstance(i, types.Integer):
+        return None
+    return types.float64(i), lambda context, builder, sig, args: builder.bitcast(args[0], ir.DoubleType())
 
 
 # Without reference counting (it allocates nothing): no atomic increment and decrement
@@ -203,13 +318,20 @@ def ray_meets_node(o, d, t_max, node_bounds, node):
 def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, node_info, stack):
     """Closest (or, with ``any_hit``, any) intersection of the ray o + t d,
     t_min < t < t_max (t_min >= 0), ignoring triangle ``skip`` (the one the ray
-    leaves), in the tree whose root node is ``root`` (-1: an empty tree).
+    leaves), in the wide tree whose root node is ``root`` (-1: an empty tree).
 
     Several trees can share ``node_bounds``/``node_info`` (the scene's solid
     geometry and its light objects, :mod:`tracer.scene_arrays`).  ``stack`` is
-    a caller-owned int64 work array with at least the tree's depth entries (no
-    allocation here).  Returns (triangle, t, b0, b1, b2); triangle = -1 on a miss.
-    """
+    a caller-owned int64 work array with at least the tree's ``stack_entries``
+    (no allocation here).  Returns (triangle, t, b0, b1, b2); triangle = -1 on
+    a miss.
+
+    A visit meets the node's four boxes at once (:func:`tracer.slab4.slab4`)
+    and pushes the lanes met -- child nodes and leaves -- with their entry
+    distances, nearest on top, so that leaves are tested in the order the ray
+    reaches them; an entry beyond the closest hit found since it was pushed is
+    skipped.  An any-hit query tests a leaf's triangles as soon as its box is
+    met."""
     if root < 0:
         return -1, t_max, 0.0, 0.0, 0.0
     kx, ky, kz, sx, sy, sz, okx, oky, okz = prepare_ray(o, d)
@@ -217,54 +339,68 @@ def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, n
     inv0 = safe_inverse(d[0])
     inv1 = safe_inverse(d[1])
     inv2 = safe_inverse(d[2])
-    ox, oy, oz = o[0], o[1], o[2]
-    # Columns of the near and far bound per axis.
-    n0 = 3 if inv0 < 0.0 else 0
-    n1 = 4 if inv1 < 0.0 else 1
-    n2 = 5 if inv2 < 0.0 else 2
-    f0 = 3 - n0
-    f1 = 5 - n1
-    f2 = 7 - n2
+    ox, oy, oz = float(o[0]), float(o[1]), float(o[2])
+    n0, n1, n2, f0, f1, f2 = _columns(inv0, inv1, inv2)
+    tmin = float(t_min)
     best = -1
-    bt = t_max
+    bt = float(t_max)
     bb0 = 0.0
     bb1 = 0.0
     bb2 = 0.0
     sp = 0
     node = root
     while True:
-        # Slab test (Williams et al. 2005), inclusive on both faces (NaN from a ray in a
-        # face is ignored), far distance inflated for robustness.
-        t0 = _slab_near(_slab_near(_slab_near(t_min, (node_bounds[node, n0] - ox) * inv0),
-                                   (node_bounds[node, n1] - oy) * inv1), (node_bounds[node, n2] - oz) * inv2)
-        t1 = _slab_far(_slab_far(_slab_far(bt, (node_bounds[node, f0] - ox) * inv0),
-                                 (node_bounds[node, f1] - oy) * inv1), (node_bounds[node, f2] - oz) * inv2)
-        if t0 <= t1 * SLAB_INFLATE:
-            count = node_info[node, 1]
-            first = node_info[node, 0]
-            if count > 0:
-                for i in range(first, first + count):
-                    if i == skip:
-                        continue
-                    t, b0, b1, b2 = intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, okx, oky, okz, bt)
-                    if t > t_min:
-                        best = i
-                        bt = t
-                        bb0 = b0
-                        bb1 = b1
-                        bb2 = b2
-                        if any_hit:
-                            return best, bt, bb0, bb1, bb2
-            else:
-                # Visit the child on the ray's near side first.
-                axis = node_info[node, 2]
-                near_first = d[axis] >= 0.0
-                stack[sp] = first + 1 if near_first else first
+        if node < 0:
+            # A leaf lane pushed by a closest-hit visit: -1 - (LANES node + lane).
+            code = -1 - node
+            first = node_info[code // LANES, code % LANES]
+            for i in range(first, first + node_info[code // LANES, LANES + code % LANES]):
+                if i == skip:
+                    continue
+                t, b0, b1, b2 = intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, okx, oky, okz, bt)
+                if t > tmin:
+                    best = i
+                    bt = t
+                    bb0 = b0
+                    bb1 = b1
+                    bb2 = b2
+        else:
+            e0, e1, e2, e3 = slab4(node_bounds, node, n0, n1, n2, f0, f1, f2, ox, oy, oz, inv0, inv1, inv2, tmin,
+                                   bt)
+            group = sp
+            for lane in range(LANES):
+                e = e0 if lane == 0 else (e1 if lane == 1 else (e2 if lane == 2 else e3))
+                if not e < math.inf:
+                    continue
+                first = node_info[node, lane]
+                count = node_info[node, LANES + lane]
+                if count > 0 and any_hit:
+                    # Any hit will do: a leaf's triangles are tested at once.
+                    for i in range(first, first + count):
+                        if i == skip:
+                            continue
+                        t, b0, b1, b2 = intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, okx, oky, okz, bt)
+                        if t > tmin:
+                            return i, t, b0, b1, b2
+                    continue
+                # Push (child or leaf lane, e), this visit's entries sorted: nearest on top.
+                entry = first if count == 0 else -1 - (LANES * node + lane)
+                k = sp
                 sp += 1
-                node = first if near_first else first + 1
-                continue
-        if sp == 0:
+                while k > group and _float(stack[2 * k - 1]) < e:
+                    stack[2 * k] = stack[2 * k - 2]
+                    stack[2 * k + 1] = stack[2 * k - 1]
+                    k -= 1
+                stack[2 * k] = entry
+                stack[2 * k + 1] = _bits(e)
+        # The nearest pushed entry not beyond the closest hit so far.
+        found = False
+        while sp > 0:
+            sp -= 1
+            if _float(stack[2 * sp + 1]) <= bt * SLAB_INFLATE:
+                node = stack[2 * sp]
+                found = True
+                break
+        if not found:
             break
-        sp -= 1
-        node = stack[sp]
     return best, bt, bb0, bb1, bb2

@@ -42,7 +42,7 @@ from numba import njit, prange
 
 from .bsdf import C_TYPE, C_WEIGHT, eval_lobe, is_delta, sample_material
 from .borrow import borrowed
-from .bvh import intersect_bvh, ray_meets_node
+from .bvh import intersect_bvh, ray_meets_tree
 from .frame import orthonormal_basis, to_local, to_world
 from .kernel_args import (A_SUM, A_SUM_SQ, F_RR_THRESHOLD, N_ACCUM_MOMENTS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE,
                           O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH, S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS,
@@ -219,7 +219,7 @@ def collect_emission(o, d, tri, t, camera_ray, nee, prev_delta, prev_pdf, prev_s
     # A light in the plane of the surface hit (an area light flush with a ceiling) counts as in
     # front: ties within the surface's ray-offset scale go to the light, for NEE and BSDF rays alike.
     t_light = t + 4.0 * tri_eps[tri] if tri >= 0 else t
-    if light_root >= 0 and ray_meets_node(o, d, t_light, node_bounds, light_root):
+    if light_root >= 0 and ray_meets_tree(o, d, t_light, node_bounds, light_root):
         L = _add_scaled(L, beta, _light_objects_emission(o, d, t_light, camera_ray, nee, prev_delta, prev_pdf,
                                                          prev_sel, power, light_root, tri_v, tri_i, tri_ng, node_bounds,
                                                          node_info, mat, lights, stack))

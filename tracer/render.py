@@ -272,7 +272,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     kernel_settings = make_settings(layout.as_array(), nee=integrator == "nee", max_depth=max_depth,
                                     power=mis == "power", safety_depth=SAFETY_DEPTH, rr_cap_depth=RR_CAP_DEPTH,
                                     root=arrays.root, light_root=arrays.light_root,
-                                    stack_size=arrays.bvh_depth + 2, rr_threshold=rr_threshold)
+                                    stack_size=arrays.bvh_stack_size, rr_threshold=rr_threshold)
 
     if record_pixel is not None:
         rx, ry = (int(v) for v in record_pixel)

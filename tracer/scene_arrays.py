@@ -10,7 +10,8 @@ import numpy as np
 
 from .bsdf import (C_ALPHA, C_B, C_IOR, C_R, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX,
                    MIRROR, N_COMP_COLS, SMOOTH_ALPHA)
-from .bvh import build_bvh
+from .bvh import WIDE_INFO, build_bvh, offset_tree
+from .slab4 import ROW
 from .layout import DimensionLayout
 from .scene_io import MAX_RADIANCE
 from .warps import cone_one_minus_cos
@@ -134,7 +135,7 @@ class SceneArrays:
     tri_area: np.ndarray     # (T,)
     node_bounds: np.ndarray  # both trees: solid geometry, then light objects
     node_info: np.ndarray
-    bvh_depth: int           # the deeper of the two trees
+    bvh_stack_size: int      # int64 entries of a traversal stack (the larger of the two trees')
     root: int                # root node of the solid geometry's tree (-1: none)
     light_root: int          # root node of the light objects' tree (-1: none)
     mat: np.ndarray          # (M, N_MAT_COLS) M_* columns
@@ -174,28 +175,25 @@ def _build_trees(tri_v, is_light):
     order) and the light objects' triangles (last), which only camera and bounce
     rays test, for their emission, and which nothing else sees.
 
-    Returns (order, node_bounds, node_info, depth, root, light_root)."""
-    order, bounds, info, depth, roots = [], [], [], 1, []
+    Returns (order, node_bounds, node_info, stack size, root, light_root)."""
+    order, bounds, info, stack_size, roots = [], [], [], 1, []
     n_nodes = n_tris = 0
     for subset in (np.nonzero(~is_light)[0], np.nonzero(is_light)[0]):
         if len(subset) == 0:
             roots.append(-1)
             continue
         o, nb, ni, d = build_bvh(np.ascontiguousarray(tri_v[subset]))
-        ni = ni.copy()
-        leaf = ni[:, 1] > 0
-        ni[leaf, 0] += n_tris          # leaves index triangles, interior nodes their children
-        ni[~leaf, 0] += n_nodes
+        ni = offset_tree(ni, n_nodes, n_tris)
         roots.append(n_nodes)
         order.append(subset[o])
         bounds.append(nb)
         info.append(ni)
-        depth = max(depth, int(d))
+        stack_size = max(stack_size, int(d))
         n_nodes += len(nb)
         n_tris += len(subset)
     if not order:
-        return np.zeros(0, np.int64), np.zeros((0, 6)), np.zeros((0, 3), np.int64), 1, -1, -1
-    return (np.concatenate(order), np.concatenate(bounds), np.concatenate(info), depth, roots[0], roots[1])
+        return np.zeros(0, np.int64), np.zeros((0, ROW)), np.zeros((0, WIDE_INFO), np.int64), 1, -1, -1
+    return (np.concatenate(order), np.concatenate(bounds), np.concatenate(info), stack_size, roots[0], roots[1])
 
 
 def sun_cone(angle, irradiance):
@@ -250,7 +248,7 @@ def flatten_scene(scene) -> SceneArrays:
         tri_smooth = np.zeros(0, dtype=bool)
     light_object = np.array([m.light_object for m in scene.materials], dtype=bool)
     is_light = light_object[tri_mat] if len(tri_mat) else np.zeros(0, dtype=bool)
-    order, node_bounds, node_info, depth, root, light_root = _build_trees(tri_v, is_light)
+    order, node_bounds, node_info, stack_size, root, light_root = _build_trees(tri_v, is_light)
     tri_v = np.ascontiguousarray(tri_v[order])
     tri_n = np.ascontiguousarray(tri_n[order])
     tri_mat = tri_mat[order]
@@ -404,7 +402,7 @@ def flatten_scene(scene) -> SceneArrays:
     return SceneArrays(tri_v=tri_v, tri_n=tri_n, tri_ng=np.ascontiguousarray(tri_ng), tri_i=tri_i,
                        tri_eps=tri_eps, tri_area=tri_area, node_bounds=node_bounds, node_info=node_info,
                        root=root, light_root=light_root,
-                       bvh_depth=int(depth), mat=mat, comp=comp, lights=lights, light_cdf=cdf,
+                       bvh_stack_size=int(stack_size), mat=mat, comp=comp, lights=lights, light_cdf=cdf,
                        hittable=np.array(hittable, dtype=np.int64),
                        background=np.array(scene.background, dtype=np.float64),
                        cam=cam, width=c.width, height=c.height, has_mixtures=has_mixtures,
