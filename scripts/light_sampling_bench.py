@@ -4,7 +4,10 @@
 
 MODE: ``old`` (whatever the imported tracer does by default; for a tracer without
 tracer.scene_arrays.LIGHT_SAMPLING), ``area`` (area sampling, power pmf), ``sa``
-(solid angle, power pmf), ``sel`` (area, per-point choice), ``both``.  The
+(solid angle, power pmf), ``sel`` (area, per-point choice), ``both``; a suffix
+``:S`` on ``sa`` or ``both`` sets ``SOLID_ANGLE_SPREAD_MIN`` (solid angle only where
+the squared distances to the light spread by S or more; ``sa:0``: wherever the
+solid angle is in range, the rule before the spread gate).  The
 reference is the mean of two independent renders A and B of the same scene;
 its own noise, mean((A - B)^2) / 4 per value, is subtracted from the squared
 error (``rmse_corr``).  Rows go to stdout as CSV: scene, mode, spp, seed, rmse,
@@ -21,6 +24,7 @@ from tracer.render import render
 from tracer.scene_io import load_scene
 
 MODES = {"area": (False, False), "sa": (True, False), "sel": (False, True), "both": (True, True)}
+DEFAULT_SPREAD = {}      # the imported tracer's SOLID_ANGLE_SPREAD_MIN, kept for modes without a suffix
 
 
 def main():
@@ -34,8 +38,11 @@ def main():
         for mode in modes.split(","):
             if mode != "old":
                 from tracer import scene_arrays
+                name, _, spread = mode.partition(":")
                 scene_arrays.LIGHT_SAMPLING["solid_angle"], scene_arrays.LIGHT_SAMPLING["local_selection"] = \
-                    MODES[mode]
+                    MODES[name]
+                default_spread = DEFAULT_SPREAD.setdefault("v", scene_arrays.SOLID_ANGLE_SPREAD_MIN)
+                scene_arrays.SOLID_ANGLE_SPREAD_MIN = float(spread) if spread else default_spread
             t0 = time.perf_counter()
             c0 = resource.getrusage(resource.RUSAGE_SELF)
             r = render(scene, sampler="sobol", randomize="owen", spp=spp, seed=seed, integrator="nee",
