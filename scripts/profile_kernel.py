@@ -48,6 +48,7 @@ from tracer.lights import sample_light, select_light
 from tracer.render import RR_CAP_DEPTH, RR_THRESHOLD, SAFETY_DEPTH
 from tracer.sampling import make_context
 from tracer.sampling.context import IP_MAX_DIMS
+from tracer.sampling.block import sample_block
 from tracer.sampling.kernel import pixel_sample_index, randomization_key
 from tracer.scene_arrays import M_COUNT, M_FIRST, TI_MATERIAL, flatten_scene
 
@@ -118,7 +119,8 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
     n_lights = lights.shape[0]
     n_base = layout[LY_BASE]
     c0 = cycles()
-    K._fill(ip, tu, tf, x, y, idx, 0, n_base, key, ubuf, rec, rec_row)
+    sample_block(ip, tu, tf, x, y, idx, 0, K._bounce_base(layout, K.PREFETCH_BOUNCES + 1), key, ubuf)
+    K._record(ubuf, 0, n_base, rec, rec_row)
     c1 = cycles()
     prof[y, P_SAMPLER] += c1 - c0
     top = n_base
@@ -169,21 +171,26 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
         count = layout[LY_BLOCK] + (1 if K._roulette_at(layout, k) else 0)
         c1 = cycles()
         prof[y, P_SHADING] += c1 - c0
-        K._fill(ip, tu, tf, x, y, idx, base, count, key, ubuf, rec, rec_row)
+        if k <= K.PREFETCH_BOUNCES:
+            ub = ubuf[base:]
+        else:
+            sample_block(ip, tu, tf, x, y, idx, base, count, key, ubuf)
+            ub = ubuf
+        K._record(ub, base, count, rec, rec_row)
         c0 = cycles()
         prof[y, P_SAMPLER] += c0 - c1
         top = base + count
         sel_total = -1.0
         if nee and n_lights > 0 and n_smooth > 0:
             s0 = prof[y, P_SHADOW]
-            L, shadow_rays, sel_total = _next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp,
+            L, shadow_rays, sel_total = _next_event(layout, power, root, ub, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp,
                                          w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds, node_info, comp,
                                          lights, light_cdf, stack, prof, y)
             rays += shadow_rays
             c1 = cycles()
             prof[y, P_NEE] += c1 - c0 - (prof[y, P_SHADOW] - s0)
             c0 = c1
-        ok, wi, wgt, pdf, delta = K.sample_bsdf(comp, layout, ubuf, first, n_comp, w_total, wo, front, fs, ft, ns,
+        ok, wi, wgt, pdf, delta = K.sample_bsdf(comp, layout, ub, first, n_comp, w_total, wo, front, fs, ft, ns,
                                                 ngo)
         if not ok:
             prof[y, P_SHADING] += cycles() - c0
@@ -194,7 +201,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
         beta = (beta[0] * wgt[0], beta[1] * wgt[1], beta[2] * wgt[2])
         prev_delta = delta
         if K._roulette_at(layout, k):
-            beta, survived = K.russian_roulette(beta, ubuf[layout[LY_BLOCK]], k, opts[O_RR_CAP_DEPTH], rr_threshold)
+            beta, survived = K.russian_roulette(beta, ub[layout[LY_BLOCK]], k, opts[O_RR_CAP_DEPTH], rr_threshold)
             if not survived:
                 prof[y, P_SHADING] += cycles() - c0
                 break
@@ -244,7 +251,7 @@ def rows_profiled(y0, y1, j0, j1, scene, film, sampler, settings, prof):
     """As integrator.render_rows."""
     n_rows = max(0, y1 - y0)
     stacks = np.empty((n_rows, settings.stack_size), dtype=np.int64)
-    ubufs = np.empty((n_rows, max(settings.layout[LY_BASE], settings.layout[LY_BLOCK] + 1)), dtype=np.float64)
+    ubufs = np.empty((n_rows, K.ubuf_size(settings.layout)), dtype=np.float64)
     _rows_profiled(y0, y1, j0, j1, borrowed(scene), borrowed(film), borrowed(sampler), borrowed(settings),
                    borrowed(stacks), borrowed(ubufs), stacks, ubufs, prof)
 

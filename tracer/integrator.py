@@ -67,15 +67,28 @@ _STEP = dict(cache=True, nogil=True, inline="always")
 
 # ---------------------------------------------------------------- small helpers
 
+# The camera's dimensions and those of the first PREFETCH_BOUNCES bounces are drawn in one
+# sampler call (they are contiguous, see tracer.layout): a call costs about as much as
+# eight values (the entry's arguments and set-up), and nearly every path that leaves
+# the camera bounces.  Values are a function of the dimension alone, so the image is
+# the same; only what a path consumes is recorded and counted.
+PREFETCH_BOUNCES = 2
+
+
 @njit(**_STEP)
-def _fill(ip, tu, tf, x, y, idx, d0, count, key, ubuf, rec, rec_row):
-    """Draw dimensions d0 .. d0+count-1 of this path into ubuf[:count] (one
-    sampler call per block) and record them for the watched pixel."""
-    sample_block(ip, tu, tf, x, y, idx, d0, count, key, ubuf)
+def _record(ub, d0, count, rec, rec_row):
+    """Record the values ub[:count] of dimensions d0 .. d0+count-1 for the watched pixel."""
     if rec_row >= 0:
         for k in range(count):
             if d0 + k < rec.shape[1]:
-                rec[rec_row, d0 + k] = ubuf[k]
+                rec[rec_row, d0 + k] = ub[k]
+
+
+@njit(**_STEP)
+def ubuf_size(layout):
+    """Entries of the per-path buffer of sample values: the prefetched dimensions
+    (camera and the first PREFETCH_BOUNCES bounces), or a later bounce's block."""
+    return max(_bounce_base(layout, PREFETCH_BOUNCES + 1), layout[LY_BLOCK] + 1)
 
 
 @njit(**_STEP)
@@ -426,7 +439,8 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
     light_root = opts[O_LIGHT_ROOT]
     n_lights = lights.shape[0]
     n_base = layout[LY_BASE]
-    _fill(ip, tu, tf, x, y, idx, 0, n_base, key, ubuf, rec, rec_row)
+    sample_block(ip, tu, tf, x, y, idx, 0, _bounce_base(layout, PREFETCH_BOUNCES + 1), key, ubuf)
+    _record(ubuf, 0, n_base, rec, rec_row)
     top = n_base
     o, d = camera_ray(scene.cam, layout, ubuf, x, y, film.width, film.height)
     L = (0.0, 0.0, 0.0)
@@ -466,15 +480,20 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         w_total, n_smooth = _lobe_totals(comp, first, n_comp)
         base = _bounce_base(layout, k)
         count = layout[LY_BLOCK] + (1 if _roulette_at(layout, k) else 0)
-        _fill(ip, tu, tf, x, y, idx, base, count, key, ubuf, rec, rec_row)
+        if k <= PREFETCH_BOUNCES:
+            ub = ubuf[base:]            # drawn with the camera's
+        else:
+            sample_block(ip, tu, tf, x, y, idx, base, count, key, ubuf)
+            ub = ubuf
+        _record(ub, base, count, rec, rec_row)
         top = base + count
         sel_total = -1.0
         if nee and n_lights > 0 and n_smooth > 0:
-            L, shadow_rays, sel_total = next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp,
+            L, shadow_rays, sel_total = next_event(layout, power, root, ub, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp,
                                         w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds, node_info, comp,
                                         lights, light_cdf, stack)
             rays += shadow_rays
-        ok, wi, wgt, pdf, delta = sample_bsdf(comp, layout, ubuf, first, n_comp, w_total, wo, front, fs, ft, ns, ngo)
+        ok, wi, wgt, pdf, delta = sample_bsdf(comp, layout, ub, first, n_comp, w_total, wo, front, fs, ft, ns, ngo)
         if not ok:
             break
         if not delta:
@@ -483,7 +502,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         beta = (beta[0] * wgt[0], beta[1] * wgt[1], beta[2] * wgt[2])
         prev_delta = delta
         if _roulette_at(layout, k):
-            beta, survived = russian_roulette(beta, ubuf[layout[LY_BLOCK]], k, opts[O_RR_CAP_DEPTH], rr_threshold)
+            beta, survived = russian_roulette(beta, ub[layout[LY_BLOCK]], k, opts[O_RR_CAP_DEPTH], rr_threshold)
             if not survived:
                 break
         if not max(beta[0], max(beta[1], beta[2])) > 0.0:
@@ -532,8 +551,8 @@ def render_rows(y0, y1, j0, j1, scene, film, sampler, settings):
     a borrowed traversal stack and sample buffer per row."""
     n_rows = max(0, y1 - y0)
     stacks = np.empty((n_rows, settings.stack_size), dtype=np.int64)
-    # A buffer holds the camera's or a bounce's block of sample values.
-    ubufs = np.empty((n_rows, max(settings.layout[LY_BASE], settings.layout[LY_BLOCK] + 1)), dtype=np.float64)
+    # A buffer holds the prefetched sample values or a later bounce's block.
+    ubufs = np.empty((n_rows, ubuf_size(settings.layout)), dtype=np.float64)
     # stacks and ubufs are passed as well so that they live until the call returns.
     _render_rows(y0, y1, j0, j1, borrowed(scene), borrowed(film), borrowed(sampler), borrowed(settings),
                  borrowed(stacks), borrowed(ubufs), stacks, ubufs)
