@@ -136,14 +136,15 @@ def _rect_distance_spread(frame):
 
 @njit(**_JIT)
 def _solid_angle_candidate(lights, l, spread):
-    """Whether the exact solid angle of light l is computed at a point from which
-    the squared distances to the light's points differ by the factor ``spread``
-    (at most): area sampling's 1 / pdf there is d^2 / |cos| = d^3 / h (h: the
-    height above the light's plane), which varies by spread^(3/2) over the
-    light; where that is below L_SA_MIN^(3/2) (a far light) area sampling is
-    about as good at a fraction of the cost (L_SA_MIN, set by
-    :mod:`tracer.scene_arrays`; 0: always a candidate)."""
-    return lights[l, L_SOLID_ANGLE] != 0.0 and spread >= lights[l, L_SA_MIN]
+    """Whether the exact solid angle of light l (which allows solid-angle
+    sampling, L_SOLID_ANGLE) is computed at a point from which the squared
+    distances to the light's points differ by the factor ``spread`` (at most):
+    area sampling's 1 / pdf there is d^2 / |cos| = d^3 / h (h: the height above
+    the light's plane), which varies by spread^(3/2) over the light; where that
+    is below L_SA_MIN^(3/2) (a far light) area sampling is about as good at a
+    fraction of the cost (L_SA_MIN, set by :mod:`tracer.scene_arrays`; 0: always
+    a candidate)."""
+    return spread >= lights[l, L_SA_MIN]
 
 
 @njit(**_JIT)
@@ -221,7 +222,7 @@ def _sample_triangle_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf):
 
 
 @njit(**_JIT)
-def _rect_solid_angle(lights, l, tri_v, tri_ng, p):
+def _rect_solid_angle(lights, l, p):
     """The frame of rectangle light l seen from p and its solid angle there
     (:mod:`tracer.spherical_rectangle`; the angles are zero, not computed, where
     area sampling is used: ``_solid_angle_candidate``)."""
@@ -230,16 +231,16 @@ def _rect_solid_angle(lights, l, tri_v, tri_ng, p):
     y = (lights[l, L_EDGE_Y], lights[l, L_EDGE_Y + 1], lights[l, L_EDGE_Y + 2])
     z = (lights[l, L_RECT_Z], lights[l, L_RECT_Z + 1], lights[l, L_RECT_Z + 2])
     frame = rectangle_frame(s, x, y, z, lights[l, L_LEN], lights[l, L_LEN + 1], p)
-    if not _solid_angle_candidate(lights, l, _rect_distance_spread(frame)):
+    if lights[l, L_SOLID_ANGLE] == 0.0 or not _solid_angle_candidate(lights, l, _rect_distance_spread(frame)):
         return frame, (0.0, 0.0, 0.0, 0.0)
     return frame, spherical_rectangle_angles(frame[3], frame[4], frame[5], frame[6], frame[7])
 
 
 @njit(**_JIT)
-def _sample_rect_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf):
+def _sample_rect_light(lights, l, tri_ng, p, u0, u1, pmf):
     t = int(lights[l, L_TRI])
     ng = (tri_ng[t, 0], tri_ng[t, 1], tri_ng[t, 2])
-    frame, angles = _rect_solid_angle(lights, l, tri_v, tri_ng, p)
+    frame, angles = _rect_solid_angle(lights, l, p)
     omega = angles[0]
     if use_solid_angle(lights, l, omega):
         q, ok = sample_spherical_rectangle(frame, angles, p, u0, u1)
@@ -272,7 +273,7 @@ def sample_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf=-1.0):
     if ltype == LIGHT_TRIANGLE:
         return _sample_triangle_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf)
     if ltype == LIGHT_RECT:
-        return _sample_rect_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf)
+        return _sample_rect_light(lights, l, tri_ng, p, u0, u1, pmf)
     if ltype == LIGHT_SUN:
         axis = (lights[l, L_DIR], lights[l, L_DIR + 1], lights[l, L_DIR + 2])
         rgb = (lights[l, L_RGB], lights[l, L_RGB + 1], lights[l, L_RGB + 2])
@@ -333,7 +334,7 @@ def area_light_pdf(lights, l, cos_l, d2, tri_v, tri_ng, p, pmf=-1.0):
     if pmf < 0.0:
         pmf = lights[l, L_PMF]
     if lights[l, L_TYPE] == LIGHT_RECT:
-        _frame, angles = _rect_solid_angle(lights, l, tri_v, tri_ng, p)
+        _frame, angles = _rect_solid_angle(lights, l, p)
         omega = angles[0]
     else:
         _a, _b, _c, omega = _triangle_solid_angle(lights, l, tri_v, tri_ng, p)
