@@ -35,6 +35,8 @@ RR_CAP_DEPTH = 1 << 12
 # falls below it.  Measured on the Cornell box (128^2, 16 bounces, sobol:owen, 256 spp, against
 # Cycles at 8192 spp): RMSE^2 x seconds 57.8e-6 at 1 (the lecture's rule), 40.6e-6 at 0.7,
 # 36.3e-6 at 0.5, 40.2e-6 at 0.35, 43.8e-6 at 0.25, 45.9e-6 at 0.1 (issue 12; scripts/roulette_bench.py).
+# Re-measured after the spread gate of solid-angle light sampling and the 4-wide BVH (128^2,
+# 256 spp, 2 seeds): 36.7e-6 at 1, 27.4e-6 at 0.7, 25.8e-6 at 0.5, 25.5e-6 at 0.35, 26.5e-6 at 0.25.
 RR_THRESHOLD = 0.5
 BLOCK_SAMPLES = 1 << 17       # samples per kernel call within a pass (cancel latency)
 RECORD_DIMS = 256
@@ -189,7 +191,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
         min(1, max(throughput) / rr_threshold) (its throughput divided by it).
         1 is the lecture's rule min(1, max(throughput)); the default 0.5 lets
         paths through until their throughput has halved, which on the Cornell
-        box gives 1.6x the lecture rule's efficiency (RMSE^2 x time).
+        box gives 1.4x the lecture rule's efficiency (RMSE^2 x time).
     threads : int or None
         Worker threads (None: all cores).  The image does not depend on it.
     progress : callable or None
