@@ -33,11 +33,10 @@ WIDE_INFO = 2 * LANES        # columns of a wide node's node_info row: first x 4
 def build_binary_bvh(tri_v):
     """Build a binary BVH over triangles ``tri_v`` (T, 9).
 
-    Returns (order, node_bounds, node_info, depth): the leaf order of the
-    triangles, the flattened nodes -- ``node_bounds[k] = (min xyz, max xyz)``,
-    ``node_info[k] = (first, count, axis)``: a leaf has count > 0 triangles
-    from ``first``, an interior node count 0 and children ``first``,
-    ``first + 1`` -- and the tree depth."""
+    Returns (order, node_bounds, node_info): the leaf order of the triangles and
+    the flattened nodes -- ``node_bounds[k] = (min xyz, max xyz)``,
+    ``node_info[k] = (first, count)``: a leaf has count > 0 triangles from
+    ``first``, an interior node count 0 and children ``first``, ``first + 1``."""
     n = tri_v.shape[0]
     bmin = np.empty((n, 3))
     bmax = np.empty((n, 3))
@@ -52,19 +51,17 @@ def build_binary_bvh(tri_v):
     order = np.arange(n)
     cap = max(1, 2 * n)
     node_bounds = np.empty((cap, 6))
-    node_info = np.zeros((cap, 3), dtype=np.int64)
+    node_info = np.zeros((cap, 2), dtype=np.int64)
     n_nodes = 1
-    stack = np.empty((cap, 4), dtype=np.int64)   # (node, start, end, depth)
-    stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = 0, 0, n, 1
+    stack = np.empty((cap, 3), dtype=np.int64)   # (node, start, end)
+    stack[0, 0], stack[0, 1], stack[0, 2] = 0, 0, n
     sp = 1
-    max_depth = 1
     bin_count = np.zeros(N_BINS, dtype=np.int64)
     bin_lo = np.empty((N_BINS, 3))
     bin_hi = np.empty((N_BINS, 3))
     while sp > 0:
         sp -= 1
-        node, start, end, depth = stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3]
-        max_depth = max(max_depth, depth)
+        node, start, end = stack[sp, 0], stack[sp, 1], stack[sp, 2]
         lo = np.full(3, np.inf)
         hi = np.full(3, -np.inf)
         clo = np.full(3, np.inf)
@@ -146,12 +143,11 @@ def build_binary_bvh(tri_v):
         n_nodes += 2
         node_info[node, 0] = left
         node_info[node, 1] = 0
-        node_info[node, 2] = a
-        stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = left, start, mid, depth + 1
+        stack[sp, 0], stack[sp, 1], stack[sp, 2] = left, start, mid
         sp += 1
-        stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = left + 1, mid, end, depth + 1
+        stack[sp, 0], stack[sp, 1], stack[sp, 2] = left + 1, mid, end
         sp += 1
-    return order, node_bounds[:n_nodes].copy(), node_info[:n_nodes].copy(), max_depth
+    return order, node_bounds[:n_nodes].copy(), node_info[:n_nodes].copy()
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -251,7 +247,7 @@ def build_bvh(tri_v):
     Returns (order, node_bounds, node_info, stack_size): the leaf order of the
     triangles, the wide nodes (see the module; root node 0) and the number of
     int64 entries a traversal stack needs (:func:`intersect_bvh`)."""
-    order, nb, ni, _depth = build_binary_bvh(tri_v)
+    order, nb, ni = build_binary_bvh(tri_v)
     wb, wi, depth = collapse_to_wide(nb, ni)
     return order, wb, wi, stack_entries(depth)
 
@@ -296,6 +292,33 @@ def ray_meets_tree(o, d, t_max, node_bounds, node):
     return min(min(e0, e1), min(e2, e3)) < math.inf
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _leaf_hit(tri_v, first, count, skip, ray, t_min, t_max, any_hit):
+    """The closest hit (with ``any_hit``, the first found) among the triangles
+    first .. first+count-1 but ``skip``, t_min < t < t_max, of the prepared
+    ``ray`` (triangle.prepare_ray): (triangle, t, b0, b1, b2), triangle = -1
+    (and t = t_max) where none is hit."""
+    kx, ky, kz, sx, sy, sz, ox, oy, oz = ray
+    best = -1
+    bt = t_max
+    bb0 = 0.0
+    bb1 = 0.0
+    bb2 = 0.0
+    for i in range(first, first + count):
+        if i == skip:
+            continue
+        t, b0, b1, b2 = intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, ox, oy, oz, bt)
+        if t > t_min:
+            best = i
+            bt = t
+            bb0 = b0
+            bb1 = b1
+            bb2 = b2
+            if any_hit:
+                break
+    return best, bt, bb0, bb1, bb2
+
+
 @intrinsic
 def _bits(typingctx, x):
     """The int64 with the bits of float64 x (a stack entry holds a distance)."""
@@ -334,7 +357,7 @@ def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, n
     met."""
     if root < 0:
         return -1, t_max, 0.0, 0.0, 0.0
-    kx, ky, kz, sx, sy, sz, okx, oky, okz = prepare_ray(o, d)
+    ray = prepare_ray(o, d)
     # Reciprocal direction; an exact zero becomes an infinity (see safe_inverse).
     inv0 = safe_inverse(d[0])
     inv1 = safe_inverse(d[1])
@@ -353,17 +376,15 @@ def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, n
         if node < 0:
             # A leaf lane pushed by a closest-hit visit: -1 - (LANES node + lane).
             code = -1 - node
-            first = node_info[code // LANES, code % LANES]
-            for i in range(first, first + node_info[code // LANES, LANES + code % LANES]):
-                if i == skip:
-                    continue
-                t, b0, b1, b2 = intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, okx, oky, okz, bt)
-                if t > tmin:
-                    best = i
-                    bt = t
-                    bb0 = b0
-                    bb1 = b1
-                    bb2 = b2
+            hit, t, b0, b1, b2 = _leaf_hit(tri_v, node_info[code // LANES, code % LANES],
+                                           node_info[code // LANES, LANES + code % LANES], skip, ray, tmin, bt,
+                                           False)
+            if hit >= 0:
+                best = hit
+                bt = t
+                bb0 = b0
+                bb1 = b1
+                bb2 = b2
         else:
             e0, e1, e2, e3 = slab4(node_bounds, node, n0, n1, n2, f0, f1, f2, ox, oy, oz, inv0, inv1, inv2, tmin,
                                    bt)
@@ -376,12 +397,9 @@ def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, n
                 count = node_info[node, LANES + lane]
                 if count > 0 and any_hit:
                     # Any hit will do: a leaf's triangles are tested at once.
-                    for i in range(first, first + count):
-                        if i == skip:
-                            continue
-                        t, b0, b1, b2 = intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, okx, oky, okz, bt)
-                        if t > tmin:
-                            return i, t, b0, b1, b2
+                    hit, t, b0, b1, b2 = _leaf_hit(tri_v, first, count, skip, ray, tmin, bt, True)
+                    if hit >= 0:
+                        return hit, t, b0, b1, b2
                     continue
                 # Push (child or leaf lane, e), this visit's entries sorted: nearest on top.
                 entry = first if count == 0 else -1 - (LANES * node + lane)

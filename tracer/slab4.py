@@ -3,9 +3,9 @@
 A node of the 4-wide BVH (:mod:`tracer.bvh`) stores its children's boxes lane
 by lane (24 float64: min x, y, z, then max x, y, z, four lanes each), so one
 ``<4 x double>`` load fetches one bound of all four.  :func:`slab4` does for
-the four boxes what the scalar test did for one (Williams et al. 2005; pbrt-v4
-§6.1.2, Bounds3::IntersectP), with the same operations in the same order, so
-each lane's result is bit for bit the scalar one:
+the four boxes what the scalar slab test does for one (Williams et al. 2005;
+pbrt-v4 §6.1.2, Bounds3::IntersectP), with the same operations in the same
+order, so each lane's result is bit for bit the scalar one:
 
     t0 = max over the axes of the near distances, starting from t_min, where a NaN
          (0 * inf: a ray lying in a face) is ignored: t0 = near if near > t0 else t0;
@@ -48,6 +48,9 @@ def slab4(typingctx, bounds, node, cn0, cn1, cn2, cf0, cf1, cf2, ox, oy, oz, inv
     (a C-contiguous (N, 24) float64 array); ``cn*``/``cf*``: the first column of
     the near/far bound per axis (LO + 4 a or HI + 4 a, by the sign of inv_a);
     ``inv*``: the reciprocal direction (see bvh.safe_inverse).  No bounds check."""
+    if not (isinstance(bounds, types.Array) and bounds.ndim == 2 and bounds.layout == "C"
+            and bounds.dtype == types.float64):
+        return None                 # the row arithmetic below assumes a C-contiguous float64 table
     if not all(isinstance(a, types.Integer) for a in (node, cn0, cn1, cn2, cf0, cf1, cf2)):
         return None
     if not all(isinstance(a, types.Float) for a in (ox, oy, oz, inv0, inv1, inv2, t_min, t_max)):
