@@ -41,13 +41,12 @@ from tracer import integrator as K
 from tracer.borrow import borrowed
 from tracer.bvh import intersect_bvh
 from tracer.frame import orthonormal_basis, to_local
-from tracer.kernel_args import (O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT, O_RR_CAP_DEPTH,
+from tracer.kernel_args import (S_NONFINITE, S_RAYS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT, O_RR_CAP_DEPTH,
                                 O_SAFETY_DEPTH, F_RR_THRESHOLD, FilmArgs, make_settings, sampler_args, scene_args)
 from tracer.layout import LY_BASE, LY_BLOCK, LY_CHOICE, LY_LIGHT
 from tracer.lights import sample_light, select_light
 from tracer.render import RR_CAP_DEPTH, RR_THRESHOLD, SAFETY_DEPTH
 from tracer.sampling import make_context
-from tracer.sampling.context import IP_MAX_DIMS
 from tracer.sampling.block import sample_block
 from tracer.sampling.kernel import pixel_sample_index, randomization_key
 from tracer.scene_arrays import M_COUNT, M_FIRST, TI_MATERIAL, flatten_scene
@@ -222,7 +221,6 @@ def _rows_profiled(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs
     stats = film.stats
     ip, tu, tf = sampler.ip, sampler.tu, sampler.tf
     width = film.width
-    max_dims = ip[IP_MAX_DIMS]
     for y in prange(y0, y1):
         stack = stacks[y - y0]
         ubuf = ubufs[y - y0]
@@ -239,8 +237,8 @@ def _rows_profiled(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs
                 r, g, b, top, trunc, rays = trace_path_profiled(x, y, idx, key, -1, scene, film, sampler, settings,
                                                                 stack, ubuf, prof)
                 c0 = cycles()
-                K._count_path(stats, y, top, trunc, rays, max_dims)
-                K._add_sample(accum, stats, y, x, r, g, b)
+                stats[y, S_RAYS] += rays
+                stats[y, S_NONFINITE] += K._add_sample(accum, y, x, r, g, b)
                 c1 = cycles()
                 prof[y, P_FILM] += c1 - c0
                 prof[y, P_TOTAL] += c1 - t0
@@ -295,7 +293,7 @@ def main(argv=None):
     ref = tracer.render(scene, sampler=a.sampler, spp=a.spp, integrator=a.integrator, threads=a.threads)
     same = np.array_equal((accum / a.spp).astype(np.float32), ref.image)
     n = w * h * a.spp
-    rays = int(film.stats[:, 4].sum())
+    rays = int(film.stats[:, S_RAYS].sum())
     hz = cycles_per_second()
     tot = prof.sum(axis=0)
     print(f"Cornell box {w}x{h}, {a.spp} spp, {a.integrator}, {a.sampler}, {a.threads} threads: {n} paths, "

@@ -517,10 +517,10 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
 # ---------------------------------------------------------------- the film
 
 @njit(cache=True, nogil=True)
-def _add_sample(accum, stats, y, x, r, g, b):
-    """Sum one sample into pixel (x, y) of the film, or drop and count it when
-    it is non-finite or beyond the float32 range (the mean of the samples kept
-    then always fits the float32 film)."""
+def _add_sample(accum, y, x, r, g, b):
+    """Sum one sample into pixel (x, y) of the film; returns 1 (the sample
+    is dropped, to be counted) when it is non-finite or beyond the float32
+    range (the mean of the samples kept then always fits the float32 film)."""
     if abs(r) <= FLOAT32_MAX and abs(g) <= FLOAT32_MAX and abs(b) <= FLOAT32_MAX:
         accum[y, x, A_SUM] += r
         accum[y, x, A_SUM + 1] += g
@@ -529,43 +529,43 @@ def _add_sample(accum, stats, y, x, r, g, b):
             accum[y, x, A_SUM_SQ] += r * r
             accum[y, x, A_SUM_SQ + 1] += g * g
             accum[y, x, A_SUM_SQ + 2] += b * b
-    else:
-        stats[y, S_NONFINITE] += 1
+        return 0
+    return 1
 
 
 @njit(cache=True, nogil=True)
-def _count_path(stats, y, top, truncated, rays, max_dims):
-    stats[y, S_RAYS] += rays
-    stats[y, S_TRUNCATED] += truncated
-    if top > stats[y, S_DIMS]:
-        stats[y, S_DIMS] = top
-    if top > max_dims:
-        stats[y, S_OVERFLOW] += 1
-
-
-@njit(cache=True, nogil=True)
-def render_rows(y0, y1, j0, j1, scene, film, sampler, settings):
+def render_rows(y0, y1, j0, j1, scene, film, sampler, settings, workers):
     """Add samples j0..j1-1 of every pixel in rows y0..y1-1 to ``film.accum``
-    (see :func:`_render_rows`), with the arrays of the structs borrowed (no
-    reference counting, see :mod:`tracer.borrow`: the caller holds them), and
-    a borrowed traversal stack and sample buffer per row."""
-    n_rows = max(0, y1 - y0)
-    stacks = np.empty((n_rows, settings.stack_size), dtype=np.int64)
+    (see :func:`_render_rows`) with ``workers`` threads, the arrays of the
+    structs borrowed (no reference counting, see :mod:`tracer.borrow`: the
+    caller holds them), and a borrowed traversal stack and sample buffer per
+    worker."""
+    n_workers = max(1, min(workers, y1 - y0))
+    # Each worker's stack and buffer on cache lines of their own (64 bytes, 8 entries).
+    stacks = np.empty((n_workers, _padded(settings.stack_size)), dtype=np.int64)
     # A buffer holds the prefetched sample values or a later bounce's block.
-    ubufs = np.empty((n_rows, ubuf_size(settings.layout)), dtype=np.float64)
+    ubufs = np.empty((n_workers, _padded(ubuf_size(settings.layout))), dtype=np.float64)
     # stacks and ubufs are passed as well so that they live until the call returns.
     _render_rows(y0, y1, j0, j1, borrowed(scene), borrowed(film), borrowed(sampler), borrowed(settings),
-                 borrowed(stacks), borrowed(ubufs), stacks, ubufs)
+                 borrowed(stacks), borrowed(ubufs), n_workers, stacks, ubufs)
+
+
+@njit(cache=True, nogil=True)
+def _padded(n):
+    """n rounded up to whole cache lines of 8-byte entries, plus one line."""
+    return (n + 7) // 8 * 8 + 8
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def _render_rows(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs, _stacks_owner, _ubufs_owner):
+def _render_rows(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs, n_workers, _stacks_owner,
+                 _ubufs_owner):
     """Add samples j0..j1-1 of every pixel in rows y0..y1-1 to ``film.accum``
     (H, W, N_ACCUM), or (H, W, N_ACCUM_MOMENTS) to add the squared values to the
     A_SUM_SQ channels as well.
 
-    Rows run in parallel; each pixel sums its samples in index order, so the
-    image is bit-identical whatever the thread count or pass split.  Samples
+    Rows run in parallel, dealt to the ``n_workers`` threads in turn (stack and
+    buffer row w for worker w); each pixel sums its samples in index order, so
+    the image is bit-identical whatever the thread count or pass split.  Samples
     with a non-finite value, or one beyond the float32 range of the image (a
     point light almost touching a surface), are dropped (they add zero) and
     counted.  ``film.stats`` (H, N_STATS) receives per-row counters; ``film.rec``
@@ -580,18 +580,39 @@ def _render_rows(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs, 
     rec_y = film.rec_y
     n_rec = film.rec.shape[0]
     max_dims = ip[IP_MAX_DIMS]
-    for y in prange(y0, y1):
-        stack = stacks[y - y0]
-        ubuf = ubufs[y - y0]
-        for x in range(width):
-            recording = x == rec_x and y == rec_y
-            key = randomization_key(ip, x, y)
-            for j in range(j0, j1):
-                idx = pixel_sample_index(ip, tu, tf, x, y, j)
-                rec_row = j if recording and j < n_rec else -1
-                r, g, b, top, trunc, rays = trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings,
-                                                       stack, ubuf)
-                _count_path(stats, y, top, trunc, rays, max_dims)
-                # Summed straight into the film in sample order: a render continued
-                # in more passes is bit-identical to one done in a single pass.
-                _add_sample(accum, stats, y, x, r, g, b)
+    # Rows are dealt to the threads in turn (worker w renders rows y0 + w, y0 + w + n, ...):
+    # prange's even split gives each thread a contiguous band, and bands differ in cost
+    # (rows that see the light or the background), which left a thread idle for ~6 % of
+    # a 32-row call of the Cornell box; neighbouring rows cost nearly the same.
+    for w in prange(n_workers):
+        for y in range(y0 + w, y1, n_workers):
+            stack = stacks[w]
+            ubuf = ubufs[w]
+            # The row's counters are summed here and written once: rows next to each other
+            # are on different threads, and their stats rows share a cache line.
+            rays_sum = 0
+            truncated = 0
+            overflow = 0
+            dropped = 0
+            dims = stats[y, S_DIMS]
+            for x in range(width):
+                recording = x == rec_x and y == rec_y
+                key = randomization_key(ip, x, y)
+                for j in range(j0, j1):
+                    idx = pixel_sample_index(ip, tu, tf, x, y, j)
+                    rec_row = j if recording and j < n_rec else -1
+                    r, g, b, top, trunc, rays = trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings,
+                                                           stack, ubuf)
+                    rays_sum += rays
+                    truncated += trunc
+                    dims = max(dims, top)
+                    if top > max_dims:
+                        overflow += 1
+                    # Summed straight into the film in sample order: a render continued
+                    # in more passes is bit-identical to one done in a single pass.
+                    dropped += _add_sample(accum, y, x, r, g, b)
+            stats[y, S_RAYS] += rays_sum
+            stats[y, S_TRUNCATED] += truncated
+            stats[y, S_OVERFLOW] += overflow
+            stats[y, S_NONFINITE] += dropped
+            stats[y, S_DIMS] = dims

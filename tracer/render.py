@@ -294,7 +294,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     kernel_sampler = sampler_args(ctx)
 
     def run(y0, y1, j0, j1):
-        render_rows(y0, y1, j0, j1, kernel_scene, kernel_film, kernel_sampler, kernel_settings)
+        render_rows(y0, y1, j0, j1, kernel_scene, kernel_film, kernel_sampler, kernel_settings, numba.get_num_threads())
 
     old_threads = numba.get_num_threads()
     if threads is not None:
