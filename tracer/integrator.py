@@ -52,7 +52,7 @@ from .layout import (DIM_PIXEL_X, DIM_PIXEL_Y, LY_BASE, LY_BLOCK, LY_BSDF, LY_CH
 from .lights import (L_CAMERA_VISIBLE, L_RGB, L_TRI, L_TYPE, LIGHT_RECT, LIGHT_TRIANGLE, area_light_pdf,
                      hittable_light_emission, sample_light, select_light, selection_pmf)
 from .sampling.context import IP_MAX_DIMS
-from .sampling.block import sample_block
+from .sampling.block import sample_block_inline
 from .sampling.kernel import pixel_sample_index, randomization_key
 from .scene_arrays import (CAM_APERTURE, CAM_FILM_X0, CAM_FILM_X1, CAM_FILM_Y0, CAM_FILM_Y1, CAM_FOCUS, CAM_M00,
                            CAM_M01, CAM_M02, CAM_M03, CAM_M10, CAM_M11, CAM_M12, CAM_M13, CAM_M20, CAM_M21, CAM_M22,
@@ -439,7 +439,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
     light_root = opts[O_LIGHT_ROOT]
     n_lights = lights.shape[0]
     n_base = layout[LY_BASE]
-    sample_block(ip, tu, tf, x, y, idx, 0, _bounce_base(layout, PREFETCH_BOUNCES + 1), key, ubuf)
+    sample_block_inline(ip, tu, tf, x, y, idx, 0, _bounce_base(layout, PREFETCH_BOUNCES + 1), key, ubuf)
     _record(ubuf, 0, n_base, rec, rec_row)
     top = n_base
     o, d = camera_ray(scene.cam, layout, ubuf, x, y, film.width, film.height)
@@ -483,7 +483,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         if k <= PREFETCH_BOUNCES:
             ub = ubuf[base:]            # drawn with the camera's
         else:
-            sample_block(ip, tu, tf, x, y, idx, base, count, key, ubuf)
+            sample_block_inline(ip, tu, tf, x, y, idx, base, count, key, ubuf)
             ub = ubuf
         _record(ub, base, count, rec, rec_row)
         top = base + count

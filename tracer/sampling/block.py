@@ -25,9 +25,13 @@ def _random_dims(ip, tu, px, py, idx, d0, count, out):
             out[k] = hashed_uniform(ip[IP_SEED], px, py, idx, d0 + k)
 
 
-@njit(_SIG, cache=True, nogil=True)
-def sample_block(ip, tu, tf, px, py, index, d0, count, key, out):
-    """Fill ``out[:count]`` with dimensions d0 .. d0+count-1 of sample ``index``
+@njit(cache=True, nogil=True, inline="always")
+def sample_block_inline(ip, tu, tf, px, py, index, d0, count, key, out):
+    """:func:`sample_block` inlined into the caller (the renderer's path loop:
+    a call of the compiled entry costs about 11 ns more, and a path makes two
+    or three).
+
+    Fill ``out[:count]`` with dimensions d0 .. d0+count-1 of sample ``index``
     of pixel (px, py); ``key`` = ``randomization_key(ip, px, py)``.
 
     Equal, value for value, to ``sample_value_keyed``; dimensions at or beyond
@@ -44,3 +48,11 @@ def sample_block(ip, tu, tf, px, py, index, d0, count, key, out):
         out[k] = hashed_uniform(ip[IP_SEED], px, py, idx, d0 + k)
     if ip[IP_RANDOM_DIMS_LEN] > d0:        # option random_dims (off: one comparison per block)
         _random_dims(ip, tu, px, py, idx, d0, n_own, out)
+
+
+@njit(_SIG, cache=True, nogil=True)
+def sample_block(ip, tu, tf, px, py, index, d0, count, key, out):
+    """Fill ``out[:count]`` with dimensions d0 .. d0+count-1 of sample ``index``
+    of pixel (px, py) (see :func:`sample_block_inline`); compiled once, with
+    explicit types, for any caller."""
+    sample_block_inline(ip, tu, tf, px, py, index, d0, count, key, out)
