@@ -240,3 +240,35 @@ def test_owen_scrambles_are_nested_bijections(exact):
         for group in np.split(v, 2 ** k):
             top = {int(f(x, seed)) >> (32 - k) for x in group}
             assert len(top) == 1
+
+
+def test_owen_sobol_block_equals_burley_scramble_of_scipy_integers():
+    """The renderer's Owen-scrambled Sobol' block (bit-reversed tables, one reversal
+    a value) against Burley's definition on scipy's unscrambled integers:
+    reverse(LK(reverse(v), seed)) / 2^32, with the per-dimension seed."""
+    from tracer.sampling.block import sample_block
+    from tracer.sampling.hashing import dim_key
+    from tracer.sampling.kernel import randomization_key
+    from tracer.sampling.sobol_matrices import sobol_byte_tables, sobol_byte_tables_reversed
+    fwd, rev = sobol_byte_tables(), sobol_byte_tables_reversed()
+    for x in (fwd[0, 0, 1], fwd[5, 1, 200], fwd[1023, 3, 255], fwd[17, 2, 77]):
+        assert int(rev[np.nonzero(fwd == x)][0]) == int(f"{int(x):032b}"[::-1], 2)
+    dims = 1024
+    eng = qmc.Sobol(dims, scramble=False, bits=32)
+    starts = (0, 2 ** 24 + 1001)          # the index's fourth byte too
+    ctx = make_context("sobol", "owen", seed=11, n=0, width=16, height=16)
+    px, py = 5, 9
+    key = randomization_key(ctx.ip, px, py)
+    out = np.empty(dims)
+    for start in starts:
+        eng.reset()
+        if start:
+            eng.fast_forward(start)
+        ints = (eng.random(3) * 2.0 ** 32).astype(np.uint64)
+        for r in range(3):
+            sample_block(*ctx.args, px, py, np.uint64(start + r), 0, dims, key, out)
+            for d in (0, 1, 2, 3, 7, 100, 511, 1022, 1023):
+                v = int(f"{int(ints[r, d]):032b}"[::-1], 2)
+                seed = int(dim_key(np.uint64(key), np.uint64(d))) & 0xFFFFFFFF
+                want = int(f"{_lk_reference(v, seed):032b}"[::-1], 2) / 2.0 ** 32
+                assert out[d] == min(want, OME32)

@@ -156,3 +156,26 @@ def sobol_byte_tables() -> np.ndarray:
         t.setflags(write=False)
         _byte_tables = t
     return _byte_tables
+
+
+_reversed_byte_tables = None
+
+
+def _reverse_bits32_array(a: np.ndarray) -> np.ndarray:
+    """The 32 bits of each entry of a uint32 array in reverse order."""
+    v = a.astype(np.uint64)
+    for shift, mask in ((1, 0x55555555), (2, 0x33333333), (4, 0x0F0F0F0F), (8, 0x00FF00FF), (16, 0x0000FFFF)):
+        v = ((v >> np.uint64(shift)) & np.uint64(mask)) | ((v & np.uint64(mask)) << np.uint64(shift))
+    return (v & np.uint64(0xFFFFFFFF)).astype(np.uint32)
+
+
+def sobol_byte_tables_reversed() -> np.ndarray:
+    """:func:`sobol_byte_tables` with every entry bit-reversed: the lookups then give
+    the bit-reversed Sobol' integer (reversal commutes with XOR), which is what a
+    hash-based Owen scramble works on (Burley 2020), one reversal fewer a value."""
+    global _reversed_byte_tables
+    if _reversed_byte_tables is None:
+        t = _reverse_bits32_array(sobol_byte_tables())
+        t.setflags(write=False)
+        _reversed_byte_tables = t
+    return _reversed_byte_tables

@@ -17,13 +17,13 @@ from numba import njit, prange
 
 from ..base2 import finish_u32
 from ..catalogue import SamplerInfo
-from ..context import IP_A, IP_J_LIMIT, IP_MAPPING, IP_RANDOMIZE, IP_TU_AUX, IP_TU_SOBOL, IP_TU_SOBOL_BYTES, \
-    MAPPING_GLOBAL, RAND_OWEN
+from ..context import IP_A, IP_J_LIMIT, IP_MAPPING, IP_RANDOMIZE, IP_TU_AUX, IP_TU_AUX2, IP_TU_SOBOL, \
+    IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, RAND_OWEN
 from ..hashing import M32, clamp_unit, dim_key, reverse_bits32, u32_to_unit
 from ..owen import lk_hash_vegdahl
 from ..sobol import (global_inverse_columns, gray_code, inverse_gray_code, sobol_global_index,
                      sobol_in_pixel_u32, sobol_u32_tables)
-from ..sobol_matrices import sobol_byte_tables, sobol_matrices
+from ..sobol_matrices import sobol_byte_tables, sobol_byte_tables_reversed, sobol_matrices
 
 INFO = SamplerInfo(
     name="sobol", family="sobol", sid=8, kind="sequence",
@@ -41,6 +41,8 @@ def build(cfg, tables):
     ip = tables.ip
     ip[IP_TU_SOBOL] = tables.add_u32(mats)
     ip[IP_TU_SOBOL_BYTES] = tables.add_u32(sobol_byte_tables())
+    if cfg.randomize == "owen":
+        ip[IP_TU_AUX2] = tables.add_u32(sobol_byte_tables_reversed())     # block's Owen path
     tables.custom_index = cfg.mapping == "global"
     if cfg.mapping != "global":
         return
@@ -71,8 +73,17 @@ def value(ip, tu, tf, px, py, index, dim, key):
 def block(ip, tu, tf, px, py, index, d0, count, key, out):
     g = gray_code(index)
     r = ip[IP_RANDOMIZE]
-    off = ip[IP_TU_SOBOL_BYTES]
     glob = ip[IP_MAPPING] == MAPPING_GLOBAL
+    if r == RAND_OWEN and not glob:
+        # The renderer's default: the bit-reversed tables give reverse(v) directly, so
+        # the scramble reverse(LK(reverse(v))) of finish_u32 needs one reversal, not two.
+        rev = ip[IP_TU_AUX2]
+        for k in range(count):
+            d = d0 + k
+            rv = sobol_u32_tables(tu, rev, d, g)
+            out[k] = clamp_unit(u32_to_unit(reverse_bits32(lk_hash_vegdahl(rv, dim_key(key, d) & M32))))
+        return
+    off = ip[IP_TU_SOBOL_BYTES]
     a = ip[IP_A]
     for k in range(count):
         d = d0 + k
