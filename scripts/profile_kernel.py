@@ -47,7 +47,7 @@ from tracer.layout import LY_BASE, LY_BLOCK, LY_CHOICE, LY_LIGHT
 from tracer.lights import sample_light, select_light
 from tracer.render import RR_CAP_DEPTH, RR_THRESHOLD, SAFETY_DEPTH
 from tracer.sampling import make_context
-from tracer.sampling.block import sample_block
+from tracer.sampling.block import sample_block_inline
 from tracer.sampling.kernel import pixel_sample_index, randomization_key
 from tracer.scene_arrays import M_COUNT, M_FIRST, TI_MATERIAL, flatten_scene
 
@@ -118,7 +118,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
     n_lights = lights.shape[0]
     n_base = layout[LY_BASE]
     c0 = cycles()
-    sample_block(ip, tu, tf, x, y, idx, 0, K._bounce_base(layout, K.PREFETCH_BOUNCES + 1), key, ubuf)
+    sample_block_inline(ip, tu, tf, x, y, idx, 0, K._bounce_base(layout, K.PREFETCH_BOUNCES + 1), key, ubuf)
     K._record(ubuf, 0, n_base, rec, rec_row)
     c1 = cycles()
     prof[y, P_SAMPLER] += c1 - c0
@@ -173,7 +173,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
         if k <= K.PREFETCH_BOUNCES:
             ub = ubuf[base:]
         else:
-            sample_block(ip, tu, tf, x, y, idx, base, count, key, ubuf)
+            sample_block_inline(ip, tu, tf, x, y, idx, base, count, key, ubuf)
             ub = ubuf
         K._record(ub, base, count, rec, rec_row)
         c0 = cycles()

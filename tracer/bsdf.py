@@ -220,15 +220,16 @@ def sample_material(comp, first, n_comp, w_total, wo, uc, u0, u1, front):
     the one-sample estimate of the whole material's f cos / pdf.  For a non-delta
     lobe ``pdf`` is the density with which the material's non-delta lobes together
     produce wi, sum_c (w_c / w_total) pdf_c(wi) (the BSDF strategy's pdf for MIS);
-    for a delta lobe it is that lobe's own discrete probability."""
-    c = choose_component(comp, first, n_comp, w_total, uc)
+    for a delta lobe it is that lobe's own discrete probability (a material of
+    one lobe: that lobe's pdf, which the sum equals exactly, w / w = 1)."""
+    c = choose_component(comp, first, n_comp, w_total, uc) if n_comp > 1 else first
     eta = 1.0
     if comp[c, C_TYPE] == DIELECTRIC:
         eta = comp[c, C_IOR] if front else 1.0 / comp[c, C_IOR]
     wi, wgt, pdf, delta, ok = sample_lobe(comp, c, wo, u0, u1, eta)
     if not ok:
         return wi, wgt, 0.0, delta, False
-    if not delta:
+    if not delta and n_comp > 1:
         pmix = 0.0
         for cc in range(first, first + n_comp):
             if is_delta(comp[cc, C_TYPE]):

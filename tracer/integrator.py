@@ -309,7 +309,7 @@ def _eval_material(comp, first, n_comp, w_total, wo, wi):
         fr += wc * fc[0]
         fg += wc * fc[1]
         fb += wc * fc[2]
-        pdf_b += wc / w_total * pc
+        pdf_b += (wc / w_total if n_comp > 1 else 1.0) * pc      # one lobe: w / w = 1 exactly
     return fr, fg, fb, pdf_b
 
 
