@@ -90,6 +90,9 @@ def test_a_flattening_error_is_reported_as_not_reached():
     peer = [ln for ln in lines if ln.startswith("peer")]
     assert len(peer) == 1 and "not reached" in peer[0]
     assert any(ln.startswith("cycles") and "ratio to Cycles'" in ln for ln in lines)
+    # the plot's legend says the same (no ratio of an extrapolation tens of thousands of runs long)
+    assert tte.plot_label("peer y", fits["peer"]) == "peer y: not reached"
+    assert tte.plot_label("cycles x", fits["cycles"]) == "cycles x: 1.00x Cycles' time"
 
 
 # --------------------------------------------------------------- bad input

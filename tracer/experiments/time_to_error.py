@@ -451,12 +451,26 @@ def _print_report(summary, log):
     log(f"time to Cycles' {st['target_spp']}-spp RMSE ({fits[0]['target_rmse']:.5f}); fit: {st['fit_description']}")
     for f in fits:
         head = f"{f['renderer']:22s} {f['sampler']:18s} slope {f['slope']:+.3f}"
-        if not f["extrapolation"] <= EXTRAPOLATION_LIMIT:
+        if not reached(f):
             log(f"{head}  not reached: the fit puts it beyond {EXTRAPOLATION_LIMIT:g}x its longest run "
                 f"(an error that flattens: does its image differ from the reference's?)")
             continue
         log(f"{head}  {f['seconds_to_target']:9.2f} s  "
             f"ratio to Cycles' {f['cycles_seconds']:.2f} s: {f['ratio_to_cycles']:.3f}")
+
+
+def reached(fit):
+    """Whether a fit (a ``fit_table`` row) reaches the target within
+    EXTRAPOLATION_LIMIT times its longest run: the report and the plot give a
+    time only then."""
+    return fit["extrapolation"] <= EXTRAPOLATION_LIMIT
+
+
+def plot_label(label, fit):
+    """The legend entry of a renderer's error-vs-seconds curve."""
+    if not reached(fit):
+        return f"{label}: not reached"
+    return f"{label}: {fit['ratio_to_cycles']:.2f}x Cycles' time"
 
 
 def _plot(table, fits, path, s):
@@ -476,13 +490,15 @@ def _plot(table, fits, path, s):
         secs = np.array([r["seconds"] for r in rows], float)
         err = np.array([r["rmse"] for r in rows], float)
         line, = ax1.plot(spp, err, marker="o", ms=3, lw=1.3, label=label)
-        ax2.plot(secs, err, marker="o", ms=3, lw=0, color=line.get_color(),
-                 label=f"{label}: {fit_of[key]['ratio_to_cycles']:.2f}x Cycles' time")
         f = fit_of[key]
+        ax2.plot(secs, err, marker="o", ms=3, lw=0, color=line.get_color(), label=plot_label(label, f))
+        # The fitted line runs to the target only where the target is reached (else
+        # over the measured seconds: an absurd extrapolation would set the axis).
+        hit = reached(f)
         tt = np.geomspace(min(secs.min(), f["seconds_to_target"]) / 1.2, max(secs.max(), f["seconds_to_target"]) * 1.2, 32) \
-            if math.isfinite(f["seconds_to_target"]) else np.geomspace(secs.min(), secs.max(), 32)
+            if hit else np.geomspace(secs.min(), secs.max(), 32)
         ax2.plot(tt, np.exp(f["intercept"]) * tt ** f["slope"], lw=0.9, ls="--", color=line.get_color())
-        if math.isfinite(f["seconds_to_target"]):
+        if hit:
             ax2.plot([f["seconds_to_target"]], [target], marker="x", ms=7, color=line.get_color())
     for ax in (ax1, ax2):
         ax.axhline(target, color="0.4", lw=0.8, ls=":")
