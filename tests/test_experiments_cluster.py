@@ -295,3 +295,20 @@ def test_missing_distributed_names_the_extra(tmp_path):
     assert res.returncode == 2 and len(lines) == 1, res.stderr
     assert "sampling-lab[cluster]" in lines[0] and "dask[distributed]" in lines[0]
     assert not (tmp_path / "x").exists()
+
+
+def test_shared_scene_is_a_task_result_dask_can_recompute(dask_cluster, scene):
+    # Scattered data whose last holder dies is forgotten by the scheduler and the tasks that need it
+    # are cancelled; a task's result is recomputed from its graph. The shared scene must be the latter.
+    with dask_cluster.client(2) as client:
+        ex = cl.StudyCluster(scene, {}, client=client)
+        try:
+            key = ex._scene.key
+            assert ex._scene.result()["digest"] == cl.scene_payload(scene)["digest"]
+
+            def has_run_spec(dask_scheduler, key=key):
+                return dask_scheduler.tasks[key].run_spec is not None
+
+            assert client.run_on_scheduler(has_run_spec) is True
+        finally:
+            ex.close()

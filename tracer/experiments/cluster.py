@@ -9,10 +9,10 @@ What travels, and how often:
 
 * the scene, once per worker: saved to its JSON + NPZ bytes (the scene file
   format, independent of the package name the client imports the tracer
-  under, e.g. Blender's ``sampling_lab.tracer``) and scattered with
-  ``broadcast=True``; each worker process loads it once, cached by the SHA-1
-  of those bytes;
-* the reference image, once per worker (scattered the same way), so a worker
+  under, e.g. Blender's ``sampling_lab.tracer``) and held by a task of its
+  own, whose result each worker fetches once; each worker process loads it
+  once, cached by the SHA-1 of those bytes;
+* the reference image, once per worker (held the same way), so a worker
   scores its own render and returns a row (plus the crop of the image grid);
 * per task only the sampler, spp, seed and options (plain values).
 
@@ -25,7 +25,9 @@ again (a worker that joined later).  Each worker warms its Numba cache once
 task at a time with as many Numba threads as it has Dask threads.
 
 Faults are Dask's: a task whose worker dies is rescheduled on another one
-(the client writes each (sampler, spp, seed) row once, whoever finishes it);
+(the client writes each (sampler, spp, seed) row once, whoever finishes it),
+and the shared scene and reference, being task results rather than scattered
+data, are recomputed from the graph if every worker holding them is gone;
 a client that dies leaves the table on disk, and the same command resumes.
 """
 from __future__ import annotations
@@ -39,6 +41,7 @@ import tempfile
 import threading
 import time
 import uuid
+import warnings
 
 from .runner import Cancelled, stop_check
 
@@ -150,6 +153,14 @@ def _remote(name):
         return getattr(importlib.import_module("tracer.experiments.cluster"), name)(*args)
     call.__name__ = f"sampling_lab_{name}"
     return call
+
+
+def _holder():
+    """A task function returning its argument (shipped by value, as :func:`_remote`)."""
+    def hold(value):
+        return value
+    hold.__name__ = "sampling_lab_shared"
+    return hold
 
 
 def share_plugins(client):
@@ -281,7 +292,13 @@ class _ClusterBase:
         self.workers = len(self.addresses)
 
     def _share(self, value):
-        return self.client.scatter([value], broadcast=True, hash=False)[0]
+        # A task that returns the value, not a scatter: Dask recomputes a lost task result
+        # from the graph, where scattered data whose last holder dies is forgotten and the
+        # tasks needing it are cancelled ("already forgotten") -- seen when a worker was
+        # killed mid-study after Dask's active memory manager had dropped the other replicas.
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Sending large graph")   # sent once, on purpose
+            return self.client.submit(_holder(), value, pure=False, key=self._key("shared", uuid.uuid4().hex[:8]))
 
     def _key(self, *parts):
         return "sampling-lab-" + "-".join(str(p) for p in parts) + "-" + self.token
