@@ -255,7 +255,7 @@ def test_owen_sobol_block_equals_burley_scramble_of_scipy_integers():
         assert int(rev[np.nonzero(fwd == x)][0]) == int(f"{int(x):032b}"[::-1], 2)
     dims = 1024
     eng = qmc.Sobol(dims, scramble=False, bits=32)
-    starts = (0, 2 ** 24 + 1001)          # the index's fourth byte too
+    starts = (0, 2 ** 24 + 1000)          # the index's fourth byte too
     ctx = make_context("sobol", "owen", seed=11, n=0, width=16, height=16)
     px, py = 5, 9
     key = randomization_key(ctx.ip, px, py)
@@ -264,8 +264,8 @@ def test_owen_sobol_block_equals_burley_scramble_of_scipy_integers():
         eng.reset()
         if start:
             eng.fast_forward(start)
-        ints = (eng.random(3) * 2.0 ** 32).astype(np.uint64)
-        for r in range(3):
+        ints = (eng.random(4) * 2.0 ** 32).astype(np.uint64)
+        for r in range(4):
             sample_block(*ctx.args, px, py, np.uint64(start + r), 0, dims, key, out)
             for d in (0, 1, 2, 3, 7, 100, 511, 1022, 1023):
                 v = int(f"{int(ints[r, d]):032b}"[::-1], 2)
