@@ -489,9 +489,9 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         top = base + count
         sel_total = -1.0
         if nee and n_lights > 0 and n_smooth > 0:
-            L, shadow_rays, sel_total = next_event(layout, power, root, ub, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp,
-                                        w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds, node_info, comp,
-                                        lights, light_cdf, stack)
+            L, shadow_rays, sel_total = next_event(layout, power, root, ub, tri, p, ngo, eps, fs, ft, ns, wo, first,
+                                                   n_comp, w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds,
+                                                   node_info, comp, lights, light_cdf, stack)
             rays += shadow_rays
         ok, wi, wgt, pdf, delta = sample_bsdf(comp, layout, ub, first, n_comp, w_total, wo, front, fs, ft, ns, ngo)
         if not ok:

@@ -32,7 +32,15 @@ def fast_owen_scramble(v, seed):
     """Hash-based nested uniform scramble (Burley 2020, "Practical Hash-based Owen
     Scrambling", JCGT 9(4)): reverse the bits so that "higher digits" become
     "lower bits", apply the LK hash, reverse back."""
-    return reverse_bits32(lk_hash_vegdahl(reverse_bits32(v), seed))
+    return owen_scramble_of_reversed(reverse_bits32(v), seed)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def owen_scramble_of_reversed(rv, seed):
+    """:func:`fast_owen_scramble` of v given rv = reverse_bits32(v): for callers
+    that hold the bit-reversed integer already (reversal commutes with XOR, so a
+    Sobol' point can be built reversed), one reversal instead of two."""
+    return reverse_bits32(lk_hash_vegdahl(rv, seed))
 
 
 @njit(cache=True, nogil=True)

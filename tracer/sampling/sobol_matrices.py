@@ -26,6 +26,9 @@ import os
 from pathlib import Path
 
 import numpy as np
+from numba import njit
+
+from .hashing import reverse_bits32
 
 SOBOL_MAX_DIMS = 1024
 SOBOL_BITS = 32
@@ -161,12 +164,11 @@ def sobol_byte_tables() -> np.ndarray:
 _reversed_byte_tables = None
 
 
-def _reverse_bits32_array(a: np.ndarray) -> np.ndarray:
-    """The 32 bits of each entry of a uint32 array in reverse order."""
-    v = a.astype(np.uint64)
-    for shift, mask in ((1, 0x55555555), (2, 0x33333333), (4, 0x0F0F0F0F), (8, 0x00FF00FF), (16, 0x0000FFFF)):
-        v = ((v >> np.uint64(shift)) & np.uint64(mask)) | ((v & np.uint64(mask)) << np.uint64(shift))
-    return (v & np.uint64(0xFFFFFFFF)).astype(np.uint32)
+@njit(cache=True, nogil=True)
+def _reverse_entries(flat, out):
+    """out[i] = reverse_bits32(flat[i]) (the kernels' own bit reversal)."""
+    for i in range(flat.size):
+        out[i] = reverse_bits32(np.uint64(flat[i]))
 
 
 def sobol_byte_tables_reversed() -> np.ndarray:
@@ -175,7 +177,9 @@ def sobol_byte_tables_reversed() -> np.ndarray:
     hash-based Owen scramble works on (Burley 2020), one reversal fewer a value."""
     global _reversed_byte_tables
     if _reversed_byte_tables is None:
-        t = _reverse_bits32_array(sobol_byte_tables())
+        fwd = sobol_byte_tables()
+        t = np.empty_like(fwd)
+        _reverse_entries(fwd.reshape(-1), t.reshape(-1))
         t.setflags(write=False)
         _reversed_byte_tables = t
     return _reversed_byte_tables

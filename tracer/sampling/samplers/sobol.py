@@ -20,7 +20,7 @@ from ..catalogue import SamplerInfo
 from ..context import IP_A, IP_J_LIMIT, IP_MAPPING, IP_RANDOMIZE, IP_TU_AUX, IP_TU_AUX2, IP_TU_SOBOL, \
     IP_TU_SOBOL_BYTES, MAPPING_GLOBAL, RAND_OWEN
 from ..hashing import M32, clamp_unit, dim_key, reverse_bits32, u32_to_unit
-from ..owen import lk_hash_vegdahl
+from ..owen import owen_scramble_of_reversed
 from ..sobol import (global_inverse_columns, gray_code, inverse_gray_code, sobol_global_index,
                      sobol_in_pixel_u32, sobol_u32_tables)
 from ..sobol_matrices import sobol_byte_tables, sobol_byte_tables_reversed, sobol_matrices
@@ -81,7 +81,7 @@ def block(ip, tu, tf, px, py, index, d0, count, key, out):
         for k in range(count):
             d = d0 + k
             rv = sobol_u32_tables(tu, rev, d, g)
-            out[k] = clamp_unit(u32_to_unit(reverse_bits32(lk_hash_vegdahl(rv, dim_key(key, d) & M32))))
+            out[k] = clamp_unit(u32_to_unit(owen_scramble_of_reversed(rv, dim_key(key, d) & M32)))
         return
     off = ip[IP_TU_SOBOL_BYTES]
     a = ip[IP_A]
@@ -139,7 +139,7 @@ def _sobol_rows(ip, tu, start, r0, r1, key, out):
                 rcols[d * 32 + k] = reverse_bits32(np.uint64(tu[mat + d * 32 + k]))
         for r in range(r0, r1):
             for d in range(dims):
-                out[r, d] = clamp_unit(u32_to_unit(reverse_bits32(lk_hash_vegdahl(v[d], keys[d]))))
+                out[r, d] = clamp_unit(u32_to_unit(owen_scramble_of_reversed(v[d], keys[d])))
             i += np.uint64(1)
             if r + 1 < r1:
                 c = _ctz(i)
