@@ -16,6 +16,9 @@ import math
 
 from numba import njit
 
+from .trig import sin_cos_2pi
+from .warps import sample_cosine_hemisphere
+
 DIFFUSE = 0
 GGX = 1
 MIRROR = 2
@@ -101,9 +104,9 @@ def sample_ggx_visible_normal(wo, alpha, u0, u1):
     t2y = vz * t1x - vx * t1z
     t2z = vx * t1y - vy * t1x
     r = math.sqrt(u0)
-    phi = 2.0 * math.pi * u1
-    p1 = r * math.cos(phi)
-    p2 = r * math.sin(phi)
+    sin_phi, cos_phi = sin_cos_2pi(u1)
+    p1 = r * cos_phi
+    p2 = r * sin_phi
     s = 0.5 * (1.0 + vz)
     p2 = (1.0 - s) * math.sqrt(max(0.0, 1.0 - p1 * p1)) + s * p2
     p3 = math.sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2))
@@ -158,10 +161,8 @@ def sample_lobe(comp, k, wo, u0, u1, eta):
     ctype = comp[k, C_TYPE]
     zero = (0.0, 0.0, 0.0)
     if ctype == DIFFUSE:
-        r = math.sqrt(u0)
-        phi = 2.0 * math.pi * u1
-        z = math.sqrt(max(0.0, 1.0 - u0))
-        wi = (r * math.cos(phi), r * math.sin(phi), z)
+        wi = sample_cosine_hemisphere(u0, u1)
+        z = wi[2]
         if z <= 0.0:
             return wi, zero, 0.0, False, False
         return wi, (comp[k, C_R], comp[k, C_G], comp[k, C_B]), z * INV_PI, False, True

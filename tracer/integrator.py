@@ -318,7 +318,13 @@ def _eval_material(comp, first, n_comp, w_total, wo, wi):
 @njit(**_STEP)
 def _shadow_ray(l, p, q, wi, dist, lights, tri_ng, tri_eps):
     """Direction and length of the shadow ray from q (p offset) towards the
-    point of light l sampled at distance ``dist`` along wi (inf: a sun)."""
+    point of light l sampled at distance ``dist`` along wi (inf: a sun).
+
+    Towards a point the direction is the vector from q to the (offset) light
+    point itself, not normalized, and the ray ends at t = 1 - 1e-9: the same
+    segment as a unit direction and length, as the traversal and the triangle
+    test are invariant to the direction's scale, without a square root and
+    three divisions on the way to the shadow ray."""
     if not dist < math.inf:
         return wi, math.inf
     # Aim the shadow ray from the offset origin at the light point, itself
@@ -330,11 +336,7 @@ def _shadow_ray(l, p, q, wi, dist, lights, tri_ng, tri_eps):
         el = tri_eps[lt] if ((p[0] - tx[0]) * nl[0] + (p[1] - tx[1]) * nl[1]
                              + (p[2] - tx[2]) * nl[2]) > 0.0 else -tri_eps[lt]
         tx = (tx[0] + nl[0] * el, tx[1] + nl[1] * el, tx[2] + nl[2] * el)
-    sx = tx[0] - q[0]
-    sy = tx[1] - q[1]
-    sz = tx[2] - q[2]
-    sl = math.sqrt(sx * sx + sy * sy + sz * sz)
-    return (sx / sl, sy / sl, sz / sl), sl * (1.0 - 1e-9)
+    return (tx[0] - q[0], tx[1] - q[1], tx[2] - q[2]), 1.0 - 1e-9
 
 
 @njit(**_STEP)

@@ -4,6 +4,8 @@ import math
 
 from numba import njit
 
+from .trig import sin_cos_2pi
+
 _JIT = dict(cache=True, nogil=True, inline="always")
 INV_PI = 1.0 / math.pi
 
@@ -33,9 +35,9 @@ def sample_cosine_hemisphere(u0, u1):
     one because it is monotone in u0: z = sqrt(1 - u0) is exactly 0 only for
     u0 = 1, which a sampler never returns."""
     r = math.sqrt(u0)
-    phi = 2.0 * math.pi * u1
+    sin_phi, cos_phi = sin_cos_2pi(u1)
     z = math.sqrt(max(0.0, 1.0 - u0))
-    return (r * math.cos(phi), r * math.sin(phi), z)
+    return (r * cos_phi, r * sin_phi, z)
 
 
 @njit(**_JIT)
@@ -48,8 +50,8 @@ def sample_uniform_cone(u0, u1, one_minus_cos):
     v = u0 * one_minus_cos                       # 1 - cos(theta)
     cos_t = 1.0 - v
     sin_t = math.sqrt(max(0.0, v * (2.0 - v)))   # sin^2 = (1 - cos)(1 + cos)
-    phi = 2.0 * math.pi * u1
-    return (sin_t * math.cos(phi), sin_t * math.sin(phi), cos_t)
+    sin_phi, cos_phi = sin_cos_2pi(u1)
+    return (sin_t * cos_phi, sin_t * sin_phi, cos_t)
 
 
 def cone_one_minus_cos(half_angle):
