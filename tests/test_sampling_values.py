@@ -255,7 +255,7 @@ def test_owen_sobol_block_equals_burley_scramble_of_scipy_integers():
         assert int(rev[np.nonzero(fwd == x)][0]) == int(f"{int(x):032b}"[::-1], 2)
     dims = 1024
     eng = qmc.Sobol(dims, scramble=False, bits=32)
-    starts = (0, 2 ** 24 + 1000)          # the index's fourth byte too
+    starts = (0, 2 ** 16 - 2, 2 ** 24 + 1000)   # two byte tables, the switch to four at 2^16, the fourth byte
     ctx = make_context("sobol", "owen", seed=11, n=0, width=16, height=16)
     px, py = 5, 9
     key = randomization_key(ctx.ip, px, py)

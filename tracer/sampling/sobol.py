@@ -40,6 +40,15 @@ def sobol_u32_tables(tu, off, dim, index):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def sobol_u32_tables_low(tu, off, dim, index):
+    """:func:`sobol_u32_tables` for an index < 2^16: the two tables of its low
+    bytes (those of the high bytes hold 0 at entry 0, the XOR identity)."""
+    i = np.uint64(index)
+    base = off + dim * 1024
+    return np.uint64(tu[base + (i & np.uint64(255))]) ^ np.uint64(tu[base + 256 + (i >> np.uint64(8))])
+
+
+@njit(cache=True, nogil=True, inline="always")
 def sobol_u32(tu, off, dim, index):
     """Dimension ``dim`` of Sobol' point ``index`` (< 2^32) as a 32-bit integer."""
     v = np.uint64(0)
