@@ -28,32 +28,22 @@ QUARTER_PI = math.pi / 4.0
 # Taylor coefficients (-1)^k / (2k+1)! and (-1)^k / (2k)!, derived here rather than written out.
 SIN_COEFFS = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(8))    # x .. x^15
 COS_COEFFS = tuple((-1.0) ** k / math.factorial(2 * k) for k in range(9))        # 1 .. x^16
-S0, S1, S2, S3, S4, S5, S6, S7 = SIN_COEFFS
-C0, C1, C2, C3, C4, C5, C6, C7, C8 = COS_COEFFS
+
+
+@njit(**_JIT)
+def _horner(z, coeffs):
+    """sum_k coeffs[k] z^k by Horner's rule (``coeffs`` a tuple, lowest power first)."""
+    acc = 0.0
+    for k in range(len(coeffs) - 1, -1, -1):
+        acc = acc * z + coeffs[k]
+    return acc
 
 
 @njit(**_JIT)
 def _sin_cos_octant(x):
-    """(sin x, cos x) for 0 <= x <= pi / 4 (Taylor, Horner's rule in x^2)."""
+    """(sin x, cos x) for 0 <= x <= pi / 4 (the Taylor polynomials in x^2)."""
     z = x * x
-    s = S7
-    s = s * z + S6
-    s = s * z + S5
-    s = s * z + S4
-    s = s * z + S3
-    s = s * z + S2
-    s = s * z + S1
-    s = s * z + S0
-    c = C8
-    c = c * z + C7
-    c = c * z + C6
-    c = c * z + C5
-    c = c * z + C4
-    c = c * z + C3
-    c = c * z + C2
-    c = c * z + C1
-    c = c * z + C0
-    return x * s, c
+    return x * _horner(z, SIN_COEFFS), _horner(z, COS_COEFFS)
 
 
 @njit(**_JIT)
