@@ -317,7 +317,7 @@ def _eval_material(comp, first, n_comp, w_total, wo, wi):
 
 @njit(**_STEP)
 def _shadow_ray(l, p, q, wi, dist, lights, tri_ng, tri_eps):
-    """Direction and length of the shadow ray from q (p offset) towards the
+    """Direction and end t of the shadow ray from q (p offset) towards the
     point of light l sampled at distance ``dist`` along wi (inf: a sun).
 
     Towards a point the direction is the vector from q to the (offset) light

@@ -48,8 +48,8 @@ def _sin_cos_octant(x):
 
 @njit(**_JIT)
 def sin_cos_2pi(u):
-    """(sin(2 pi u), cos(2 pi u)) for u in [0, 1) (also exact for u = 1 and any
-    u in [0, 2^50); the octant is taken modulo 8).
+    """(sin(2 pi u), cos(2 pi u)) for u in [0, 1) (also for u = 1 and any u in
+    [0, 2^50), where 8 u and its fraction stay exact; the octant is taken modulo 8).
 
     Parameters
     ----------

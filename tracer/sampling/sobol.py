@@ -30,22 +30,17 @@ from .hashing import M32
 @njit(cache=True, nogil=True, inline="always")
 def sobol_u32_tables(tu, off, dim, index):
     """As :func:`sobol_u32` with the byte tables of ``sobol_byte_tables`` at ``off``
-    (index < 2^32): four lookups."""
+    (index < 2^32): four lookups, or two for an index < 2^16 (a pixel's first
+    65536 samples), whose high bytes select entry 0 of their tables, 0, the XOR
+    identity."""
     i = np.uint64(index)
     base = off + dim * 1024
-    return (np.uint64(tu[base + (i & np.uint64(255))])
-            ^ np.uint64(tu[base + 256 + ((i >> np.uint64(8)) & np.uint64(255))])
-            ^ np.uint64(tu[base + 512 + ((i >> np.uint64(16)) & np.uint64(255))])
+    low = (np.uint64(tu[base + (i & np.uint64(255))])
+           ^ np.uint64(tu[base + 256 + ((i >> np.uint64(8)) & np.uint64(255))]))
+    if i < np.uint64(65536):
+        return low
+    return (low ^ np.uint64(tu[base + 512 + ((i >> np.uint64(16)) & np.uint64(255))])
             ^ np.uint64(tu[base + 768 + ((i >> np.uint64(24)) & np.uint64(255))]))
-
-
-@njit(cache=True, nogil=True, inline="always")
-def sobol_u32_tables_low(tu, off, dim, index):
-    """:func:`sobol_u32_tables` for an index < 2^16: the two tables of its low
-    bytes (those of the high bytes hold 0 at entry 0, the XOR identity)."""
-    i = np.uint64(index)
-    base = off + dim * 1024
-    return np.uint64(tu[base + (i & np.uint64(255))]) ^ np.uint64(tu[base + 256 + (i >> np.uint64(8))])
 
 
 @njit(cache=True, nogil=True, inline="always")

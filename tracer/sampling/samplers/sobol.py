@@ -22,7 +22,7 @@ from ..context import IP_A, IP_J_LIMIT, IP_MAPPING, IP_RANDOMIZE, IP_TU_AUX, IP_
 from ..hashing import M32, clamp_unit, dim_key, reverse_bits32, u32_to_unit
 from ..owen import owen_scramble_of_reversed
 from ..sobol import (global_inverse_columns, gray_code, inverse_gray_code, sobol_global_index,
-                     sobol_in_pixel_u32, sobol_u32_tables, sobol_u32_tables_low)
+                     sobol_in_pixel_u32, sobol_u32_tables)
 from ..sobol_matrices import sobol_byte_tables, sobol_byte_tables_reversed, sobol_matrices
 
 INFO = SamplerInfo(
@@ -78,12 +78,6 @@ def block(ip, tu, tf, px, py, index, d0, count, key, out):
         # The renderer's default: the bit-reversed tables give reverse(v) directly, so
         # the scramble reverse(LK(reverse(v))) of finish_u32 needs one reversal, not two.
         rev = ip[IP_TU_AUX2]
-        if g < 65536:           # a pixel's first 2^16 samples: two byte tables, not four
-            for k in range(count):
-                d = d0 + k
-                rv = sobol_u32_tables_low(tu, rev, d, g)
-                out[k] = clamp_unit(u32_to_unit(owen_scramble_of_reversed(rv, dim_key(key, d) & M32)))
-            return
         for k in range(count):
             d = d0 + k
             rv = sobol_u32_tables(tu, rev, d, g)
