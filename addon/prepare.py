@@ -93,7 +93,7 @@ def render_arguments(settings, *, sampler=True) -> dict:
         "spp": int(settings.spp), "seed": int(settings.seed), "integrator": settings.integrator,
         "max_depth": int(settings.max_depth) if settings.max_depth > 0 else None,
         "rr_start_depth": int(settings.rr_start_depth), "rr_threshold": float(settings.rr_threshold),
-        "threads": threads,
+        "outline_samples": int(settings.outline_samples), "threads": threads,
     }
     from .properties import PLUGIN, capabilities, plugin_path
     if sampler and settings.sampler == PLUGIN:          # a sampler module file: its own name, registered by render()

@@ -134,6 +134,11 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
                                 description="A path plays Russian roulette once its throughput falls below "
                                             "this and survives with probability throughput / this; "
                                             "1 = the lecture's rule (survival = throughput)")
+    outline_samples: IntProperty(name="Outline Samples", default=8, min=1, max=4096, soft_max=64,
+                                 description="In pixels crossed by the outline of a light the camera sees, "
+                                             "positions per sample over which the light found before the "
+                                             "first bounce is averaged (a camera ray and a shadow ray each); "
+                                             "1 = off")
     threads: IntProperty(name="Threads", default=0, min=0, max=1024,
                          description="Worker threads of the tracer; 0 = the add-on preference's "
                                      "Default Threads (all cores unless set)")

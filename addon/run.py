@@ -36,7 +36,7 @@ import pathlib
 import sys
 
 OVERRIDES = ("sampler", "randomize", "mapping", "spp", "seed", "integrator", "max_depth", "rr_start_depth",
-             "rr_threshold",
+             "rr_threshold", "outline_samples",
              "threads")
 
 
@@ -86,6 +86,7 @@ def override_parser() -> argparse.ArgumentParser:
     ap.add_argument("--max-depth", dest="max_depth", type=int)
     ap.add_argument("--rr-start-depth", dest="rr_start_depth", type=int)
     ap.add_argument("--rr-threshold", dest="rr_threshold", type=float)
+    ap.add_argument("--outline-samples", dest="outline_samples", type=int)
     ap.add_argument("--threads", type=int)
     ap.add_argument("--frame", type=int, help="frame to render (default: the file's current frame)")
     ap.add_argument("--scene", help="scene name (default: the active scene)")

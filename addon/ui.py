@@ -70,6 +70,7 @@ class SAMPLING_LAB_PT_light_paths(SamplingLabPanel, bpy.types.Panel):
         layout.prop(s, "max_depth")
         layout.prop(s, "rr_start_depth")
         layout.prop(s, "rr_threshold")
+        layout.prop(s, "outline_samples")
         draw_hints(layout, hints.light_path_hints(s, context.scene.objects))
 
 

@@ -18,6 +18,7 @@ cycles per path sample spent in each part:
 * shading   -- hit point, frame, lobe sums, BSDF sampling, roulette, offset;
 * nee       -- light sampling and BSDF evaluation for next-event estimation;
 * shadow    -- the shadow rays' any-hit traversal;
+* outline   -- the extra positions of pixels on an emitter's outline (integrator.outline_direct_light);
 * film      -- statistics and the sum into the film.
 
 The rest of a path's cycles (loop control, the counter reads themselves) is
@@ -41,18 +42,19 @@ from tracer import integrator as K
 from tracer.borrow import borrowed
 from tracer.bvh import intersect_bvh
 from tracer.frame import orthonormal_basis, to_local
-from tracer.kernel_args import (S_NONFINITE, S_RAYS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT, O_RR_CAP_DEPTH,
+from tracer.emitter_edges import lattice_generator
+from tracer.kernel_args import (S_NONFINITE, S_RAYS, O_OUTLINE_LATTICE, O_OUTLINE_SAMPLES, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT, O_RR_CAP_DEPTH,
                                 O_SAFETY_DEPTH, F_RR_THRESHOLD, FilmArgs, make_settings, sampler_args, scene_args)
 from tracer.layout import LY_BASE, LY_BLOCK, LY_CHOICE, LY_LIGHT
 from tracer.lights import sample_light, select_light
-from tracer.render import RR_CAP_DEPTH, RR_THRESHOLD, SAFETY_DEPTH
+from tracer.render import OUTLINE_SAMPLES, RR_CAP_DEPTH, RR_THRESHOLD, SAFETY_DEPTH
 from tracer.sampling import make_context
 from tracer.sampling.block import sample_block_inline
 from tracer.sampling.kernel import pixel_sample_index, randomization_key
 from tracer.scene_arrays import M_COUNT, M_FIRST, TI_MATERIAL, flatten_scene
 
-PARTS = ("sampler", "camera", "bvh", "emission", "shading", "nee", "shadow", "film", "total")
-P_SAMPLER, P_CAMERA, P_BVH, P_EMISSION, P_SHADING, P_NEE, P_SHADOW, P_FILM, P_TOTAL = range(len(PARTS))
+PARTS = ("sampler", "camera", "bvh", "emission", "shading", "nee", "shadow", "outline", "film", "total")
+P_SAMPLER, P_CAMERA, P_BVH, P_EMISSION, P_SHADING, P_NEE, P_SHADOW, P_OUTLINE, P_FILM, P_TOTAL = range(len(PARTS))
 
 
 @intrinsic
@@ -116,6 +118,8 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
     root = opts[O_ROOT]
     light_root = opts[O_LIGHT_ROOT]
     n_lights = lights.shape[0]
+    outline = opts[O_OUTLINE_SAMPLES] > 1 and scene.emitter_px[y, x] != 0
+    outline_nee = nee and n_lights > 0 and max_depth != 0
     n_base = layout[LY_BASE]
     c0 = cycles()
     sample_block_inline(ip, tu, tf, x, y, idx, 0, K._bounce_base(layout, K.PREFETCH_BOUNCES + 1), key, ubuf)
@@ -189,6 +193,13 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
             c1 = cycles()
             prof[y, P_NEE] += c1 - c0 - (prof[y, P_SHADOW] - s0)
             c0 = c1
+        if outline:
+            L, extra = outline_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
+            rays += extra
+            outline = False
+            c1 = cycles()
+            prof[y, P_OUTLINE] += c1 - c0
+            c0 = c1
         ok, wi, wgt, pdf, delta = K.sample_bsdf(comp, layout, ub, first, n_comp, w_total, wo, front, fs, ft, ns,
                                                 ngo)
         if not ok:
@@ -212,7 +223,26 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
         skip = tri
         depth += 1
         prof[y, P_SHADING] += cycles() - c0
+    if outline:
+        c0 = cycles()
+        L, extra = outline_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
+        rays += extra
+        if outline_nee:
+            b1 = K._bounce_base(layout, 1)
+            K._record(ubuf[b1:], b1, layout[LY_BLOCK], rec, rec_row)
+            top = max(top, b1 + layout[LY_BLOCK])
+        prof[y, P_OUTLINE] += cycles() - c0
     return L[0], L[1], L[2], top, truncated, rays
+
+
+@njit(nogil=True, _nrt=False)
+def outline_light(L, with_nee, scene, film, layout, opts, ubuf, x, y, stack):
+    """integrator.outline_direct_light with trace_path's arguments."""
+    return K.outline_direct_light(L, opts[O_OUTLINE_SAMPLES], opts[O_OUTLINE_LATTICE], with_nee, scene.cam, layout,
+                                  ubuf, x, y, film.width, film.height, opts[O_POWER] != 0, opts[O_ROOT],
+                                  opts[O_LIGHT_ROOT], scene.tri_v, scene.tri_n, scene.tri_ng, scene.tri_i,
+                                  scene.tri_eps, scene.node_bounds, scene.node_info, scene.mat, scene.comp,
+                                  scene.lights, scene.light_cdf, scene.hittable, scene.background, stack)
 
 
 @njit(nogil=True, parallel=True)
@@ -281,7 +311,8 @@ def main(argv=None):
     settings = make_settings(arrays.layout(a.integrator, 1).as_array(), nee=a.integrator == "nee", max_depth=None,
                              power=True, safety_depth=SAFETY_DEPTH, rr_cap_depth=RR_CAP_DEPTH, root=arrays.root,
                              light_root=arrays.light_root, stack_size=arrays.bvh_stack_size,
-                             rr_threshold=RR_THRESHOLD)
+                             rr_threshold=RR_THRESHOLD, outline_samples=OUTLINE_SAMPLES,
+                             outline_lattice=lattice_generator(OUTLINE_SAMPLES))
     accum = np.zeros((h, w, 3))
     film = FilmArgs(w, h, accum, np.zeros((h, 5), np.int64), np.zeros((0, 1)), -1, -1)
     prof = np.zeros((h, len(PARTS)), np.int64)

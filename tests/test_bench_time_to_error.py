@@ -102,6 +102,8 @@ def test_a_flattening_error_is_reported_as_not_reached():
     (["--spp", "64,256", "--target-spp", "128"], "--target-spp 128 is not in --spp 64,256"),
     (["--blend", "/no/such/scene.blend"], "--blend /no/such/scene.blend: no such file"),
     (["--fit", "cubic"], "--fit"),
+    (["--outline-samples", "0"], "--outline-samples"),
+    (["--outline-samples", "8,5000"], "--outline-samples must be in [1, 4096], got 5000"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, argv, message):
     rc, out, err = run_cli(["bench", "time-to-error", "-o", str(tmp_path / "o"), *argv])
@@ -156,10 +158,14 @@ def test_tiny_cycles_vs_tracer_run_tables_cache_and_agreement(tmp_path):
     ref_path = ref_info["path"]
     assert "16x16_b16_spp256" in os.path.basename(ref_path)
 
-    # The same parameters again: the cached reference is reused, not rendered again.
+    # The same parameters again: the cached reference is reused, not rendered again; our
+    # renderer now twice, with and without the outline pixels' extra positions.
     mtime = os.stat(ref_path).st_mtime_ns
-    out2, summary2 = _run(tmp_path, "b")
+    out2, summary2 = _run(tmp_path, "b", "--outline-samples", "1,8")
     assert summary2["reference"]["rendered"] is False
+    with open(tmp_path / "b" / "time_to_error.csv", newline="") as fh:
+        assert {r["sampler"] for r in csv.DictReader(fh) if r["renderer"] == "sampling-lab"} == {
+            "random:none outline=1", "random:none outline=8"}
     assert "reference: reusing" in out2 or summary2["reference"]["path"] == ref_path
     assert os.stat(ref_path).st_mtime_ns == mtime
 

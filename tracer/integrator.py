@@ -44,8 +44,8 @@ from .bsdf import C_TYPE, C_WEIGHT, eval_lobe, is_delta, sample_material
 from .borrow import borrowed
 from .bvh import intersect_bvh, ray_meets_tree
 from .frame import orthonormal_basis, to_local, to_world
-from .kernel_args import (A_SUM, A_SUM_SQ, F_RR_THRESHOLD, N_ACCUM_MOMENTS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE,
-                          O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH, S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS,
+from .kernel_args import (A_SUM, A_SUM_SQ, F_RR_THRESHOLD, N_ACCUM_MOMENTS, O_OUTLINE_LATTICE,
+                          O_OUTLINE_SAMPLES, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH, S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS,
                           S_TRUNCATED)
 from .layout import (DIM_PIXEL_X, DIM_PIXEL_Y, LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT,
                      LY_RR_START)
@@ -143,8 +143,13 @@ def camera_ray(cam, layout, ubuf, x, y, width, height):
     """The camera ray through pixel (x, y) at the position in the pixel that
     the camera block ``ubuf`` holds (and the lens position, when the layout has
     a lens): (origin, unit direction)."""
-    ux = ubuf[DIM_PIXEL_X]
-    uy = ubuf[DIM_PIXEL_Y]
+    return camera_ray_at(cam, layout, ubuf, ubuf[DIM_PIXEL_X], ubuf[DIM_PIXEL_Y], x, y, width, height)
+
+
+@njit(**_STEP)
+def camera_ray_at(cam, layout, ubuf, ux, uy, x, y, width, height):
+    """The camera ray through the point (x + ux, y + uy) of the film (pixel
+    units), at the lens position the camera block ``ubuf`` holds."""
     fx = cam[CAM_FILM_X0] + (x + ux) / width * (cam[CAM_FILM_X1] - cam[CAM_FILM_X0])
     fy = cam[CAM_FILM_Y1] - (y + uy) / height * (cam[CAM_FILM_Y1] - cam[CAM_FILM_Y0])
     ox = 0.0
@@ -374,6 +379,60 @@ def next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, firs
             sel_total)
 
 
+# ---------------------------------------------------------------- pixels on an emitter's outline
+
+@njit(cache=True, nogil=True, _nrt=False)
+def outline_direct_light(L0, n, g, with_nee, cam, layout, ubuf, x, y, width, height, power, root, light_root,
+                         tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info, mat, comp, lights, light_cdf,
+                         hittable, background, stack):
+    """The mean over n positions in pixel (x, y) of the light a path finds
+    before its first bounce: the emission its camera ray sees and (``with_nee``)
+    the light sampled at its first vertex (next-event estimation, MIS-weighted).
+    ``L0`` is that of the path's own position; the n - 1 others are shifted from
+    it by the points (k / n, (k g mod n) / n), k = 1 .. n-1, of a rank-1 lattice
+    modulo 1, and take the path's lens and first-bounce light values.  Each
+    position is uniform in the pixel when the path's is, so the mean estimates
+    the same integral: unbiased, with the BSDF-sampled half of the MIS pair and
+    every later bounce left to the path itself.  For the pixels an emitter's
+    outline crosses (:mod:`tracer.emitter_edges`), where that light is a step
+    across the pixel.  Returns (mean RGB, rays traced)."""
+    ux0 = ubuf[DIM_PIXEL_X]
+    uy0 = ubuf[DIM_PIXEL_Y]
+    ub = ubuf[_bounce_base(layout, 1):]
+    er, eg, eb = L0
+    rays = 0
+    prev_sel = ((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), -1.0)
+    for k in range(1, n):
+        ux = ux0 + k / n
+        uy = uy0 + (k * g % n) / n
+        o, d = camera_ray_at(cam, layout, ubuf, ux - 1.0 if ux >= 1.0 else ux, uy - 1.0 if uy >= 1.0 else uy, x, y,
+                             width, height)
+        tri, t, b0, b1, b2 = intersect_bvh(o, d, 0.0, math.inf, -1, False, root, tri_v, node_bounds, node_info,
+                                           stack)
+        rays += 1
+        e = collect_emission(o, d, tri, t, True, with_nee, True, 0.0, prev_sel, power, light_root, (0.0, 0.0, 0.0),
+                             (1.0, 1.0, 1.0), tri_v, tri_i, tri_ng, tri_eps, node_bounds, node_info, mat, lights,
+                             hittable, background, stack)
+        if with_nee and tri >= 0:
+            m = tri_i[tri, TI_MATERIAL]
+            n_comp = int(mat[m, M_COUNT])
+            if n_comp > 0:
+                first = int(mat[m, M_FIRST])
+                p, ngo, ns, _front = shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i)
+                fs, ft = orthonormal_basis(ns)
+                wo = to_local((-d[0], -d[1], -d[2]), fs, ft, ns)
+                w_total, n_smooth = _lobe_totals(comp, first, n_comp)
+                if wo[2] > 0.0 and n_smooth > 0:
+                    e, shadow_rays, _sel = next_event(layout, power, root, ub, tri, p, ngo, tri_eps[tri], fs, ft, ns,
+                                                      wo, first, n_comp, w_total, e, (1.0, 1.0, 1.0), tri_v, tri_ng,
+                                                      tri_eps, node_bounds, node_info, comp, lights, light_cdf, stack)
+                    rays += shadow_rays
+        er += e[0]
+        eg += e[1]
+        eb += e[2]
+    return (er / n, eg / n, eb / n), rays
+
+
 # ---------------------------------------------------------------- BSDF sampling and Russian roulette
 
 @njit(**_STEP)
@@ -440,6 +499,11 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
     root = opts[O_ROOT]
     light_root = opts[O_LIGHT_ROOT]
     n_lights = lights.shape[0]
+    # A pixel on an emitter's outline averages the light found before the first bounce over
+    # several positions (outline_direct_light): once, after the first vertex's NEE, or at the
+    # end of a path that ended at its camera ray.
+    outline = opts[O_OUTLINE_SAMPLES] > 1 and scene.emitter_px[y, x] != 0
+    outline_nee = nee and n_lights > 0 and max_depth != 0
     n_base = layout[LY_BASE]
     sample_block_inline(ip, tu, tf, x, y, idx, 0, _bounce_base(layout, PREFETCH_BOUNCES + 1), key, ubuf)
     _record(ubuf, 0, n_base, rec, rec_row)
@@ -495,6 +559,13 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
                                                    n_comp, w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds,
                                                    node_info, comp, lights, light_cdf, stack)
             rays += shadow_rays
+        if outline:
+            L, extra = outline_direct_light(L, opts[O_OUTLINE_SAMPLES], opts[O_OUTLINE_LATTICE], outline_nee,
+                                            scene.cam, layout, ubuf, x, y, film.width, film.height, power, root,
+                                            light_root, tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info,
+                                            mat, comp, lights, light_cdf, hittable, background, stack)
+            rays += extra
+            outline = False
         ok, wi, wgt, pdf, delta = sample_bsdf(comp, layout, ub, first, n_comp, w_total, wo, front, fs, ft, ns, ngo)
         if not ok:
             break
@@ -513,6 +584,18 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         d = wi
         skip = tri
         depth += 1
+    if outline:
+        # The path ended at its camera ray (L: what that ray saw); the prefetched camera
+        # and first-bounce values are still in ubuf.
+        L, extra = outline_direct_light(L, opts[O_OUTLINE_SAMPLES], opts[O_OUTLINE_LATTICE], outline_nee, scene.cam,
+                                        layout, ubuf, x, y, film.width, film.height, power, root, light_root, tri_v,
+                                        tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info, mat, comp, lights,
+                                        light_cdf, hittable, background, stack)
+        rays += extra
+        if outline_nee:
+            b1 = _bounce_base(layout, 1)
+            _record(ubuf[b1:], b1, layout[LY_BLOCK], rec, rec_row)
+            top = max(top, b1 + layout[LY_BLOCK])
     return L[0], L[1], L[2], top, truncated, rays
 
 

@@ -28,7 +28,9 @@ O_SAFETY_DEPTH = 3     # hard cut of a path (counted as truncated)
 O_ROOT = 4             # root node of the solid geometry's BVH (-1: none)
 O_LIGHT_ROOT = 5       # root node of the light objects' BVH (-1: none)
 O_RR_CAP_DEPTH = 6     # bounce from which the Russian roulette survival is capped at 1 - 1 / it
-N_OPTS = 7
+O_OUTLINE_SAMPLES = 7  # positions per path sample at which an outline pixel evaluates the emission seen (1: off)
+O_OUTLINE_LATTICE = 8  # generator of their rank-1 lattice of shifts (tracer.emitter_edges.lattice_generator)
+N_OPTS = 9
 
 # Slots of the float options array ``Settings.fopts``.
 F_RR_THRESHOLD = 0     # Russian roulette survival min(1, max(beta) / it) (1: the lecture's rule)
@@ -66,6 +68,7 @@ class SceneArgs(NamedTuple):
     hittable: np.ndarray     # (S,) int64: lights rays can hit
     background: np.ndarray   # (3,) RGB
     cam: np.ndarray          # (N_CAM,) CAM_* slots
+    emitter_px: np.ndarray   # (H, W) uint8: pixels that may see an emitter's outline (tracer.emitter_edges)
 
 
 class FilmArgs(NamedTuple):
@@ -107,8 +110,9 @@ def sampler_args(ctx) -> SamplerArgs:
 
 
 def make_settings(layout_array, *, nee, max_depth, power, safety_depth, rr_cap_depth, root, light_root,
-                  stack_size, rr_threshold) -> Settings:
-    """``max_depth`` None: unlimited."""
+                  stack_size, rr_threshold, outline_samples=1, outline_lattice=1) -> Settings:
+    """``max_depth`` None: unlimited; ``outline_samples`` 1: no supersampling of
+    the emission seen directly in outline pixels."""
     opts = np.zeros(N_OPTS, dtype=np.int64)
     opts[O_NEE] = bool(nee)
     opts[O_MAX_DEPTH] = -1 if max_depth is None else max_depth
@@ -117,6 +121,8 @@ def make_settings(layout_array, *, nee, max_depth, power, safety_depth, rr_cap_d
     opts[O_RR_CAP_DEPTH] = rr_cap_depth
     opts[O_ROOT] = root
     opts[O_LIGHT_ROOT] = light_root
+    opts[O_OUTLINE_SAMPLES] = outline_samples
+    opts[O_OUTLINE_LATTICE] = outline_lattice
     fopts = np.zeros(N_FOPTS, dtype=np.float64)
     fopts[F_RR_THRESHOLD] = rr_threshold
     return Settings(np.asarray(layout_array, dtype=np.int64), opts, fopts, int(stack_size))

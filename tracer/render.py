@@ -18,6 +18,7 @@ from . import __version__
 from .integrator import render_rows
 from .kernel_args import (A_SUM, A_SUM_SQ, N_ACCUM, N_ACCUM_MOMENTS, N_STATS, S_DIMS, S_NONFINITE, S_OVERFLOW,
                           S_RAYS, S_TRUNCATED, FilmArgs, make_settings, sampler_args, scene_args)
+from .emitter_edges import lattice_generator
 from .scene import Scene
 from .scene_arrays import flatten_scene
 from .scene_io import validate_scene
@@ -38,6 +39,10 @@ RR_CAP_DEPTH = 1 << 12
 # Re-measured after the spread gate of solid-angle light sampling and the 4-wide BVH (128^2,
 # 256 spp, 2 seeds): 36.7e-6 at 1, 27.4e-6 at 0.7, 25.8e-6 at 0.5, 25.5e-6 at 0.35, 26.5e-6 at 0.25.
 RR_THRESHOLD = 0.5
+# Positions per path sample over which the pixels an emitter's outline crosses average the
+# light found before the first bounce (render(outline_samples=); tracer.emitter_edges).
+OUTLINE_SAMPLES = 8
+MAX_OUTLINE_SAMPLES = 4096
 BLOCK_SAMPLES = 1 << 17       # samples per kernel call within a pass (cancel latency)
 RECORD_DIMS = 256
 # Film memory per pixel: the float64 RGB accumulator, its pass snapshot (kept for a
@@ -158,7 +163,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
            max_depth=None, rr_start_depth=1, rr_threshold=RR_THRESHOLD, mapping="per-pixel", threads=None,
            progress=None, cancel=None,
            record_pixel=None, mis="power", continue_from=None, sampler_options=None,
-           moments=False, sampler_module=None) -> RenderResult:
+           moments=False, sampler_module=None, outline_samples=OUTLINE_SAMPLES) -> RenderResult:
     """Render ``scene`` progressively.
 
     Parameters
@@ -215,6 +220,16 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     sampler_module : str, path or list of them, or None
         Plug-in sampler file(s) to register first (:func:`tracer.register_sampler`),
         so that ``sampler`` may name a sampler they define.
+    outline_samples : int in [1, 4096]
+        In the pixels that the outline of a camera-visible emitter crosses
+        (:mod:`tracer.emitter_edges`), each path sample averages the light it
+        finds before its first bounce -- the emission its camera ray sees and
+        the light sampled at its first vertex -- over this many positions in the
+        pixel: its own and copies shifted by a rank-1 lattice, one camera ray
+        and at most one shadow ray each (:func:`tracer.integrator.
+        outline_direct_light`); 1 switches it off.  Unbiased either way; on the
+        Cornell box the default 8 takes the squared error of the lamp's
+        outline pixels down 2.8x at 256 spp.
 
     Returns
     -------
@@ -239,6 +254,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     max_depth = _check_int("max_depth", max_depth, 0, SAFETY_DEPTH, allow_none=True)
     rr_start_depth = _check_int("rr_start_depth", rr_start_depth, 0)
     rr_threshold = _check_rr_threshold(rr_threshold)
+    outline_samples = _check_int("outline_samples", outline_samples, 1, MAX_OUTLINE_SAMPLES)
     if rr_start_depth == 0 and max_depth is None:
         raise ValueError("Russian roulette is off (rr_start_depth=0) and max_depth is None: paths would "
                          "never end; give max_depth")
@@ -251,7 +267,8 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     state = continue_from._state if continue_from is not None else None
     settings = dict(sampler=sampler, randomize=randomize, mapping=mapping, seed=seed, integrator=integrator,
                     max_depth=max_depth, rr_start_depth=rr_start_depth, rr_threshold=rr_threshold, mis=mis,
-                    sampler_options=dict(sampler_options or {}), moments=bool(moments))
+                    sampler_options=dict(sampler_options or {}), moments=bool(moments),
+                    outline_samples=outline_samples)
     t_prep = time.perf_counter()
     if state is None:
         validate_scene(scene)
@@ -274,7 +291,9 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     kernel_settings = make_settings(layout.as_array(), nee=integrator == "nee", max_depth=max_depth,
                                     power=mis == "power", safety_depth=SAFETY_DEPTH, rr_cap_depth=RR_CAP_DEPTH,
                                     root=arrays.root, light_root=arrays.light_root,
-                                    stack_size=arrays.bvh_stack_size, rr_threshold=rr_threshold)
+                                    stack_size=arrays.bvh_stack_size, rr_threshold=rr_threshold,
+                                    outline_samples=outline_samples,
+                                    outline_lattice=lattice_generator(outline_samples))
 
     if record_pixel is not None:
         rx, ry = (int(v) for v in record_pixel)
@@ -344,7 +363,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     dims_used = int(stats[:, S_DIMS].max()) if h else 0
     params = {"sampler": ctx.name, "randomize": ctx.randomize, "mapping": ctx.mapping, "spp": film.spp,
               "seed": seed, "integrator": integrator, "max_depth": max_depth, "rr_start_depth": rr_start_depth,
-              "rr_threshold": rr_threshold, "mis": mis, "seconds": round(seconds, 6),
+              "rr_threshold": rr_threshold, "mis": mis, "outline_samples": outline_samples, "seconds": round(seconds, 6),
               "samples_per_second": film.spp * w * h / seconds if seconds > 0 else 0.0, "tracer_version": __version__, "dims_used": dims_used,
               "overflow_paths": int(totals[S_OVERFLOW]), "nonfinite": int(totals[S_NONFINITE]),
               "truncated_paths": int(totals[S_TRUNCATED]),

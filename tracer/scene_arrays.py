@@ -11,6 +11,7 @@ import numpy as np
 from .bsdf import (C_ALPHA, C_B, C_IOR, C_R, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX,
                    MIRROR, N_COMP_COLS, SMOOTH_ALPHA)
 from .bvh import WIDE_INFO, build_bvh, offset_tree
+from .emitter_edges import emitter_edge_pixels, outline_edges
 from .slab4 import ROW
 from .layout import DimensionLayout
 from .scene_io import MAX_RADIANCE
@@ -145,6 +146,7 @@ class SceneArrays:
     hittable: np.ndarray     # (S,) int64: lights rays can hit (suns with an angle, point/spot with a radius)
     background: np.ndarray   # (3,)
     cam: np.ndarray          # (N_CAM,) CAM_* slots
+    emitter_px: np.ndarray   # (H, W) uint8: 1 where a camera-visible emitter's outline may be seen (emitter_edges)
     width: int
     height: int
     has_mixtures: bool
@@ -216,6 +218,31 @@ def sun_cone(angle, irradiance):
         if np.all(np.isfinite(radiance)) and radiance.max() <= MAX_RADIANCE:
             return omc, radiance
     return 0.0, e
+
+
+def _emitter_pixels(camera, cam, tri_v, tri_ng, tri_mat, emissive, mat, lights, hittable, radius):
+    """The pixels where the outline of a camera-visible emitter may be seen
+    (tracer.emitter_edges): the outline edges of the camera-visible emissive
+    triangles, the bounding boxes of the camera-visible hittable lights (a
+    sun's disk as a sphere far along its direction)."""
+    m = np.asarray(camera.to_world, dtype=np.float64)
+    eye = m[:3, 3]
+    visible = [t for t in emissive if mat[tri_mat[t], M_CAMERA_VISIBLE] != 0.0]
+    edges = outline_edges(tri_v, tri_ng, tri_mat, visible, None if camera.aperture_radius > 0.0 else eye)
+    boxes = []
+    far = 1e6 * (radius + float(np.linalg.norm(eye)) + 1.0)
+    for l in hittable:
+        row = lights[l]
+        if row[L_CAMERA_VISIBLE] == 0.0:
+            continue
+        if row[L_TYPE] == LIGHT_SUN:
+            omc = row[L_SUN_OMC]
+            centre, r = eye + far * row[L_DIR:L_DIR + 3], far * math.sqrt(omc * (2.0 - omc))
+        else:
+            centre, r = row[L_POS:L_POS + 3], row[L_RADIUS]
+        boxes.append(np.concatenate([centre - r, centre + r]))
+    return emitter_edge_pixels(edges, np.array(boxes).reshape(-1, 6), m, camera.film_rect, camera.width,
+                               camera.height, camera.aperture_radius, camera.focus_distance, radius)
 
 
 def flatten_scene(scene) -> SceneArrays:
@@ -399,12 +426,13 @@ def flatten_scene(scene) -> SceneArrays:
     cam[CAM_FOCUS] = c.focus_distance
     if c.shutter is not None:
         cam[CAM_SHUTTER_OPEN], cam[CAM_SHUTTER_CLOSE] = c.shutter
+    emitter_px = _emitter_pixels(scene.camera, cam, tri_v, tri_ng, tri_mat, emissive, mat, lights, hittable, radius)
     return SceneArrays(tri_v=tri_v, tri_n=tri_n, tri_ng=np.ascontiguousarray(tri_ng), tri_i=tri_i,
                        tri_eps=tri_eps, tri_area=tri_area, node_bounds=node_bounds, node_info=node_info,
                        root=root, light_root=light_root,
                        bvh_stack_size=int(stack_size), mat=mat, comp=comp, lights=lights, light_cdf=cdf,
                        hittable=np.array(hittable, dtype=np.int64),
                        background=np.array(scene.background, dtype=np.float64),
-                       cam=cam, width=c.width, height=c.height, has_mixtures=has_mixtures,
+                       cam=cam, emitter_px=emitter_px, width=c.width, height=c.height, has_mixtures=has_mixtures,
                        has_lens=c.aperture_radius > 0.0, has_shutter=c.shutter is not None,
                        has_area_lights=has_area, scene_radius=radius)

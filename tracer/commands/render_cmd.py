@@ -27,6 +27,9 @@ def register(sub):
                    help="Russian roulette survival min(1, max throughput / it), in (0, 1] (default 0.5; "
                         "1 = the lecture's rule)")
     p.add_argument("--mis", default="power", choices=["power", "balance"])
+    p.add_argument("--outline-samples", type=int, default=None, metavar="N",
+                   help="positions per sample over which pixels on an emitter's outline average the light "
+                        "found before the first bounce (default 8; 1 = off)")
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--resolution", default=None, metavar="WxH",
                    help="override the film resolution: WxH, or a width (the film's aspect ratio kept)")
@@ -72,6 +75,9 @@ def register(sub):
     t.add_argument("-o", "--output", default="out/time-to-error", metavar="DIR",
                    help="output folder (default out/time-to-error)")
     t.add_argument("--overwrite", action="store_true", help="discard the finished runs in DIR")
+    t.add_argument("--outline-samples", default=None, metavar="N,...",
+                   help="our render's outline samples (render(outline_samples=)), a row per value, e.g. 1,8 "
+                        "(default: render's, 8; 1 = off)")
     t.add_argument("-q", "--quiet", action="store_true", help="only the final table")
     add_sampler_module_argument(b)
     b.set_defaults(func=cmd_bench)
@@ -131,7 +137,9 @@ def render_settings(defaults, args):
         max_depth=args.max_depth if args.max_depth is not None else defaults.get("max_depth"),
         rr_start_depth=args.rr_start_depth if args.rr_start_depth is not None else defaults.get("rr_start_depth", 1),
         mis=args.mis, threads=args.threads,
-        **_given(rr_threshold=args.rr_threshold if args.rr_threshold is not None else defaults.get("rr_threshold")))
+        **_given(rr_threshold=args.rr_threshold if args.rr_threshold is not None else defaults.get("rr_threshold"),
+                 outline_samples=args.outline_samples if args.outline_samples is not None
+                 else defaults.get("outline_samples")))
 
 
 def _given(**kw):
@@ -206,7 +214,9 @@ def _time_to_error(args):
                         bounces=args.bounces, integrator=args.integrator, reference_spp=args.reference_spp,
                         reference_cache=args.reference_cache, repeats=args.repeats, threads=args.threads,
                         cycles_pattern=args.cycles_pattern, target_spp=args.target_spp, fit=args.fit,
-                        mitsuba=args.mitsuba, mitsuba_sampler=args.mitsuba_sampler, overwrite=args.overwrite)
+                        mitsuba=args.mitsuba, mitsuba_sampler=args.mitsuba_sampler, overwrite=args.overwrite,
+                        outline_samples=(parse_int_list(args.outline_samples, flag="--outline-samples")
+                                         if args.outline_samples else None))
     progress = (lambda line: None) if args.quiet else (lambda line: print(line, flush=True))
     run_time_to_error(settings, log=progress, report=print)
     print(f"wrote {os.path.join(args.output, 'time_to_error.csv')}, time_to_error_fit.csv, runs.csv, "

@@ -52,6 +52,7 @@ import tempfile
 
 import numpy as np
 
+from ..render import MAX_OUTLINE_SAMPLES
 from .metrics import image_errors
 from .store import ResultTable, check_run_config, write_json
 
@@ -92,6 +93,7 @@ class Settings:
     mitsuba: str = "auto"              # auto | off | llvm_ad_rgb | scalar_rgb
     mitsuba_sampler: str = "independent"
     overwrite: bool = False
+    outline_samples: list = None       # our render(outline_samples=) values, a row each; None: its default
 
 
 def default_cache_dir():
@@ -111,6 +113,9 @@ def check_settings(s):
         raise ValueError("--spp: the time-to-error fit needs at least two sample counts")
     if s.bounces < 0:
         raise ValueError(f"--bounces must be >= 0, got {s.bounces}")
+    for n in s.outline_samples or []:
+        if not 1 <= n <= MAX_OUTLINE_SAMPLES:
+            raise ValueError(f"--outline-samples must be in [1, {MAX_OUTLINE_SAMPLES}], got {n}")
     if s.repeats < 1:
         raise ValueError(f"--repeats must be >= 1, got {s.repeats}")
     if s.threads is not None and s.threads < 1:
@@ -223,20 +228,23 @@ def cycles_reference_image(server, cache_dir, blend, params, log=print):
 
 # ------------------------------------------------------------------- renderers
 class OurRenderer:
-    """Sampling Lab (this process) with one sampler."""
+    """Sampling Lab (this process) with one sampler (and, when given, one
+    ``outline_samples`` value, named in the sampler label)."""
 
     renderer = "sampling-lab"
 
-    def __init__(self, scene, spec, settings, threads):
+    def __init__(self, scene, spec, settings, threads, outline_samples=None):
         self.scene, self.spec, self.s, self.threads = scene, spec, settings, threads
-        self.sampler = spec.label
+        self.outline = {} if outline_samples is None else {"outline_samples": int(outline_samples)}
+        self.sampler = spec.label if outline_samples is None else f"{spec.label} outline={int(outline_samples)}"
         from .study import small_scene
         self._render(small_scene(scene, 8), 1, 0)          # compile / load the kernels
 
     def _render(self, scene, spp, seed):
         from .. import render
         return render(scene, sampler=self.spec.sampler, randomize=self.spec.randomize, spp=int(spp), seed=int(seed),
-                      integrator=self.s.integrator, max_depth=self.s.bounces + 1, threads=self.threads)
+                      integrator=self.s.integrator, max_depth=self.s.bounces + 1, threads=self.threads,
+                      **self.outline)
 
     def render(self, spp, seed, tmp):
         res = self._render(self.scene, spp, seed)
@@ -387,7 +395,8 @@ def run_time_to_error(s, log=print, report=print):
                 log(f"mitsuba: {mts.info['mitsuba']} {mts.info['variant']}, sampler {mts.info['sampler']}, "
                     f"{mts.info['threads']} threads")
                 renderers.append(ServerRenderer(f"mitsuba-{mts.info['variant']}", s.mitsuba_sampler, mts))
-            renderers += [OurRenderer(scene, spec, s, threads) for spec in s.samplers]
+            renderers += [OurRenderer(scene, spec, s, threads, n) for spec in s.samplers
+                          for n in (s.outline_samples or [None])]
             _measure(renderers, runs, ref, s, threads, log)
         finally:
             if mts is not None:
