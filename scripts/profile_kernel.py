@@ -43,8 +43,9 @@ from tracer.borrow import borrowed
 from tracer.bvh import intersect_bvh
 from tracer.frame import orthonormal_basis, to_local
 from tracer.emitter_edges import lattice_generator
-from tracer.kernel_args import (S_NONFINITE, S_RAYS, O_OUTLINE_LATTICE, O_OUTLINE_SAMPLES, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT, O_RR_CAP_DEPTH,
-                                O_SAFETY_DEPTH, F_RR_THRESHOLD, FilmArgs, make_settings, sampler_args, scene_args)
+from tracer.kernel_args import (S_NONFINITE, S_RAYS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_OUTLINE_LATTICE,
+                                O_OUTLINE_SAMPLES, O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH, F_RR_THRESHOLD,
+                                FilmArgs, make_settings, sampler_args, scene_args)
 from tracer.layout import LY_BASE, LY_BLOCK, LY_CHOICE, LY_LIGHT
 from tracer.lights import sample_light, select_light
 from tracer.render import OUTLINE_SAMPLES, RR_CAP_DEPTH, RR_THRESHOLD, SAFETY_DEPTH

@@ -127,10 +127,25 @@ def test_mask_drops_the_shared_diagonal_of_a_flat_quad_and_keeps_a_silhouette():
     assert ridge in {tuple(e) for e in side}
 
 
-def test_mask_marks_every_pixel_when_an_emitter_reaches_the_lens_plane():
-    scene = _quad_scene([(-1.0, -1.0, 0.5), (1.0, -1.0, 0.5), (1.0, 1.0, -2.0), (-1.0, 1.0, -2.0)],
-                        aperture=0.01)
-    assert flatten_scene(scene).emitter_px.all()
+def test_mask_marks_every_pixel_when_an_outline_passes_through_the_lens():
+    # A flat quad whose edge runs along the optical axis through the lens (radius 0.01): seen
+    # from the lens points beside it, that edge crosses every part of the view.
+    corners = [(0.002, 0.002, 0.5), (0.002, 0.002, -2.0), (0.5, 0.3, -2.0), (0.5, 0.3, 0.5)]
+    assert flatten_scene(_quad_scene(corners, aperture=0.01)).emitter_px.all()
+    # The same quad moved off the lens: only pixels near its outline.
+    moved = [(x + 0.05, y, z) for x, y, z in corners]
+    assert not flatten_scene(_quad_scene(moved, aperture=0.01)).emitter_px.all()
+
+
+@pytest.mark.parametrize("far", [1e3, 1e12])
+def test_mask_of_an_emitter_reaching_far_beyond_the_view_is_its_edge_column(far):
+    # The half plane x < 0.0371 on z = -1, its other edges `far` away: only the column the
+    # near edge crosses (column 4 of 8 on the film [-0.5, 0.5]) is an outline pixel.
+    scene = _quad_scene([(-far, -far, -1.0), (0.0371, -far, -1.0), (0.0371, far, -1.0), (-far, far, -1.0)])
+    mask = flatten_scene(scene).emitter_px
+    expected = np.zeros_like(mask)
+    expected[:, 4] = 1
+    assert np.array_equal(mask, expected)
 
 
 def test_mask_is_empty_without_camera_visible_emitters():

@@ -23,8 +23,8 @@ emissive triangle that no other triangle of the same material shares with the
 same plane, or (for a pinhole) a silhouette edge, where the two triangles face
 the camera on different sides -- or, for a hittable light (a point or spot
 light with a radius, a sun with an angle), the projection of its bounding box.
-Where an emitter comes closer to the camera plane than ``Z_NEAR`` times the
-scene's size with a lens, every pixel is marked.  The mask decides only where
+Where an emitter that a camera ray may see reaches the lens plane (or the
+pinhole), every pixel is marked.  The mask decides only where
 the extra camera rays go: the estimate is unbiased with any mask; occluders in
 front of an emitter and emitters seen in mirrors are not outlines here.
 """
@@ -35,7 +35,8 @@ import math
 import numpy as np
 from numba import njit
 
-# Edges are clipped to z <= -Z_NEAR * scene size in camera space (the camera looks along -z).
+# With a lens, an emitter that a ray may see nearer to the lens plane than Z_NEAR times the lens
+# radius marks every pixel (its circle of confusion spans 1e9 film widths); the camera looks along -z.
 Z_NEAR = 1e-9
 
 
@@ -43,27 +44,36 @@ Z_NEAR = 1e-9
 def _mark_segment(mask, ax, ay, bx, by, rx, ry):
     """Mark the pixels (unit squares [x, x+1] x [y, y+1]) that the segment
     (ax, ay)-(bx, by), in pixel coordinates, meets once every pixel is widened
-    by rx, ry on each side: a separating-axis test on the x and y axes and the
-    segment's normal."""
+    by rx, ry on each side: a separating-axis test on the x and y axes (the
+    segment's bounding box) and on the segment's normal, solved per row for the
+    run of pixels it passes."""
     h, w = mask.shape
-    lo_x = math.floor(min(ax, bx) - rx)
-    hi_x = math.floor(max(ax, bx) + rx)
-    lo_y = math.floor(min(ay, by) - ry)
-    hi_y = math.floor(max(ay, by) + ry)
+    lo_x = np.floor(min(ax, bx) - rx)
+    hi_x = np.floor(max(ax, bx) + rx)
+    lo_y = np.floor(min(ay, by) - ry)
+    hi_y = np.floor(max(ay, by) + ry)
     if not (hi_x >= 0.0 and lo_x <= w - 1.0 and hi_y >= 0.0 and lo_y <= h - 1.0):
         return                                # outside the image (or not a number)
-    x0 = int(max(lo_x, 0.0))
-    x1 = int(min(hi_x, w - 1.0))
-    y0 = int(max(lo_y, 0.0))
-    y1 = int(min(hi_y, h - 1.0))
+    x_lo = max(lo_x, 0.0)
+    x_hi = min(hi_x, w - 1.0)
     nx = ay - by
     ny = bx - ax
     c = nx * ax + ny * ay                     # the segment's line: nx X + ny Y = c
     reach = abs(nx) * (0.5 + rx) + abs(ny) * (0.5 + ry)
-    for y in range(y0, y1 + 1):
-        for x in range(x0, x1 + 1):
-            if abs(nx * (x + 0.5) + ny * (y + 0.5) - c) <= reach:
-                mask[y, x] = 1
+    for y in range(int(max(lo_y, 0.0)), int(min(hi_y, h - 1.0)) + 1):
+        # Pixel centres X + 0.5 of this row within reach of the line: |nx X' + ny Y' - c| <= reach.
+        rest = c - ny * (y + 0.5)
+        if nx != 0.0:
+            u = (rest - reach) / nx - 0.5
+            v = (rest + reach) / nx - 0.5
+            first = max(x_lo, np.ceil(min(u, v)))
+            last = min(x_hi, np.floor(max(u, v)))
+        elif abs(rest) <= reach:
+            first, last = x_lo, x_hi
+        else:
+            continue
+        for x in range(int(first), int(last) + 1):
+            mask[y, x] = 1
 
 
 @njit(cache=True, nogil=True)
@@ -75,54 +85,90 @@ def _to_camera(inv, p):
 
 
 @njit(cache=True, nogil=True)
-def _mark_edge(mask, a, b, film, aperture, focus, z_near):
+def _clip(t0, t1, fa, fb):
+    """Liang-Barsky step: the parameter range [t0, t1] of the segment a + t (b - a)
+    where the affine function f (fa = f(a), fb = f(b)) is >= 0; t0 > t1: none."""
+    if fa < 0.0 and fb < 0.0:
+        return 1.0, 0.0
+    if fa < 0.0:
+        return max(t0, fa / (fa - fb)), t1
+    if fb < 0.0:
+        return t0, min(t1, fa / (fa - fb))
+    return t0, t1
+
+
+@njit(cache=True, nogil=True)
+def _mark_edge(mask, a, b, film, aperture, focus):
     """Mark the pixels of the camera-space edge a-b (see the module).  Returns
-    False when the edge reaches the lens plane with a lens (the caller then marks
-    every pixel)."""
+    False where every pixel is to be marked: the edge reaches the camera's
+    plane where a ray may see it (the lens plane with a lens, the pinhole
+    itself without).
+
+    The edge is first clipped (Liang-Barsky) to the region a camera ray through
+    the film, widened by a pixel, can reach: q_x / -q_z in [x0 - 1 px, x1 + 1 px]
+    (likewise y) for a pinhole; from a lens point o, |o| <= aperture, the film
+    point of q is (q_x - o_x) / -q_z + o_x / focus, so the bounds widen by
+    aperture (1 + -q_z / focus).  The projected end points then stay near the
+    film whatever the emitter's extent."""
     h, w = mask.shape
-    za = a[2]
-    zb = b[2]
-    if za > -z_near and zb > -z_near:
-        return True                           # behind the camera
-    if za > -z_near or zb > -z_near:
-        if aperture > 0.0:
-            return False
-        # Clip to z = -z_near (the part behind projects outside any finite film).
-        s = (-z_near - za) / (zb - za)
-        c = (a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1]), -z_near)
-        if za > -z_near:
-            a = c
-        else:
-            b = c
     x0, x1, y0, y1 = film[0], film[1], film[2], film[3]
     sx = w / (x1 - x0)
     sy = h / (y1 - y0)
+    lo_x, hi_x = x0 - 1.0 / sx, x1 + 1.0 / sx
+    lo_y, hi_y = y0 - 1.0 / sy, y1 + 1.0 / sy
+    t0 = 0.0
+    t1 = 1.0
+    for k in range(4):
+        fa = 0.0
+        fb = 0.0
+        for e in range(2):
+            q = a if e == 0 else b
+            depth = -q[2]
+            widen = aperture * (1.0 + depth / focus)
+            if k == 0:
+                f = q[0] - lo_x * depth + widen
+            elif k == 1:
+                f = hi_x * depth - q[0] + widen
+            elif k == 2:
+                f = q[1] - lo_y * depth + widen
+            else:
+                f = hi_y * depth - q[1] + widen
+            if e == 0:
+                fa = f
+            else:
+                fb = f
+        t0, t1 = _clip(t0, t1, fa, fb)
+        if t0 > t1:
+            return True                           # no camera ray can see it
+    pa = (a[0] + t0 * (b[0] - a[0]), a[1] + t0 * (b[1] - a[1]), a[2] + t0 * (b[2] - a[2]))
+    pb = (a[0] + t1 * (b[0] - a[0]), a[1] + t1 * (b[1] - a[1]), a[2] + t1 * (b[2] - a[2]))
+    # Nearer the camera's plane than Z_NEAR (times the lens radius with a lens): every pixel.
+    z_min = Z_NEAR * aperture
+    if not (-pa[2] > z_min and -pb[2] > z_min):
+        return False
     # Film point of a camera-space point q seen from the lens point o: q_xy / -q_z
     # + o (1 / focus - 1 / -q_z); |o| <= aperture widens the pinhole projection by r.
     r = 0.0
     if aperture > 0.0:
-        r = aperture * max(abs(1.0 / focus - 1.0 / -a[2]), abs(1.0 / focus - 1.0 / -b[2]))
-    pax = (a[0] / -a[2] - x0) * sx
-    pay = (y1 - a[1] / -a[2]) * sy
-    pbx = (b[0] / -b[2] - x0) * sx
-    pby = (y1 - b[1] / -b[2]) * sy
-    _mark_segment(mask, pax, pay, pbx, pby, r * sx, r * sy)
+        r = aperture * max(abs(1.0 / focus - 1.0 / -pa[2]), abs(1.0 / focus - 1.0 / -pb[2]))
+    _mark_segment(mask, (pa[0] / -pa[2] - x0) * sx, (y1 - pa[1] / -pa[2]) * sy, (pb[0] / -pb[2] - x0) * sx,
+                  (y1 - pb[1] / -pb[2]) * sy, r * sx, r * sy)
     return True
 
 
 @njit(cache=True, nogil=True)
-def _mark_edges(mask, edges, inv, film, aperture, focus, z_near):
+def _mark_edges(mask, edges, inv, film, aperture, focus):
     """Mark the pixels of the world-space edges (E, 6); False: mark all."""
     for e in range(edges.shape[0]):
         a = _to_camera(inv, edges[e, 0:3])
         b = _to_camera(inv, edges[e, 3:6])
-        if not _mark_edge(mask, a, b, film, aperture, focus, z_near):
+        if not _mark_edge(mask, a, b, film, aperture, focus):
             return False
     return True
 
 
 @njit(cache=True, nogil=True)
-def _mark_boxes(mask, boxes, inv, film, aperture, focus, z_near):
+def _mark_boxes(mask, boxes, inv, film, aperture, focus):
     """Mark the pixels of the projected bounding rectangle of each world-space
     box (B, 6: lo xyz, hi xyz), whole; False: a box reaches the camera plane
     (the caller marks every pixel)."""
@@ -138,7 +184,7 @@ def _mark_boxes(mask, boxes, inv, film, aperture, focus, z_near):
         for c in range(8):
             p = (boxes[k, 3 if c & 1 else 0], boxes[k, 4 if c & 2 else 1], boxes[k, 5 if c & 4 else 2])
             q = _to_camera(inv, p)
-            if not q[2] < -z_near:
+            if not q[2] < -Z_NEAR * max(abs(q[0]), max(abs(q[1]), abs(q[2]))):
                 return False
             r = aperture * abs(1.0 / focus - 1.0 / -q[2]) if aperture > 0.0 else 0.0
             fx = q[0] / -q[2]
@@ -187,7 +233,7 @@ def outline_edges(tri_v, tri_ng, tri_mat, emitters, eye=None):
     return np.array(out, dtype=np.float64).reshape(-1, 6)
 
 
-def emitter_edge_pixels(edges, boxes, cam_to_world, film_rect, width, height, aperture, focus, scene_size):
+def emitter_edge_pixels(edges, boxes, cam_to_world, film_rect, width, height, aperture, focus):
     """(height, width) uint8: 1 where a pixel may see one of the world-space
     ``edges`` (E, 6) of emitters' outlines, or the projected bounding rectangle
     of one of the ``boxes`` (B, 6: lo, hi) of hittable lights (see the module),
@@ -199,8 +245,7 @@ def emitter_edge_pixels(edges, boxes, cam_to_world, film_rect, width, height, ap
         return mask
     film = np.asarray(film_rect, dtype=np.float64)
     inv = _world_to_camera(cam_to_world)
-    z_near = Z_NEAR * max(float(scene_size), 1e-300)
-    args = (inv, film, float(aperture), float(focus), z_near)
+    args = (inv, film, float(aperture), float(focus))
     if not (_mark_edges(mask, np.ascontiguousarray(edges, dtype=np.float64).reshape(-1, 6), *args)
             and _mark_boxes(mask, np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 6), *args)):
         mask[:] = 1

@@ -44,9 +44,9 @@ from .bsdf import C_TYPE, C_WEIGHT, eval_lobe, is_delta, sample_material
 from .borrow import borrowed
 from .bvh import intersect_bvh, ray_meets_tree
 from .frame import orthonormal_basis, to_local, to_world
-from .kernel_args import (A_SUM, A_SUM_SQ, F_RR_THRESHOLD, N_ACCUM_MOMENTS, O_OUTLINE_LATTICE,
-                          O_OUTLINE_SAMPLES, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH, S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS,
-                          S_TRUNCATED)
+from .kernel_args import (A_SUM, A_SUM_SQ, F_RR_THRESHOLD, N_ACCUM_MOMENTS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE,
+                          O_OUTLINE_LATTICE, O_OUTLINE_SAMPLES, O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH,
+                          S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS, S_TRUNCATED)
 from .layout import (DIM_PIXEL_X, DIM_PIXEL_Y, LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT,
                      LY_RR_START)
 from .lights import (L_CAMERA_VISIBLE, L_RGB, L_TRI, L_TYPE, LIGHT_RECT, LIGHT_TRIANGLE, area_light_pdf,

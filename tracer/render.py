@@ -363,7 +363,8 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     dims_used = int(stats[:, S_DIMS].max()) if h else 0
     params = {"sampler": ctx.name, "randomize": ctx.randomize, "mapping": ctx.mapping, "spp": film.spp,
               "seed": seed, "integrator": integrator, "max_depth": max_depth, "rr_start_depth": rr_start_depth,
-              "rr_threshold": rr_threshold, "mis": mis, "outline_samples": outline_samples, "seconds": round(seconds, 6),
+              "rr_threshold": rr_threshold, "mis": mis, "outline_samples": outline_samples,
+              "seconds": round(seconds, 6),
               "samples_per_second": film.spp * w * h / seconds if seconds > 0 else 0.0, "tracer_version": __version__, "dims_used": dims_used,
               "overflow_paths": int(totals[S_OVERFLOW]), "nonfinite": int(totals[S_NONFINITE]),
               "truncated_paths": int(totals[S_TRUNCATED]),

@@ -242,7 +242,7 @@ def _emitter_pixels(camera, cam, tri_v, tri_ng, tri_mat, emissive, mat, lights, 
             centre, r = row[L_POS:L_POS + 3], row[L_RADIUS]
         boxes.append(np.concatenate([centre - r, centre + r]))
     return emitter_edge_pixels(edges, np.array(boxes).reshape(-1, 6), m, camera.film_rect, camera.width,
-                               camera.height, camera.aperture_radius, camera.focus_distance, radius)
+                               camera.height, camera.aperture_radius, camera.focus_distance)
 
 
 def flatten_scene(scene) -> SceneArrays:

@@ -18,13 +18,17 @@ from sampling_lab.addon.prepare import PrepareError, prepare_render
 # Max Depth 0 = no limit (None); Threads 0 = the preference's Default Threads (0 there: None, all cores).
 CASES = {
     "explicit": ({"sampler": "halton", "randomize": "owen", "mapping": "global", "spp": 3, "seed": 5,
-                  "integrator": "path", "max_depth": 4, "rr_start_depth": 2, "rr_threshold": 0.25, "threads": 1},
+                  "integrator": "path", "max_depth": 4, "rr_start_depth": 2, "rr_threshold": 0.25,
+                  "outline_samples": 3, "threads": 1},
                  {"sampler": "halton", "randomize": "owen", "mapping": "global", "spp": 3, "seed": 5,
-                  "integrator": "path", "max_depth": 4, "rr_start_depth": 2, "rr_threshold": 0.25, "threads": 1}),
+                  "integrator": "path", "max_depth": 4, "rr_start_depth": 2, "rr_threshold": 0.25,
+                  "outline_samples": 3, "threads": 1}),
     "zeros": ({"sampler": "sobol", "randomize": "digit-shift", "mapping": "per-pixel", "spp": 2, "seed": 0,
-               "integrator": "nee", "max_depth": 0, "rr_start_depth": 1, "rr_threshold": 1.0, "threads": 0},
+               "integrator": "nee", "max_depth": 0, "rr_start_depth": 1, "rr_threshold": 1.0,
+               "outline_samples": 1, "threads": 0},
               {"sampler": "sobol", "randomize": "digit-shift", "mapping": "per-pixel", "spp": 2, "seed": 0,
-               "integrator": "nee", "max_depth": None, "rr_start_depth": 1, "rr_threshold": 1.0, "threads": None}),
+               "integrator": "nee", "max_depth": None, "rr_start_depth": 1, "rr_threshold": 1.0,
+               "outline_samples": 1, "threads": None}),
 }
 ARGUMENTS = tuple(CASES["explicit"][1])
 
