@@ -212,25 +212,37 @@ def outline_edges(tri_v, tri_ng, tri_mat, emitters, eye=None):
     into tri_v (T, 9)): each edge that no other of them shares with the same
     material and plane (coplanar same-material neighbours emit the same radiance on
     both sides), and, seen from the point ``eye`` (a pinhole), each shared edge
-    whose two triangles face it on different sides (a silhouette)."""
-    owners = {}
-    for t in emitters:
-        corners = [tuple(tri_v[t, 3 * i:3 * i + 3]) for i in range(3)]
-        for i in range(3):
-            owners.setdefault(tuple(sorted((corners[i], corners[(i + 1) % 3]))), []).append(t)
-    out = []
-    for (a, b), ts in owners.items():
-        keep = len(ts) != 2 or tri_mat[ts[0]] != tri_mat[ts[1]]
-        if not keep:
-            n0, n1 = tri_ng[ts[0]], tri_ng[ts[1]]
-            keep = float(n0 @ n1) < 1.0 - 1e-9
-            if keep and eye is not None:
-                side0 = float(n0 @ (np.asarray(eye) - tri_v[ts[0], 0:3]))
-                side1 = float(n1 @ (np.asarray(eye) - tri_v[ts[1], 0:3]))
-                keep = (side0 > 0.0) != (side1 > 0.0)
-        if keep:
-            out.append(a + b)
-    return np.array(out, dtype=np.float64).reshape(-1, 6)
+    whose two triangles face it on different sides (a silhouette).  An edge is
+    (lower end, upper end) in lexicographic order; edges are shared when their
+    end points are equal."""
+    t = np.asarray(emitters, dtype=np.int64).reshape(-1)
+    if len(t) == 0:
+        return np.zeros((0, 6))
+    corners = tri_v[t].reshape(-1, 3, 3)
+    a = corners.reshape(-1, 3)
+    b = np.roll(corners, -1, axis=1).reshape(-1, 3)
+    owner = np.repeat(t, 3)
+    later = (b[:, 0] < a[:, 0]) | ((b[:, 0] == a[:, 0]) & ((b[:, 1] < a[:, 1]) | ((b[:, 1] == a[:, 1]) &
+                                                                               (b[:, 2] < a[:, 2]))))
+    edges = np.hstack([np.where(later[:, None], b, a), np.where(later[:, None], a, b)])
+    order = np.lexsort(edges.T[::-1])
+    edges, owner = edges[order], owner[order]
+    new_group = np.ones(len(edges), dtype=bool)
+    new_group[1:] = np.any(edges[1:] != edges[:-1], axis=1)
+    start = np.flatnonzero(new_group)
+    count = np.diff(np.append(start, len(edges)))
+    keep = count != 2
+    pair = np.flatnonzero(count == 2)
+    t0, t1 = owner[start[pair]], owner[start[pair] + 1]
+    n0, n1 = tri_ng[t0], tri_ng[t1]
+    shared_keep = (tri_mat[t0] != tri_mat[t1]) | (np.einsum("ij,ij->i", n0, n1) < 1.0 - 1e-9)
+    if eye is not None:
+        e = np.asarray(eye, dtype=np.float64)
+        side0 = np.einsum("ij,ij->i", n0, e - tri_v[t0, 0:3]) > 0.0
+        side1 = np.einsum("ij,ij->i", n1, e - tri_v[t1, 0:3]) > 0.0
+        shared_keep &= (tri_mat[t0] != tri_mat[t1]) | (side0 != side1)
+    keep[pair] = shared_keep
+    return np.ascontiguousarray(edges[start[keep]])
 
 
 def emitter_edge_pixels(edges, boxes, cam_to_world, film_rect, width, height, aperture, focus):
