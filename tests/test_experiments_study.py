@@ -131,9 +131,19 @@ def test_study_summary_fields(done_study):
 
 def test_random_rmse_halves_with_4x_spp(done_study):
     # MC: RMSE(8) / RMSE(2) = 1/2 -- a reference-noise floor or per-seed correlation would break it.
-    summary, _, _ = done_study
+    # Tolerance: 4 standard errors of the ratio, from the spread of the per-seed squared errors
+    # (delta method: rel. SE of sqrt(m8 / m2) = 1/2 sqrt((se8 / m8)^2 + (se2 / m2)^2)).
+    summary, outdir, _ = done_study
     per = {p["spp"]: p["rmse"] for p in summary["random:none"]["per_spp"]}
-    assert per[8] / per[2] == pytest.approx(0.5, rel=0.15)
+    rel = []
+    for spp in (2, 8):
+        mse = np.array([float(r["rmse"]) ** 2 for r in _rows(outdir)
+                        if r["sampler"] == "random" and int(r["spp"]) == spp])
+        assert len(mse) == SEEDS
+        rel.append(mse.std(ddof=1) / math.sqrt(len(mse)) / mse.mean())
+    tolerance = 4.0 * 0.5 * math.hypot(*rel)
+    assert tolerance < 0.5              # still tells 1/2 from 1 (no gain) and 1/4
+    assert per[8] / per[2] == pytest.approx(0.5, rel=max(tolerance, 0.05))
 
 
 def test_plots_and_crops(done_study):
