@@ -43,7 +43,7 @@ from tracer.borrow import borrowed
 from tracer.bvh import intersect_bvh
 from tracer.frame import orthonormal_basis, to_local
 from tracer.emitter_edges import lattice_generator
-from tracer.kernel_args import (S_NONFINITE, S_RAYS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_OUTLINE_LATTICE,
+from tracer.kernel_args import (S_NONFINITE, S_RAYS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE,
                                 O_OUTLINE_SAMPLES, O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH, F_RR_THRESHOLD,
                                 FilmArgs, make_settings, sampler_args, scene_args)
 from tracer.layout import LY_BASE, LY_BLOCK, LY_CHOICE, LY_LIGHT
@@ -195,7 +195,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
             prof[y, P_NEE] += c1 - c0 - (prof[y, P_SHADOW] - s0)
             c0 = c1
         if outline:
-            L, extra = outline_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
+            L, extra = K.outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
             rays += extra
             outline = False
             c1 = cycles()
@@ -226,7 +226,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
         prof[y, P_SHADING] += cycles() - c0
     if outline:
         c0 = cycles()
-        L, extra = outline_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
+        L, extra = K.outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
         rays += extra
         if outline_nee:
             b1 = K._bounce_base(layout, 1)
@@ -234,16 +234,6 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
             top = max(top, b1 + layout[LY_BLOCK])
         prof[y, P_OUTLINE] += cycles() - c0
     return L[0], L[1], L[2], top, truncated, rays
-
-
-@njit(nogil=True, _nrt=False)
-def outline_light(L, with_nee, scene, film, layout, opts, ubuf, x, y, stack):
-    """integrator.outline_direct_light with trace_path's arguments."""
-    return K.outline_direct_light(L, opts[O_OUTLINE_SAMPLES], opts[O_OUTLINE_LATTICE], with_nee, scene.cam, layout,
-                                  ubuf, x, y, film.width, film.height, opts[O_POWER] != 0, opts[O_ROOT],
-                                  opts[O_LIGHT_ROOT], scene.tri_v, scene.tri_n, scene.tri_ng, scene.tri_i,
-                                  scene.tri_eps, scene.node_bounds, scene.node_info, scene.mat, scene.comp,
-                                  scene.lights, scene.light_cdf, scene.hittable, scene.background, stack)
 
 
 @njit(nogil=True, parallel=True)

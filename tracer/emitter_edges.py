@@ -98,6 +98,23 @@ def _clip(t0, t1, fa, fb):
 
 
 @njit(cache=True, nogil=True)
+def _side(k, q, lo_x, hi_x, lo_y, hi_y, aperture, focus):
+    """Side k (0..3: left, right, bottom, top) of the region a camera ray through
+    the film bounds [lo_x, hi_x] x [lo_y, hi_y] can reach, as an affine function of
+    the camera-space point q: >= 0 inside.  A lens of radius ``aperture`` focused
+    at ``focus`` widens each side by aperture (1 + -q_z / focus)."""
+    depth = -q[2]
+    widen = aperture * (1.0 + depth / focus)
+    if k == 0:
+        return q[0] - lo_x * depth + widen
+    if k == 1:
+        return hi_x * depth - q[0] + widen
+    if k == 2:
+        return q[1] - lo_y * depth + widen
+    return hi_y * depth - q[1] + widen
+
+
+@njit(cache=True, nogil=True)
 def _mark_edge(mask, a, b, film, aperture, focus):
     """Mark the pixels of the camera-space edge a-b (see the module).  Returns
     False where every pixel is to be marked: the edge reaches the camera's
@@ -119,24 +136,8 @@ def _mark_edge(mask, a, b, film, aperture, focus):
     t0 = 0.0
     t1 = 1.0
     for k in range(4):
-        fa = 0.0
-        fb = 0.0
-        for e in range(2):
-            q = a if e == 0 else b
-            depth = -q[2]
-            widen = aperture * (1.0 + depth / focus)
-            if k == 0:
-                f = q[0] - lo_x * depth + widen
-            elif k == 1:
-                f = hi_x * depth - q[0] + widen
-            elif k == 2:
-                f = q[1] - lo_y * depth + widen
-            else:
-                f = hi_y * depth - q[1] + widen
-            if e == 0:
-                fa = f
-            else:
-                fb = f
+        fa = _side(k, a, lo_x, hi_x, lo_y, hi_y, aperture, focus)
+        fb = _side(k, b, lo_x, hi_x, lo_y, hi_y, aperture, focus)
         t0, t1 = _clip(t0, t1, fa, fb)
         if t0 > t1:
             return True                           # no camera ray can see it

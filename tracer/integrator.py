@@ -382,9 +382,7 @@ def next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, firs
 # ---------------------------------------------------------------- pixels on an emitter's outline
 
 @njit(cache=True, nogil=True, _nrt=False)
-def outline_direct_light(L0, n, g, with_nee, cam, layout, ubuf, x, y, width, height, power, root, light_root,
-                         tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info, mat, comp, lights, light_cdf,
-                         hittable, background, stack):
+def outline_direct_light(L0, with_nee, scene, film, layout, opts, ubuf, x, y, stack):
     """The mean over n positions in pixel (x, y) of the light a path finds
     before its first bounce: the emission its camera ray sees and (``with_nee``)
     the light sampled at its first vertex (next-event estimation, MIS-weighted).
@@ -395,7 +393,20 @@ def outline_direct_light(L0, n, g, with_nee, cam, layout, ubuf, x, y, width, hei
     the same integral: unbiased, with the BSDF-sampled half of the MIS pair and
     every later bounce left to the path itself.  For the pixels an emitter's
     outline crosses (:mod:`tracer.emitter_edges`), where that light is a step
-    across the pixel.  Returns (mean RGB, rays traced)."""
+    across the pixel.  n and the lattice's generator g are the settings'
+    ``O_OUTLINE_SAMPLES`` and ``O_OUTLINE_LATTICE``.  Returns (mean RGB, rays
+    traced)."""
+    n = opts[O_OUTLINE_SAMPLES]
+    g = opts[O_OUTLINE_LATTICE]
+    power = opts[O_POWER] != 0
+    root = opts[O_ROOT]
+    light_root = opts[O_LIGHT_ROOT]
+    cam, width, height = scene.cam, film.width, film.height
+    tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info = (scene.tri_v, scene.tri_n, scene.tri_ng,
+                                                                     scene.tri_i, scene.tri_eps, scene.node_bounds,
+                                                                     scene.node_info)
+    mat, comp, lights, light_cdf, hittable, background = (scene.mat, scene.comp, scene.lights, scene.light_cdf,
+                                                          scene.hittable, scene.background)
     ux0 = ubuf[DIM_PIXEL_X]
     uy0 = ubuf[DIM_PIXEL_Y]
     ub = ubuf[_bounce_base(layout, 1):]
@@ -560,10 +571,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
                                                    node_info, comp, lights, light_cdf, stack)
             rays += shadow_rays
         if outline:
-            L, extra = outline_direct_light(L, opts[O_OUTLINE_SAMPLES], opts[O_OUTLINE_LATTICE], outline_nee,
-                                            scene.cam, layout, ubuf, x, y, film.width, film.height, power, root,
-                                            light_root, tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info,
-                                            mat, comp, lights, light_cdf, hittable, background, stack)
+            L, extra = outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
             rays += extra
             outline = False
         ok, wi, wgt, pdf, delta = sample_bsdf(comp, layout, ub, first, n_comp, w_total, wo, front, fs, ft, ns, ngo)
@@ -587,10 +595,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
     if outline:
         # The path ended at its camera ray (L: what that ray saw); the prefetched camera
         # and first-bounce values are still in ubuf.
-        L, extra = outline_direct_light(L, opts[O_OUTLINE_SAMPLES], opts[O_OUTLINE_LATTICE], outline_nee, scene.cam,
-                                        layout, ubuf, x, y, film.width, film.height, power, root, light_root, tri_v,
-                                        tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info, mat, comp, lights,
-                                        light_cdf, hittable, background, stack)
+        L, extra = outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
         rays += extra
         if outline_nee:
             b1 = _bounce_base(layout, 1)
