@@ -148,6 +148,93 @@ def test_mask_of_an_emitter_reaching_far_beyond_the_view_is_its_edge_column(far)
     assert np.array_equal(mask, expected)
 
 
+def _point_light_mask(position, radius, size=16):
+    """The mask of a camera-visible point light with a radius (its disk faces the
+    shaded point, so its bounding box is that of the sphere), pinhole at the origin
+    looking along -z, film [-0.5, 0.5]^2 on z = -1."""
+    cam = Camera(to_world=np.eye(4), width=size, height=size, film_rect=(-0.5, 0.5, -0.5, 0.5))
+    light = Light("point", position=tuple(position), intensity=(1.0, 1.0, 1.0), radius=radius, camera_visible=True)
+    return flatten_scene(Scene(camera=cam, lights=[light])).emitter_px.astype(bool)
+
+
+def _rays_meeting(size, centre, radius, n=16):
+    """Per pixel of the camera above: whether some of n x n ray positions meet the
+    sphere, and whether some meet its bounding box (numpy ray casting, slab test)."""
+    u = (np.arange(n) + 0.5) / n
+    px, py = np.meshgrid(np.arange(size), np.arange(size))
+    fx = -0.5 + (px[..., None, None] + u[None, None, :, None]) / size
+    fy = 0.5 - (py[..., None, None] + u[None, None, None, :]) / size
+    fx, fy = np.broadcast_arrays(fx, fy)
+    d = np.stack([fx, fy, -np.ones_like(fx)], axis=-1)
+    c = np.asarray(centre, dtype=np.float64)
+    # Sphere: |t d - c| <= r for some t > 0.
+    b = d @ c
+    dd = np.einsum("...i,...i", d, d)
+    disc = b * b - dd * (c @ c - radius * radius)
+    t_far = (b + np.sqrt(np.maximum(disc, 0.0))) / dd
+    sphere = (disc >= 0.0) & (t_far > 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t0 = (c - radius) / d
+        t1 = (c + radius) / d
+    near = np.maximum(np.minimum(t0, t1).max(axis=-1), 0.0)
+    far = np.maximum(t0, t1).min(axis=-1)
+    box = near <= far
+    return sphere.any(axis=(2, 3)), box.any(axis=(2, 3))
+
+
+@pytest.mark.parametrize("position", [(0.0, 0.0, 2.0), (3.0, 0.0, 0.0), (-2.0, 1.0, 0.3)])
+def test_a_light_behind_or_beside_the_camera_marks_nothing(position):
+    # Boxes wholly behind the camera's plane, or across it out of the view, were once marked
+    # as "reaching the camera plane": every pixel, eight camera rays each, for nothing.
+    assert not _point_light_mask(position, 0.5).any()
+
+
+def test_a_light_across_the_camera_plane_marks_its_visible_part():
+    centre, radius = (0.45, 0.1, -0.35), 0.4         # depths -0.05 .. 0.75: across the camera's plane
+    mask = _point_light_mask(centre, radius)
+    sphere, box = _rays_meeting(16, centre, radius)
+    assert sphere.sum() > 10
+    assert np.all(mask[sphere])                      # every pixel that sees the light
+    rows, cols = np.nonzero(box)                     # ... and nothing beyond the box's pixels' rectangle
+    inside = np.zeros_like(mask)
+    inside[max(rows.min() - 1, 0):rows.max() + 2, max(cols.min() - 1, 0):cols.max() + 2] = True
+    assert np.all(inside[mask])
+    assert not mask.all()
+
+
+@pytest.mark.parametrize("travel", [(0.0, 0.0, -1.0), (0.0, 0.0, 1.0)])
+def test_a_sun_disk_marks_the_pixels_that_see_it(travel):
+    # The sun lies opposite to where its light travels: behind the camera for travel -z
+    # (the bundled outdoor and extremes scenes: every pixel was marked), ahead for +z.
+    angle, size = 0.2, 16
+    cam = Camera(to_world=np.eye(4), width=size, height=size, film_rect=(-0.5, 0.5, -0.5, 0.5))
+    sun = Light("directional", direction=travel, irradiance=(1.0, 1.0, 1.0), angle=angle, camera_visible=True)
+    mask = flatten_scene(Scene(camera=cam, lights=[sun])).emitter_px.astype(bool)
+    u = (np.arange(16) + 0.5) / 16
+    fx = -0.5 + (np.arange(size)[:, None] + u[None, :]).ravel() / size
+    fy = 0.5 - (np.arange(size)[:, None] + u[None, :]).ravel() / size
+    gx, gy = np.meshgrid(fx, fy)
+    # Rays within the disk's angular radius of the direction towards the sun.
+    towards = -np.asarray(travel)
+    cos = (gx * towards[0] + gy * towards[1] - towards[2]) / np.sqrt(gx * gx + gy * gy + 1.0)
+    sees = (cos >= math.cos(angle / 2)).reshape(size, 16, size, 16).any(axis=(1, 3))
+    if travel[2] < 0:
+        assert not sees.any() and not mask.any()
+        return
+    assert sees.sum() >= 4 and np.all(mask[sees])
+    grown = sees.copy()
+    for _ in range(2):
+        grown[1:] |= grown[:-1].copy()
+        grown[:-1] |= grown[1:].copy()
+        grown[:, 1:] |= grown[:, :-1].copy()
+        grown[:, :-1] |= grown[:, 1:].copy()
+    assert np.all(grown[mask])
+
+
+def test_a_light_around_the_eye_marks_every_pixel():
+    assert _point_light_mask((0.1, 0.0, 0.0), 0.5).all()
+
+
 def test_mask_is_empty_without_camera_visible_emitters():
     scene = _half_plane_scene(0.03)
     scene.materials[0].light_object = True

@@ -22,9 +22,10 @@ projection of an outline edge of a camera-visible emitter -- an edge of an
 emissive triangle that no other triangle of the same material shares with the
 same plane, or (for a pinhole) a silhouette edge, where the two triangles face
 the camera on different sides -- or, for a hittable light (a point or spot
-light with a radius, a sun with an angle), the projection of its bounding box.
-Where an emitter that a camera ray may see reaches the lens plane (or the
-pinhole), every pixel is marked.  The mask decides only where
+light with a radius, a sun with an angle), the projection of the part of its
+bounding box in front of the camera (nothing for a box behind it).  Where an
+emitter that a camera ray may see reaches the lens (or the pinhole), every
+pixel is marked.  The mask decides only where
 the extra camera rays go: the estimate is unbiased with any mask; occluders in
 front of an emitter and emitters seen in mirrors are not outlines here.
 """
@@ -168,32 +169,82 @@ def _mark_edges(mask, edges, inv, film, aperture, focus):
     return True
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _box_distance(box, p):
+    """Distance from the point p to the axis-aligned box (lo xyz, hi xyz); 0 inside."""
+    s = 0.0
+    for a in range(3):
+        g = max(box[a] - p[a], max(0.0, p[a] - box[3 + a]))
+        s += g * g
+    return math.sqrt(s)
+
+
 @njit(cache=True, nogil=True)
-def _mark_boxes(mask, boxes, inv, film, aperture, focus):
+def _mark_boxes(mask, boxes, inv, film, aperture, focus, eye, stretch):
     """Mark the pixels of the projected bounding rectangle of each world-space
-    box (B, 6: lo xyz, hi xyz), whole; False: a box reaches the camera plane
-    (the caller marks every pixel)."""
+    box (B, 6: lo xyz, hi xyz), whole; False: a box reaches the lens (the caller
+    marks every pixel).
+
+    Camera rays travel from the lens plane (depth -z = 0) to positive depths.
+    Of a box, the part at depths >= d0 (d0 = Z_NEAR times the box's farthest
+    corner's distance) is a convex polytope whose vertices are the box corners
+    at depth >= d0 and the points where box edges cross depth d0; its
+    projection, widened by each vertex's circle of confusion, lies in the
+    bounding rectangle of theirs.  A camera ray is at depth z < d0 only within
+    aperture (1 + d0 / focus) + d0 |(f_x, f_y, 1)| of the eye (f: the widened
+    film's farthest corner), so a box farther from the eye than that (in
+    camera units: world distance / ``stretch``, the camera matrix's largest
+    singular value) is seen only through that polytope; a box behind the camera
+    marks nothing.  Nearer boxes mark every pixel."""
     h, w = mask.shape
     x0, x1, y0, y1 = film[0], film[1], film[2], film[3]
     sx = w / (x1 - x0)
     sy = h / (y1 - y0)
+    fx_far = max(abs(x0 - 1.0 / sx), abs(x1 + 1.0 / sx))
+    fy_far = max(abs(y0 - 1.0 / sy), abs(y1 + 1.0 / sy))
+    reach = math.sqrt(fx_far * fx_far + fy_far * fy_far + 1.0)
+    q = np.empty((8, 3))
     for k in range(boxes.shape[0]):
+        scale = 0.0
+        for c in range(8):
+            p = _to_camera(inv, (boxes[k, 3 if c & 1 else 0], boxes[k, 4 if c & 2 else 1],
+                                 boxes[k, 5 if c & 4 else 2]))
+            q[c, 0], q[c, 1], q[c, 2] = p
+            scale = max(scale, math.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]))
+        d0 = Z_NEAR * scale
+        near = aperture * (1.0 + d0 / focus) + d0 * reach
+        if not _box_distance(boxes[k], eye) > stretch * near:
+            return False
         lo_x = math.inf
         hi_x = -math.inf
         lo_y = math.inf
         hi_y = -math.inf
         for c in range(8):
-            p = (boxes[k, 3 if c & 1 else 0], boxes[k, 4 if c & 2 else 1], boxes[k, 5 if c & 4 else 2])
-            q = _to_camera(inv, p)
-            if not q[2] < -Z_NEAR * max(abs(q[0]), max(abs(q[1]), abs(q[2]))):
-                return False
-            r = aperture * abs(1.0 / focus - 1.0 / -q[2]) if aperture > 0.0 else 0.0
-            fx = q[0] / -q[2]
-            fy = q[1] / -q[2]
-            lo_x = min(lo_x, (fx - r - x0) * sx)
-            hi_x = max(hi_x, (fx + r - x0) * sx)
-            lo_y = min(lo_y, (y1 - fy - r) * sy)
-            hi_y = max(hi_y, (y1 - fy + r) * sy)
+            for e in range(4):
+                # e = 0: corner c itself; e = 1..3: where the edge to the corner across axis e - 1 crosses d0.
+                if e == 0:
+                    if not -q[c, 2] >= d0:
+                        continue
+                    px, py, depth = q[c, 0], q[c, 1], -q[c, 2]
+                else:
+                    o = c ^ (1 << (e - 1))
+                    za = -q[c, 2] - d0
+                    zb = -q[o, 2] - d0
+                    if not (o > c and za * zb < 0.0):
+                        continue
+                    t = za / (za - zb)
+                    px = q[c, 0] + t * (q[o, 0] - q[c, 0])
+                    py = q[c, 1] + t * (q[o, 1] - q[c, 1])
+                    depth = d0
+                r = aperture * abs(1.0 / focus - 1.0 / depth) if aperture > 0.0 else 0.0
+                fx = px / depth
+                fy = py / depth
+                lo_x = min(lo_x, (fx - r - x0) * sx)
+                hi_x = max(hi_x, (fx + r - x0) * sx)
+                lo_y = min(lo_y, (y1 - fy - r) * sy)
+                hi_y = max(hi_y, (y1 - fy + r) * sy)
+        if not lo_x <= hi_x:
+            continue                              # wholly behind the camera
         # The rectangle as a point (its centre) widened by its half sizes.
         cx = 0.5 * (lo_x + hi_x)
         cy = 0.5 * (lo_y + hi_y)
@@ -258,9 +309,13 @@ def emitter_edge_pixels(edges, boxes, cam_to_world, film_rect, width, height, ap
         return mask
     film = np.asarray(film_rect, dtype=np.float64)
     inv = _world_to_camera(cam_to_world)
+    m = np.asarray(cam_to_world, dtype=np.float64)
+    eye = np.ascontiguousarray(m[:3, 3])
+    stretch = float(np.linalg.svd(m[:3, :3], compute_uv=False)[0])    # camera length -> world length, at most
     args = (inv, film, float(aperture), float(focus))
     if not (_mark_edges(mask, np.ascontiguousarray(edges, dtype=np.float64).reshape(-1, 6), *args)
-            and _mark_boxes(mask, np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 6), *args)):
+            and _mark_boxes(mask, np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 6), *args, eye,
+                            stretch)):
         mask[:] = 1
     return mask
 
