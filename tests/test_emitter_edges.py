@@ -148,38 +148,44 @@ def test_mask_of_an_emitter_reaching_far_beyond_the_view_is_its_edge_column(far)
     assert np.array_equal(mask, expected)
 
 
-def _point_light_mask(position, radius, size=16):
+def _point_light_mask(position, radius, size=16, aperture=0.0):
     """The mask of a camera-visible point light with a radius (its disk faces the
-    shaded point, so its bounding box is that of the sphere), pinhole at the origin
-    looking along -z, film [-0.5, 0.5]^2 on z = -1."""
-    cam = Camera(to_world=np.eye(4), width=size, height=size, film_rect=(-0.5, 0.5, -0.5, 0.5))
+    shaded point, so its bounding box is that of the sphere), pinhole (or a lens
+    focused at 1) at the origin looking along -z, film [-0.5, 0.5]^2 on z = -1."""
+    cam = Camera(to_world=np.eye(4), width=size, height=size, film_rect=(-0.5, 0.5, -0.5, 0.5),
+                 aperture_radius=aperture, focus_distance=1.0)
     light = Light("point", position=tuple(position), intensity=(1.0, 1.0, 1.0), radius=radius, camera_visible=True)
     return flatten_scene(Scene(camera=cam, lights=[light])).emitter_px.astype(bool)
 
 
-def _rays_meeting(size, centre, radius, n=16):
-    """Per pixel of the camera above: whether some of n x n ray positions meet the
-    sphere, and whether some meet its bounding box (numpy ray casting, slab test)."""
+def _rays_meeting(size, centre, radius, n=16, lens=((0.0, 0.0),)):
+    """Per pixel of the camera above: whether some of n x n ray positions (from
+    each lens point, through the focus plane z = -1) meet the sphere, and
+    whether some meet its bounding box (numpy ray casting, slab test)."""
     u = (np.arange(n) + 0.5) / n
     px, py = np.meshgrid(np.arange(size), np.arange(size))
     fx = -0.5 + (px[..., None, None] + u[None, None, :, None]) / size
     fy = 0.5 - (py[..., None, None] + u[None, None, None, :]) / size
     fx, fy = np.broadcast_arrays(fx, fy)
-    d = np.stack([fx, fy, -np.ones_like(fx)], axis=-1)
-    c = np.asarray(centre, dtype=np.float64)
-    # Sphere: |t d - c| <= r for some t > 0.
-    b = d @ c
-    dd = np.einsum("...i,...i", d, d)
-    disc = b * b - dd * (c @ c - radius * radius)
-    t_far = (b + np.sqrt(np.maximum(disc, 0.0))) / dd
-    sphere = (disc >= 0.0) & (t_far > 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t0 = (c - radius) / d
-        t1 = (c + radius) / d
-    near = np.maximum(np.minimum(t0, t1).max(axis=-1), 0.0)
-    far = np.maximum(t0, t1).min(axis=-1)
-    box = near <= far
-    return sphere.any(axis=(2, 3)), box.any(axis=(2, 3))
+    sphere_any = np.zeros((size, size), bool)
+    box_any = np.zeros((size, size), bool)
+    for lx, ly in lens:
+        d = np.stack([fx - lx, fy - ly, -np.ones_like(fx)], axis=-1)
+        c = np.asarray(centre, dtype=np.float64) - (lx, ly, 0.0)          # relative to the ray origin
+        # Sphere: |t d - c| <= r for some t > 0.
+        b = d @ c
+        dd = np.einsum("...i,...i", d, d)
+        disc = b * b - dd * (c @ c - radius * radius)
+        t_far = (b + np.sqrt(np.maximum(disc, 0.0))) / dd
+        sphere = (disc >= 0.0) & (t_far > 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0 = (c - radius) / d
+            t1 = (c + radius) / d
+        near = np.maximum(np.minimum(t0, t1).max(axis=-1), 0.0)
+        far = np.maximum(t0, t1).min(axis=-1)
+        sphere_any |= sphere.any(axis=(2, 3))
+        box_any |= (near <= far).any(axis=(2, 3))
+    return sphere_any, box_any
 
 
 @pytest.mark.parametrize("position", [(0.0, 0.0, 2.0), (3.0, 0.0, 0.0), (-2.0, 1.0, 0.3)])
@@ -229,6 +235,28 @@ def test_a_sun_disk_marks_the_pixels_that_see_it(travel):
         grown[:, 1:] |= grown[:, :-1].copy()
         grown[:, :-1] |= grown[:, 1:].copy()
     assert np.all(grown[mask])
+
+
+@pytest.mark.parametrize("position", [(3.0, 0.0, 0.0), (0.0, -2.5, 0.2)])
+def test_a_light_beside_a_lens_marks_nothing(position):
+    # Across the lens plane, but beside the lens: no ray through the lens (radius 0.05) reaches
+    # it.  Its corners near the lens plane once gave circles of confusion wider than the image.
+    assert not _point_light_mask(position, 0.5, aperture=0.05).any()
+
+
+def test_a_light_across_the_lens_plane_marks_its_visible_part():
+    # Depths -0.05 .. 0.85, the box clear of the lens (radius 0.05) where it crosses the lens plane.
+    centre, radius, aperture = (0.65, 0.1, -0.4), 0.45, 0.05
+    mask = _point_light_mask(centre, radius, aperture=aperture)
+    rim = [(aperture * math.cos(t), aperture * math.sin(t)) for t in np.arange(16) * math.pi / 8]
+    sphere, box = _rays_meeting(16, centre, radius, lens=[(0.0, 0.0)] + rim)
+    assert sphere.sum() > 10
+    assert np.all(mask[sphere])
+    rows, cols = np.nonzero(box)
+    inside = np.zeros_like(mask)
+    inside[max(rows.min() - 1, 0):rows.max() + 2, max(cols.min() - 1, 0):cols.max() + 2] = True
+    assert np.all(inside[mask])
+    assert not mask.all()
 
 
 def test_a_light_around_the_eye_marks_every_pixel():

@@ -23,10 +23,10 @@ emissive triangle that no other triangle of the same material shares with the
 same plane, or (for a pinhole) a silhouette edge, where the two triangles face
 the camera on different sides -- or, for a hittable light (a point or spot
 light with a radius, a sun with an angle), the projection of the part of its
-bounding box in front of the camera (nothing for a box behind it).  Where an
-emitter that a camera ray may see reaches the lens (or the pinhole), every
-pixel is marked.  The mask decides only where
-the extra camera rays go: the estimate is unbiased with any mask; occluders in
+bounding box that camera rays can reach (nothing for a box behind the camera
+or beside the view).  Where an emitter that a camera ray may see reaches the
+lens (or the pinhole), every pixel is marked.  The mask decides only where the
+extra camera rays go: the estimate is unbiased with any mask; occluders in
 front of an emitter and emitters seen in mirrors are not outlines here.
 """
 from __future__ import annotations
@@ -180,75 +180,129 @@ def _box_distance(box, p):
 
 
 @njit(cache=True, nogil=True)
-def _mark_boxes(mask, boxes, inv, film, aperture, focus, eye, stretch):
-    """Mark the pixels of the projected bounding rectangle of each world-space
-    box (B, 6: lo xyz, hi xyz), whole; False: a box reaches the lens (the caller
-    marks every pixel).
+def _visible_box_planes(box, rot, eye, lo_x, hi_x, lo_y, hi_y, aperture, focus, d0, planes):
+    """Fill ``planes`` (11, 4) with the half-spaces n . q + c >= 0 (rows n, c) in
+    camera space whose intersection holds every point of the world-space box
+    (lo xyz, hi xyz) a camera ray at depth >= d0 can reach: the box's six faces
+    (world p = rot q + eye), the four sides of :func:`_side` and depth >= d0."""
+    for a in range(3):
+        for s in range(2):
+            sign = 1.0 if s == 0 else -1.0
+            row = 2 * a + s
+            for k in range(3):
+                planes[row, k] = sign * rot[a, k]
+            planes[row, 3] = sign * (eye[a] - box[a]) if s == 0 else sign * (eye[a] - box[3 + a])
+    # _side(k, q) = n . q + c with depth = -q_z.
+    cz = aperture / focus
+    planes[6, 0], planes[6, 1], planes[6, 2], planes[6, 3] = 1.0, 0.0, lo_x - cz, aperture
+    planes[7, 0], planes[7, 1], planes[7, 2], planes[7, 3] = -1.0, 0.0, -hi_x - cz, aperture
+    planes[8, 0], planes[8, 1], planes[8, 2], planes[8, 3] = 0.0, 1.0, lo_y - cz, aperture
+    planes[9, 0], planes[9, 1], planes[9, 2], planes[9, 3] = 0.0, -1.0, -hi_y - cz, aperture
+    planes[10, 0], planes[10, 1], planes[10, 2], planes[10, 3] = 0.0, 0.0, -1.0, -d0
 
-    Camera rays travel from the lens plane (depth -z = 0) to positive depths.
-    Of a box, the part at depths >= d0 (d0 = Z_NEAR times the box's farthest
-    corner's distance) is a convex polytope whose vertices are the box corners
-    at depth >= d0 and the points where box edges cross depth d0; its
-    projection, widened by each vertex's circle of confusion, lies in the
-    bounding rectangle of theirs.  A camera ray is at depth z < d0 only within
+
+@njit(cache=True, nogil=True)
+def _mark_boxes(mask, boxes, rot, eye, film, aperture, focus):
+    """Mark the pixels of the projected bounding rectangle of the part of each
+    world-space box (B, 6: lo xyz, hi xyz) a camera ray can reach, whole;
+    False: a box reaches the lens (the caller marks every pixel).
+
+    Camera rays travel from the lens plane (depth -z = 0) to positive depths,
+    inside the four sides of :func:`_side`.  Of a box, the part within those
+    sides at depths >= d0 (d0 = Z_NEAR times its farthest corner's distance) is
+    a convex polytope: its vertices are the feasible intersections of three of
+    the eleven bounding planes (:func:`_visible_box_planes`), and its projection,
+    widened by each vertex's circle of confusion, lies in the bounding rectangle
+    of theirs.  A camera ray is at depth z < d0 only within
     aperture (1 + d0 / focus) + d0 |(f_x, f_y, 1)| of the eye (f: the widened
-    film's farthest corner), so a box farther from the eye than that (in
-    camera units: world distance / ``stretch``, the camera matrix's largest
-    singular value) is seen only through that polytope; a box behind the camera
-    marks nothing.  Nearer boxes mark every pixel."""
+    film's farthest corner), so a box farther from the eye than that (in camera
+    units: world distance / the largest singular value of ``rot``, the camera's
+    linear part) is seen only through that polytope; a box behind the camera, or
+    beside the view, marks nothing.  Nearer boxes mark every pixel."""
     h, w = mask.shape
     x0, x1, y0, y1 = film[0], film[1], film[2], film[3]
     sx = w / (x1 - x0)
     sy = h / (y1 - y0)
-    fx_far = max(abs(x0 - 1.0 / sx), abs(x1 + 1.0 / sx))
-    fy_far = max(abs(y0 - 1.0 / sy), abs(y1 + 1.0 / sy))
+    lo_fx, hi_fx = x0 - 1.0 / sx, x1 + 1.0 / sx
+    lo_fy, hi_fy = y0 - 1.0 / sy, y1 + 1.0 / sy
+    fx_far = max(abs(lo_fx), abs(hi_fx))
+    fy_far = max(abs(lo_fy), abs(hi_fy))
     reach = math.sqrt(fx_far * fx_far + fy_far * fy_far + 1.0)
-    q = np.empty((8, 3))
+    stretch = np.linalg.svd(rot)[1][0]
+    inv = np.linalg.inv(rot)
+    planes = np.empty((11, 4))
     for k in range(boxes.shape[0]):
         scale = 0.0
         for c in range(8):
-            p = _to_camera(inv, (boxes[k, 3 if c & 1 else 0], boxes[k, 4 if c & 2 else 1],
-                                 boxes[k, 5 if c & 4 else 2]))
-            q[c, 0], q[c, 1], q[c, 2] = p
-            scale = max(scale, math.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]))
+            d = (boxes[k, 3 if c & 1 else 0] - eye[0], boxes[k, 4 if c & 2 else 1] - eye[1],
+                 boxes[k, 5 if c & 4 else 2] - eye[2])
+            qx = inv[0, 0] * d[0] + inv[0, 1] * d[1] + inv[0, 2] * d[2]
+            qy = inv[1, 0] * d[0] + inv[1, 1] * d[1] + inv[1, 2] * d[2]
+            qz = inv[2, 0] * d[0] + inv[2, 1] * d[1] + inv[2, 2] * d[2]
+            scale = max(scale, math.sqrt(qx * qx + qy * qy + qz * qz))
         d0 = Z_NEAR * scale
         near = aperture * (1.0 + d0 / focus) + d0 * reach
         if not _box_distance(boxes[k], eye) > stretch * near:
             return False
+        _visible_box_planes(boxes[k], rot, eye, lo_fx, hi_fx, lo_fy, hi_fy, aperture, focus, d0, planes)
         lo_x = math.inf
         hi_x = -math.inf
         lo_y = math.inf
         hi_y = -math.inf
-        for c in range(8):
-            for e in range(4):
-                # e = 0: corner c itself; e = 1..3: where the edge to the corner across axis e - 1 crosses d0.
-                if e == 0:
-                    if not -q[c, 2] >= d0:
+        for i in range(11):
+            for j in range(i + 1, 11):
+                for m in range(j + 1, 11):
+                    ok, v = _meet(planes, i, j, m)
+                    if not (ok and _inside(planes, v, scale)):
                         continue
-                    px, py, depth = q[c, 0], q[c, 1], -q[c, 2]
-                else:
-                    o = c ^ (1 << (e - 1))
-                    za = -q[c, 2] - d0
-                    zb = -q[o, 2] - d0
-                    if not (o > c and za * zb < 0.0):
-                        continue
-                    t = za / (za - zb)
-                    px = q[c, 0] + t * (q[o, 0] - q[c, 0])
-                    py = q[c, 1] + t * (q[o, 1] - q[c, 1])
-                    depth = d0
-                r = aperture * abs(1.0 / focus - 1.0 / depth) if aperture > 0.0 else 0.0
-                fx = px / depth
-                fy = py / depth
-                lo_x = min(lo_x, (fx - r - x0) * sx)
-                hi_x = max(hi_x, (fx + r - x0) * sx)
-                lo_y = min(lo_y, (y1 - fy - r) * sy)
-                hi_y = max(hi_y, (y1 - fy + r) * sy)
+                    depth = max(-v[2], d0)
+                    r = aperture * abs(1.0 / focus - 1.0 / depth) if aperture > 0.0 else 0.0
+                    fx = v[0] / depth
+                    fy = v[1] / depth
+                    lo_x = min(lo_x, (fx - r - x0) * sx)
+                    hi_x = max(hi_x, (fx + r - x0) * sx)
+                    lo_y = min(lo_y, (y1 - fy - r) * sy)
+                    hi_y = max(hi_y, (y1 - fy + r) * sy)
         if not lo_x <= hi_x:
-            continue                              # wholly behind the camera
+            continue                              # no camera ray reaches it
         # The rectangle as a point (its centre) widened by its half sizes.
         cx = 0.5 * (lo_x + hi_x)
         cy = 0.5 * (lo_y + hi_y)
         _mark_segment(mask, cx, cy, cx, cy, 0.5 * (hi_x - lo_x), 0.5 * (hi_y - lo_y))
+    return True
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _meet(planes, i, j, m):
+    """The point where planes i, j, m (rows n, c: n . q + c = 0) meet (Cramer's
+    rule); not ok where they do not meet in one point."""
+    a = planes[i]
+    b = planes[j]
+    c = planes[m]
+    bxc = (b[1] * c[2] - b[2] * c[1], b[2] * c[0] - b[0] * c[2], b[0] * c[1] - b[1] * c[0])
+    det = a[0] * bxc[0] + a[1] * bxc[1] + a[2] * bxc[2]
+    size = (math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]) * math.sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2])
+            * math.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]))
+    if not abs(det) > 1e-12 * size:
+        return False, (0.0, 0.0, 0.0)
+    cxa = (c[1] * a[2] - c[2] * a[1], c[2] * a[0] - c[0] * a[2], c[0] * a[1] - c[1] * a[0])
+    axb = (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    # n_i . v = -c_i for the three planes: v = -(c_a (b x c) + c_b (c x a) + c_c (a x b)) / det.
+    return True, (-(a[3] * bxc[0] + b[3] * cxa[0] + c[3] * axb[0]) / det,
+                  -(a[3] * bxc[1] + b[3] * cxa[1] + c[3] * axb[1]) / det,
+                  -(a[3] * bxc[2] + b[3] * cxa[2] + c[3] * axb[2]) / det)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _inside(planes, v, scale):
+    """Whether v satisfies every half-space of ``planes``, to a rounding
+    tolerance relative to the scene scale (a vertex a hair outside only makes
+    the rectangle a hair larger)."""
+    tol = 1e-9 * (scale + math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]))
+    for i in range(planes.shape[0]):
+        n = math.sqrt(planes[i, 0] * planes[i, 0] + planes[i, 1] * planes[i, 1] + planes[i, 2] * planes[i, 2])
+        if not planes[i, 0] * v[0] + planes[i, 1] * v[1] + planes[i, 2] * v[2] + planes[i, 3] >= -tol * n:
+            return False
     return True
 
 
@@ -310,12 +364,11 @@ def emitter_edge_pixels(edges, boxes, cam_to_world, film_rect, width, height, ap
     film = np.asarray(film_rect, dtype=np.float64)
     inv = _world_to_camera(cam_to_world)
     m = np.asarray(cam_to_world, dtype=np.float64)
-    eye = np.ascontiguousarray(m[:3, 3])
-    stretch = float(np.linalg.svd(m[:3, :3], compute_uv=False)[0])    # camera length -> world length, at most
+    rot, eye = np.ascontiguousarray(m[:3, :3]), np.ascontiguousarray(m[:3, 3])
     args = (inv, film, float(aperture), float(focus))
     if not (_mark_edges(mask, np.ascontiguousarray(edges, dtype=np.float64).reshape(-1, 6), *args)
-            and _mark_boxes(mask, np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 6), *args, eye,
-                            stretch)):
+            and _mark_boxes(mask, np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 6), rot, eye, film,
+                            float(aperture), float(focus))):
         mask[:] = 1
     return mask
 
