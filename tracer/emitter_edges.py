@@ -202,7 +202,7 @@ def _visible_box_planes(box, rot, eye, lo_x, hi_x, lo_y, hi_y, aperture, focus, 
 
 
 @njit(cache=True, nogil=True)
-def _mark_boxes(mask, boxes, rot, eye, film, aperture, focus):
+def _mark_boxes(mask, boxes, rot, inv, stretch, eye, film, aperture, focus):
     """Mark the pixels of the projected bounding rectangle of the part of each
     world-space box (B, 6: lo xyz, hi xyz) a camera ray can reach, whole;
     False: a box reaches the lens (the caller marks every pixel).
@@ -217,8 +217,9 @@ def _mark_boxes(mask, boxes, rot, eye, film, aperture, focus):
     aperture (1 + d0 / focus) + d0 |(f_x, f_y, 1)| of the eye (f: the widened
     film's farthest corner), so a box farther from the eye than that (in camera
     units: world distance / the largest singular value of ``rot``, the camera's
-    linear part) is seen only through that polytope; a box behind the camera, or
-    beside the view, marks nothing.  Nearer boxes mark every pixel."""
+    linear part, ``stretch``; ``inv`` its inverse) is seen only through that
+    polytope; a box behind the camera, or beside the view, marks nothing.
+    Nearer boxes mark every pixel."""
     h, w = mask.shape
     x0, x1, y0, y1 = film[0], film[1], film[2], film[3]
     sx = w / (x1 - x0)
@@ -228,8 +229,6 @@ def _mark_boxes(mask, boxes, rot, eye, film, aperture, focus):
     fx_far = max(abs(lo_fx), abs(hi_fx))
     fy_far = max(abs(lo_fy), abs(hi_fy))
     reach = math.sqrt(fx_far * fx_far + fy_far * fy_far + 1.0)
-    stretch = np.linalg.svd(rot)[1][0]
-    inv = np.linalg.inv(rot)
     planes = np.empty((11, 4))
     for k in range(boxes.shape[0]):
         scale = 0.0
@@ -365,9 +364,12 @@ def emitter_edge_pixels(edges, boxes, cam_to_world, film_rect, width, height, ap
     inv = _world_to_camera(cam_to_world)
     m = np.asarray(cam_to_world, dtype=np.float64)
     rot, eye = np.ascontiguousarray(m[:3, :3]), np.ascontiguousarray(m[:3, 3])
+    # Computed here, not in the compiled code: Numba's linear algebra needs SciPy, which Blender lacks.
+    stretch = float(np.linalg.svd(rot, compute_uv=False)[0])
     args = (inv, film, float(aperture), float(focus))
     if not (_mark_edges(mask, np.ascontiguousarray(edges, dtype=np.float64).reshape(-1, 6), *args)
-            and _mark_boxes(mask, np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 6), rot, eye, film,
+            and _mark_boxes(mask, np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 6), rot,
+                            np.ascontiguousarray(inv[:, :3]), stretch, eye, film,
                             float(aperture), float(focus))):
         mask[:] = 1
     return mask
