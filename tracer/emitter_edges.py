@@ -181,28 +181,33 @@ def _box_distance(box, p):
 
 @njit(cache=True, nogil=True)
 def _visible_box_planes(box, rot, eye, lo_x, hi_x, lo_y, hi_y, aperture, focus, d0, planes):
-    """Fill ``planes`` (11, 4) with the half-spaces n . q + c >= 0 (rows n, c) in
-    camera space whose intersection holds every point of the world-space box
-    (lo xyz, hi xyz) a camera ray at depth >= d0 can reach: the box's six faces
-    (world p = rot q + eye), the four sides of :func:`_side` and depth >= d0."""
+    """Fill ``planes`` (11, 4) with the half-spaces n . q + c >= 0 (rows n, c;
+    |n| = 1) in camera space whose intersection holds every point of the
+    world-space box (lo xyz, hi xyz) a camera ray at depth >= d0 can reach: the
+    box's six faces (world p = rot q + eye), the four sides of :func:`_side`
+    and depth >= d0."""
     for a in range(3):
-        for s in range(2):
-            sign = 1.0 if s == 0 else -1.0
-            row = 2 * a + s
-            for k in range(3):
-                planes[row, k] = sign * rot[a, k]
-            planes[row, 3] = sign * (eye[a] - box[a]) if s == 0 else sign * (eye[a] - box[3 + a])
-    # _side(k, q) = n . q + c with depth = -q_z.
-    cz = aperture / focus
-    planes[6, 0], planes[6, 1], planes[6, 2], planes[6, 3] = 1.0, 0.0, lo_x - cz, aperture
-    planes[7, 0], planes[7, 1], planes[7, 2], planes[7, 3] = -1.0, 0.0, -hi_x - cz, aperture
-    planes[8, 0], planes[8, 1], planes[8, 2], planes[8, 3] = 0.0, 1.0, lo_y - cz, aperture
-    planes[9, 0], planes[9, 1], planes[9, 2], planes[9, 3] = 0.0, -1.0, -hi_y - cz, aperture
+        for k in range(3):
+            planes[2 * a, k] = rot[a, k]                  # p_a >= lo_a
+            planes[2 * a + 1, k] = -rot[a, k]             # p_a <= hi_a
+        planes[2 * a, 3] = eye[a] - box[a]
+        planes[2 * a + 1, 3] = box[3 + a] - eye[a]
+    for k in range(4):
+        # _side is affine in q: its value at the origin and its gradient.
+        c = _side(k, (0.0, 0.0, 0.0), lo_x, hi_x, lo_y, hi_y, aperture, focus)
+        planes[6 + k, 0] = _side(k, (1.0, 0.0, 0.0), lo_x, hi_x, lo_y, hi_y, aperture, focus) - c
+        planes[6 + k, 1] = _side(k, (0.0, 1.0, 0.0), lo_x, hi_x, lo_y, hi_y, aperture, focus) - c
+        planes[6 + k, 2] = _side(k, (0.0, 0.0, 1.0), lo_x, hi_x, lo_y, hi_y, aperture, focus) - c
+        planes[6 + k, 3] = c
     planes[10, 0], planes[10, 1], planes[10, 2], planes[10, 3] = 0.0, 0.0, -1.0, -d0
+    for i in range(11):
+        n = math.sqrt(planes[i, 0] * planes[i, 0] + planes[i, 1] * planes[i, 1] + planes[i, 2] * planes[i, 2])
+        for k in range(4):
+            planes[i, k] /= n
 
 
 @njit(cache=True, nogil=True)
-def _mark_boxes(mask, boxes, rot, inv, stretch, eye, film, aperture, focus):
+def _mark_boxes(mask, boxes, inv, rot, stretch, eye, film, aperture, focus):
     """Mark the pixels of the projected bounding rectangle of the part of each
     world-space box (B, 6: lo xyz, hi xyz) a camera ray can reach, whole;
     False: a box reaches the lens (the caller marks every pixel).
@@ -216,9 +221,9 @@ def _mark_boxes(mask, boxes, rot, inv, stretch, eye, film, aperture, focus):
     of theirs.  A camera ray is at depth z < d0 only within
     aperture (1 + d0 / focus) + d0 |(f_x, f_y, 1)| of the eye (f: the widened
     film's farthest corner), so a box farther from the eye than that (in camera
-    units: world distance / the largest singular value of ``rot``, the camera's
-    linear part, ``stretch``; ``inv`` its inverse) is seen only through that
-    polytope; a box behind the camera, or beside the view, marks nothing.
+    units: world distance / ``stretch``, the largest singular value of ``rot``,
+    the camera's linear part; ``inv``: world-to-camera, 3 x 4) is seen only
+    through that polytope; a box behind the camera, or beside the view, marks nothing.
     Nearer boxes mark every pixel."""
     h, w = mask.shape
     x0, x1, y0, y1 = film[0], film[1], film[2], film[3]
@@ -233,12 +238,9 @@ def _mark_boxes(mask, boxes, rot, inv, stretch, eye, film, aperture, focus):
     for k in range(boxes.shape[0]):
         scale = 0.0
         for c in range(8):
-            d = (boxes[k, 3 if c & 1 else 0] - eye[0], boxes[k, 4 if c & 2 else 1] - eye[1],
-                 boxes[k, 5 if c & 4 else 2] - eye[2])
-            qx = inv[0, 0] * d[0] + inv[0, 1] * d[1] + inv[0, 2] * d[2]
-            qy = inv[1, 0] * d[0] + inv[1, 1] * d[1] + inv[1, 2] * d[2]
-            qz = inv[2, 0] * d[0] + inv[2, 1] * d[1] + inv[2, 2] * d[2]
-            scale = max(scale, math.sqrt(qx * qx + qy * qy + qz * qz))
+            q = _to_camera(inv, (boxes[k, 3 if c & 1 else 0], boxes[k, 4 if c & 2 else 1],
+                                 boxes[k, 5 if c & 4 else 2]))
+            scale = max(scale, math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]))
         d0 = Z_NEAR * scale
         near = aperture * (1.0 + d0 / focus) + d0 * reach
         if not _box_distance(boxes[k], eye) > stretch * near:
@@ -273,16 +275,14 @@ def _mark_boxes(mask, boxes, rot, inv, stretch, eye, film, aperture, focus):
 
 @njit(cache=True, nogil=True, inline="always")
 def _meet(planes, i, j, m):
-    """The point where planes i, j, m (rows n, c: n . q + c = 0) meet (Cramer's
-    rule); not ok where they do not meet in one point."""
+    """The point where the unit-normal planes i, j, m (rows n, c: n . q + c = 0)
+    meet (Cramer's rule); not ok where they do not meet in one point."""
     a = planes[i]
     b = planes[j]
     c = planes[m]
     bxc = (b[1] * c[2] - b[2] * c[1], b[2] * c[0] - b[0] * c[2], b[0] * c[1] - b[1] * c[0])
     det = a[0] * bxc[0] + a[1] * bxc[1] + a[2] * bxc[2]
-    size = (math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]) * math.sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2])
-            * math.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]))
-    if not abs(det) > 1e-12 * size:
+    if not abs(det) > 1e-12:
         return False, (0.0, 0.0, 0.0)
     cxa = (c[1] * a[2] - c[2] * a[1], c[2] * a[0] - c[0] * a[2], c[0] * a[1] - c[1] * a[0])
     axb = (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
@@ -294,13 +294,12 @@ def _meet(planes, i, j, m):
 
 @njit(cache=True, nogil=True, inline="always")
 def _inside(planes, v, scale):
-    """Whether v satisfies every half-space of ``planes``, to a rounding
-    tolerance relative to the scene scale (a vertex a hair outside only makes
-    the rectangle a hair larger)."""
+    """Whether v satisfies every half-space of the unit-normal ``planes``, to a
+    rounding tolerance relative to the scene scale (a vertex a hair outside only
+    makes the rectangle a hair larger)."""
     tol = 1e-9 * (scale + math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]))
     for i in range(planes.shape[0]):
-        n = math.sqrt(planes[i, 0] * planes[i, 0] + planes[i, 1] * planes[i, 1] + planes[i, 2] * planes[i, 2])
-        if not planes[i, 0] * v[0] + planes[i, 1] * v[1] + planes[i, 2] * v[2] + planes[i, 3] >= -tol * n:
+        if not planes[i, 0] * v[0] + planes[i, 1] * v[1] + planes[i, 2] * v[2] + planes[i, 3] >= -tol:
             return False
     return True
 
@@ -368,9 +367,8 @@ def emitter_edge_pixels(edges, boxes, cam_to_world, film_rect, width, height, ap
     stretch = float(np.linalg.svd(rot, compute_uv=False)[0])
     args = (inv, film, float(aperture), float(focus))
     if not (_mark_edges(mask, np.ascontiguousarray(edges, dtype=np.float64).reshape(-1, 6), *args)
-            and _mark_boxes(mask, np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 6), rot,
-                            np.ascontiguousarray(inv[:, :3]), stretch, eye, film,
-                            float(aperture), float(focus))):
+            and _mark_boxes(mask, np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 6), inv, rot, stretch,
+                            eye, film, float(aperture), float(focus))):
         mask[:] = 1
     return mask
 
