@@ -36,6 +36,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .spherical import _cross, _dot
+
 # With a lens, an emitter that a ray may see nearer to the lens plane than Z_NEAR times the lens
 # radius marks every pixel (its circle of confusion spans 1e9 film widths); the camera looks along -z.
 Z_NEAR = 1e-9
@@ -207,7 +209,7 @@ def _visible_box_planes(box, rot, eye, lo_x, hi_x, lo_y, hi_y, aperture, focus, 
 
 
 @njit(cache=True, nogil=True)
-def _mark_boxes(mask, boxes, inv, rot, stretch, eye, film, aperture, focus):
+def _mark_boxes(mask, boxes, inv, film, aperture, focus, rot, eye, stretch):
     """Mark the pixels of the projected bounding rectangle of the part of each
     world-space box (B, 6: lo xyz, hi xyz) a camera ray can reach, whole;
     False: a box reaches the lens (the caller marks every pixel).
@@ -280,12 +282,12 @@ def _meet(planes, i, j, m):
     a = planes[i]
     b = planes[j]
     c = planes[m]
-    bxc = (b[1] * c[2] - b[2] * c[1], b[2] * c[0] - b[0] * c[2], b[0] * c[1] - b[1] * c[0])
-    det = a[0] * bxc[0] + a[1] * bxc[1] + a[2] * bxc[2]
+    bxc = _cross(b, c)
+    det = _dot(a, bxc)
     if not abs(det) > 1e-12:
         return False, (0.0, 0.0, 0.0)
-    cxa = (c[1] * a[2] - c[2] * a[1], c[2] * a[0] - c[0] * a[2], c[0] * a[1] - c[1] * a[0])
-    axb = (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    cxa = _cross(c, a)
+    axb = _cross(a, b)
     # n_i . v = -c_i for the three planes: v = -(c_a (b x c) + c_b (c x a) + c_c (a x b)) / det.
     return True, (-(a[3] * bxc[0] + b[3] * cxa[0] + c[3] * axb[0]) / det,
                   -(a[3] * bxc[1] + b[3] * cxa[1] + c[3] * axb[1]) / det,
@@ -367,8 +369,8 @@ def emitter_edge_pixels(edges, boxes, cam_to_world, film_rect, width, height, ap
     stretch = float(np.linalg.svd(rot, compute_uv=False)[0])
     args = (inv, film, float(aperture), float(focus))
     if not (_mark_edges(mask, np.ascontiguousarray(edges, dtype=np.float64).reshape(-1, 6), *args)
-            and _mark_boxes(mask, np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 6), inv, rot, stretch,
-                            eye, film, float(aperture), float(focus))):
+            and _mark_boxes(mask, np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 6), *args, rot, eye,
+                            stretch)):
         mask[:] = 1
     return mask
 
