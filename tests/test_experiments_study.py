@@ -59,9 +59,11 @@ def test_rows_one_per_render_with_contract_columns(done_study):
 
 
 def test_row_errors_match_an_independent_render(done_study, scene):
+    # The study renders with the scene file's integrator (nee for the Cornell box), the
+    # tracer's other defaults, and the outline lattice off (1): the same as this render.
     summary, outdir, _ = done_study
     ref, _ = tracer.read_exr(os.path.join(outdir, "reference.exr"))
-    res = tracer.render(scene, sampler="sobol", randomize="owen", spp=4, seed=2)
+    res = tracer.render(scene, sampler="sobol", randomize="owen", spp=4, seed=2, integrator="nee", outline_samples=1)
     want = image_errors(res.image, np.asarray(ref)[..., :3])
     row = next(r for r in _rows(outdir) if r["sampler"] == "sobol" and r["spp"] == "4" and r["seed"] == "2")
     assert float(row["rmse"]) == pytest.approx(want["rmse"], rel=1e-6)
@@ -124,7 +126,8 @@ def test_study_summary_fields(done_study):
         assert x["target"]["rmse"] == js["run"]["target_rmse"]
         assert x["target"]["spp"] > SPP[-1]
     assert js["run"]["reference"]["kind"] == "auto"
-    assert js["run"]["reference"]["sampler"] not in ("random", "sobol")      # another family
+    assert js["run"]["reference"]["sampler"] == "sobol:owen"       # fixed: rows do not depend on the samplers
+    assert js["run"]["reference"]["seed"] == st.REFERENCE_SEED     # seeds apart from the rows' 0..R-1
     assert js["run"]["reference"]["mse_estimate"] > 0
     assert js["run"]["complete"] is True
 
@@ -162,7 +165,7 @@ def test_reference_reused_and_rows_kept(done_study, scene):
     real = st._render
 
     def counting(*a, **k):
-        calls.append(a[2])
+        calls.append(a[2])           # _render(scene, series, spp, ...)
         return real(*a, **k)
 
     st._render = counting
@@ -368,7 +371,7 @@ def test_rows_are_scored_against_the_stored_reference(scene, tmp_path):
     out = str(tmp_path / "a")
     st.run_study(scene, specs, [2], 1, out, reference="auto", reference_spp=64, plots=False)
     ref, _ = tracer.read_exr(os.path.join(out, "reference.exr"))
-    res = tracer.render(scene, sampler="random", randomize="none", spp=2, seed=0)
+    res = tracer.render(scene, sampler="random", randomize="none", spp=2, seed=0, integrator="nee", outline_samples=1)
     want = image_errors(np.asarray(res.image, np.float64), np.asarray(ref, np.float64)[..., :3])
     row = _rows(out)[0]
     assert float(row["rmse"]) == want["rmse"] and float(row["bias"]) == want["bias"]

@@ -8,6 +8,7 @@ rolled back, so the returned image is always the mean of whole passes.
 """
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 from dataclasses import dataclass, field
@@ -22,27 +23,15 @@ from .emitter_edges import lattice_generator
 from .scene import Scene
 from .scene_arrays import flatten_scene
 from .scene_io import validate_scene
+from .render_settings import (INTEGRATORS, MAX_OUTLINE_SAMPLES, MIS_HEURISTICS, OUTLINE_SAMPLES,  # noqa: F401
+                              RR_THRESHOLD, SAFETY_DEPTH, RenderSettings, check_int, checked)
 
-INTEGRATORS = ("path", "nee")
-MIS_HEURISTICS = ("power", "balance")
 MAX_PASS_SPP = 16
-# Hard limit on the bounces of a path: paths reaching it are cut (biased) and counted in
-# ``truncated_paths``.  Russian roulette is capped from RR_CAP_DEPTH on (survival <= 1 - 1 /
-# RR_CAP_DEPTH, unbiased), so a path reaches SAFETY_DEPTH with probability < e^-15 whatever the
-# albedo; with plain roulette a path at albedo a reaches it with probability a^SAFETY_DEPTH.
-SAFETY_DEPTH = 1 << 16
+# Russian roulette is capped from RR_CAP_DEPTH on (survival <= 1 - 1 / RR_CAP_DEPTH, unbiased), so
+# a path reaches SAFETY_DEPTH (render_settings: the hard limit on a path's bounces; paths reaching it
+# are cut, biased, and counted in ``truncated_paths``) with probability < e^-15 whatever the albedo;
+# with plain roulette a path at albedo a reaches it with probability a^SAFETY_DEPTH.
 RR_CAP_DEPTH = 1 << 12
-# Default Russian roulette threshold (render(rr_threshold=)): a path plays once max(throughput)
-# falls below it.  Measured on the Cornell box (128^2, 16 bounces, sobol:owen, 256 spp, against
-# Cycles at 8192 spp): RMSE^2 x seconds 57.8e-6 at 1 (the lecture's rule), 40.6e-6 at 0.7,
-# 36.3e-6 at 0.5, 40.2e-6 at 0.35, 43.8e-6 at 0.25, 45.9e-6 at 0.1 (issue 12; scripts/roulette_bench.py).
-# Re-measured after the spread gate of solid-angle light sampling and the 4-wide BVH (128^2,
-# 256 spp, 2 seeds): 36.7e-6 at 1, 27.4e-6 at 0.7, 25.8e-6 at 0.5, 25.5e-6 at 0.35, 26.5e-6 at 0.25.
-RR_THRESHOLD = 0.5
-# Positions per path sample over which the pixels an emitter's outline crosses average the
-# light found before the first bounce (render(outline_samples=); tracer.emitter_edges).
-OUTLINE_SAMPLES = 8
-MAX_OUTLINE_SAMPLES = 4096
 BLOCK_SAMPLES = 1 << 17       # samples per kernel call within a pass (cancel latency)
 RECORD_DIMS = 256
 # Film memory per pixel: the float64 RGB accumulator, its pass snapshot (kept for a
@@ -139,26 +128,6 @@ def memory_estimate(width, height):
     return FILM_BYTES_PER_PIXEL * int(width) * int(height)
 
 
-def _check_int(name, value, lo, hi=None, allow_none=False):
-    if value is None and allow_none:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} must be an integer, got {value!r}")
-    if value < lo or (hi is not None and value > hi):
-        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
-        raise ValueError(f"{name} must be {rng}, got {value}")
-    return int(value)
-
-
-def _check_rr_threshold(value):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"rr_threshold must be a number in (0, 1], got {value!r}")
-    value = float(value)
-    if not 0.0 < value <= 1.0:
-        raise ValueError(f"rr_threshold must be in (0, 1], got {value}")
-    return value
-
-
 def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, integrator="path",
            max_depth=None, rr_start_depth=1, rr_threshold=RR_THRESHOLD, mapping="per-pixel", threads=None,
            progress=None, cancel=None,
@@ -245,22 +214,15 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     if sampler_module is not None:
         from .sampling.plugins import register_files
         register_files(sampler_module)
-    if integrator not in INTEGRATORS:
-        raise ValueError(f"unknown integrator {integrator!r}; valid: {', '.join(INTEGRATORS)}")
-    if mis not in MIS_HEURISTICS:
-        raise ValueError(f"unknown MIS heuristic {mis!r}; valid: {', '.join(MIS_HEURISTICS)}")
-    spp = _check_int("spp", spp, 1, 1 << 24)
-    seed = _check_int("seed", seed, 0, (1 << 63) - 1)
-    max_depth = _check_int("max_depth", max_depth, 0, SAFETY_DEPTH, allow_none=True)
-    rr_start_depth = _check_int("rr_start_depth", rr_start_depth, 0)
-    rr_threshold = _check_rr_threshold(rr_threshold)
-    outline_samples = _check_int("outline_samples", outline_samples, 1, MAX_OUTLINE_SAMPLES)
-    if rr_start_depth == 0 and max_depth is None:
-        raise ValueError("Russian roulette is off (rr_start_depth=0) and max_depth is None: paths would "
-                         "never end; give max_depth")
+    spp = check_int("spp", spp, 1, 1 << 24)
+    seed = check_int("seed", seed, 0, (1 << 63) - 1)
+    valid = checked(RenderSettings(integrator=integrator, max_depth=max_depth, rr_start_depth=rr_start_depth,
+                                   rr_threshold=rr_threshold, mis=mis, outline_samples=outline_samples,
+                                   mapping=mapping, threads=threads))
+    (integrator, max_depth, rr_start_depth, rr_threshold, mis, outline_samples, mapping,
+     threads) = dataclasses.astuple(valid)
     import numba
     max_threads = numba.config.NUMBA_NUM_THREADS
-    threads = _check_int("threads", threads, 1, max_threads, allow_none=True)
     if not isinstance(scene, Scene):
         raise ValueError(f"render() needs a tracer Scene, got {type(scene).__name__}")
 

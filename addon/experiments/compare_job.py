@@ -18,7 +18,9 @@ class CompareJob:
     ----------
     scene : tracer Scene
     specs, spps, seeds, outdir, reference_spp, render_opts :
-        As for :func:`run_study` (``render_opts`` = integrator, max_depth, mapping, threads).
+        As for :func:`run_study` (``render_opts``: the render settings the user chose -- integrator,
+        max_depth, rr_start_depth, rr_threshold, mapping, threads -- and outline_samples, same_pattern,
+        scene_path).
     cluster : str, optional
         A Dask scheduler address (``tcp://HOST:PORT``) or ``local:N``: the renders
         run there, the rows still land in ``outdir/results.csv`` (see docs/experiments.md).

@@ -39,8 +39,9 @@ class SAMPLING_LAB_OT_draw_projection(bpy.types.Operator):
         return {"FINISHED"}
 
 
-# What Compare Samplers takes from the scene's render settings (prepare_render resolves them).
-STUDY_RENDER_ARGUMENTS = ("integrator", "max_depth", "mapping", "threads")
+# What Compare Samplers takes from the scene's render settings (prepare_render resolves them); the
+# outline lattice is the panel's own setting (default 1: off), not the render panel's.
+STUDY_RENDER_ARGUMENTS = ("integrator", "max_depth", "rr_start_depth", "rr_threshold", "mapping", "threads")
 
 
 def _check_mapping(specs, render_settings):
@@ -64,8 +65,7 @@ def publish_results(context, scene, summary, outdir):
     """Charts and crop montage as images (and PNGs in ``outdir``); summary rows into the settings."""
     from ...tracer.experiments import charts
     from ...tracer.experiments.raster import write_png
-    from ...tracer.experiments.sampler_spec import SamplerSpec
-    from ...tracer.experiments.study import _load_crops
+    from ...tracer.experiments.study import _load_crops, series_of_summary
     from ...tracer.labels import is_sampler_label
     settings = scene.sampling_lab_compare
     settings.rows.clear()
@@ -88,8 +88,7 @@ def publish_results(context, scene, summary, outdir):
         write_png(os.path.join(outdir, f"chart_error_vs_{key}.png"), canvas)
         images.append(canvas_to_image(canvas, CHART_IMAGES[key]))
     run = summary.get("run", {})
-    specs = [SamplerSpec.from_label(label) for label in labels]
-    crops = _load_crops(os.path.join(outdir, "crops"), specs, run.get("crop_spp"))
+    crops = _load_crops(os.path.join(outdir, "crops"), series_of_summary(summary), run.get("crop_spp"))
     if crops:
         canvas = charts.montage([c for _, c in crops])
         write_png(os.path.join(outdir, "chart_crops.png"), canvas)
@@ -133,6 +132,7 @@ Esc stops after the current render and keeps the finished rows"""
         try:
             specs = parse_sampler_specs(cs.samplers, flag=property_name(cs, "samplers"))
             spps = parse_int_list(cs.spp, flag=property_name(cs, "spp"))
+            outlines = parse_int_list(cs.outline_samples, flag=property_name(cs, "outline_samples"))
             _check_mapping(specs, scene.sampling_lab)
             if cluster:
                 from ...tracer.experiments.cluster import check_cluster_args
@@ -147,7 +147,8 @@ Esc stops after the current render and keeps the finished rows"""
             tscene = small_scene(tscene, cs.resolution)
         outdir = _output_dir(scene, cs)
         opts = {name: prepared.kwargs[name] for name in STUDY_RENDER_ARGUMENTS}
-        opts.update(same_pattern=cs.same_pattern, scene_path=f"blend:{bpy.data.filepath}:{scene.name}")
+        opts.update(same_pattern=cs.same_pattern, scene_path=f"blend:{bpy.data.filepath}:{scene.name}",
+                    outline_samples=outlines)
         self._outdir = outdir
         cs.status = (f"running {len(specs)} samplers x {len(spps)} spp x {cs.seeds} seeds"
                      + (f" on {cluster}" if cluster else ""))

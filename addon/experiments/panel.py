@@ -74,6 +74,7 @@ class SAMPLING_LAB_PT_compare(bpy.types.Panel):
         col.prop(cs, "seeds")
         col.prop(cs, "resolution")
         col.prop(cs, "reference_spp")
+        col.prop(cs, "outline_samples")
         col.prop(cs, "same_pattern")
         col.prop(cs, "cluster")
         col.prop(cs, "output_dir")

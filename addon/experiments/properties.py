@@ -74,6 +74,11 @@ class SamplingLabCompareSettings(bpy.types.PropertyGroup):
                             description="Render width of the study (film kept); 0 = the scene's resolution")
     reference_spp: IntProperty(name="Reference Samples", default=0, min=0,
                                description="Samples per pixel of the reference (0 = 16 x the largest spp)")
+    outline_samples: StringProperty(name="Outline Samples", default="1",
+                                    description="Outline lattice positions at emitter outlines for the comparison: "
+                                                "1 (default) = off, so that the comparison measures the samplers "
+                                                "alone; a comma list (e.g. 1,8) compares the values on purpose, a "
+                                                "curve per sampler and value")
     same_pattern: BoolProperty(name="Same Pattern in Every Pixel", default=False,
                                description="Give every pixel the same sample pattern: error shows as structured "
                                            "aliasing instead of noise")

@@ -19,14 +19,17 @@ def register(sub):
     p.add_argument("--mapping", default=None, choices=["per-pixel", "global"])
     p.add_argument("--spp", type=int, default=None, help="samples per pixel (default: the scene's, else 16)")
     p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--integrator", default=None, choices=["path", "nee"])
-    p.add_argument("--max-depth", type=int, default=None, help="maximum bounces (default: unlimited)")
+    p.add_argument("--integrator", default=None, choices=["path", "nee"],
+                   help="default: the scene's, else path")
+    p.add_argument("--max-depth", type=int, default=None,
+                   help="maximum bounces (default: the scene's, else unlimited)")
     p.add_argument("--rr-start-depth", type=int, default=None,
                    help="first bounce with Russian roulette (default 1; 0 = off, needs --max-depth)")
     p.add_argument("--rr-threshold", type=float, default=None,
                    help="Russian roulette survival min(1, max throughput / it), in (0, 1] (default 0.5; "
                         "1 = the lecture's rule)")
-    p.add_argument("--mis", default="power", choices=["power", "balance"])
+    p.add_argument("--mis", default=None, choices=["power", "balance"],
+                   help="MIS heuristic of nee (default: the scene's, else power)")
     p.add_argument("--outline-samples", type=int, default=None, metavar="N",
                    help="positions per sample over which pixels on an emitter's outline average the light "
                         "found before the first bounce (default 8; 1 = off)")
@@ -116,10 +119,17 @@ def progress_lines(stream=sys.stderr, every=10.0):
     return show
 
 
-def render_settings(defaults, args):
+def render_settings(scene, args):
     """The render() settings: each flag given, else the scene file's ``render`` value, else
-    the tracer's default.  The scene's randomization only goes with the scene's sampler: an
-    explicit ``--sampler`` without ``--randomize`` gets that sampler's default (None)."""
+    the tracer's default (:func:`tracer.render_settings.resolve_settings`, the rule every
+    command shares).  The scene's randomization only goes with the scene's sampler: an
+    explicit ``--sampler`` without ``--randomize`` gets that sampler's default (None).
+
+    Returns (Resolved, render() keyword arguments)."""
+    from ..render_settings import FIELDS, resolve_settings
+    defaults = scene.render
+    resolved = resolve_settings({name: getattr(args, name, None) for name in FIELDS}, defaults,
+                                scene_name=scene.source)
     sampler_given = args.sampler is not None
     if args.randomize is not None:
         randomize = args.randomize
@@ -127,24 +137,12 @@ def render_settings(defaults, args):
         randomize = None
     else:
         randomize = defaults.get("randomize")
-    return dict(
+    return resolved, dict(
         sampler=args.sampler if sampler_given else defaults.get("sampler", "sobol"),
         randomize=randomize,
-        mapping=args.mapping or defaults.get("mapping", "per-pixel"),
         spp=args.spp if args.spp is not None else defaults.get("spp", 16),
         seed=args.seed if args.seed is not None else defaults.get("seed", 0),
-        integrator=args.integrator or defaults.get("integrator", "path"),
-        max_depth=args.max_depth if args.max_depth is not None else defaults.get("max_depth"),
-        rr_start_depth=args.rr_start_depth if args.rr_start_depth is not None else defaults.get("rr_start_depth", 1),
-        mis=args.mis, threads=args.threads,
-        **_given(rr_threshold=args.rr_threshold if args.rr_threshold is not None else defaults.get("rr_threshold"),
-                 outline_samples=args.outline_samples if args.outline_samples is not None
-                 else defaults.get("outline_samples")))
-
-
-def _given(**kw):
-    """The keyword arguments that are not None (the others keep render()'s defaults)."""
-    return {k: v for k, v in kw.items() if v is not None}
+        **resolved.settings.render_kwargs())
 
 
 def cmd_render(args):
@@ -161,7 +159,9 @@ def cmd_render(args):
     if parsed:
         cam.width, cam.height = fit_resolution(parsed, cam.width, cam.height)
     check_render_memory(cam.width, cam.height, "--resolution" if parsed else f"{scene.source}: camera.resolution")
-    settings = render_settings(scene.render, args)
+    resolved, settings = render_settings(scene, args)
+    if not args.quiet:
+        print(f"settings: {resolved.describe()}", file=sys.stderr)
     if not args.quiet:
         settings["progress"] = progress_bar() if sys.stderr.isatty() else progress_lines()
     t0 = time.perf_counter()

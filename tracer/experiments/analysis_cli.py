@@ -8,7 +8,7 @@ from __future__ import annotations
 import os
 
 from ..labels import split_sampler_label
-from .cli import _level, _out_dir, _progress, load_scene_arg
+from .cli import _announce, _level, _out_dir, _progress, add_render_setting_arguments, load_scene_arg, render_given
 from .specs import parse_pair
 from ..cli import add_sampler_module_argument
 
@@ -37,6 +37,7 @@ def _cmd_spectrum(args):
         scene = load_scene_arg(args.scene)
         res = spectrum.pixel_spectrum(spec, scene, pixel, args.dims, args.n, args.realizations, kmax=args.kmax,
                                       seed=args.seed, integrator=args.integrator, max_depth=args.max_depth,
+                                      rr_start_depth=args.rr_start_depth, mis=args.mis,
                                       bin_width=args.bin_width, scene_name=args.scene)
     else:
         if args.pixel:
@@ -64,8 +65,11 @@ def _add_spectrum(sub):
     p.add_argument("--seed", type=int, default=0, help="seed of the first realization")
     p.add_argument("--scene", default=None, help="spectrum of the values a render consumed for --pixel")
     p.add_argument("--pixel", default=None, metavar="X,Y")
-    p.add_argument("--integrator", default="path", choices=("path", "nee"))
-    p.add_argument("--max-depth", type=int, default=None)
+    p.add_argument("--integrator", default=None, choices=("path", "nee"),
+                   help="with --scene: default the scene file's, else path")
+    p.add_argument("--max-depth", type=int, default=None, help="with --scene: default the scene's, else unlimited")
+    p.add_argument("--rr-start-depth", type=int, default=None, help="with --scene: default the scene's, else 1")
+    p.add_argument("--mis", default=None, choices=("power", "balance"), help="with --scene: default power")
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
     add_sampler_module_argument(p)
@@ -77,13 +81,12 @@ def _cmd_dimensions(args):
     from . import dimensions
     spec = _spec(args.sampler, "--sampler")
     scene = load_scene_arg(args.scene, args.resolution)
-    if args.threads is not None and args.threads < 1:
-        raise ValueError(f"--threads must be >= 1, got {args.threads}")
     out = _out_dir(args.output) if args.output else None
     res = dimensions.run_dimensions(scene, spec, args.spp, args.seeds, bounces=args.bounces,
-                                    integrator=args.integrator, max_depth=args.max_depth, threads=args.threads,
                                     level=_level(args.level), indices=not args.no_indices, index_spp=args.index_spp,
-                                    progress=_progress(args))
+                                    progress=_progress(args), scene_name=args.scene,
+                                    outline_samples=args.outline_samples, on_start=_announce,
+                                    **render_given(args))
     res["scene"] = args.scene
     print(dimensions.format_table(res))
     print(f"all-QMC MSE {res['mse_full']:.4g}; {res['seconds']:.1f} s")
@@ -104,11 +107,9 @@ def _add_dimensions(sub):
     p.add_argument("--spp", type=int, required=True)
     p.add_argument("--seeds", type=int, required=True, metavar="R", help="independent seeds (>= 3)")
     p.add_argument("--bounces", type=int, default=3, help="bounces with their own groups (3); later ones: one group")
-    p.add_argument("--integrator", default="path", choices=("path", "nee"))
-    p.add_argument("--max-depth", type=int, default=None)
+    add_render_setting_arguments(p, outline="one")
     p.add_argument("--resolution", default=None, metavar="WxH",
                    help="render at WxH pixels, or at this width with the film's aspect ratio")
-    p.add_argument("--threads", type=int, default=None)
     p.add_argument("--index-spp", type=int, default=4, help="spp of the Sobol' index renders (4)")
     p.add_argument("--no-indices", action="store_true", help="skip the Sobol' indices")
     p.add_argument("--level", default="0.95")

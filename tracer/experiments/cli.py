@@ -7,6 +7,7 @@ exit status 2).  Runs interrupted with Ctrl-C keep every finished row.
 from __future__ import annotations
 
 import os
+import sys
 
 from ..cli import (add_sampler_module_argument, available_memory, check_render_memory, fit_resolution,
                    parse_resolution)
@@ -75,10 +76,71 @@ def _print_slopes(summary, xcol):
 
 
 # ----------------------------------------------------------------------- study
+def add_render_setting_arguments(p, *, outline="one"):
+    """The render-setting flags every rendering command shares (default: the scene file's
+    value, else the tracer's; see tracer.render_settings).  ``outline``: "one" (a number),
+    "list" (a comma list: a curve per value) or None (no flag)."""
+    p.add_argument("--integrator", default=None, choices=("path", "nee"),
+                   help="path or nee (default: the scene file's, else path)")
+    p.add_argument("--max-depth", type=int, default=None, help="maximum bounces (default: the scene's, else unlimited)")
+    p.add_argument("--rr-start-depth", type=int, default=None,
+                   help="first bounce with Russian roulette (default: the scene's, else 1; 0 = off)")
+    p.add_argument("--rr-threshold", type=float, default=None,
+                   help="Russian roulette survival min(1, max throughput / it), in (0, 1] (default 0.5)")
+    p.add_argument("--mis", default=None, choices=("power", "balance"), help="MIS heuristic of nee (default power)")
+    p.add_argument("--mapping", default=None, help="pixel mapping: per-pixel or global (default: the scene's)")
+    p.add_argument("--threads", type=int, default=None, help="render threads (default: all cores)")
+    if outline == "list":
+        p.add_argument("--outline-samples", default=None, metavar="N,...",
+                       help="outline lattice positions (render(outline_samples=)); default 1 = off, so that a "
+                            "comparison measures the samplers alone; a list gives a curve per sampler and value")
+    elif outline == "one":
+        p.add_argument("--outline-samples", type=int, default=None, metavar="N",
+                       help="outline lattice positions; default 1 = off (the sampler alone)")
+
+
+def render_given(args):
+    """The render settings the user gave on the command line (None: not given)."""
+    from ..render_settings import FIELDS
+    return {name: getattr(args, name, None) for name in FIELDS if name != "outline_samples"}
+
+
+def _print_study(summary):
+    """Slopes, and MSE and efficiency as ratios to the baseline at the largest spp, in the user's order."""
+    run = summary["run"]
+    rows = [(label, summary[label]) for label in run["samplers"] if label in summary]
+    if not rows:
+        return
+    width = max(28, max(len(label) for label, _ in rows) + 2)
+    top = max(p["spp"] for _, e in rows for p in e["per_spp"])
+    print(f"{'curve':{width}s} {'slope [CI]':26s} MSE / baseline at {top} spp     efficiency / baseline")
+
+    def ratio(p, key):
+        if p is None or p.get(f"{key}_ratio") is None:
+            return "n/a"
+        lo, hi = p.get(f"{key}_ratio_ci") or (None, None)
+        ci = f" [{lo:.3g}, {hi:.3g}]" if lo is not None and hi is not None and lo == lo else ""
+        return f"{p[f'{key}_ratio']:.3g}{ci}"
+
+    for label, e in rows:
+        name = label + (" (baseline)" if label == run["baseline"] else "")
+        if e.get("slope") is None:
+            slope = f"n/a ({e.get('fit_note', '')})"
+        else:
+            lo, hi = e["slope_ci"]
+            slope = f"{e['slope']:+.3f} [{lo:+.3f}, {hi:+.3f}]"
+        point = next((p for p in e["per_spp"] if p["spp"] == top), None)
+        print(f"{name:{width}s} {slope:26s} {ratio(point, 'mse'):30s} {ratio(point, 'efficiency')}")
+    print(f"({int(run['level'] * 100)}% confidence intervals over {run['seeds']} seeds)")
+    for w in run.get("warnings") or []:
+        print(f"warning: {w}", file=sys.stderr)
+
+
 def _cmd_study(args):
     from .study import run_study
     specs = parse_sampler_specs(args.samplers)
     spps = parse_int_list(args.spp, flag="--spp")
+    outlines = parse_int_list(args.outline_samples, flag="--outline-samples") if args.outline_samples else None
     crop = None
     if args.crop:
         parts = args.crop.split(",")
@@ -88,23 +150,29 @@ def _cmd_study(args):
             crop = ()
         if len(crop) != 4:
             raise ValueError(f"--crop: expected X,Y,W,H, got {args.crop!r}")
+    out = _out_dir(args.output)
     scene = load_scene_arg(args.scene, args.resolution, export_dir=os.path.join(args.output, "scene"))
-    summary = run_study(scene, specs, spps, args.seeds, _out_dir(args.output), reference=args.reference,
-                        reference_spp=args.reference_spp, scene_path=args.scene, integrator=args.integrator,
-                        max_depth=args.max_depth, mapping=args.mapping, same_pattern=args.same_pattern,
-                        threads=args.threads, crop=crop,
-                        crop_spp=args.crop_spp, target_rmse=args.target_rmse, level=_level(args.level),
-                        plots=not args.no_plots, progress=_progress(args), overwrite=args.overwrite,
-                        cluster=args.cluster)
-    _print_slopes(summary, "spp")
+    summary = run_study(scene, specs, spps, args.seeds, out, reference=args.reference,
+                        reference_spp=args.reference_spp, reference_sampler=args.reference_sampler,
+                        scene_path=args.scene, same_pattern=args.same_pattern, crop=crop, crop_spp=args.crop_spp,
+                        outline_samples=outlines, baseline=args.baseline, target_rmse=args.target_rmse,
+                        level=_level(args.level), plots=not args.no_plots, progress=_progress(args),
+                        overwrite=args.overwrite, cluster=args.cluster, on_start=_announce, **render_given(args))
+    _print_study(summary)
     print(f"wrote {os.path.join(args.output, 'results.csv')} and summary.json")
     return 0
 
 
+def _announce(text):
+    """Print the resolved settings once they are known, before the first render (stderr)."""
+    print(text, file=sys.stderr, flush=True)
+
+
 def _add_study(sub):
     p = sub.add_parser("study", help="convergence study on renders: error vs spp and seconds per sampler",
-                       description="Render each sampler at each spp for R seeds; write results.csv, summary.json "
-                                   "and plots.")
+                       description="Render each sampler at each spp for R seeds (interleaved); write results.csv, "
+                                   "summary.json and plots.  Render settings: a flag, else the scene file's, else "
+                                   "the tracer's default (as render); the outline lattice is off unless asked.")
     p.add_argument("scene", metavar="SCENE", help="scene file (.json), a .blend (needs bpy), or 'cornell'")
     p.add_argument("--samplers", required=True, help="comma list of name[:randomize], e.g. random,sobol:owen")
     p.add_argument("--spp", required=True, help="comma list or A..B (doubling), e.g. 1..1024")
@@ -112,17 +180,18 @@ def _add_study(sub):
     p.add_argument("--reference", default="auto", metavar="REF.exr|auto|cycles",
                    help="reference image: a file, 'auto' (rendered and reused) or 'cycles' (bpy + .blend)")
     p.add_argument("--reference-spp", type=int, default=None, help="spp of an auto/cycles reference")
+    p.add_argument("--reference-sampler", default=None, metavar="NAME[:RANDOMIZE]",
+                   help="sampler of an auto reference (default sobol:owen, seeds independent of the rows')")
+    p.add_argument("--baseline", default=None, metavar="LABEL",
+                   help="the curve MSE and efficiency ratios are taken against (default: the first sampler)")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
-    p.add_argument("--integrator", default="path", choices=("path", "nee"))
-    p.add_argument("--max-depth", type=int, default=None)
-    p.add_argument("--mapping", default="per-pixel", help="pixel mapping: per-pixel or global")
+    add_render_setting_arguments(p, outline="list")
     p.add_argument("--same-pattern", action="store_true",
                    help="the same sample pattern in every pixel (aliasing instead of noise)")
-    p.add_argument("--threads", type=int, default=None)
     p.add_argument("--resolution", default=None, metavar="WxH",
                    help="render at WxH, or at this width with the film's aspect ratio (film rectangle kept)")
     p.add_argument("--crop", default=None, metavar="X,Y,W,H", help="crop for the image grid")
-    p.add_argument("--crop-spp", type=int, default=None, help="spp shown in the crop grid")
+    p.add_argument("--crop-spp", type=int, default=None, help="spp shown in the crop grid (one of --spp)")
     p.add_argument("--target-rmse", type=float, default=None, help="RMSE for the predicted spp/seconds")
     p.add_argument("--level", default="0.95", help="confidence level (default 0.95)")
     p.add_argument("--no-plots", action="store_true")
@@ -150,12 +219,22 @@ def _cmd_integrate(args):
     specs = parse_sampler_specs(args.samplers)
     ns = parse_int_list(args.n, flag="--n")
     _check_dims(args.dims, specs, max(ns))
+    from .provenance import command_line
+    command = command_line("integrate", [], [
+        ("--integrand", args.integrand), ("--dims", args.dims), ("--samplers", ",".join(s.label for s in specs)),
+        ("--n", ",".join(map(str, ns))), ("--randomizations", args.randomizations), ("--seed", args.seed),
+        ("--a", args.a), ("--u", args.u), ("--level", args.level), ("--kh-max-n", args.kh_max_n),
+        ("--no-koksma-hlawka", args.no_koksma_hlawka), ("--baseline", args.baseline or specs[0].label),
+        ("-o", args.output)])
     summary = run_integrate(args.integrand, args.dims, specs, ns, args.randomizations, _out_dir(args.output),
                             seed=args.seed, level=_level(args.level), a=_floats(args.a, "--a"),
                             u=_floats(args.u, "--u"), plots=not args.no_plots,
                             koksma_hlawka=not args.no_koksma_hlawka, kh_max_n=args.kh_max_n,
-                            progress=_progress(args), overwrite=args.overwrite, cluster=args.cluster)
+                            progress=_progress(args), overwrite=args.overwrite, cluster=args.cluster,
+                            baseline=args.baseline, command=command)
     _print_slopes(summary, "n")
+    for w in summary["run"].get("warnings") or []:
+        print(f"warning: {w}", file=sys.stderr)
     kh = summary["run"].get("koksma_hlawka")
     if kh:
         print(f"Koksma-Hlawka bound holds for all {kh['points']} point sets: {kh['holds']} "
@@ -201,6 +280,8 @@ def _add_integrate(sub):
     p.add_argument("--u", default=None, help="Genz u_j (one value or S comma values)")
     p.add_argument("--level", default="0.95")
     p.add_argument("--kh-max-n", type=int, default=1024, help="largest n in the Koksma-Hlawka plot")
+    p.add_argument("--baseline", default=None, metavar="LABEL",
+                   help="the sampler MSE and efficiency ratios are taken against (default: the first)")
     p.add_argument("--no-koksma-hlawka", action="store_true")
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--overwrite", action="store_true")
@@ -250,7 +331,8 @@ def _cmd_view(args):
             raise ValueError("--scene needs --pixel X,Y")
         pixel = parse_pair(args.pixel, flag="--pixel")
         data = view.scene_view(spec, args.scene, pixel, args.dims or "0,1", 64 if args.n is None else args.n,
-                               seed=args.seed, integrator=args.integrator, max_depth=args.max_depth)
+                               seed=args.seed, integrator=args.integrator, max_depth=args.max_depth,
+                               rr_start_depth=args.rr_start_depth, mis=args.mis)
     elif args.pixel:
         raise ValueError("--pixel needs --scene SCENE")
     elif args.pairs:
@@ -290,8 +372,11 @@ def _add_view(sub):
     p.add_argument("--metric", default="L2-star", help="pair discrepancy of the matrix's heat map")
     p.add_argument("--scene", default=None, help="scene whose consumed sample values are shown")
     p.add_argument("--pixel", default=None, metavar="X,Y")
-    p.add_argument("--integrator", default="path", choices=("path", "nee"))
-    p.add_argument("--max-depth", type=int, default=None)
+    p.add_argument("--integrator", default=None, choices=("path", "nee"),
+                   help="with --scene: default the scene file's, else path")
+    p.add_argument("--max-depth", type=int, default=None, help="with --scene: default the scene's, else unlimited")
+    p.add_argument("--rr-start-depth", type=int, default=None, help="with --scene: default the scene's, else 1")
+    p.add_argument("--mis", default=None, choices=("power", "balance"), help="with --scene: default power")
     p.add_argument("--interactive", action="store_true", help="matplotlib window with sliders")
     p.add_argument("--backend", default="auto", choices=("auto", "matplotlib", "raster"))
     p.add_argument("--size", type=int, default=640,

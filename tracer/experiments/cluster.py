@@ -325,16 +325,16 @@ class StudyCluster(_ClusterBase):
             raise
         self._ref = None
 
-    def reference_splits(self, spec, per, splits):
+    def reference_splits(self, series, per, splits):
         fn = _remote("task_reference")
-        futures = {self.client.submit(fn, self.fingerprint, self._scene, (spec.sampler, spec.randomize), per, k,
+        futures = {self.client.submit(fn, self.fingerprint, self._scene, series.task, per, k,
                                       self.opts, key=self._key("reference", k)): k for k in splits}
         yield from self.tasks.run(futures)
 
-    def warm(self, specs, spp, progress=None):
-        """One warm-up task per worker (compiles or loads the Numba cache of every sampler)."""
+    def warm(self, series, spp, progress=None):
+        """One warm-up task per worker (compiles or loads the Numba cache of every curve's sampler)."""
         fn = _remote("task_warm")
-        pairs = [(s.sampler, s.randomize) for s in specs]
+        pairs = [s.task for s in series]
         n = len(self.addresses)
         if progress:
             progress(0, n, f"warming the Numba cache on {n} workers")
@@ -352,11 +352,11 @@ class StudyCluster(_ClusterBase):
     def renders(self, items, crop_for):
         fn = _remote("task_render")
         futures = {}
-        for spec, spp, seed in items:
-            f = self.client.submit(fn, self.fingerprint, self._scene, (spec.sampler, spec.randomize), spp, seed,
-                                   self.opts, self._ref, crop_for(spec, spp, seed),
-                                   key=self._key("render", spec.sampler, spec.randomize, spp, seed))
-            futures[f] = (spec, spp, seed)
+        for series, spp, seed in items:
+            f = self.client.submit(fn, self.fingerprint, self._scene, series.task, spp, seed,
+                                   self.opts, self._ref, crop_for(series, spp, seed),
+                                   key=self._key("render", series.file_stem, spp, seed))
+            futures[f] = (series, spp, seed)
         yield from self.tasks.run(futures)
 
 
@@ -368,8 +368,10 @@ class IntegrateCluster(_ClusterBase):
         futures = {}
         for spec, n, reps in items:
             for r in range(reps):
-                f = self.client.submit(fn, self.fingerprint, integrand_args, (spec.sampler, spec.randomize), n,
-                                       seed + r, key=self._key("replicate", spec.sampler, spec.randomize, n, r))
+                f = self.client.submit(fn, self.fingerprint, integrand_args,
+                                       (spec.sampler, spec.randomize, tuple(getattr(spec, "options", ()) or ())),
+                                       n, seed + r, seed,
+                                       key=self._key("replicate", spec.sampler, spec.randomize, n, r))
                 futures[f] = (spec, n, r)
         for (spec, n, r), out in self.tasks.run(futures):
             yield (spec, n), r, out
@@ -417,20 +419,30 @@ def _opts(opts):
     """The render options on this worker: threads = the worker's thread count unless given
     (and never more than this worker's Numba allows)."""
     import numba
-    threads = min(int(opts.get("threads") or _worker_threads()), int(numba.config.NUMBA_NUM_THREADS))
-    return dict(opts, threads=threads)
+    render = opts["render"]
+    threads = min(int(render.get("threads") or _worker_threads()), int(numba.config.NUMBA_NUM_THREADS))
+    return dict(opts, render=dict(render, threads=threads))
 
 
-def _spec(pair):
+def _spec(task):
+    """The study curve (study.Series) of a task's plain values."""
+    from .study import Series
+    return Series.from_task(task)
+
+
+def _sampler_spec(task):
+    """The SamplerSpec of an ``integrate`` task's plain values (sampler, randomize[, options])."""
+    import dataclasses
     from .sampler_spec import SamplerSpec
-    return SamplerSpec(*pair)
+    spec = SamplerSpec(task[0], task[1])
+    return dataclasses.replace(spec, options=tuple(task[2])) if len(task) > 2 and task[2] else spec
 
 
-def _warm(scene, spec, spp, opts):
+def _warm(scene, series, spp, opts):
     from . import study
-    key = (spec, opts["integrator"], opts["max_depth"], opts["mapping"], bool(opts["same_pattern"]))
+    key = (series, tuple(sorted(opts["render"].items())), bool(opts["same_pattern"]))
     if key not in _WORKER["warm"]:
-        study.warm_up(scene, spec, spp, opts)
+        study.warm_up(scene, series, spp, opts)
         _WORKER["warm"].add(key)
 
 
@@ -461,7 +473,7 @@ def task_render(expected, payload, pair, spp, seed, opts, ref_image, crop_box):
         return study.render_row(scene, spec, spp, seed, opts, ref_image, crop_box)
 
 
-def task_replicate(expected, integrand_args, pair, n, seed):
+def task_replicate(expected, integrand_args, pair, n, seed, construction_seed=None):
     from . import integrate
     _check_version(expected)
     f = _WORKER["integrands"].get(integrand_args)
@@ -470,4 +482,4 @@ def task_replicate(expected, integrand_args, pair, n, seed):
         name, dims, a, u = integrand_args
         f = integrand(name, dims, a=a, u=u)
         _WORKER["integrands"] = {integrand_args: f}
-    return integrate.replicate(f, _spec(pair), n, seed)
+    return integrate.replicate(f, _sampler_spec(pair), n, seed, construction_seed=construction_seed)

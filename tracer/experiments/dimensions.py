@@ -92,11 +92,13 @@ def dimension_groups(layout, bounces, *, max_dims=MAX_MASK_DIMS):
 
 
 def _render(scene, spec, spp, seed, opts, random_dims=None):
+    """A render with the resolved settings ``opts`` (render() keywords)."""
     from .. import render
-    so = {"random_dims": random_dims} if random_dims else None
+    so = dict(getattr(spec, "options", ()) or ())
+    if random_dims:
+        so["random_dims"] = random_dims
     return render(scene, sampler=spec.sampler, randomize=spec.randomize, spp=int(spp), seed=int(seed),
-                  integrator=opts["integrator"], max_depth=opts["max_depth"], threads=opts["threads"],
-                  sampler_options=so)
+                  sampler_options=so or None, **opts)
 
 
 def _seed_variance_mse(stack):
@@ -179,8 +181,8 @@ def sobol_indices(fa, fb, fab, *, level=0.95):
     return out
 
 
-def run_dimensions(scene, spec, spp, seeds, *, bounces=3, integrator="path", max_depth=None, threads=None,
-                   level=0.95, indices=True, index_spp=4, progress=None):
+def run_dimensions(scene, spec, spp, seeds, *, bounces=3, level=0.95, indices=True, index_spp=4, progress=None,
+                   scene_name=None, on_start=None, **render_given):
     """Measure which dimension groups matter for ``spec`` on ``scene``.
 
     Parameters
@@ -193,8 +195,16 @@ def run_dimensions(scene, spec, spp, seeds, *, bounces=3, integrator="path", max
         Independent seeds 0..R-1 (the MSE is the variance over them).
     bounces : int
         Bounces with their own groups (later bounces form one group).
-    integrator, max_depth, threads :
-        Passed to :func:`tracer.render`.
+    **render_given :
+        Render settings the user chose (``integrator``, ``max_depth``,
+        ``rr_start_depth``, ``rr_threshold``, ``mis``, ``mapping``, ``threads``,
+        ``outline_samples``; None = not given), resolved with the scene file's and
+        the tracer's defaults as ``render`` resolves them; the outline lattice is
+        off (1) unless given (:mod:`tracer.render_settings`, purpose "compare").
+    scene_name : str, optional
+        The scene file's name for messages.
+    on_start : callable, optional
+        ``on_start(text)`` with the resolved settings, before the first render.
     level : float
         Confidence level of the intervals.
     indices : bool
@@ -221,7 +231,12 @@ def run_dimensions(scene, spec, spp, seeds, *, bounces=3, integrator="path", max
     if not is_randomized(spec):
         raise ValueError(f"sampler {spec.label}: seeds do not change its points (randomization "
                          f"{spec.randomize!r}); the MSE over seeds needs a randomized sampler")
-    opts = {"integrator": integrator, "max_depth": max_depth, "threads": threads}
+    from ..render_settings import resolve_settings
+    resolved = resolve_settings(render_given, scene.render, purpose="compare",
+                                scene_name=scene_name or scene.source)
+    opts = resolved.settings.render_kwargs()
+    if on_start:
+        on_start(f"dimensions settings: {resolved.describe()}")
     t0 = time.perf_counter()
     first = _render(scene, spec, spp, 0, opts)
     layout = first.layout
@@ -273,7 +288,8 @@ def run_dimensions(scene, spec, spp, seeds, *, bounces=3, integrator="path", max
             row.update({"first_index": e["first"], "first_lo": e["first_lo"], "first_hi": e["first_hi"],
                         "total_index": e["total"], "total_lo": e["total_lo"], "total_hi": e["total_hi"]})
     return {"sampler": spec.sampler, "randomize": spec.randomize, "spp": int(spp), "seeds": seeds,
-            "bounces": int(bounces), "integrator": integrator, "max_depth": max_depth, "level": level,
+            "bounces": int(bounces), "integrator": opts["integrator"], "max_depth": opts["max_depth"],
+            "render": opts, "render_origins": resolved.origins, "level": level,
             "index_spp": int(index_spp) if indices else None, "mse_full": _seed_variance_mse(full),
             "width": scene.camera.width, "height": scene.camera.height,
             "seconds": time.perf_counter() - t0, "rows": rows}

@@ -232,7 +232,9 @@ class StudyEstimates:
         self.add_seconds = 0.0
 
     def _path(self, spec, spp, seed):
-        return os.path.join(self.folder, f"{spec.sampler}_{spec.randomize}_spp{int(spp)}_seed{int(seed)}.npz")
+        # a study's curve (study.Series) names its own file stem: sampler, options, outline setting
+        stem = getattr(spec, "file_stem", None) or f"{spec.sampler}_{spec.randomize}"
+        return os.path.join(self.folder, f"{stem}_spp{int(spp)}_seed{int(seed)}.npz")
 
     def add(self, spec, spp, seed, arrays):
         """Save one render's image and its iid/half estimates (the float32 arrays of

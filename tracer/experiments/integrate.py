@@ -21,18 +21,19 @@ import numpy as np
 from ..labels import sampler_label
 from . import sources
 from .integrands import integrand as make_integrand
-from .runner import Cancelled, add_predictions, series_summary, stats_row, stop_check
+from .provenance import provenance
+from .runner import Cancelled, add_baseline_ratios, add_predictions, fit_warnings, series_summary, stats_row, stop_check
 from .store import ResultTable, check_run_config, write_json
 
 RESULT_COLUMNS = ["sampler", "randomize", "n", "rmse", "bias", "seconds", "rmse_lo", "rmse_hi", "bias_se",
-                  "log_rmse_se", "mean", "exact", "replicates", "points_per_s"]
+                  "log_rmse_se", "mean", "exact", "replicates", "points_per_s", "seconds_se"]
 KH_COLUMNS = ["sampler", "randomize", "n", "replicate", "abs_error", "star_discrepancy", "variation", "bound",
               "holds"]
 
 
 def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0, level=0.95, a=None, u=None,
                   plots=True, koksma_hlawka=True, kh_max_n=1024, kh_replicates=4, progress=None, cancel=None,
-                  overwrite=False, client=None, cluster=None):
+                  overwrite=False, client=None, cluster=None, baseline=None, command=None):
     """Run the integrand study and write results.csv, summary.json and plots into ``outdir``.
 
     Parameters
@@ -65,6 +66,16 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
         ``local:N``): every replicate is one Dask task, rows are written here as
         a (sampler, n)'s replicates arrive.  The Koksma--Hlawka check (small n)
         runs in this process.
+    baseline : str, optional
+        The sampler label the MSE and efficiency ratios are taken against
+        (default the first).
+    command : str, optional
+        The command line that started the run (recorded in summary.json).
+
+    Samplers whose construction depends on the seed (``pmj02``, ``padded-pmj02``:
+    generated tables) build it once per n from ``seed`` and randomize it with
+    seeds seed, seed+1, ... (their option ``construction_seed``), so ``seconds``
+    times the randomization and the evaluation, not a new construction per seed.
 
     Returns
     -------
@@ -77,6 +88,13 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
         raise ValueError(f"--randomizations must be >= 1, got {randomizations}")
     if seed < 0:
         raise ValueError(f"--seed must be >= 0, got {seed}")
+    if not specs:
+        raise ValueError("--samplers: no sampler given")
+    labels = [s.label for s in specs]
+    baseline = baseline or labels[0]
+    if baseline not in labels:
+        raise ValueError(f"--baseline {baseline!r} is not one of the samplers: {', '.join(labels)}")
+    sources.check_counts(specs, ns, flag="--n", what="n")          # before anything is written
     executor = None
     if client is not None or cluster is not None:
         from .cluster import IntegrateCluster, check_cluster_args
@@ -85,14 +103,14 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
         executor = IntegrateCluster(client=client, address=cluster, cancel=cancel, progress=progress)
     try:
         return _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_hlawka, kh_max_n,
-                    kh_replicates, progress, cancel, overwrite, executor)
+                    kh_replicates, progress, cancel, overwrite, executor, baseline, command)
     finally:
         if executor is not None:
             executor.close()
 
 
 def _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_hlawka, kh_max_n, kh_replicates,
-         progress, cancel, overwrite, executor):
+         progress, cancel, overwrite, executor, baseline, command):
     os.makedirs(outdir, exist_ok=True)
     results_path = os.path.join(outdir, "results.csv")
     if overwrite:
@@ -104,7 +122,8 @@ def _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_
                               "fixed": {"integrand": f.name, "dims": f.dims, "params": f.params, "seed": seed,
                                         "randomizations": randomizations}})
     table = ResultTable(results_path, RESULT_COLUMNS, ["sampler", "randomize", "n"],
-                        types={"sampler": str, "randomize": str, "n": int, "replicates": int})
+                        types={"sampler": str, "randomize": str, "n": int, "replicates": int},
+                        defaults={"seconds_se": float("nan")})
     stop = stop_check(cancel)
     do_kh = koksma_hlawka and f.dims == 2 and f.variation is not None
     kh_ns = [n for n in ns if n <= kh_max_n] if do_kh else []
@@ -127,7 +146,7 @@ def _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_
                 continue
             del groups[(spec, n)]
             est = np.array([got[k][0] for k in range(reps)])
-            secs = sum(got[k][1] for k in range(reps))
+            secs = np.array([got[k][1] for k in range(reps)])
             table.add(_row(spec, n, est, secs, f, level))
             done += 1
             if progress:
@@ -159,7 +178,7 @@ def _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_
     except Cancelled:
         pass
     finally:
-        summary = _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_table)
+        summary = _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_table, baseline, command)
         write_json(os.path.join(outdir, "summary.json"), summary)
     if progress:
         progress(done, total, "done" if complete else "stopped")
@@ -170,14 +189,18 @@ def _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_
     return summary
 
 
-def replicate(f, spec, n, seed):
+def replicate(f, spec, n, seed, construction_seed=None):
     """One randomization: the estimate mean f(x) over n points of ``spec`` (seed), and its seconds.
 
-    Runs in-process and as a Dask task (``cluster``), so a row does not depend
-    on where its replicates ran (only ``seconds`` and ``points_per_s`` do).
+    ``construction_seed``: the seed of a construction that depends on it (built once,
+    cached; see :func:`sources.points`).  Runs in-process and as a Dask task
+    (``cluster``), so a row does not depend on where its replicates ran (only
+    ``seconds`` and ``points_per_s`` do).
     """
+    if construction_seed is not None and sources.builds_per_seed(spec.sampler):
+        sources.points(spec, n, f.dims, seed=seed, construction_seed=construction_seed)   # built, not timed
     t0 = time.perf_counter()
-    x = sources.points(spec, n, f.dims, seed=seed)
+    x = sources.points(spec, n, f.dims, seed=seed, construction_seed=construction_seed)
     est = float(np.mean(f(x)))
     return est, time.perf_counter() - t0
 
@@ -189,15 +212,18 @@ def _local_replicates(f, pending, seed, stop, progress, done, total):
         for r in range(reps):
             if stop():
                 raise Cancelled
-            yield (spec, n), r, replicate(f, spec, n, seed + r)
+            yield (spec, n), r, replicate(f, spec, n, seed + r, construction_seed=seed)
         done += 1
 
 
 def _row(spec, n, est, secs, f, level):
+    """The row of (spec, n) from its replicates' estimates and seconds."""
     reps = len(est)
+    total = float(np.sum(secs))
     row = {"sampler": spec.sampler, "randomize": spec.randomize, "n": n,
-           "seconds": secs / reps, "mean": float(np.mean(est)), "exact": f.exact,
-           "points_per_s": n * reps / secs if secs > 0 else float("inf")}
+           "seconds": total / reps, "mean": float(np.mean(est)), "exact": f.exact,
+           "points_per_s": n * reps / total if total > 0 else float("inf"),
+           "seconds_se": float(np.std(secs, ddof=1) / np.sqrt(reps)) if reps > 1 else float("nan")}
     row.update(stats_row(est, f.exact, level=level))
     if reps == 1 and not sources.is_randomized(spec):
         row["rmse_lo"] = row["rmse_hi"] = row["rmse"]      # deterministic: no spread
@@ -208,8 +234,13 @@ def _hashable(v):
     return tuple(v) if isinstance(v, (list, tuple)) else v
 
 
-def _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_table):
-    summary = series_summary(table.rows, xcol="n", level=level)
+def _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_table, baseline=None, command=None):
+    by_label = series_summary(table.rows, xcol="n", level=level)
+    summary = {s.label: by_label[s.label] for s in specs if s.label in by_label}       # the user's order
+    summary.update({k: v for k, v in by_label.items() if k not in summary})
+    if baseline:
+        add_baseline_ratios(summary, baseline=baseline, xcol="n", level=level)
+    warnings = fit_warnings(summary, xcol="n")
     rmses = [float(r["rmse"]) for r in table.rows if float(r["rmse"]) > 0]
     if rmses:
         add_predictions(summary, xcol="n", target=min(rmses) / 2)
@@ -224,7 +255,10 @@ def _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_ta
     run = {"command": "integrate", "integrand": f.name, "dims": f.dims, "exact": f.exact, "params": f.params,
            "variation_hk": f.variation, "samplers": [s.label for s in specs], "n": list(ns),
            "randomizations": randomizations, "seed": seed, "level": level, "complete": complete,
-           "rows": len(table.rows)}
+           "rows": len(table.rows), "baseline": baseline, "warnings": warnings,
+           "construction": "built once per n from --seed where it depends on the seed (pmj02, padded-pmj02), "
+                           "randomized by seeds seed..seed+R-1",
+           "command": command, "provenance": provenance()}
     if kh_table is not None and kh_table.rows:
         run["koksma_hlawka"] = {"points": len(kh_table.rows),
                                 "holds": all(bool(r["holds"]) for r in kh_table.rows),

@@ -55,18 +55,26 @@ class ProgressBar:
         self.stream.flush()
 
 
-def series_summary(rows, *, xcol, level, seconds_col="seconds", extra=None):
+def series_summary(rows, *, xcol, level, seconds_col="seconds", extra=None, label=None):
     """Per-sampler statistics from finished rows grouped by x (n or spp).
 
     ``rows`` are dicts holding at least sampler, randomize, ``xcol``, and the
     per-x statistics already computed (rmse, rmse_lo, rmse_hi, log_rmse_se,
-    bias, bias_se, seconds).  Returns {label: dict} with the fitted slope.
+    bias, bias_se, seconds; optionally seconds_se).  ``label(row)`` names a
+    row's curve (default ``sampler:randomize``).  Returns {label: dict}, in the
+    order the curves first appear in ``rows``, with the fitted slope; each point
+    has its MSE and efficiency 1 / (MSE seconds) with confidence intervals where
+    the spreads over replicates are known: se(log MSE) = 2 se(log RMSE), se(log
+    efficiency)^2 = se(log MSE)^2 + (se(seconds) / seconds)^2 (delta method),
+    intervals exp(+- t se) around the value (Student t, replicates - 1 degrees
+    of freedom).
     """
+    label = label or (lambda row: sampler_label(row["sampler"], row["randomize"]))
     groups = {}
     for row in rows:
-        groups.setdefault(sampler_label(row["sampler"], row["randomize"]), []).append(row)
+        groups.setdefault(label(row), []).append(row)
     out = {}
-    for label, rs in groups.items():
+    for name, rs in groups.items():
         rs = sorted(rs, key=lambda r: r[xcol])
         xs = [int(r[xcol]) for r in rs]
         rm = [float(r["rmse"]) for r in rs]
@@ -84,15 +92,87 @@ def series_summary(rows, *, xcol, level, seconds_col="seconds", extra=None):
             mse = float(r["rmse"]) ** 2
             sec = float(r[seconds_col])
             item = {xcol: int(r[xcol]), "rmse": float(r["rmse"]), "rmse_ci": [float(r["rmse_lo"]), float(r["rmse_hi"])],
-                    "bias": float(r["bias"]), "bias_se": float(r["bias_se"]), "seconds": sec,
+                    "mse": mse, "bias": float(r["bias"]), "bias_se": float(r["bias_se"]), "seconds": sec,
                     "efficiency": (1.0 / (mse * sec)) if mse > 0 and sec > 0 else float("inf")}
+            reps = int(r.get("replicates", 1) or 1)
+            se_log_sec = float(r.get("seconds_se", float("nan"))) / sec if sec > 0 else float("nan")
+            item.update(replicates=reps, mse_se_log=2.0 * float(r.get("log_rmse_se", float("nan"))))
+            item["efficiency_se_log"] = math.hypot(item["mse_se_log"], se_log_sec)
+            item["mse_ci"] = _log_interval(mse, item["mse_se_log"], reps, level)
+            item["efficiency_ci"] = _log_interval(item["efficiency"], item["efficiency_se_log"], reps, level)
             for k in extra or ():
                 if k in r:
                     item[k] = r[k]
             per.append(item)
         entry["per_" + xcol] = per
         entry["efficiency"] = per[-1]["efficiency"] if per else None
-        out[label] = entry
+        out[name] = entry
+    return out
+
+
+def _t_quantile(dof, level):
+    from scipy.special import stdtrit
+    return float(stdtrit(dof, 0.5 + level / 2))
+
+
+def _log_interval(value, se_log, replicates, level):
+    """[lo, hi] = value * exp(-+ t se_log) (Student t with replicates - 1 degrees of freedom);
+    NaNs where the spread is unknown (one replicate)."""
+    if not (value > 0 and math.isfinite(value) and math.isfinite(se_log) and replicates > 1):
+        return [float("nan"), float("nan")]
+    t = _t_quantile(replicates - 1, level)
+    return [value * math.exp(-t * se_log), value * math.exp(t * se_log)]
+
+
+def add_baseline_ratios(summary, *, baseline, xcol, level):
+    """Each curve's MSE and efficiency as ratios to the ``baseline`` curve's at the same x,
+    with confidence intervals (the log ratio's standard error is the root sum of squares of
+    both curves' se(log), the curves' replicates being independent; Student t with the
+    smaller replicate count - 1 degrees of freedom).  Adds ``mse_ratio``, ``mse_ratio_ci``,
+    ``efficiency_ratio``, ``efficiency_ratio_ci`` to every point and ``baseline`` to every
+    curve; a curve's points without a baseline point at their x get None."""
+    base = summary.get(baseline)
+    if base is None:
+        return
+    base_points = {p[xcol]: p for p in base["per_" + xcol]}
+    for label, entry in summary.items():
+        if not isinstance(entry, dict) or "per_" + xcol not in entry:
+            continue
+        entry["baseline"] = baseline
+        for p in entry["per_" + xcol]:
+            b = base_points.get(p[xcol])
+            for key in ("mse", "efficiency"):
+                p[f"{key}_ratio"], p[f"{key}_ratio_ci"] = _ratio(p, b, key, level)
+
+
+def _ratio(p, b, key, level):
+    if b is None or not (b[key] > 0 and math.isfinite(b[key])) or not math.isfinite(p[key]):
+        return None, None
+    if p is b:
+        return 1.0, [1.0, 1.0]
+    ratio = p[key] / b[key]
+    se = math.hypot(p[f"{key}_se_log"], b[f"{key}_se_log"])
+    return ratio, _log_interval(ratio, se, min(p["replicates"], b["replicates"]), level)
+
+
+MIN_FIT_POINTS = 5
+
+
+def fit_warnings(summary, *, xcol):
+    """A warning (set as ``fit_warning`` on the curve, and returned as a list) for every slope
+    resting on fewer than MIN_FIT_POINTS values of x: its interval then has k - 2 degrees of
+    freedom (3 values: one), too few to tell rates apart."""
+    out = []
+    for label, entry in summary.items():
+        if not isinstance(entry, dict) or "per_" + xcol not in entry:
+            continue
+        k = int(entry.get("fit_points") or 0)
+        warning = None
+        if entry.get("slope") is not None and k < MIN_FIT_POINTS:
+            warning = (f"{label}: slope fitted on {k} {xcol} values (fewer than {MIN_FIT_POINTS}; "
+                       f"its interval has {max(k - 2, 0)} degree{'s' if k - 2 != 1 else ''} of freedom)")
+            out.append(warning)
+        entry["fit_warning"] = warning
     return out
 
 

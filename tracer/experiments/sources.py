@@ -60,6 +60,44 @@ def is_set(name):
     return kind == "set"
 
 
+def count_problem(spec, n, *, mapping="per-pixel", width=1, height=1):
+    """Why ``spec`` cannot give ``n`` samples (a pixel's spp, or n points), or None.
+
+    A sequence must reach index n - 1 (``max_index``); a set must accept N = n
+    (built as the renderer builds it: orthogonal arrays need n = q^t, pmj02
+    at most 65536, ...).  Nothing is rendered.
+    """
+    info = sampler_info(spec.sampler)
+    limit = info.get("max_index")
+    if not is_set(spec.sampler) and limit is not None and n > int(limit):
+        return f"{spec.sampler} supports sample indices below {int(limit)}"
+    try:
+        _sampling().make_context(spec.sampler, spec.randomize, mapping=mapping, n=int(n), width=int(width),
+                                 height=int(height), **dict(getattr(spec, "options", ()) or ()))
+    except ValueError as exc:
+        return str(exc)
+    return None
+
+
+def check_counts(specs, counts, *, flag, what="spp", mapping="per-pixel", width=1, height=1):
+    """Refuse, in one line naming every bad value, the (sampler, count) pairs that cannot run.
+
+    Checked before anything is rendered or written.  ``what`` names the count
+    in the message ("spp" or "n")."""
+    problems = []
+    for spec in specs:
+        bad, first = [], None
+        for n in counts:
+            msg = count_problem(spec, n, mapping=mapping, width=width, height=height)
+            if msg is not None:
+                bad.append(str(n))
+                first = first or msg
+        if bad:
+            problems.append(f"{spec.label} cannot take {what} {', '.join(bad)} ({first})")
+    if problems:
+        raise ValueError(f"{flag}: " + "; ".join(problems))
+
+
 def max_dims(name):
     info = sampler_info(name)
     v = info.get("max_dims") or info.get("max_dimensions")
@@ -84,10 +122,24 @@ def is_randomized(spec):
     return _seed_changes_points(spec.sampler, spec.randomize)
 
 
-def points(spec, n, dims, *, seed=0, start=0):
-    """``tracer.sampling.points`` for a :class:`SamplerSpec` (float64 (n, dims))."""
+def builds_per_seed(name):
+    """True when the sampler's construction itself depends on the seed (its option
+    ``construction_seed`` separates the two, e.g. pmj02's generated tables)."""
+    return "construction_seed" in (sampler_info(name).get("options") or ())
+
+
+def points(spec, n, dims, *, seed=0, start=0, construction_seed=None):
+    """``tracer.sampling.points`` for a :class:`SamplerSpec` (float64 (n, dims)).
+
+    ``construction_seed``: for samplers that build their construction from the seed
+    (:func:`builds_per_seed`), build it from this seed instead, so that one
+    construction (cached per process) is randomized by ``seed``; ignored by the others.
+    """
+    options = dict(getattr(spec, "options", ()) or ())
+    if construction_seed is not None and builds_per_seed(spec.sampler):
+        options.setdefault("construction_seed", int(construction_seed))
     pts = _sampling().points(spec.sampler, int(n), int(dims), seed=int(seed), randomize=spec.randomize,
-                             start=int(start))
+                             start=int(start), **options)
     return np.asarray(pts, dtype=np.float64)
 
 

@@ -214,9 +214,12 @@ def sampler_spectrum(spec, dims, n, realizations, *, kmax=None, seed=0, bin_widt
                           {"sampler": spec.sampler, "randomize": spec.randomize, "dims": [i, j], "seed": seed})
 
 
-def pixel_spectrum(spec, scene, pixel, dims, spp, realizations, *, kmax=None, seed=0, integrator="path",
-                   max_depth=None, bin_width=1.0, scene_name=None):
+def pixel_spectrum(spec, scene, pixel, dims, spp, realizations, *, kmax=None, seed=0, bin_width=1.0, scene_name=None,
+                   **render_given):
     """Power spectrum of the values a render consumed for one pixel.
+
+    Render settings: those given (``integrator``, ``max_depth``, ...), else the
+    scene file's, else the tracer's (:func:`tracer.render_settings.resolve_settings`).
 
     Each realization renders ``scene`` with seed ``seed + r`` at ``spp`` samples
     and records ``pixel``; the points are the recorded dimensions (I, J) of the
@@ -235,11 +238,13 @@ def pixel_spectrum(spec, scene, pixel, dims, spp, realizations, *, kmax=None, se
     if not (0 <= x < w and 0 <= y < h):
         raise ValueError(f"--pixel {x},{y} is outside the {w}x{h} image of {scene_name or scene.source}")
     kmax = default_kmax(spp) if kmax is None else int(kmax)
+    from ..render_settings import resolve_settings
+    settings = resolve_settings(render_given, scene.render, scene_name=scene_name or scene.source).settings
     reps = int(realizations) if sources.is_randomized(spec) else 1
     sets, names, sizes = [], None, []
     for r in range(reps):
         res = render(scene, sampler=spec.sampler, randomize=spec.randomize, spp=int(spp), seed=seed + r,
-                     integrator=integrator, max_depth=max_depth, record_pixel=(x, y))
+                     record_pixel=(x, y), **settings.render_kwargs())
         names = list(res.dimension_names)
         rec = np.asarray(res.recorded, np.float64)
         a, b = (dims if isinstance(dims, tuple) else parse_pair(dims, flag="--dims", names=names))

@@ -80,8 +80,9 @@ def correlated_note(data, limit=8):
             f"{shown}{more}")
 
 
-def scene_view(spec, scene_path, pixel, dims_text, spp, *, seed=0, integrator="path", max_depth=None):
-    """Render ``spp`` samples of a scene and return the values it consumed at ``pixel``."""
+def scene_view(spec, scene_path, pixel, dims_text, spp, *, seed=0, **render_given):
+    """Render ``spp`` samples of a scene and return the values it consumed at ``pixel``
+    (render settings: those given, else the scene file's, else the tracer's, as ``render``)."""
     from .. import load_scene, render
     from .specs import parse_pair
     scene = load_scene(scene_path)
@@ -89,8 +90,10 @@ def scene_view(spec, scene_path, pixel, dims_text, spp, *, seed=0, integrator="p
     x, y = pixel
     if not (0 <= x < w and 0 <= y < h):
         raise ValueError(f"--pixel {x},{y} is outside the {w}x{h} image of {scene_path}")
-    res = render(scene, sampler=spec.sampler, randomize=spec.randomize, spp=spp, seed=seed, integrator=integrator,
-                 max_depth=max_depth, record_pixel=(x, y))
+    from ..render_settings import resolve_settings
+    settings = resolve_settings(render_given, scene.render, scene_name=scene_path).settings
+    res = render(scene, sampler=spec.sampler, randomize=spec.randomize, spp=spp, seed=seed, record_pixel=(x, y),
+                 **settings.render_kwargs())
     names = list(res.dimension_names)
     rec = np.asarray(res.recorded, np.float64)[:, :len(names)]
     i, j = parse_pair(dims_text, flag="--dims", names=names)

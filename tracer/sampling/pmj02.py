@@ -190,6 +190,22 @@ def generate_pmj02(log2n, seed, out):
     return True
 
 
+def construction_seed(cfg) -> int:
+    """The seed the pmj02 tables are generated from: the option ``construction_seed``
+    (popped from cfg.options; an integer in [0, 2^63)) or, by default, the user seed.  A
+    fixed construction seed builds the tables once and lets the seed randomize only the
+    scrambling (``integrate`` does so: a study of n points then times the randomization,
+    not a new construction per seed)."""
+    value = cfg.options.pop("construction_seed", None)
+    if value is None:
+        return int(cfg.seed)
+    if isinstance(value, str) and value.strip().isdigit():
+        value = int(value)
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not 0 <= value < 1 << 63:
+        raise ValueError(f"{cfg.name} option construction_seed must be an integer in [0, 2^63), got {value!r}")
+    return int(value)
+
+
 def pmj02_tables(log2n: int, seed: int, count: int = PMJ02_TABLES) -> np.ndarray:
     """``count`` independent pmj02 tables, uint32[count, 2^log2n, 2] (cached)."""
     key = (log2n, seed, count)

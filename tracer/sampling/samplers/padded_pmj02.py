@@ -42,19 +42,19 @@ INFO = SamplerInfo(
                 "with its own index shuffle and scrambling",
     reference="Burley 2020, Practical Hash-based Owen Scrambling (JCGT 9(4)); Christensen, Kensler, "
               "Kilpatrick 2018, Progressive Multi-Jittered Sample Sequences",
-    options=(),
+    options=("construction_seed",),
 )
 
 
 def build(cfg, tables):
-    from ..pmj02 import PMJ02_MAX_N, pmj02_tables
+    from ..pmj02 import PMJ02_MAX_N, construction_seed, pmj02_tables
     n = int(cfg.n)
     if n > min(PMJ02_MAX_N, INFO.max_index):
         raise ValueError(f"padded-pmj02 supports n <= {min(PMJ02_MAX_N, INFO.max_index)} samples per "
                          f"pixel, got {n}")
     log2n = max(0, (n - 1).bit_length())
     tables.ip[IP_A] = log2n
-    tables.ip[IP_TU_AUX] = tables.add_u32(pmj02_tables(log2n, int(cfg.seed), 1)[0])
+    tables.ip[IP_TU_AUX] = tables.add_u32(pmj02_tables(log2n, construction_seed(cfg), 1)[0])
 
 
 @njit(cache=True, nogil=True)

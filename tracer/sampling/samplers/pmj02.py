@@ -11,7 +11,7 @@ from numba import njit
 
 from ..catalogue import SamplerInfo
 from ..context import IP_A, IP_B, IP_RANDOMIZE, IP_TU_AUX
-from ..pmj02 import PMJ02_MAX_N, PMJ02_TABLES, pmj02_tables, pmj02_value
+from ..pmj02 import PMJ02_MAX_N, PMJ02_TABLES, construction_seed, pmj02_tables, pmj02_value
 
 INFO = SamplerInfo(
     name="pmj02", family="sobol", sid=11, kind="set",
@@ -22,6 +22,7 @@ INFO = SamplerInfo(
     label="Progressive Multi-Jittered (0,2)",
     description="Christensen et al.'s progressive multi-jittered (0,2) sequence",
     reference="Christensen, Kensler, Kilpatrick 2018, Progressive Multi-Jittered Sample Sequences",
+    options=("construction_seed",),
 )
 
 
@@ -32,7 +33,7 @@ def build(cfg, tables):
     log2n = max(0, (n - 1).bit_length())
     tables.ip[IP_A] = log2n
     tables.ip[IP_B] = PMJ02_TABLES
-    tables.ip[IP_TU_AUX] = tables.add_u32(pmj02_tables(log2n, cfg.seed))
+    tables.ip[IP_TU_AUX] = tables.add_u32(pmj02_tables(log2n, construction_seed(cfg)))
     tables.custom_index = False
 
 
