@@ -31,7 +31,7 @@ from tracer.experiments.specs import parse_sampler_specs  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 HOST = "127.0.0.1"
-WORKER_DEPENDENT = {"seconds", "samples_per_s", "threads", "worker", "points_per_s"}
+WORKER_DEPENDENT = {"seconds", "samples_per_s", "threads", "worker", "points_per_s", "seconds_se"}
 SPECS = "random,sobol:owen"
 SPP = [1, 2, 4, 8]
 SEEDS = 3

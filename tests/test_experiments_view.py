@@ -193,7 +193,10 @@ def test_scene_pixel_values_are_what_the_renderer_consumed(tiny_scene_file):
     spec = SamplerSpec("sobol", "owen")
     data = view.scene_view(spec, tiny_scene_file, (5, 7), "0,1", 32, seed=1)
     scene = tracer.load_scene(tiny_scene_file)
-    res = tracer.render(scene, sampler="sobol", randomize="owen", spp=32, seed=1, record_pixel=(5, 7))
+    # the viewer renders with the scene file's settings, as `render` does (integrator nee here)
+    assert scene.render["integrator"] == "nee"
+    res = tracer.render(scene, sampler="sobol", randomize="owen", spp=32, seed=1, record_pixel=(5, 7),
+                        integrator="nee")
     assert np.array_equal(data.points, res.recorded[:, :2])
     assert data.xlabel == view.pretty_dimension(res.dimension_names[0])
     names = res.dimension_names

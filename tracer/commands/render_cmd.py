@@ -161,8 +161,6 @@ def cmd_render(args):
     check_render_memory(cam.width, cam.height, "--resolution" if parsed else f"{scene.source}: camera.resolution")
     resolved, settings = render_settings(scene, args)
     if not args.quiet:
-        print(f"settings: {resolved.describe()}", file=sys.stderr)
-    if not args.quiet:
         settings["progress"] = progress_bar() if sys.stderr.isatty() else progress_lines()
     t0 = time.perf_counter()
     with cancel_on_signals() as stop:
@@ -176,6 +174,8 @@ def cmd_render(args):
         write_exr(args.output, result.image, params)
         if args.png:
             write_png(args.png, result.image)
+    if not args.quiet:
+        print(f"settings: {resolved.describe()}", file=sys.stderr)
     for w in result.warnings:
         print(f"warning: {w}", file=sys.stderr)
     if result.cancelled:

@@ -95,11 +95,10 @@ def series_summary(rows, *, xcol, level, seconds_col="seconds", extra=None, labe
                     "mse": mse, "bias": float(r["bias"]), "bias_se": float(r["bias_se"]), "seconds": sec,
                     "efficiency": (1.0 / (mse * sec)) if mse > 0 and sec > 0 else float("inf")}
             reps = int(r.get("replicates", 1) or 1)
-            se_log_sec = float(r.get("seconds_se", float("nan"))) / sec if sec > 0 else float("nan")
-            item.update(replicates=reps, mse_se_log=2.0 * float(r.get("log_rmse_se", float("nan"))))
-            item["efficiency_se_log"] = math.hypot(item["mse_se_log"], se_log_sec)
-            item["mse_ci"] = _log_interval(mse, item["mse_se_log"], reps, level)
-            item["efficiency_ci"] = _log_interval(item["efficiency"], item["efficiency_se_log"], reps, level)
+            item.update(replicates=reps, mse_se_log=2.0 * float(r.get("log_rmse_se", float("nan"))),
+                        seconds_se_log=float(r.get("seconds_se", float("nan"))) / sec if sec > 0 else float("nan"))
+            item["mse_ci"] = _log_interval(mse, _parts(item, "mse"), level)
+            item["efficiency_ci"] = _log_interval(item["efficiency"], _parts(item, "efficiency"), level)
             for k in extra or ():
                 if k in r:
                     item[k] = r[k]
@@ -115,20 +114,36 @@ def _t_quantile(dof, level):
     return float(stdtrit(dof, 0.5 + level / 2))
 
 
-def _log_interval(value, se_log, replicates, level):
-    """[lo, hi] = value * exp(-+ t se_log) (Student t with replicates - 1 degrees of freedom);
-    NaNs where the spread is unknown (one replicate)."""
-    if not (value > 0 and math.isfinite(value) and math.isfinite(se_log) and replicates > 1):
+def _parts(point, key):
+    """The independent parts (se of a log, degrees of freedom) of log(point[key]): log MSE has one,
+    log efficiency = -log MSE - log seconds two."""
+    dof = point["replicates"] - 1
+    parts = [(point["mse_se_log"], dof)]
+    if key == "efficiency":
+        parts.append((point["seconds_se_log"], dof))
+    return parts
+
+
+def _log_interval(value, parts, level):
+    """[lo, hi] = value * exp(-+ t se) with se^2 the sum of the parts' se^2 and Student's t with
+    the Welch-Satterthwaite degrees of freedom (sum se_i^2)^2 / sum(se_i^4 / dof_i); NaNs
+    where a spread is unknown (one replicate)."""
+    if not (value > 0 and math.isfinite(value)) or not parts or any(
+            not math.isfinite(se) or dof < 1 for se, dof in parts):
         return [float("nan"), float("nan")]
-    t = _t_quantile(replicates - 1, level)
-    return [value * math.exp(-t * se_log), value * math.exp(t * se_log)]
+    var = sum(se * se for se, _ in parts)
+    if var == 0.0:
+        return [value, value]
+    dof = var * var / sum(se ** 4 / d for se, d in parts)
+    h = _t_quantile(dof, level) * math.sqrt(var)
+    return [value * math.exp(-h), value * math.exp(h)]
 
 
 def add_baseline_ratios(summary, *, baseline, xcol, level):
     """Each curve's MSE and efficiency as ratios to the ``baseline`` curve's at the same x,
-    with confidence intervals (the log ratio's standard error is the root sum of squares of
-    both curves' se(log), the curves' replicates being independent; Student t with the
-    smaller replicate count - 1 degrees of freedom).  Adds ``mse_ratio``, ``mse_ratio_ci``,
+    with confidence intervals (the log ratio's variance is the sum of both curves' parts, the
+    curves' replicates being independent; Student t with Welch-Satterthwaite degrees of
+    freedom, :func:`_log_interval`).  Adds ``mse_ratio``, ``mse_ratio_ci``,
     ``efficiency_ratio``, ``efficiency_ratio_ci`` to every point and ``baseline`` to every
     curve; a curve's points without a baseline point at their x get None."""
     base = summary.get(baseline)
@@ -151,8 +166,7 @@ def _ratio(p, b, key, level):
     if p is b:
         return 1.0, [1.0, 1.0]
     ratio = p[key] / b[key]
-    se = math.hypot(p[f"{key}_se_log"], b[f"{key}_se_log"])
-    return ratio, _log_interval(ratio, se, min(p["replicates"], b["replicates"]), level)
+    return ratio, _log_interval(ratio, _parts(p, key) + _parts(b, key), level)
 
 
 MIN_FIT_POINTS = 5

@@ -19,7 +19,9 @@ A study measures the sampler and nothing else:
   sampler's table construction excluded).
 * **Reference.** ``auto`` renders DIR/reference.exr once with a sampler that
   does not depend on the samplers compared (``--reference-sampler``, default
-  sobol:owen, seeds 7919 + k: independent of every row's seeds 0..R-1) as
+  sobol:owen, seeds 7919 + k: independent of every row's seeds 0..R-1; the
+  study's settings, with render()'s default outline lattice of 8, which is
+  unbiased and lowers the reference's variance at emitter outlines) as
   K = 4 independent renders whose spread estimates the reference's own MSE;
   each split is kept in DIR/reference_splits as soon as it is finished, so an
   interrupted run resumes it; rows are scored against the stored float32
@@ -327,9 +329,48 @@ class ReferencePlan:
 
     def want(self, opts, scene):
         """The reference's identity, compared with DIR/reference.json to reuse it."""
+        # threads: the image does not depend on it; outline_samples: the plan's own (below)
+        render = {k: v for k, v in opts["render"].items() if k not in ("threads", "outline_samples")}
         return {"kind": "auto", "sampler": self.series.spec.label, "outline_samples": self.series.outline_samples,
-                "splits": REFERENCE_SPLITS, "seed": REFERENCE_SEED, "render": dict(opts["render"]),
+                "splits": REFERENCE_SPLITS, "seed": REFERENCE_SEED, "render": render,
                 "scene": opts["scene_id"], "width": scene.camera.width, "height": scene.camera.height}
+
+
+def stored_reference(outdir, plan, opts, scene, has_rows):
+    """The metadata of DIR/reference.exr when it is the reference ``plan`` asks for (to be
+    reused), None when there is none or another one without rows scored against it.
+
+    Raises
+    ------
+    ValueError
+        DIR holds rows scored against another reference (a resumed study keeps its
+        reference or refuses the change, never re-scores silently).
+    """
+    path = os.path.join(outdir, "reference.exr")
+    meta_path = os.path.join(outdir, "reference.json")
+    if not (os.path.exists(path) and os.path.exists(meta_path)):
+        return None
+    meta = read_json(meta_path)
+    want = plan.want(opts, scene)
+    differ = [k for k, v in want.items() if meta.get(k) != v]
+    if plan.spp_given and meta.get("spp") != plan.spp:
+        differ.append("spp")
+    if not differ:
+        return meta
+    if has_rows:
+        detail = ", ".join(f"{k}: {meta.get(k)!r} -> {dict(want, spp=plan.spp)[k]!r}" for k in differ)
+        raise ValueError(f"{outdir} holds rows scored against another reference ({detail}); use another -o "
+                         "folder or --overwrite")
+    return None
+
+
+def _has_rows(outdir):
+    """Whether DIR/results.csv holds at least one row (read, nothing written)."""
+    path = os.path.join(outdir, "results.csv")
+    if not os.path.exists(path):
+        return False
+    with open(path, encoding="utf-8") as fh:
+        return sum(1 for line in fh if line.strip()) > 1
 
 
 def auto_reference(scene, plan, outdir, opts, progress=None, cancel=None, executor=None, has_rows=False,
@@ -348,17 +389,11 @@ def auto_reference(scene, plan, outdir, opts, progress=None, cancel=None, execut
     executor = executor or LocalExecutor(scene, opts, cancel)
     path = os.path.join(outdir, "reference.exr")
     meta_path = os.path.join(outdir, "reference.json")
+    meta = stored_reference(outdir, plan, opts, scene, has_rows)
+    if meta is not None:
+        image, _ = load_reference_exr(path, scene)
+        return image, meta
     want = plan.want(opts, scene)
-    if os.path.exists(path) and os.path.exists(meta_path):
-        meta = read_json(meta_path)
-        same = all(meta.get(k) == v for k, v in want.items())
-        if same and (not plan.spp_given or meta.get("spp") == plan.spp):
-            image, _ = load_reference_exr(path, scene)
-            return image, meta
-        if has_rows:
-            what = "spp" if same else ", ".join(k for k, v in want.items() if meta.get(k) != v)
-            raise ValueError(f"{outdir} holds rows scored against another reference ({what}: "
-                             f"{meta.get('spp') if same else ''}); use another -o folder or --overwrite")
     folder = _split_folder(outdir, dict(want, spp=plan.spp))
     per = max(1, int(math.ceil(plan.spp / REFERENCE_SPLITS)))
     missing = [k for k in range(REFERENCE_SPLITS) if not os.path.exists(_split_path(folder, k))]
@@ -654,7 +689,10 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
             raise ValueError(f"--reference-sampler: one sampler, got {reference_sampler!r}")
         sources.check_counts(ref_spec, [int(math.ceil(rspp / REFERENCE_SPLITS))], flag="--reference-sampler",
                              mapping=settings.mapping, width=scene.camera.width, height=scene.camera.height)
-        plan = ReferencePlan(Series(ref_spec[0], max(outlines), ref_spec[0].label), rspp, reference_spp is not None)
+        # The reference renders with the outline lattice of render()'s default (unbiased, lower variance at
+        # emitter outlines); it is not a compared curve, so it need not share the curves' outline setting.
+        from ..render_settings import OUTLINE_SAMPLES
+        plan = ReferencePlan(Series(ref_spec[0], OUTLINE_SAMPLES, ref_spec[0].label), rspp, reference_spp is not None)
     else:
         given_ref, _ = load_reference_exr(reference, scene)     # validate before touching DIR
     if cluster is not None or client is not None:
@@ -665,8 +703,8 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
     info = provenance()
     reproduce = command or _command(scene_id, specs, spps, seeds, outdir, reference, rspp, plan, settings,
                                     outlines, same_pattern, crop, crop_spp, baseline, target_rmse, level, scene)
-    if on_start:
-        on_start(f"study settings: {describe_settings(settings, origins, outlines)}")
+    if plan is not None and not overwrite:
+        stored_reference(outdir, plan, opts, scene, _has_rows(outdir))      # refused before DIR is touched
     # A cluster is reached and its workers checked before DIR is touched (a refused run leaves no state).
     executor = _executor(scene, opts, cancel, client, cluster, progress)
     try:
@@ -675,6 +713,8 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
     except BaseException:
         executor.close()
         raise
+    if on_start:
+        on_start(f"study settings: {describe_settings(settings, origins, outlines)}")
     nthreads = _thread_count(settings.threads)
     crops_dir = os.path.join(outdir, "crops")
     timings = {"render": 0.0, "overhead": 0.0, "reference": 0.0, "warmup": 0.0, "plots": 0.0}
