@@ -107,6 +107,26 @@ def test_compare_samplers_background(addon, empty_scene, tmp_path):
         assert name in bpy.data.images
     assert (tmp_path / "cmp" / "chart_error_vs_spp.png").stat().st_size > 1000
     assert cs.status.startswith("complete")
+    # the scene's render settings, the outline lattice off (the panel's own default 1, not the render
+    # panel's 8), all recorded
+    render = js["run"]["render"]
+    assert empty_scene.sampling_lab.outline_samples == 8 and cs.outline_samples == "1"
+    assert render["outline_samples"] == [1] and render["integrator"] == "path"
+    assert render["rr_threshold"] == pytest.approx(empty_scene.sampling_lab.rr_threshold)
+    assert {r["outline_samples"] for r in rows} == {"1"} and {r["integrator"] for r in rows} == {"path"}
+
+
+def test_compare_samplers_outline_list_gives_a_curve_per_value(addon, empty_scene, tmp_path):
+    _box_scene(empty_scene)
+    cs = empty_scene.sampling_lab_compare
+    cs.samplers, cs.spp, cs.seeds, cs.resolution, cs.reference_spp = "sobol:owen", "1,2", 1, 8, 16
+    cs.outline_samples = "1,8"
+    cs.output_dir = str(tmp_path / "cmp")
+    assert bpy.ops.sampling_lab.compare_samplers() == {"FINISHED"}
+    assert [r.label for r in cs.rows] == ["sobol:owen outline=1", "sobol:owen outline=8"]
+    cs.outline_samples = "0"
+    with pytest.raises(RuntimeError, match="Outline Samples: values must be >= 1, got 0"):
+        bpy.ops.sampling_lab.compare_samplers()       # self.report ERROR: one line naming the property
 
 
 def test_compare_job_stop_keeps_rows(addon, tmp_path):
