@@ -236,3 +236,75 @@ def test_ratio_intervals_cover_the_true_ratio_at_their_level():
     se = math.sqrt(level * (1 - level) / trials)
     assert abs(hits_mse / trials - level) < 4 * se, hits_mse / trials
     assert abs(hits_eff / trials - level) < 4 * se, hits_eff / trials
+
+
+def _start_study(scene_path, out, *extra):
+    import subprocess
+    import sys
+    argv = [sys.executable, "-m", "tracer", "study", scene_path, "--samplers", "random", "--spp", "1..4096",
+            "--seeds", "4", "--reference-spp", "8", "-o", str(out), "--no-plots", "-q", *extra]
+    return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_rows(out, count, proc, timeout=180):
+    import time
+    deadline = time.time() + timeout
+    while time.time() < deadline and proc.poll() is None:
+        if (out / "results.csv").exists() and sum(1 for _ in open(out / "results.csv")) - 1 >= count:
+            return
+        time.sleep(0.02)
+    raise AssertionError(proc.communicate())
+
+
+def test_a_folder_in_use_is_refused_or_waited_for(tmp_path):
+    """Two studies writing one folder lost rows (the last writer won); now the second is refused
+    with one line naming the folder, or waits for the first with --wait."""
+    import signal
+    scene_path = str(tmp_path / "box.json")
+    tracer.save_scene(st.small_scene(tracer.cornell_box(), 16), scene_path)
+    out = tmp_path / "run"
+    first = _start_study(scene_path, out)
+    try:
+        _wait_rows(out, 1, first)
+        rc, _, err = run_cli(["study", scene_path, "--samplers", "sobol:owen", "--spp", "1", "--seeds", "1",
+                              "--reference-spp", "8", "-o", str(out), "-q", "--no-plots"])
+        lines = err.strip().splitlines()
+        assert rc == 2 and len(lines) == 1 and f"{out} is in use by another study (pid {first.pid})" in lines[0]
+        waiting = _start_study(scene_path, out, "--wait")
+        import time
+        time.sleep(1.0)
+        assert waiting.poll() is None                   # blocked on the lock, not refused
+        first.send_signal(signal.SIGINT)
+        assert first.wait(timeout=120) == 130
+        waiting.send_signal(signal.SIGINT)              # it got the folder and started rendering
+        _, err = waiting.communicate(timeout=120)
+        assert waiting.returncode == 130, err
+    finally:
+        for p in (first,):
+            if p.poll() is None:
+                p.kill()
+    rows = _rows(str(out))
+    assert len({(r["spp"], r["seed"]) for r in rows}) == len(rows)          # no row lost or doubled
+
+
+def test_two_quick_interrupts_still_write_the_summary_and_stale_temporaries_go(tmp_path):
+    import signal
+    import time
+    scene_path = str(tmp_path / "box.json")
+    tracer.save_scene(st.small_scene(tracer.cornell_box(), 16), scene_path)
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "estimates").mkdir()
+    stale = [out / ".results.csv.k2x9q1ab.tmp", out / "estimates" / ".random_none_spp1_seed0.npz.0a1b2c3d.tmp"]
+    for p in stale:
+        p.write_bytes(b"half a file")
+    proc = _start_study(scene_path, out)
+    _wait_rows(out, 2, proc)
+    assert not any(p.exists() for p in stale)          # removed once the folder was locked
+    proc.send_signal(signal.SIGINT)
+    time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    js = json.loads((out / "summary.json").read_text())
+    assert js["run"]["complete"] is False and js["run"]["rows"] == len(_rows(str(out)))

@@ -157,7 +157,8 @@ def _cmd_study(args):
                         scene_path=args.scene, same_pattern=args.same_pattern, crop=crop, crop_spp=args.crop_spp,
                         outline_samples=outlines, baseline=args.baseline, target_rmse=args.target_rmse,
                         level=_level(args.level), plots=not args.no_plots, progress=_progress(args),
-                        overwrite=args.overwrite, cluster=args.cluster, on_start=_announce, **render_given(args))
+                        overwrite=args.overwrite, cluster=args.cluster, on_start=_announce, wait=args.wait,
+                        **render_given(args))
     _print_study(summary)
     print(f"wrote {os.path.join(args.output, 'results.csv')} and summary.json")
     return 0
@@ -196,6 +197,8 @@ def _add_study(sub):
     p.add_argument("--level", default="0.95", help="confidence level (default 0.95)")
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--overwrite", action="store_true", help="discard finished rows in DIR")
+    p.add_argument("--wait", action="store_true",
+                   help="if another study is writing DIR, wait for it to finish (default: refuse)")
     p.add_argument("--cluster", default=None, metavar="ADDRESS",
                    help="run on a Dask cluster: tcp://HOST:PORT (a scheduler) or local:N (N local workers)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -231,7 +234,7 @@ def _cmd_integrate(args):
                             u=_floats(args.u, "--u"), plots=not args.no_plots,
                             koksma_hlawka=not args.no_koksma_hlawka, kh_max_n=args.kh_max_n,
                             progress=_progress(args), overwrite=args.overwrite, cluster=args.cluster,
-                            baseline=args.baseline, command=command)
+                            baseline=args.baseline, command=command, wait=args.wait)
     _print_slopes(summary, "n")
     for w in summary["run"].get("warnings") or []:
         print(f"warning: {w}", file=sys.stderr)
@@ -285,6 +288,8 @@ def _add_integrate(sub):
     p.add_argument("--no-koksma-hlawka", action="store_true")
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--overwrite", action="store_true")
+    p.add_argument("--wait", action="store_true",
+                   help="if another run is writing DIR, wait for it to finish (default: refuse)")
     p.add_argument("--cluster", default=None, metavar="ADDRESS",
                    help="run on a Dask cluster: tcp://HOST:PORT (a scheduler) or local:N (N local workers)")
     p.add_argument("-q", "--quiet", action="store_true")

@@ -23,7 +23,7 @@ from . import sources
 from .integrands import integrand as make_integrand
 from .provenance import provenance
 from .runner import Cancelled, add_baseline_ratios, add_predictions, fit_warnings, series_summary, stats_row, stop_check
-from .store import ResultTable, check_run_config, write_json
+from .store import ResultTable, check_run_config, folder_lock, interrupts_deferred, write_json
 
 RESULT_COLUMNS = ["sampler", "randomize", "n", "rmse", "bias", "seconds", "rmse_lo", "rmse_hi", "bias_se",
                   "log_rmse_se", "mean", "exact", "replicates", "points_per_s", "seconds_se"]
@@ -33,7 +33,7 @@ KH_COLUMNS = ["sampler", "randomize", "n", "replicate", "abs_error", "star_discr
 
 def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0, level=0.95, a=None, u=None,
                   plots=True, koksma_hlawka=True, kh_max_n=1024, kh_replicates=4, progress=None, cancel=None,
-                  overwrite=False, client=None, cluster=None, baseline=None, command=None):
+                  overwrite=False, client=None, cluster=None, baseline=None, command=None, wait=False):
     """Run the integrand study and write results.csv, summary.json and plots into ``outdir``.
 
     Parameters
@@ -71,6 +71,8 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
         (default the first).
     command : str, optional
         The command line that started the run (recorded in summary.json).
+    wait : bool
+        When another process writes ``outdir``, wait for it instead of refusing.
 
     Samplers whose construction depends on the seed (``pmj02``, ``padded-pmj02``:
     generated tables) build it once per n from ``seed`` and randomize it with
@@ -102,8 +104,9 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
         # reached and its workers checked before DIR is touched (a refused run leaves no state)
         executor = IntegrateCluster(client=client, address=cluster, cancel=cancel, progress=progress)
     try:
-        return _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_hlawka, kh_max_n,
-                    kh_replicates, progress, cancel, overwrite, executor, baseline, command)
+        with folder_lock(outdir, wait=wait, what="integrate run"):        # one writer per folder
+            return _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_hlawka, kh_max_n,
+                        kh_replicates, progress, cancel, overwrite, executor, baseline, command)
     finally:
         if executor is not None:
             executor.close()
@@ -178,8 +181,10 @@ def _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_
     except Cancelled:
         pass
     finally:
-        summary = _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_table, baseline, command)
-        write_json(os.path.join(outdir, "summary.json"), summary)
+        with interrupts_deferred():       # a second Ctrl-C waits until the summary is on disk
+            summary = _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_table, baseline,
+                                 command)
+            write_json(os.path.join(outdir, "summary.json"), summary)
     if progress:
         progress(done, total, "done" if complete else "stopped")
     if plots and complete:

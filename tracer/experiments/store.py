@@ -15,8 +15,14 @@ import io
 import json
 import math
 import os
+import re
 import signal
 import threading
+
+try:
+    import fcntl
+except ImportError:                # Windows
+    fcntl = None
 
 
 @contextlib.contextmanager
@@ -179,6 +185,55 @@ class ResultTable:
         for row in rows:
             w.writerow([_format(row[c]) for c in self.columns])
         atomic_write_text(self.path, buf.getvalue())
+
+
+LOCK_NAME = ".in-use.lock"
+TEMPORARY = re.compile(r"^\..+\.[A-Za-z0-9_]{6,}\.tmp$")     # imageio.atomic_output's temporaries
+
+
+@contextlib.contextmanager
+def folder_lock(folder, *, wait=False, what="study"):
+    """Hold ``folder`` for this process while the block runs (an exclusive lock on
+    ``folder/.in-use.lock``): a second run writing the same folder is refused with one
+    line naming it, or, with ``wait``, waits until the first has finished.  Once held,
+    temporaries that an earlier run of this program left behind when it was killed
+    (``.<name>.XXXX.tmp``, :func:`tracer.imageio.atomic_output`) are removed: nobody
+    else can be writing them.  Without ``fcntl`` (Windows) the folder is not locked."""
+    os.makedirs(folder, exist_ok=True)
+    path = os.path.join(folder, LOCK_NAME)
+    fh = open(path, "a+", encoding="utf-8")
+    try:
+        if fcntl is not None:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+            except BlockingIOError:
+                fh.seek(0)
+                holder = fh.read().strip() or "another process"
+                raise ValueError(f"{folder} is in use by another {what} ({holder}); wait for it to finish "
+                                 "(--wait) or use another -o folder") from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"pid {os.getpid()}\n")
+        fh.flush()
+        remove_stale_temporaries(folder)
+        yield
+    finally:
+        if fcntl is not None:
+            with contextlib.suppress(OSError):
+                fcntl.flock(fh, fcntl.LOCK_UN)
+        fh.close()
+
+
+def remove_stale_temporaries(folder):
+    """Remove this program's temporaries (``.<name>.XXXX.tmp``) under ``folder``; return how many."""
+    count = 0
+    for root, _dirs, files in os.walk(folder):
+        for name in files:
+            if TEMPORARY.match(name):
+                with contextlib.suppress(OSError):
+                    os.unlink(os.path.join(root, name))
+                    count += 1
+    return count
 
 
 def check_run_config(folder, config, *, name="run.json"):

@@ -53,6 +53,7 @@ load; ``run.command``: the command line that reproduces the study).
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import os
@@ -70,7 +71,7 @@ from .provenance import command_line, load_average, provenance
 from .runner import (Cancelled, add_baseline_ratios, add_predictions, fit_warnings, series_summary, stats_row,
                      stop_check)
 from .sampler_spec import SamplerSpec
-from .store import ResultTable, atomic_write_bytes, check_run_config, read_json, write_json
+from .store import ResultTable, atomic_write_bytes, check_run_config, folder_lock, interrupts_deferred, read_json, write_json
 
 RESULT_COLUMNS = ["sampler", "randomize", "options", "outline_samples", "spp", "seed", "seconds", "rmse", "relmse",
                   "bias", "samples_per_s", "threads", "mapping", "integrator", "dimensions", "worker"]
@@ -488,7 +489,7 @@ def _open_study_folder(outdir, overwrite, scene, opts, reference, reference_samp
     """Create/check DIR (run.json) and open its results table."""
     os.makedirs(outdir, exist_ok=True)
     if overwrite:
-        for name in ("results.csv", "run.json", "summary.json", "reference.json"):
+        for name in ("results.csv", "run.json", "summary.json"):
             p = os.path.join(outdir, name)
             if os.path.exists(p):
                 os.unlink(p)
@@ -582,7 +583,7 @@ def _check_scope(specs, spps, seeds, outlines):
 def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_spp=None, reference_sampler=None,
               scene_path=None, same_pattern=False, crop=None, crop_spp=None, outline_samples=None, baseline=None,
               target_rmse=None, level=0.95, plots=True, progress=None, cancel=None, overwrite=False, warmup=True,
-              client=None, cluster=None, command=None, on_start=None, **render_given):
+              client=None, cluster=None, command=None, on_start=None, wait=False, **render_given):
     """Run the render convergence study and write results.csv, summary.json, plots into ``outdir``.
 
     Parameters
@@ -642,6 +643,9 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
     on_start : callable, optional
         ``on_start(text)`` once everything is checked, before anything is
         rendered: the resolved settings in one line (the CLI prints it).
+    wait : bool
+        When another process is writing ``outdir`` (its lock is held), wait for it
+        to finish instead of refusing (ValueError naming the folder).
 
     Returns
     -------
@@ -707,111 +711,115 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
         stored_reference(outdir, plan, opts, scene, _has_rows(outdir))      # refused before DIR is touched
     # A cluster is reached and its workers checked before DIR is touched (a refused run leaves no state).
     executor = _executor(scene, opts, cancel, client, cluster, progress)
-    try:
-        table = _open_study_folder(outdir, overwrite, scene, opts, reference,
-                                   plan.series.spec.label if plan else None)
-    except BaseException:
-        executor.close()
-        raise
-    if on_start:
-        on_start(f"study settings: {describe_settings(settings, origins, outlines)}")
-    nthreads = _thread_count(settings.threads)
-    crops_dir = os.path.join(outdir, "crops")
-    timings = {"render": 0.0, "overhead": 0.0, "reference": 0.0, "warmup": 0.0, "plots": 0.0}
-    t_start = time.perf_counter()
-    load_start = load_average()
-    ref_info = {}
-    complete = False
-    summary = None
-    peer_rows = []
-    run = {"series": series, "specs": specs, "spps": spps, "seeds": seeds, "level": level, "crop": crop,
-           "crop_spp": crop_spp, "nthreads": nthreads, "opts": opts, "origins": origins, "outlines": outlines,
-           "baseline": baseline, "target_rmse": target_rmse, "provenance": info, "command": reproduce,
-           "scene": scene, "load_start": load_start}
-    try:
-        t0 = time.perf_counter()
-        if reference == "auto":
-            ref_image, ref_info = auto_reference(scene, plan, outdir, opts, progress, cancel, executor,
-                                                 has_rows=bool(table.rows), provenance_info=info)
-        elif reference == "cycles":
-            path = cycles_reference(scene_path, outdir, rspp, opts, scene.camera.width)
-            ref_image, _ = load_reference_exr(path, scene)
-            ref_info = {"kind": "cycles", "spp": rspp, "path": path}
-        else:
-            ref_image = given_ref
-            ref_info = {"kind": "file", "path": os.path.abspath(reference)}
-        timings["reference"] = time.perf_counter() - t0
-        estimates = StudyEstimates(outdir, ref_image, seeds, level=level, crop=crop, crop_spp=crop_spp)
-        todo = render_order(series, spps, seeds)
-        total = len(todo)
-        pending = [(s, p, r) for s, p, r in todo if not table.has(**s.row_key(), spp=p, seed=r)]
-        done = total - len(pending)
-        if warmup and pending:
+    with contextlib.ExitStack() as held:
+        try:
+            held.enter_context(folder_lock(outdir, wait=wait, what="study"))   # one writer per folder
+            table = _open_study_folder(outdir, overwrite, scene, opts, reference,
+                                       plan.series.spec.label if plan else None)
+        except BaseException:
+            executor.close()
+            raise
+        if on_start:
+            on_start(f"study settings: {describe_settings(settings, origins, outlines)}")
+        nthreads = _thread_count(settings.threads)
+        crops_dir = os.path.join(outdir, "crops")
+        timings = {"render": 0.0, "overhead": 0.0, "reference": 0.0, "warmup": 0.0, "plots": 0.0}
+        t_start = time.perf_counter()
+        load_start = load_average()
+        ref_info = {}
+        complete = False
+        summary = None
+        peer_rows = []
+        run = {"series": series, "specs": specs, "spps": spps, "seeds": seeds, "level": level, "crop": crop,
+               "crop_spp": crop_spp, "nthreads": nthreads, "opts": opts, "origins": origins, "outlines": outlines,
+               "baseline": baseline, "target_rmse": target_rmse, "provenance": info, "command": reproduce,
+               "scene": scene, "load_start": load_start}
+        try:
             t0 = time.perf_counter()
-            executor.warm([s for s in series if any(s == q for q, _, _ in pending)], min(spps), progress)
-            timings["warmup"] = time.perf_counter() - t0
-        executor.share_reference(ref_image)
-        if progress:
-            progress(done, total, f"{len(pending)} renders to go" + (f" on {executor.workers} workers"
-                                                                     if executor.remote else ""))
-
-        def crop_for(s, spp, seed):
-            return crop if seed == 0 and spp == crop_spp else None
-
-        for (s, spp, seed), out in executor.renders(pending, crop_for):
-            t_over = time.perf_counter()
-            row = out["row"]
-            if table.has(**s.row_key(), spp=spp, seed=seed):
-                continue              # a task a scheduler ran twice: the first row stays
-            # the row last: a study killed in between re-renders it on resume, so no finished
-            # row ever lacks its estimate file or its crop
-            estimates.add(s, spp, seed, out["estimates"])
-            if out["crop"] is not None:
-                _save_crop(crops_dir, s, spp, out["crop"])
-            table.add(row)
-            timings["render"] += float(row["seconds"])
-            timings["overhead"] += time.perf_counter() - t_over
-            done += 1
+            if reference == "auto":
+                ref_image, ref_info = auto_reference(scene, plan, outdir, opts, progress, cancel, executor,
+                                                     has_rows=bool(table.rows), provenance_info=info)
+            elif reference == "cycles":
+                path = cycles_reference(scene_path, outdir, rspp, opts, scene.camera.width)
+                ref_image, _ = load_reference_exr(path, scene)
+                ref_info = {"kind": "cycles", "spp": rspp, "path": path}
+            else:
+                ref_image = given_ref
+                ref_info = {"kind": "file", "path": os.path.abspath(reference)}
+            timings["reference"] = time.perf_counter() - t0
+            estimates = StudyEstimates(outdir, ref_image, seeds, level=level, crop=crop, crop_spp=crop_spp)
+            todo = render_order(series, spps, seeds)
+            total = len(todo)
+            pending = [(s, p, r) for s, p, r in todo if not table.has(**s.row_key(), spp=p, seed=r)]
+            done = total - len(pending)
+            if warmup and pending:
+                t0 = time.perf_counter()
+                executor.warm([s for s in series if any(s == q for q, _, _ in pending)], min(spps), progress)
+                timings["warmup"] = time.perf_counter() - t0
+            executor.share_reference(ref_image)
             if progress:
-                where = f" on {row['worker']}" if executor.remote else ""
-                progress(done, total, f"{s.label} spp={spp} seed={seed}{where}")
-        if progress:
-            progress(done, total, "done")
-        if reference == "cycles":
-            peer_rows = cycles_timings(scene_path, scene, spps, seeds, outdir, opts, ref_image, nthreads,
-                                       cancel=cancel, progress=progress)
-        complete = True
-    except Cancelled:
-        pass
-    finally:
-        executor.close()
-        t_over = time.perf_counter()
-        summary = _summarize(table, run, ref_info, complete, peer_rows)
-        summary["run"]["cluster"] = ({"address": cluster or "client", "workers": executor.workers}
-                                     if executor.remote else None)
+                progress(done, total, f"{len(pending)} renders to go" + (f" on {executor.workers} workers"
+                                                                         if executor.remote else ""))
+
+            def crop_for(s, spp, seed):
+                return crop if seed == 0 and spp == crop_spp else None
+
+            for (s, spp, seed), out in executor.renders(pending, crop_for):
+                t_over = time.perf_counter()
+                row = out["row"]
+                if table.has(**s.row_key(), spp=spp, seed=seed):
+                    continue              # a task a scheduler ran twice: the first row stays
+                # the row last: a study killed in between re-renders it on resume, so no finished
+                # row ever lacks its estimate file or its crop
+                estimates.add(s, spp, seed, out["estimates"])
+                if out["crop"] is not None:
+                    _save_crop(crops_dir, s, spp, out["crop"])
+                table.add(row)
+                timings["render"] += float(row["seconds"])
+                timings["overhead"] += time.perf_counter() - t_over
+                done += 1
+                if progress:
+                    where = f" on {row['worker']}" if executor.remote else ""
+                    progress(done, total, f"{s.label} spp={spp} seed={seed}{where}")
+            if progress:
+                progress(done, total, "done")
+            if reference == "cycles":
+                peer_rows = cycles_timings(scene_path, scene, spps, seeds, outdir, opts, ref_image, nthreads,
+                                           cancel=cancel, progress=progress)
+            complete = True
+        except Cancelled:
+            pass
+        finally:
+            # a second Ctrl-C while the summary is written waits until it is on disk
+            with interrupts_deferred():
+                executor.close()
+                t_over = time.perf_counter()
+                summary = _summarize(table, run, ref_info, complete, peer_rows)
+                summary["run"]["cluster"] = ({"address": cluster or "client", "workers": executor.workers}
+                                             if executor.remote else None)
+                write_json(os.path.join(outdir, "summary.json"), summary)
+                timings["overhead"] += time.perf_counter() - t_over
+        if plots and complete:
+            t0 = time.perf_counter()
+            from . import plots as plotmod
+            names = plotmod.study_plots(summary, outdir)
+            crop_list = _load_crops(crops_dir, series, crop_spp)
+            if crop_list:
+                crop_list.append(("reference", ref_image[cy:cy + ch, cx:cx + cw]))
+                plotmod.crop_grid_plot(crop_list, os.path.join(outdir, "crops.png"),
+                                       title=f"crop {cx},{cy} {cw}x{ch} at {crop_spp} spp (seed 0)")
+                names.append("crops.png")
+            summary["run"]["plots"] = names
+            timings["plots"] = time.perf_counter() - t0
+            timings["overhead"] += timings["plots"]
+        if complete:
+            summary["run"]["estimates"] = estimates.finish(series, spps, plots=plots)
+        timings["total"] = time.perf_counter() - t_start
+        summary["run"]["timings"] = timings
+        summary["run"]["overhead_fraction"] = (timings["overhead"] / timings["render"]) if timings["render"] > 0 else None
+        summary["run"]["provenance"]["machine"]["load_average_end"] = load_average()
         write_json(os.path.join(outdir, "summary.json"), summary)
-        timings["overhead"] += time.perf_counter() - t_over
-    if plots and complete:
-        t0 = time.perf_counter()
-        from . import plots as plotmod
-        names = plotmod.study_plots(summary, outdir)
-        crop_list = _load_crops(crops_dir, series, crop_spp)
-        if crop_list:
-            crop_list.append(("reference", ref_image[cy:cy + ch, cx:cx + cw]))
-            plotmod.crop_grid_plot(crop_list, os.path.join(outdir, "crops.png"),
-                                   title=f"crop {cx},{cy} {cw}x{ch} at {crop_spp} spp (seed 0)")
-            names.append("crops.png")
-        summary["run"]["plots"] = names
-        timings["plots"] = time.perf_counter() - t0
-        timings["overhead"] += timings["plots"]
-    if complete:
-        summary["run"]["estimates"] = estimates.finish(series, spps, plots=plots)
-    timings["total"] = time.perf_counter() - t_start
-    summary["run"]["timings"] = timings
-    summary["run"]["overhead_fraction"] = (timings["overhead"] / timings["render"]) if timings["render"] > 0 else None
-    summary["run"]["provenance"]["machine"]["load_average_end"] = load_average()
-    write_json(os.path.join(outdir, "summary.json"), summary)
-    return summary
+        return summary
 
 
 def _command(scene_id, specs, spps, seeds, outdir, reference, rspp, plan, settings, outlines, same_pattern, crop,
