@@ -22,7 +22,7 @@ from .kernel_args import (A_SUM, A_SUM_SQ, N_ACCUM, N_ACCUM_MOMENTS, N_STATS, S_
 from .emitter_edges import lattice_generator
 from .scene import Scene
 from .scene_arrays import flatten_scene
-from .scene_io import validate_scene
+from .scene_io import printable, validate_scene
 from .render_settings import (INTEGRATORS, MAX_OUTLINE_SAMPLES, MIS_HEURISTICS, OUTLINE_SAMPLES,  # noqa: F401
                               RR_THRESHOLD, SAFETY_DEPTH, RenderSettings, check_int, checked)
 
@@ -330,7 +330,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
               "samples_per_second": film.spp * w * h / seconds if seconds > 0 else 0.0, "tracer_version": __version__, "dims_used": dims_used,
               "overflow_paths": int(totals[S_OVERFLOW]), "nonfinite": int(totals[S_NONFINITE]),
               "truncated_paths": int(totals[S_TRUNCATED]),
-              "threads": threads or max_threads, "scene": scene.source}
+              "threads": threads or max_threads, "scene": printable(scene.source)}
     warnings = list(scene.warnings)
     if totals[S_OVERFLOW]:
         warnings.append(f"{int(totals[S_OVERFLOW])} paths used more than the {ctx.max_dims} dimensions of "

@@ -7,6 +7,7 @@ reported as one :class:`SceneError` naming the file and the field.
 """
 from __future__ import annotations
 
+import difflib
 import json
 import math
 import os
@@ -38,6 +39,31 @@ class SceneError(ValueError):
     """A scene file (or an in-memory Scene) is invalid.  The message names the file and field."""
 
 
+QUOTE_LIMIT = 200     # characters of an offending value quoted in a message
+
+
+def quoted(value, limit=QUOTE_LIMIT):
+    """``repr(value)``, cut to about ``limit`` characters (a 50 MB string is not echoed back)."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
+def printable(path):
+    """A file name as text that any stream or file header can hold (undecodable bytes as U+FFFD)."""
+    return os.fsencode(str(path)).decode("utf-8", "replace")
+
+
+# Fields of each object of a scene file (docs/scene-format.md); anything else is refused.
+TOP_FIELDS = {"format", "version", "arrays", "camera", "materials", "lights", "background", "render", "meta",
+              "meshes"}
+CAMERA_FIELDS = {"to_world", "resolution", "film_rect", "aperture_radius", "focus_distance", "shutter"}
+RENDER_FIELDS = {"sampler", "randomize", "mapping", "spp", "seed", "integrator", "max_depth", "rr_start_depth",
+                 "rr_threshold", "mis", "outline_samples", "threads", "sampler_module", "sampler_options"}
+# What each light type needs; the others of LIGHT_FIELDS are optional.
+LIGHT_REQUIRED = {"point": ("position", "intensity"), "spot": ("position", "intensity", "direction"),
+                  "directional": ("direction", "irradiance")}
+
+
 class _Checker:
     """Validation helpers that prefix every message with the source and field path."""
 
@@ -45,7 +71,7 @@ class _Checker:
         self.source = source
 
     def fail(self, field, message):
-        raise SceneError(f"{self.source}: {field}: {message}")
+        raise SceneError(f"{printable(self.source)}: {field}: {message}")
 
     def get(self, obj, key, field, default=None, required=True):
         if not isinstance(obj, dict):
@@ -57,28 +83,33 @@ class _Checker:
         return obj[key]
 
     def number(self, value, field, lo=None, hi=None, lo_open=False, integer=False):
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-            self.fail(field, f"expected a number, got {value!r}")
-        if integer and not float(value).is_integer():
-            self.fail(field, f"expected an integer, got {value!r}")
-        v = float(value)
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+            self.fail(field, f"expected a number, got {quoted(value)}")
+        try:
+            v = float(value)
+        except OverflowError:                 # an integer beyond float64's range (a 401-digit literal)
+            self.fail(field, f"{quoted(value, 40)} is too large: beyond the range of a float (1.8e308)")
+        if integer and not v.is_integer():
+            self.fail(field, f"expected an integer, got {quoted(value)}")
         if not math.isfinite(v):
-            self.fail(field, f"must be finite, got {value!r}")
+            self.fail(field, f"must be finite, got {quoted(value)}")
         if lo is not None and (v < lo or (lo_open and v == lo)):
-            self.fail(field, f"must be {'>' if lo_open else '>='} {lo}, got {value!r}")
+            self.fail(field, f"must be {'>' if lo_open else '>='} {lo}, got {quoted(value)}")
         if hi is not None and v > hi:
-            self.fail(field, f"must be <= {hi}, got {value!r}")
+            self.fail(field, f"must be <= {hi}, got {quoted(value)}")
         return int(v) if integer else v
 
     def vector(self, value, field, n=3, lo=None, hi=None):
         if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != n:
-            self.fail(field, f"expected a list of {n} numbers, got {value!r}")
+            self.fail(field, f"expected a list of {n} numbers, got {quoted(value)}")
         return tuple(self.number(v, f"{field}[{i}]", lo=lo, hi=hi) for i, v in enumerate(value))
 
     def array(self, value, field, shape, kind):
         """Check an array's shape ((-1 = any) and dtype kind ('f' or 'i')."""
         if not isinstance(value, np.ndarray):
             self.fail(field, f"expected an array, got {type(value).__name__}")
+        if value.dtype.kind == "c":
+            self.fail(field, f"expected real numbers, got complex dtype {value.dtype}")
         if value.ndim != len(shape) or any(s not in (-1, d) for s, d in zip(shape, value.shape)):
             want = "(" + ", ".join("N" if s == -1 else str(s) for s in shape) + ")"
             self.fail(field, f"expected shape {want}, got {value.shape}")
@@ -123,7 +154,34 @@ def validate_scene(scene: Scene) -> Scene:
     scene.background = _radiance(c, scene.background, "background")
     if not isinstance(scene.render, dict):
         c.fail("render", "expected an object")
+    scene.render = _validate_render_block(c, scene.render)
     return scene
+
+
+def _validate_render_block(c, block):
+    """The scene's default render settings: known fields of the right types and ranges,
+    named ``render.FIELD`` in messages (the values are used by every command that renders)."""
+    from .render_settings import FIELDS, RenderSettings, check_int, checked
+    _no_unknown(c, block, "render", RENDER_FIELDS)
+    for key in ("sampler", "randomize", "mapping", "integrator", "mis", "sampler_module"):
+        if block.get(key) is not None and not isinstance(block[key], str):
+            c.fail(f"render.{key}", f"expected a string, got {quoted(block[key])}")
+    if block.get("sampler_options") is not None and not isinstance(block["sampler_options"], dict):
+        c.fail("render.sampler_options", f"expected an object, got {quoted(block['sampler_options'])}")
+    name = printable(c.source)
+    try:
+        for key, hi in (("spp", 1 << 24), ("seed", (1 << 63) - 1)):
+            if block.get(key) is not None:
+                check_int(f"{name}: render.{key}", block[key], 1 if key == "spp" else 0, hi)
+        given = {k: block[k] for k in FIELDS if block.get(k) is not None}
+        if given:
+            base = RenderSettings(**{k: v for k, v in given.items() if k != "threads"})
+            if "threads" in given:
+                check_int(f"{name}: render.threads", given["threads"], 1)
+            checked(base, {k: f"{name}: render.{k}" for k in FIELDS})
+    except (ValueError, OverflowError) as exc:
+        raise SceneError(str(exc)) from None
+    return block
 
 
 def _radiance(c, value, field):
@@ -234,7 +292,8 @@ def _validate_mesh(c, mesh, field, n_materials, warnings):
     t = c.array(np.asarray(mesh.triangles), f"{field}.triangles", (-1, 3), "i")
     mid = np.asarray(mesh.material_ids)
     if mid.ndim == 0:
-        mid = np.full(len(t), int(mid))
+        mid = np.full(len(t), c.number(mid.item() if mid.dtype.kind in "biuf" else mid, f"{field}.material_ids",
+                                       lo=0, integer=True))
     mid = c.array(mid, f"{field}.material_ids", (len(t),), "i")
     if len(t) and (t.min() < 0 or t.max() >= len(v)):
         bad = int(np.argmax((t < 0).any(1) | (t >= len(v)).any(1)))
@@ -247,10 +306,12 @@ def _validate_mesh(c, mesh, field, n_materials, warnings):
     n = None
     if mesh.normals is not None:
         n = c.array(np.asarray(mesh.normals), f"{field}.normals", (len(v), 3), "f")
-        length = np.linalg.norm(n, axis=1)
-        if np.any(length < 1e-12):
-            c.fail(f"{field}.normals", f"normal {int(np.argmax(length < 1e-12))} has zero length")
-        n = n / length[:, None]
+        # normalised by the largest component first: no overflow (1e200) or underflow (1e-200)
+        big = np.abs(n).max(axis=1) if len(n) else np.zeros(0)
+        if np.any(big == 0.0):
+            c.fail(f"{field}.normals", f"normal {int(np.argmax(big == 0.0))} has zero length")
+        n = n / big[:, None]
+        n = n / np.linalg.norm(n, axis=1)[:, None]
     smooth = None
     if mesh.smooth is not None:
         smooth = np.asarray(mesh.smooth)
@@ -349,9 +410,14 @@ def load_scene(path) -> Scene:
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise SceneError(f"{source}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
+        raise SceneError(f"{printable(source)}: not valid JSON: {exc.msg} at line {exc.lineno} column "
+                         f"{exc.colno}") from None
+    except RecursionError:
+        raise SceneError(f"{printable(source)}: JSON nested too deeply (more than "
+                         f"{_recursion_depth()} levels)") from None
     if not isinstance(doc, dict):
         c.fail("(top level)", "expected a JSON object")
+    _no_unknown(c, doc, "(top level)", TOP_FIELDS)
     fmt = c.get(doc, "format", "")
     if fmt != SCENE_FORMAT:
         c.fail("format", f"expected {SCENE_FORMAT!r}, got {fmt!r}")
@@ -360,6 +426,7 @@ def load_scene(path) -> Scene:
         c.fail("version", f"unsupported version {version!r} (this tracer reads version {SCENE_VERSION})")
 
     cam = c.get(doc, "camera", "")
+    _no_unknown(c, cam, "camera", CAMERA_FIELDS)
     res = c.get(cam, "resolution", "camera")
     if not isinstance(res, list) or len(res) != 2:
         c.fail("camera.resolution", f"expected [width, height], got {res!r}")
@@ -401,12 +468,22 @@ def load_scene(path) -> Scene:
                                   camera_visible=c.get(m, "camera_visible", f, True, required=False)))
 
     lights = []
-    for i, ld in enumerate(c.get(doc, "lights", "", [], required=False) or []):
+    light_docs = c.get(doc, "lights", "", [], required=False)
+    if light_docs is None:
+        light_docs = []
+    if not isinstance(light_docs, list):
+        c.fail("lights", f"expected a list, got {quoted(light_docs)}")
+    for i, ld in enumerate(light_docs):
         f = f"lights[{i}]"
         _no_unknown(c, ld, f, {"type", "name", "position", "direction", "intensity", "irradiance",
                                 "cone_angle", "blend", "angle", "radius", "camera_visible"})
+        kind = c.get(ld, "type", f)
+        for key in LIGHT_REQUIRED.get(kind, ()):
+            c.get(ld, key, f)                        # a light without its intensity is not "0 by default"
+        if "name" in ld and not isinstance(ld["name"], str):
+            c.fail(f"{f}.name", f"expected a string, got {quoted(ld['name'])}")
         kw = {k: ld[k] for k in ld if k != "type"}
-        lights.append(Light(type=c.get(ld, "type", f), **kw))
+        lights.append(Light(type=kind, **kw))
 
     meshes, arrays_source = _load_arrays(c, path, doc)
     scene = Scene(arrays_source=arrays_source, camera=camera, materials=materials, meshes=meshes, lights=lights,
@@ -416,20 +493,73 @@ def load_scene(path) -> Scene:
     return validate_scene(scene)
 
 
+def _recursion_depth():
+    import sys
+    return sys.getrecursionlimit()
+
+
 def _no_unknown(c, obj, field, allowed):
+    """Refuse fields ``obj`` does not know (a typo such as ``aperture_raduis`` is not silently
+    ignored), naming the nearest valid one."""
     if not isinstance(obj, dict):
-        c.fail(field, f"expected an object, got {obj!r}")
-    extra = sorted(set(obj) - allowed)
+        c.fail(field, f"expected an object, got {quoted(obj)}")
+    extra = sorted(str(k) for k in set(obj) - allowed)
     if extra:
-        c.fail(f"{field}.{extra[0]}", f"unknown field; valid: {', '.join(sorted(allowed))}")
+        near = difflib.get_close_matches(extra[0], sorted(allowed), n=1)
+        hint = f"did you mean {near[0]!r}? " if near else ""
+        where = extra[0] if field == "(top level)" else f"{field}.{extra[0]}"
+        c.fail(where, f"unknown field; {hint}valid: {', '.join(sorted(allowed))}")
 
 
 def _json_array(c, value, field):
+    """A (nested) list of JSON numbers as a float64 array: strings, booleans and nulls are
+    refused (numpy would read "1" as 1.0 and true as 1.0)."""
+    def numbers(v, depth=0):
+        if isinstance(v, list):
+            return depth < 8 and all(numbers(x, depth + 1) for x in v)
+        return isinstance(v, (int, float)) and not isinstance(v, bool)
+    if not numbers(value):
+        c.fail(field, f"expected a matrix of numbers, got {quoted(value)}")
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
-        c.fail(field, f"expected a matrix of numbers, got {value!r}")
+        c.fail(field, f"expected a matrix of numbers, got {quoted(value)}")
+    except OverflowError:
+        c.fail(field, "holds an integer too large for a float (beyond 1.8e308)")
     return arr
+
+
+def _check_member_sizes(npz_path):
+    """Refuse an archive member whose .npy header claims more data than the member holds (a
+    header claiming shape (4e12, 3) would make numpy try to allocate it), before loading."""
+    if _not_a_zip(npz_path):
+        return                                    # np.load reports it, with the reason
+    with zipfile.ZipFile(npz_path) as zf:
+        for info in zf.infolist():
+            if not info.filename.endswith(".npy"):
+                continue
+            with zf.open(info) as fh:
+                try:
+                    version = np.lib.format.read_magic(fh)
+                    read = {(1, 0): np.lib.format.read_array_header_1_0,
+                            (2, 0): np.lib.format.read_array_header_2_0}.get(version)
+                    if read is None:
+                        raise ValueError(f"unsupported .npy format version {version}")
+                    shape, _fortran, dtype = read(fh)
+                except (ValueError, OSError, EOFError, OverflowError) as exc:
+                    raise SceneError(f"{printable(npz_path)}: {info.filename}: not a valid .npy header ({exc})") \
+                        from None
+                header = fh.tell()
+            if dtype.hasobject:
+                raise SceneError(f"{printable(npz_path)}: {info.filename}: holds Python objects; arrays must be "
+                                 "numeric")
+            count = 1
+            for d in shape:
+                count *= int(d)
+            need = count * dtype.itemsize
+            if need != info.file_size - header:
+                raise SceneError(f"{printable(npz_path)}: {info.filename}: its header claims shape {shape} of "
+                                 f"{dtype} ({need} bytes), but the member holds {info.file_size - header} bytes")
 
 
 def _not_a_zip(path):
@@ -441,15 +571,23 @@ def _not_a_zip(path):
 
 def _load_arrays(c, path, doc):
     arrays_name = c.get(doc, "arrays", "", None, required=False)
-    mesh_docs = c.get(doc, "meshes", "", [], required=False) or []
+    mesh_docs = c.get(doc, "meshes", "", [], required=False)
+    if mesh_docs is None:
+        mesh_docs = []
     if not isinstance(mesh_docs, list):
-        c.fail("meshes", "expected a list")
+        c.fail("meshes", f"expected a list, got {quoted(mesh_docs)}")
     if not mesh_docs:
         return [], ""
     if not isinstance(arrays_name, str):
         c.fail("arrays", "missing: the .npz file holding the mesh arrays")
     npz_path = path.parent / arrays_name
+    for i, md in enumerate(mesh_docs):
+        for key in ("vertices", "triangles", "material_ids", "normals", "smooth"):
+            name = md.get(key) if isinstance(md, dict) else None
+            if name is not None and not isinstance(name, str):
+                c.fail(f"meshes[{i}].{key}", f"expected the name of an array in {arrays_name}, got {quoted(name)}")
     try:
+        _check_member_sizes(npz_path)
         with np.load(npz_path, allow_pickle=False) as npz:
             data = {k: npz[k] for k in npz.files}
     except FileNotFoundError:
