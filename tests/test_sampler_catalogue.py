@@ -85,7 +85,7 @@ def test_readme_table_names_every_sampler_with_its_default():
     ("max_dims", 0, "max_dims must be an integer >= 1"),
 ])
 def test_invalid_entries_are_refused(field, value, message):
-    base = dict(name="x", sid=1, kind="set", randomizations=("none",), default="none")
+    base = dict(name="x", sid=1, kind="set", randomizations=("none",), default="none", max_dims=2)
     base[field] = value
     with pytest.raises(ValueError, match=re.escape(message)):
         catalogue.SamplerInfo(**base)

@@ -147,9 +147,9 @@ INFO = dict(name="{name}", kind="sequence", randomizations=("none",), default="n
      r"sampler name 'sobol' is a built-in sampler's"),
     (HEADER.format(name="novalue"), r"defines no 'value' function"),
     ("INFO = dict(name='x', kind='sequence', default='none')\n", r"INFO lacks the field\(s\) randomizations"),
-    ("INFO = dict(name='x', kind='stream', randomizations=('none',), default='none')\n",
+    ("INFO = dict(name='x', kind='stream', randomizations=('none',), default='none', max_dims=2)\n",
      r"kind must be 'sequence' or 'set', got 'stream'"),
-    ("INFO = dict(name='x', kind='set', randomizations=('wobble',), default='wobble')\n",
+    ("INFO = dict(name='x', kind='set', randomizations=('wobble',), default='wobble', max_dims=2)\n",
      r"unknown randomization\(s\) 'wobble'"),
     ("N = 3\nINFO = dict(name='x', kind='set', randomizations=('none',), default='none', max_dims=N)\n",
      r"field max_dims: catalogue entries must be literals"),
@@ -224,3 +224,98 @@ def test_first_compile_is_announced_then_loaded_from_the_cache(tmp_path):
     argv[argv.index(str(R2))] = str(edited)
     third = subprocess.run(argv, capture_output=True, text=True, env=full, cwd=tmp_path, timeout=600)
     assert third.returncode == 0 and "compiling sampler 'r2'" in third.stderr, third.stderr
+
+
+# ---------------------------------------------------------------- the contract as docs/samplers-api.md states it (issue 32)
+
+_VALUE = ("@njit(cache=True, nogil=True)\ndef value(ip, tu, tf, px, py, index, dim, key):\n"
+          "    return ((index * 0.6180339887498949 + dim * 0.7548776662466927) % 1.0) * 0.999\n")
+
+
+def _write(tmp_path, name, text):
+    path = tmp_path / f"{name}.py"
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_a_samplerinfo_entry_without_sid_registers_and_one_with_sid_is_refused(tmp_path):
+    """The docs offer INFO = SamplerInfo(...) and say plug-ins leave sid out: both hold."""
+    path = _write(tmp_path, "infoclass", "import numpy as np\nfrom numba import njit\n"
+                  "from tracer.sampling.catalogue import SamplerInfo\n"
+                  "INFO = SamplerInfo(name='infoclass', kind='sequence', randomizations=('none',), default='none', "
+                  "max_dims=4)\n" + _VALUE)
+    name = tracer.register_sampler(str(path))
+    try:
+        row = {s["name"]: s for s in tracer.samplers()}[name]
+        assert row["sid"] >= catalogue.PLUGIN_SID_BASE
+        x = tracer.points(name, 3, 2, randomize="none")
+        np.testing.assert_allclose(x[:, 0], [(i * 0.6180339887498949) % 1.0 * 0.999 for i in range(3)])
+    finally:
+        plugins.unregister_sampler(name)
+    path = _write(tmp_path, "withsid", "import numpy as np\nfrom numba import njit\n"
+                  "INFO = dict(name='withsid', sid=1234, kind='sequence', randomizations=('none',), default='none', "
+                  "max_dims=4)\n" + _VALUE)
+    with pytest.raises(ValueError, match=r"withsid\.py:\d+: INFO gives sid=1234; plug-ins leave sid out"):
+        tracer.register_sampler(str(path))
+
+
+def test_an_entry_without_max_dims_is_refused_naming_the_required_fields(tmp_path):
+    path = _write(tmp_path, "nodims", "import numpy as np\nfrom numba import njit\n"
+                  "INFO = dict(name='nodims', kind='sequence', randomizations=('none',), default='none')\n" + _VALUE)
+    with pytest.raises(ValueError, match=r"nodims\.py:\d+: INFO lacks the field\(s\) max_dims \(required: name, kind, "
+                                         r"randomizations, default, max_dims\)"):
+        tracer.register_sampler(str(path))
+
+
+def test_max_index_is_an_exclusive_bound_the_renderer_and_points_enforce(tmp_path):
+    path = _write(tmp_path, "short", "import numpy as np\nfrom numba import njit\n"
+                  "INFO = dict(name='short', kind='sequence', randomizations=('none',), default='none', "
+                  "max_dims=64, max_index=16)\n" + _VALUE)
+    name = tracer.register_sampler(str(path))
+    try:
+        scene = tracer.cornell_box(4, 4)
+        assert tracer.render(scene, sampler=name, spp=16).spp == 16            # indices 0..15: allowed
+        with pytest.raises(ValueError, match=r"sampler 'short' \(.*short\.py\) supports sample indices below 16 "
+                                             r"\(its max_index\): spp = 17 needs index 16"):
+            tracer.render(scene, sampler=name, spp=17)
+        assert tracer.points(name, 16, 2).shape == (16, 2)
+        with pytest.raises(ValueError, match=r"start \+ n = 17 needs index 16"):
+            tracer.points(name, 1, 2, start=16)
+    finally:
+        plugins.unregister_sampler(name)
+    # a built-in set: N = max_index is allowed (indices 0..N-1), N = max_index + 1 is not
+    assert tracer.points("pmj02", 4, 2, set_size=65536).shape == (4, 2)
+    with pytest.raises(ValueError, match=r"pmj02"):
+        tracer.points("pmj02", 4, 2, set_size=65537)
+
+
+def test_an_index_limit_set_by_build_is_refused_naming_the_sampler_and_file(tmp_path):
+    """Slot 21 is the index limit (not the sampler's own): a build that sets it bounds the
+    samples per pixel, and a render beyond it says which sampler and file."""
+    path = _write(tmp_path, "limited", "import numpy as np\nfrom numba import njit\n"
+                  "INFO = dict(name='limited', kind='sequence', randomizations=('none',), default='none', "
+                  "max_dims=64)\n"
+                  "def build(cfg, tables):\n    tables.ip[21] = 3\n    tables.custom_index = False\n" + _VALUE)
+    name = tracer.register_sampler(str(path))
+    try:
+        scene = tracer.cornell_box(4, 4)
+        assert tracer.render(scene, sampler=name, spp=3).spp == 3
+        with pytest.raises(ValueError, match=r"sampler 'limited' \(.*limited\.py\): this configuration has 3 samples "
+                                             r"per pixel at most \(the index limit its build set, ip\[21\]\); "
+                                             r"spp = 4 needs index 3"):
+            tracer.render(scene, sampler=name, spp=4)
+    finally:
+        plugins.unregister_sampler(name)
+
+
+def test_the_docs_name_files_that_exist_and_the_slots_the_code_reserves():
+    from tracer.sampling import context as C
+    text = " ".join((REPO / "docs" / "samplers-api.md").read_text().split())
+    assert "slots 9..20 and 27..31" in text and f"Slot {C.IP_J_LIMIT} is the index limit" in text
+    own = set(range(9, 21)) | set(range(27, 32))
+    reserved = {C.IP_J_LIMIT, C.IP_RANDOM_DIMS_LEN, C.IP_TU_RANDOM_DIMS, C.IP_FN_VALUE, C.IP_FN_BLOCK, C.IP_FN_INDEX}
+    assert not own & reserved and C.IP_SIZE == 32
+    import re
+    doc = plugins.register_sampler.__doc__
+    for rel in re.findall(r"docs/examples/\w+\.py", doc + text):
+        assert (REPO / rel).exists(), rel

@@ -246,6 +246,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     w, h = arrays.width, arrays.height
     ctx = sampling.make_context(sampler, randomize, mapping=mapping, seed=seed, n=spp, width=w, height=h,
                                 **(sampler_options or {}))
+    sampling.check_sample_count(ctx, spp)
     if state is not None and ctx.is_set and state["n"] != spp:
         raise ValueError(f"sampler {sampler!r} is a set built for {state['n']} samples per pixel; it cannot be "
                          f"continued to {spp}: render again with spp={spp}")

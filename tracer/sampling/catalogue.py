@@ -42,17 +42,25 @@ MAPPINGS = ("per-pixel", "global")
 KINDS = ("sequence", "set")
 
 
-@dataclass(frozen=True)
+# The fields an entry must give (REQUIRED_FIELDS); the others have the defaults below.
+REQUIRED_FIELDS = ("name", "kind", "randomizations", "default", "max_dims")
+
+
+@dataclass(frozen=True, kw_only=True)
 class SamplerInfo:
     """Catalogue entry of one sampler (the literal ``INFO`` of its module).
+
+    Required: ``name``, ``kind``, ``randomizations``, ``default``, ``max_dims``
+    (``REQUIRED_FIELDS``); built-ins also give ``sid``.
 
     Attributes
     ----------
     name : str
         The sampler's name on the command line, in Python and in Blender.
-    sid : int
+    sid : int or None
         Stable integer id (Blender enum value, stored in .blend files); never
-        renumbered.  Plug-ins get ids >= 1000 at registration.
+        renumbered.  Built-ins only: plug-ins leave it out (None) and get an id
+        >= 1000 at registration.
     kind : {"sequence", "set"}
         A set needs its size N (samples per pixel) up front.
     randomizations : tuple of str
@@ -64,7 +72,9 @@ class SamplerInfo:
     max_dims : int
         Dimensions of the construction; higher ones come from ``hashed_uniform``.
     max_index : int
-        Exclusive bound on sample indices (sets: on N).
+        Exclusive bound on sample indices (default 2^32): a sequence gives
+        indices 0..max_index-1 (at most max_index samples per pixel); a set of
+        N points uses indices 0..N-1, so N <= max_index.
     summary : str
         One line: what the points are.
     padding : str
@@ -82,12 +92,12 @@ class SamplerInfo:
     """
 
     name: str
-    sid: int
+    sid: int = None
     kind: str
     randomizations: tuple
     default: str
     mappings: tuple = ("per-pixel",)
-    max_dims: int = 2
+    max_dims: int
     max_index: int = 1 << 32
     summary: str = ""
     padding: str = ""
@@ -109,8 +119,8 @@ class SamplerInfo:
         out = []
         if not isinstance(self.name, str) or not self.name or any(c.isspace() or c in ":,=" for c in self.name):
             out.append(f"name must be a non-empty string without spaces, ':', ',' or '=', got {self.name!r}")
-        if isinstance(self.sid, bool) or not isinstance(self.sid, int) or self.sid < 0:
-            out.append(f"sid must be an integer >= 0, got {self.sid!r}")
+        if self.sid is not None and (isinstance(self.sid, bool) or not isinstance(self.sid, int) or self.sid < 0):
+            out.append(f"sid must be an integer >= 0 (or left out: plug-ins), got {self.sid!r}")
         if self.kind not in KINDS:
             out.append(f"kind must be 'sequence' or 'set', got {self.kind!r}")
         rands = self.randomizations
@@ -200,11 +210,15 @@ def read_entry(path: str, module: str = "", default_sid=None) -> SamplerInfo:
             if unknown:
                 raise ValueError(f"{path}:{node.lineno}: unknown field(s) {', '.join(unknown)} in INFO; "
                                  f"known: {', '.join(sorted(known))}")
-            if "sid" not in fields and default_sid is not None:
+            if default_sid is not None:          # a plug-in: the catalogue assigns its id
+                if "sid" in fields:
+                    raise ValueError(f"{path}:{node.lineno}: INFO gives sid={fields['sid']!r}; plug-ins leave sid "
+                                     "out (ids of built-ins are fixed; a plug-in gets one at registration)")
                 fields["sid"] = default_sid
-            missing = [k for k in ("name", "sid", "kind", "randomizations", "default") if k not in fields]
+            missing = [k for k in REQUIRED_FIELDS + (("sid",) if default_sid is None else ()) if k not in fields]
             if missing:
-                raise ValueError(f"{path}:{node.lineno}: INFO lacks the field(s) {', '.join(missing)}")
+                raise ValueError(f"{path}:{node.lineno}: INFO lacks the field(s) {', '.join(missing)} (required: "
+                                 f"{', '.join(REQUIRED_FIELDS)})")
             for key in ("randomizations", "mappings", "options"):
                 if isinstance(fields.get(key), list):
                     fields[key] = tuple(fields[key])

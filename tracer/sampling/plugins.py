@@ -63,9 +63,9 @@ def register_sampler(source, *, check=True) -> str:
     Examples
     --------
     >>> import tracer
-    >>> tracer.register_sampler("docs/examples/kronecker_sampler.py")    # doctest: +SKIP
-    'kronecker'
-    >>> tracer.points("kronecker", 4, 2).shape                          # doctest: +SKIP
+    >>> tracer.register_sampler("docs/examples/r2_sampler.py")          # doctest: +SKIP
+    'r2'
+    >>> tracer.points("r2", 4, 2).shape                                 # doctest: +SKIP
     (4, 2)
     """
     if isinstance(source, types.ModuleType):
@@ -139,7 +139,14 @@ def _from_module(module):
         fields = dict(info)
     else:
         raise ValueError(f"{where}: a sampler module needs INFO = SamplerInfo(...) or INFO = dict(...)")
-    fields.setdefault("sid", _next_sid())
+    if fields.get("sid") is not None:
+        raise ValueError(f"{where}: INFO gives sid={fields['sid']!r}; plug-ins leave sid out (ids of built-ins are "
+                         "fixed; a plug-in gets one at registration)")
+    missing = [k for k in catalogue.REQUIRED_FIELDS if k not in fields]
+    if missing:
+        raise ValueError(f"{where}: INFO lacks the field(s) {', '.join(missing)} (required: "
+                         f"{', '.join(catalogue.REQUIRED_FIELDS)})")
+    fields["sid"] = _next_sid()
     fields.update(module=module.__name__, path=getattr(module, "__file__", "") or "")
     for key in ("randomizations", "mappings", "options"):
         if isinstance(fields.get(key), list):
@@ -225,7 +232,10 @@ def check_sampler(name, n=256, dims=8):
             first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise ValueError(f"{where}: sampler {name!r} could not be compiled ({type(e).__name__}: {first}); "
                              f"see docs/samplers-api.md for the contract") from None
-        out = np.empty((n, dims))
+        from .context import IP_J_LIMIT
+        limit = int(ctx.ip[IP_J_LIMIT])          # an index limit the build set (slot 21)
+        count = min(n, limit) if limit > 0 else n
+        out = np.empty((count, dims))
         for px, py in ((0, 0), (3, 1)):
             _fill_values(ctx.ip, ctx.tu, ctx.tf, np.int64(px), np.int64(py), np.uint64(0), out)
             bad = ~(np.isfinite(out) & (out >= 0.0) & (out < 1.0) & (out.astype(np.float32) < 1.0))
@@ -241,7 +251,7 @@ def check_sampler(name, n=256, dims=8):
             key = randomization_key(ctx.ip, np.int64(px), np.int64(py))
             buf = np.empty(dims)
             from .kernel import pixel_sample_index
-            for i in range(min(n, 16)):
+            for i in range(min(count, 16)):
                 idx = pixel_sample_index(ctx.ip, ctx.tu, ctx.tf, np.int64(px), np.int64(py), np.uint64(i))
                 sample_block(ctx.ip, ctx.tu, ctx.tf, np.int64(px), np.int64(py), idx, np.int64(0), np.int64(dims),
                              key, buf)

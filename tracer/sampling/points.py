@@ -6,7 +6,7 @@ from numba import njit
 
 
 from .kernel import pixel_sample_index, sample_value
-from .registry import _check_int, get_spec, make_context, sampler_module
+from .registry import _check_int, check_sample_count, get_spec, make_context, sampler_module
 
 
 @njit(cache=True, nogil=True)
@@ -97,11 +97,9 @@ def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
                              f"{start}..{start + n - 1} reach beyond N")
     else:
         options.pop("set_size", None)
-        if start + n > spec.max_index:
-            raise ValueError(f"sampler {spec.name!r} supports sample indices below {spec.max_index}, "
-                             f"got start + n = {start + n}")
     ctx = make_context(sampler, randomize, mapping=mapping, seed=seed, n=set_n, width=width,
                        height=height, **options)
+    check_sample_count(ctx, n, what="start + n", start=start)
     out = np.empty((n, dims), dtype=np.float64)
     _fill_any(ctx, px, py, start, out, pixel_given=pixel is not None)
     return out

@@ -164,3 +164,24 @@ def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=
                           max_dims=int(ip_arr[C.IP_MAX_DIMS]), is_set=is_set, n=n if is_set else 0,
                           options=dict(user_options, decorrelate=decorrelate), seed=seed,
                           width=width, height=height, set_size=n, entries=fns)
+
+
+def check_sample_count(ctx, count, *, what="spp", start=0):
+    """Refuse ``start + count`` samples per pixel (indices start..start+count-1) beyond what
+    ``ctx`` supports, with one line naming the sampler (and a plug-in's file): the entry's
+    ``max_index`` (an exclusive bound on indices: a sequence gives at most max_index samples,
+    a set of N uses 0..N-1) and an index limit its ``build`` set (``ip[IP_J_LIMIT]``)."""
+    spec = get_spec(ctx.name)
+    top = int(start) + int(count)
+    where = f" ({spec.path})" if not spec.module.startswith(catalogue._PACKAGE_PREFIX) and spec.path else ""
+    if ctx.is_set and ctx.n > spec.max_index:
+        raise ValueError(f"sampler {ctx.name!r}{where} is a set of at most max_index = {spec.max_index} points, "
+                         f"got N = {ctx.n}")
+    if top > spec.max_index:
+        raise ValueError(f"sampler {ctx.name!r}{where} supports sample indices below {spec.max_index} (its "
+                         f"max_index): {what} = {top} needs index {top - 1}")
+    limit = int(ctx.ip[C.IP_J_LIMIT])
+    if limit > 0 and top > limit:
+        raise ValueError(f"sampler {ctx.name!r}{where}: this configuration has {limit} samples per pixel at most "
+                         f"(the index limit its build set, ip[{C.IP_J_LIMIT}]); {what} = {top} needs index {top - 1}")
+
