@@ -311,7 +311,10 @@ def write_dimensions(result, outdir, *, plots=True):
     write_json(files[1], result)
     if plots:
         from .analysis_plots import dimensions_plot
-        title = (f"{sampler_label(result['sampler'], result['randomize'])}  {result['spp']} spp  {result['seeds']} seeds  "
-                 f"{result['width']}x{result['height']}")
-        files.append(dimensions_plot(result["rows"], os.path.join(outdir, "dimensions.png"), title=title))
+        title = (f"dimension groups — {sampler_label(result['sampler'], result['randomize'])}, {result['spp']} spp, "
+                 f"{result['seeds']} seeds, {result['width']}×{result['height']} px, {result['integrator']}")
+        if result.get("index_spp"):
+            title += f"; Sobol' indices: random sampler at {result['index_spp']} spp"
+        files.append(dimensions_plot(result["rows"], os.path.join(outdir, "dimensions.png"), title=title,
+                                     level=result.get("level", 0.95)))
     return files

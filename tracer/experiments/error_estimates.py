@@ -163,6 +163,34 @@ def radial_error_spectrum(power):
     return np.arange(1, nb + 1) * step, mean
 
 
+def radial_error_band(errors, *, level=0.95):
+    """The radial error spectrum of each error image (S, H, W) and a confidence interval of
+    their mean over the S seeds (Student t, S - 1 degrees of freedom).
+
+    The mean of the per-seed radial spectra is the radial spectrum of the mean periodogram
+    (:func:`error_spectrum`; both averages are linear), so the band surrounds the curve
+    that ``estimates.json`` reports.
+
+    Returns
+    -------
+    frequency, mean : ndarray
+    band : (lo, hi) of ndarrays, or None for fewer than 2 seeds
+    """
+    e = np.asarray(errors, np.float64)
+    if e.ndim == 2:
+        e = e[None]
+    per = []
+    for img in e:
+        f, p = radial_error_spectrum(error_spectrum(img))
+        per.append(p)
+    per = np.stack(per)
+    mean = per.mean(axis=0)
+    if per.shape[0] < 2:
+        return f, mean, None
+    half = t_quantile(level, per.shape[0] - 1) * per.std(axis=0, ddof=1) / math.sqrt(per.shape[0])
+    return f, mean, (mean - half, mean + half)
+
+
 def neighbour_correlation(errors):
     """Correlation of errors at horizontally and vertically adjacent pixels, pooled over images (S, H, W)."""
     e = np.asarray(errors, np.float64)
@@ -335,15 +363,19 @@ class StudyEstimates:
         out.append(calibration_plot(pts, os.path.join(self.outdir, "calibration.png"),
                                     title="per-pixel error estimates: estimated vs true MSE (each spp)"))
         spp = self.crop_spp if self.crop_spp in spps else max(spps)
-        entries = []
-        for label, per in spectra.items():
-            e = per.get(str(spp))
-            if e and e["normalized"] is not None:
-                entries.append((f"{label} (corr {e['correlation_x']:+.2f}, {e['correlation_y']:+.2f})",
-                                np.array(e["frequency"]), np.array(e["normalized"])))
+        entries, seeds = [], 0
+        for spec in specs:
+            e = spectra.get(spec.label, {}).get(str(spp))
+            if not e or e["normalized"] is None:
+                continue
+            band, count = self._spectrum_band(spec, spp)
+            seeds = max(seeds, count)
+            entries.append((f"{spec.label} (corr {e['correlation_x']:+.2f}, {e['correlation_y']:+.2f})",
+                            np.array(e["frequency"]), np.array(e["normalized"]), band))
         if entries:
             out.append(error_spectra_plot(entries, os.path.join(self.outdir, "error_spectra.png"),
-                                          title=f"error-image spectra at {spp} spp (mean over seeds)"))
+                                          title=f"error-image spectra at {spp} spp (mean over {seeds} seeds)",
+                                          band_label=f"band: {100 * self.level:.0f} % CI of the mean over seeds"))
         panels = []
         for spec in specs:
             _, images, iid, half = self._load(spec, spp)
@@ -359,6 +391,20 @@ class StudyEstimates:
                                             os.path.join(self.outdir, "error_estimates.png"),
                                             title=f"per-pixel error and its estimates at {spp} spp (seed 0)"))
         return out
+
+
+    def _spectrum_band(self, spec, spp):
+        """The band of the normalised radial error spectrum of (spec, spp) over its seeds
+        (:func:`radial_error_band`, divided by the same mean power as the curve): ((lo, hi)
+        or None, number of seeds)."""
+        _, images, _, _ = self._load(spec, spp)
+        if len(images) < 2:
+            return None, len(images)
+        _, mean, band = radial_error_band((np.stack(images) - self.reference).mean(axis=3), level=self.level)
+        scale = float(np.nanmean(mean)) if np.isfinite(mean).any() else float("nan")
+        if not scale > 0:
+            return None, len(images)
+        return (band[0] / scale, band[1] / scale), len(images)
 
 
 def _crop_slices(crop, shape):

@@ -414,7 +414,7 @@ def run_time_to_error(s, log=print, report=print):
                             "our_threads": _thread_count(threads)},
                "reference": ref_info, "notes": notes, "table": table, "fits": fits}
     write_json(os.path.join(s.output, "summary.json"), summary)
-    plot = _plot(table, fits, os.path.join(s.output, "time_to_error.png"), s)
+    plot = _plot(table, fits, os.path.join(s.output, "time_to_error.png"), s, width=w, height=h)
     summary["plot"] = plot
     _print_report(summary, report)
     return summary
@@ -482,44 +482,60 @@ def plot_label(label, fit):
     return f"{label}: {fit['ratio_to_cycles']:.2f}x Cycles' time"
 
 
-def _plot(table, fits, path, s):
-    try:
-        from .plots import _figure, _save
-    except ImportError:                       # pragma: no cover - matplotlib is a dependency
-        return None
-    fig = _figure(11.0, 4.6)
-    ax1 = fig.add_subplot(1, 2, 1)
-    ax2 = fig.add_subplot(1, 2, 2)
+def plot_figure(table, fits, s, *, width=None, height=None):
+    """The time-to-error figure: RMSE vs spp (base 2) and RMSE vs seconds with each
+    renderer's fitted line and its time to the target (x), the target as a dotted line; two
+    panels, each with its legend under it, titles naming the scene, resolution, bounces and
+    fit.  ``width``, ``height``: the render's pixels, for the title."""
+    from . import figure_layout as fl
+    fig = fl.figure(12.0, 5.6)
+    left, right = fig.subfigures(1, 2, wspace=0.02)
+    ax1 = left.add_subplot(1, 1, 1)
+    ax2 = right.add_subplot(1, 1, 1)
     series = _series(table)
     fit_of = {(f["renderer"], f["sampler"]): f for f in fits}
     target = fits[0]["target_rmse"]
-    for key, rows in series.items():
+    all_spp, all_err, all_secs = [], [target], []
+    for (key, rows), colour in zip(series.items(), fl.colors(len(series))):
         label = f"{key[0]} {key[1]}"
         spp = np.array([r["spp"] for r in rows], float)
         secs = np.array([r["seconds"] for r in rows], float)
         err = np.array([r["rmse"] for r in rows], float)
-        line, = ax1.plot(spp, err, marker="o", ms=3, lw=1.3, label=label)
+        ax1.plot(spp, err, marker="o", ms=3, lw=1.3, label=label, color=colour)
         f = fit_of[key]
-        ax2.plot(secs, err, marker="o", ms=3, lw=0, color=line.get_color(), label=plot_label(label, f))
+        ax2.plot(secs, err, marker="o", ms=3, lw=0, color=colour, label=plot_label(label, f))
         # The fitted line runs to the target only where the target is reached (else
         # over the measured seconds: an absurd extrapolation would set the axis).
         hit = reached(f)
-        tt = np.geomspace(min(secs.min(), f["seconds_to_target"]) / 1.2, max(secs.max(), f["seconds_to_target"]) * 1.2, 32) \
-            if hit else np.geomspace(secs.min(), secs.max(), 32)
-        ax2.plot(tt, np.exp(f["intercept"]) * tt ** f["slope"], lw=0.9, ls="--", color=line.get_color())
+        tt = np.geomspace(min(secs.min(), f["seconds_to_target"]) / 1.2, max(secs.max(), f["seconds_to_target"]) * 1.2,
+                          32) if hit else np.geomspace(secs.min(), secs.max(), 32)
+        ax2.plot(tt, np.exp(f["intercept"]) * tt ** f["slope"], lw=0.9, ls="--", color=colour)
         if hit:
-            ax2.plot([f["seconds_to_target"]], [target], marker="x", ms=7, color=line.get_color())
+            ax2.plot([f["seconds_to_target"]], [target], marker="x", ms=7, color=colour)
+            all_secs.append(f["seconds_to_target"])
+        all_spp.extend(spp.tolist())
+        all_err.extend(err.tolist())
+        all_secs.extend(tt[[0, -1]].tolist())
+    ylim = fl.log_limits(all_err)
     for ax in (ax1, ax2):
-        ax.axhline(target, color="0.4", lw=0.8, ls=":")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
+        ax.axhline(target, color="0.4", lw=0.8, ls=":", gid=fl.GUIDE)
+        fl.log_axis(ax, "y", *ylim)
         ax.set_ylabel("RMSE vs Cycles reference")
-        ax.grid(True, which="both", alpha=0.25)
-        ax.legend(fontsize=7, loc="best")
+        ax.grid(True, which="major", alpha=0.25)
+    fl.base2_axis(ax1, "x", all_spp)
+    fl.log_axis(ax2, "x", *fl.log_limits(all_secs, margin=0.02))
     ax1.set_xlabel("samples per pixel")
     ax2.set_xlabel("seconds")
-    ax1.set_title(f"RMSE vs spp ({s.bounces} bounces)", fontsize=10)
-    ax2.set_title(f"RMSE vs seconds, {s.fit} fit, target: Cycles at {s.target_spp} spp", fontsize=10)
-    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.11, top=0.92, wspace=0.24)
-    _save(fig, path)
+    size = f"{width}×{height} px, " if width and height else ""
+    scene = os.path.basename(s.blend)
+    fl.legend_below(left)
+    fl.legend_below(right)
+    fl.suptitle(left, f"RMSE vs spp — {scene}, {size}{s.bounces} bounces, {s.integrator}")
+    fl.suptitle(right, f"RMSE vs seconds, {s.fit} fit; target: Cycles' RMSE at {s.target_spp} spp (dotted)")
+    return fig
+
+
+def _plot(table, fits, path, s, *, width=None, height=None):
+    from . import figure_layout
+    figure_layout.save(plot_figure(table, fits, s, width=width, height=height), path)
     return path

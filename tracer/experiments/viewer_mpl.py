@@ -13,6 +13,7 @@ import os
 import numpy as np
 
 from . import projection, raster
+from .figure_layout import wrap_title
 
 
 def _figure(w, h, dpi=100):
@@ -66,8 +67,11 @@ def _draw(ax, top, right, pts, grid, xlabel, ylabel, title):
     right.hist(pts[:, 1], bins=nby, range=(0, 1), orientation="horizontal", color="#5a73b3")
     right.axvline(n / nby, color="#c33", lw=0.8)
     top.tick_params(labelbottom=False, labelsize=7)
+    # the counts above the right marginal, in the empty corner: at its foot they would run
+    # into the main axes' last x tick label
+    right.xaxis.tick_top()
     right.tick_params(labelleft=False, labelsize=7)
-    top.set_title(title, fontsize=10)
+    top.set_title(wrap_title(title, top.get_position().width * top.figure.get_figwidth()), fontsize=10)
     return sc
 
 
@@ -101,7 +105,7 @@ def pairs_figure(pts, heat, *, labels, title, method, note=""):
     ax.set_yticks(centres)
     ax.set_xticklabels(labels, fontsize=7, rotation=90 if d > 8 else 0)
     ax.set_yticklabels(labels, fontsize=7)
-    ax.set_title(title, fontsize=10)
+    ax.set_title(wrap_title(title, 0.78 * inch), fontsize=10)
     from matplotlib.cm import ScalarMappable
     from matplotlib.colors import Normalize, LinearSegmentedColormap
     ramp = raster.diverging(np.linspace(-1, 1, 65))
@@ -112,17 +116,15 @@ def pairs_figure(pts, heat, *, labels, title, method, note=""):
     ref = "random points" if method == "L2-star" else "median pair"
     cb.set_label(f"log2({method} discrepancy / {ref})", fontsize=8)
     if note:
-        fig.text(0.02, 0.015, note, fontsize=7, color=projection.FLAG_COLOR[:3], wrap=True)
+        fig.text(0.02, 0.015, wrap_title(note, 0.96 * (inch + 0.8), 7), fontsize=7, va="bottom",
+                 color=projection.FLAG_COLOR[:3])
     return fig
 
 
 def save(fig, path):
-    import io
-    from .store import atomic_write_bytes
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    atomic_write_bytes(path, buf.getvalue())
-    return path
+    """Write ``fig`` as PNG (:func:`.figure_layout.save`, the one writer of every figure)."""
+    from . import figure_layout
+    return figure_layout.save(fig, path)
 
 
 class InteractiveState:
