@@ -153,6 +153,11 @@ def layout_problems(fig):
             if _overlap(boxes[i][2], boxes[j][2]):
                 problems.append(f"{boxes[i][0]} {boxes[i][1]!r} {_fmt(boxes[i][2])} overlaps "
                                 f"{boxes[j][0]} {boxes[j][1]!r} {_fmt(boxes[j][2])}")
+    frames = [leg.get_window_extent(renderer) for leg in legends(fig)]
+    for i in range(len(frames)):
+        for j in range(i + 1, len(frames)):
+            if _overlap(frames[i], frames[j]):
+                problems.append(f"legend {_fmt(frames[i])} overlaps legend {_fmt(frames[j])}")
     for leg in legends(fig):
         frame = leg.get_window_extent(renderer)
         if not _inside_canvas(frame, fig):

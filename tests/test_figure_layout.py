@@ -410,7 +410,7 @@ def written(monkeypatch):
     return seen
 
 
-def _names_written(written, outdir):
+def _pngs(outdir):
     import os
     return sorted(f for f in os.listdir(outdir) if f.endswith(".png"))
 
@@ -420,7 +420,7 @@ def test_integrate_command_figures(tmp_path, written):
     from tracer.experiments.specs import parse_sampler_specs
     specs = parse_sampler_specs("random,sobol:owen,halton:none,padded-pmj02:owen")
     integ.run_integrate("exp-sum", 2, specs, [16, 32, 64, 128, 256], 4, str(tmp_path), plots=True, kh_max_n=64)
-    assert _names_written(written, tmp_path) == ["efficiency.png", "error_vs_n.png", "error_vs_seconds.png",
+    assert _pngs(tmp_path) == ["efficiency.png", "error_vs_n.png", "error_vs_seconds.png",
                                                  "koksma_hlawka.png"]
     assert len(written) == 4
     for name, problems in written:
@@ -435,7 +435,7 @@ def test_study_command_figures(tmp_path, written):
     specs = parse_sampler_specs("random,sobol:owen")
     summary = st.run_study(scene, specs, [1, 2, 4, 8], 3, str(tmp_path), reference="auto", reference_spp=32,
                            crop=(2, 2, 4, 4), crop_spp=4)
-    names = _names_written(written, tmp_path)
+    names = _pngs(tmp_path)
     assert names == ["calibration.png", "crops.png", "efficiency.png", "error_estimates.png", "error_spectra.png",
                      "error_vs_seconds.png", "error_vs_spp.png"]
     assert len(written) == len(names)

@@ -13,6 +13,7 @@ Modules (one concept each; matplotlib is imported lazily, never here):
 ``raster``            numpy rasteriser and PNG I/O (no matplotlib; used inside Blender)
 ``charts``            rasterised log-log charts and crop montages (Blender)
 ``plots``, ``viewer_mpl``  matplotlib figures, the interactive viewer
+``figure_layout``     the figures' shared layout: margins, legends, base-2 and log ticks, fitted ranges
 ``view``              the projection viewer (``python -m tracer view``)
 ``cycles``            Cycles reference / .blend export through a bpy subprocess
 ``cli``               registers ``study``, ``integrate``, ``view``

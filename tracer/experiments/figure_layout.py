@@ -58,18 +58,13 @@ def save(fig, path):
 
 
 def wrap_title(text, width_in, fontsize=TITLE_FONTSIZE):
-    """``text`` wrapped at spaces (and after " — ") to lines that fit ``width_in`` inches."""
+    """``text`` wrapped at spaces to lines that fit ``width_in`` inches (an estimate from the
+    font's mean character width; the layout test measures the result)."""
     chars = max(20, int(width_in * 72 / (fontsize * CHAR_WIDTH_EM)))
     lines = []
     for part in str(text).split("\n"):
         lines.extend(textwrap.wrap(part, chars, break_long_words=False, break_on_hyphens=False) or [""])
     return "\n".join(lines)
-
-
-def set_title(ax, text, fontsize=TITLE_FONTSIZE):
-    """An axes title wrapped to the axes' own width."""
-    width = ax.get_position().width * ax.figure.get_figwidth()
-    ax.set_title(wrap_title(text, width, fontsize), fontsize=fontsize)
 
 
 def suptitle(fig, text, fontsize=TITLE_FONTSIZE):
@@ -126,9 +121,10 @@ def log_ticks(lo, hi):
     """Major ticks, their labels and unlabelled minor ticks for a log axis over [lo, hi].
 
     Two or more decades inside: the decades (every k-th when more than
-    MAX_LOG_LABELS), minor ticks at 2..9 times them (none when thinned).  Fewer:
-    1, 2, 5 times a power of ten, else 1..9 times one, else four evenly spaced
-    values (in log) rounded to two digits, with plain labels."""
+    MAX_LOG_LABELS), minor ticks at 2..9 times them (when thinned: at the decades left
+    out).  Fewer: 1, 2, 5 times a power of ten if two of them fall inside, else 1..9
+    times one if three do, else four values evenly spaced in log, rounded to two
+    digits; plain labels (0.02, 300)."""
     lo, hi = float(lo), float(hi)
     e0, e1 = math.floor(math.log10(lo)), math.ceil(math.log10(hi))
     decades = [10.0 ** e for e in range(e0, e1 + 1) if lo <= 10.0 ** e * (1 + 1e-9) and 10.0 ** e <= hi * (1 + 1e-9)]
@@ -137,10 +133,10 @@ def log_ticks(lo, hi):
         while (len(decades) - 1) // step + 1 > MAX_LOG_LABELS:
             step += 1
         major = decades[::step]
-        minor = [] if step > 1 else [m * 10.0 ** e for e in range(e0, e1 + 1) for m in range(2, 10)
-                                     if lo <= m * 10.0 ** e <= hi]
-        if step > 1:
+        if step > 1:                          # the decades left out, unlabelled
             minor = [d for d in decades if d not in major]
+        else:
+            minor = [m * 10.0 ** e for e in range(e0, e1 + 1) for m in range(2, 10) if lo <= m * 10.0 ** e <= hi]
         return major, [_decade(v) for v in major], minor
     for subs in ((1, 2, 5), (1, 2, 3, 4, 5, 6, 7, 8, 9)):
         ticks = [m * 10.0 ** e for e in range(e0, e1 + 1) for m in subs if lo <= m * 10.0 ** e <= hi]

@@ -131,7 +131,7 @@ def _colour_of(entries):
     return dict(zip([k for k, _ in entries], fl.colors(len(entries))))
 
 
-def _band(x, y, lo, hi, ok):
+def _band(x, lo, hi, ok):
     """A CI band's (x, lo, hi) where the curve is drawn and the interval known, or None;
     lo <= 0 (an interval reaching 0) and hi = inf stay, :func:`_fill_bands` draws them at
     the axis' edge."""
@@ -176,7 +176,7 @@ def _draw_error_curves(ax, summary, xcol, use_seconds):
         text = label if use_seconds else _slope_text(label, e)
         style = dict(color="k", ls="--", marker="s") if peer else dict(color=colour[label], marker="o")
         ax.plot(x[ok], y[ok], ms=3, lw=1.3, label=text, **style)
-        band = _band(x, y, lo, hi, ok)
+        band = _band(x, lo, hi, ok)
         if band is not None:
             bands.append((*band, style["color"]))
         bounds.extend(_band_values(band))
@@ -292,7 +292,7 @@ def efficiency_figure(summary, *, xcol, title, xlabel=None):
         if not ok.any():
             continue
         ax.plot(x[ok], y[ok], marker="s", ms=3, lw=1.2, label=label, color=colour[label])
-        band = _band(x, y, lo, hi, ok)
+        band = _band(x, lo, hi, ok)
         if band is not None:
             bands.append((*band, colour[label]))
         bounds.extend(_band_values(band))
