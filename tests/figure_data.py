@@ -32,9 +32,10 @@ def _per(xcol, xs, slope, c, seconds_per, base=None, rng=None, ratios=True):
     return per
 
 
-def study_summary(*, ratios=True, new_run=True, spp=SPP, labels=LABELS, seed=1):
+def study_summary(*, ratios=True, new_run=True, spp=SPP, labels=LABELS, seed=1, peers=False):
     """A study summary.json as the extended study writes it (``new_run``: run["render"],
-    "resolution", "baseline"; ``ratios``: the per-spp ratio fields)."""
+    "resolution", "baseline"; ``ratios``: the per-spp ratio fields; ``peers``: Cycles' own
+    curve, as ``--reference cycles`` adds it)."""
     rng = np.random.default_rng(seed)
     out = {}
     base = None
@@ -55,7 +56,11 @@ def study_summary(*, ratios=True, new_run=True, spp=SPP, labels=LABELS, seed=1):
                    render={"integrator": "path", "outline_samples": [1, 8], "mapping": "sobol", "max_depth": 5})
     else:
         run.update(integrator="path", mapping="sobol", max_depth=5)
-    return {"run": run, **out}
+    summary = {"run": run, **out}
+    if peers:
+        per = _per("spp", spp, -0.55, 0.06, 0.0015, None, rng, False)
+        summary["peers"] = {"cycles:tabulated-sobol": {"per_spp": per, "slope": -0.55, "slope_ci": [-0.6, -0.5]}}
+    return summary
 
 
 def integrate_summary(*, ratios=True, ns=(16, 32, 64, 128, 256, 512, 1024, 2048)):

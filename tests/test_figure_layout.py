@@ -180,6 +180,17 @@ def test_summaries_without_the_new_fields_omit_the_ratio_panel():
     assert "path" in figs["error_vs_spp.png"]._suptitle.get_text()
 
 
+def test_peer_renderer_curve_is_black_dashed_and_named():
+    s = fd.study_summary(peers=True)
+    figs = plots.study_figures(s)
+    for name in ("error_vs_spp.png", "error_vs_seconds.png"):
+        fig = figs[name]
+        _assert_clean(fig, name)
+        peer = [ln for ln in fig.axes[0].get_lines() if ln.get_label().startswith("Cycles (tabulated-sobol), same run")]
+        assert len(peer) == 1 and peer[0].get_linestyle() == "--" and peer[0].get_color() == "k"
+        assert np.allclose(peer[0].get_ydata(), [p["rmse"] for p in s["peers"]["cycles:tabulated-sobol"]["per_spp"]])
+
+
 def test_few_spp_values_show_the_fit_warning():
     s = fd.study_summary(spp=[1, 2, 4])
     figs = plots.study_figures(s)
@@ -328,6 +339,16 @@ def test_radial_error_band_is_the_t_interval_of_the_per_seed_spectra():
     ref_lo, ref_hi = stats.t.interval(0.9, 4, loc=per.mean(0), scale=stats.sem(per, axis=0))
     assert np.allclose(lo, ref_lo) and np.allclose(hi, ref_hi)
     assert radial_error_band(e[:1])[2] is None
+
+
+def test_a_legend_taller_than_the_figure_gets_columns():
+    rng = np.random.default_rng(8)
+    labels = [f"{name}:owen outline={k}" for name in ("sobol", "halton", "padded-pmj02", "zsobol") for k in (1, 2, 4)]
+    pts = [(f"{label} {k}", m, 1e-3 * 2.0 ** -np.arange(4), 1e-3 * 2.0 ** -np.arange(4) * rng.uniform(0.5, 2, 4))
+           for k, m in zip(("iid", "replicate", "half"), "os^") for label in labels]
+    fig = ap.calibration_figure(pts, title="36 legend entries")
+    _assert_clean(fig, "36 entries")
+    assert fc.legends(fig)[0]._ncols >= 2
 
 
 def test_calibration_and_estimate_images_layout():

@@ -36,6 +36,7 @@ MAX_LOG_LABELS = 7
 BAND_REACH = 3.0         # a confidence band widens a fitted log range by at most this factor
 # Average advance of a DejaVu Sans character, in units of the font size (for wrapping).
 CHAR_WIDTH_EM = 0.6
+LEGEND_LINE_EM = 1.75    # height of a legend row (text and label spacing), in units of the font size
 
 
 def figure(w=6.4, h=4.6, dpi=100):
@@ -234,8 +235,12 @@ def legend_right(ax, handles=None, labels=None, *, title=None, fontsize=LEGEND_F
         handles, labels = _handles(ax.figure)
     if not handles:
         return None
+    # more lines than the figure is tall: side-by-side columns
+    lines = sum(str(t).count("\n") + 1 for t in labels) + (title is not None)
+    fit = max(1, int(0.85 * ax.figure.get_figheight() * 72 / (LEGEND_LINE_EM * fontsize)))
     return ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
-                     fontsize=fontsize, title=title, title_fontsize=fontsize, alignment="left", frameon=False)
+                     ncols=-(-lines // fit), fontsize=fontsize, title=title, title_fontsize=fontsize,
+                     alignment="left", frameon=False)
 
 
 def legend_below(fig, handles=None, labels=None, *, fontsize=LEGEND_FONTSIZE):
