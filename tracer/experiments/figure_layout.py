@@ -243,16 +243,16 @@ def legend_right(ax, handles=None, labels=None, *, title=None, fontsize=LEGEND_F
                      alignment="left", frameon=False)
 
 
-def legend_below(fig, handles=None, labels=None, *, fontsize=LEGEND_FONTSIZE):
-    """A legend of ``fig`` (a Figure or SubFigure) below all its axes, in as many columns as
-    fit its width; constrained layout makes room for it."""
+def legend_below(fig, handles=None, labels=None, *, fontsize=LEGEND_FONTSIZE, ncols=None):
+    """A legend of ``fig`` (a Figure or SubFigure) below all its axes, in ``ncols`` columns
+    (default: as many as fit its width); constrained layout makes room for it."""
     if handles is None:
         handles, labels = _handles(fig)
     if not handles:
         return None
     width = fig.bbox.width / fig.figure.dpi                      # a SubFigure's share too
-    return fig.legend(handles, labels, loc="outside lower center", ncols=_legend_columns(labels, width, fontsize),
-                      fontsize=fontsize, frameon=False)
+    return fig.legend(handles, labels, loc="outside lower center",
+                      ncols=ncols or _legend_columns(labels, width, fontsize), fontsize=fontsize, frameon=False)
 
 
 def colors(n):

@@ -528,8 +528,8 @@ def plot_figure(table, fits, s, *, width=None, height=None):
     ax2.set_xlabel("seconds")
     size = f"{width}×{height} px, " if width and height else ""
     scene = os.path.basename(s.blend)
-    fl.legend_below(left)
-    fl.legend_below(right)
+    fl.legend_below(left, ncols=1)              # one column each: the two panels stay the same height
+    fl.legend_below(right, ncols=1)
     fl.suptitle(left, f"RMSE vs spp — {scene}, {size}{s.bounces} bounces, {s.integrator}")
     fl.suptitle(right, f"RMSE vs seconds, {s.fit} fit; target: Cycles' RMSE at {s.target_spp} spp (dotted)")
     return fig
