@@ -111,7 +111,7 @@ def _print_study(summary):
     rows = [(label, summary[label]) for label in run["samplers"] if label in summary]
     if not rows:
         return
-    width = max(28, max(len(label) for label, _ in rows) + 2)
+    width = max(28, max(len(label) for label, _ in rows) + len(" (baseline)") + 1)
     top = max(p["spp"] for _, e in rows for p in e["per_spp"])
     print(f"{'curve':{width}s} {'slope [CI]':26s} MSE / baseline at {top} spp     efficiency / baseline")
 
