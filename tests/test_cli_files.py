@@ -168,3 +168,42 @@ def test_interrupted_render_keeps_the_finished_passes(tmp_path, sig):
     # The kept image is exactly the mean of the first `kept` samples: an API render of that many.
     ref = tracer.render(tracer.cornell_box(24, 16), sampler="random", spp=kept, seed=5, integrator="path")
     np.testing.assert_array_equal(img, ref.image)
+
+
+def _file_size_limit(nbytes):
+    """preexec_fn: a file-size limit (RLIMIT_FSIZE) standing in for a full disk -- write() fails
+    with an OSError (EFBIG) just as it does with ENOSPC."""
+    import resource
+
+    def limit():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)        # EFBIG from write() instead of a signal
+        resource.setrlimit(resource.RLIMIT_FSIZE, (nbytes, nbytes))
+    return limit
+
+
+def test_an_exr_that_cannot_be_written_is_one_line_naming_it(tmp_path):
+    """A write that fails half-way ends in one line naming the file, exit 2, and no temporary
+    left behind (before: OpenEXR's RuntimeError 'No space left on device' as a traceback)."""
+    exr = tmp_path / "big.exr"
+    argv = [PY, "-m", "tracer", "render", "-o", str(exr), "--spp", "1", "--resolution", "96", "--sampler", "random",
+            "-q"]
+    warm = subprocess.run(argv, capture_output=True, text=True, env=_env(), timeout=600)    # kernels cached
+    assert warm.returncode == 0 and exr.stat().st_size > 4096, warm.stderr
+    os.unlink(exr)
+    p = subprocess.run(argv, capture_output=True, text=True, env=_env(), timeout=300, preexec_fn=_file_size_limit(4096))
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 2 and len(lines) == 1, p.stderr
+    assert lines[0].startswith(f"error: {exr}: cannot write: ") and "Traceback" not in p.stderr, p.stderr
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_png_that_cannot_be_written_names_the_file(tmp_path):
+    """The same for the PNG writer (before: '[Errno 28] No space left on device' without the path)."""
+    png = tmp_path / "noise.png"
+    code = ("import numpy as np, tracer\n"
+            "img = np.random.default_rng(1).random((128, 128, 3))\n"
+            "try:\n    tracer.write_png(%r, img)\nexcept OSError as e:\n    print(e)\n" % str(png))
+    p = subprocess.run([PY, "-c", code], capture_output=True, text=True, env=_env(), timeout=300,
+                       preexec_fn=_file_size_limit(4096))
+    assert p.returncode == 0 and p.stdout.startswith(f"{png}: cannot write: "), (p.stdout, p.stderr)
+    assert os.listdir(tmp_path) == []

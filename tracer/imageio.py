@@ -84,6 +84,15 @@ def check_output_path(path, suffix, flag="-o"):
     return path
 
 
+class WriteError(OSError):
+    """A file could not be written (full disk, quota, permissions): the message names it."""
+
+
+def printable_path(path):
+    """A path as text any stream can print (undecodable bytes as U+FFFD)."""
+    return os.fsencode(str(path)).decode("utf-8", "replace")
+
+
 class _Terminated(BaseException):
     """SIGTERM arrived while a file was being written."""
 
@@ -122,7 +131,10 @@ def atomic_output(path):
     folder = path.parent if str(path.parent) else Path(".")
     folder.mkdir(parents=True, exist_ok=True)
     with _sigterm_unwinds():
-        fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=folder)
+        try:
+            fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=folder)
+        except OSError as exc:
+            raise WriteError(f"{printable_path(path)}: cannot write: {exc.strerror or exc}") from None
         try:
             if hasattr(os, "fchmod"):
                 os.fchmod(fd, _new_file_mode())
@@ -130,6 +142,15 @@ def atomic_output(path):
             yield tmp
             _fsync(tmp)
             os.replace(tmp, path)
+        except (OSError, RuntimeError) as exc:
+            # a full disk, a quota, a file-size limit: one line naming the file (OpenEXR reports
+            # them as RuntimeError), the temporary removed, the target left as it was
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            if isinstance(exc, WriteError):
+                raise
+            reason = getattr(exc, "strerror", None) or str(exc).strip().splitlines()[-1] or type(exc).__name__
+            raise WriteError(f"{printable_path(path)}: cannot write: {reason}") from None
         except BaseException:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
