@@ -130,3 +130,33 @@ def test_qmc_beats_random_in_discrepancy():
     s = discrepancy(points("sobol", 1024, 2, randomize="owen", seed=1), "star")
     r = discrepancy(points("random", 1024, 2, seed=1), "star")
     assert s < 0.01 < r
+
+
+def test_wrap_around_discrepancy_at_its_float_limit_and_refused_beyond():
+    """WD^2 of 4 points in the most dimensions float64 can hold equals the formula evaluated with
+    60-digit decimals (Hickernell 1998: -(4/3)^d + n^-2 sum_ij prod_k (3/2 - |t| + t^2), t = x_ik -
+    x_jk); one dimension more is one clear error (before: OverflowError from fsum)."""
+    from decimal import Decimal, getcontext
+    from tracer.discrepancies import max_dimensions
+    getcontext().prec = 60
+    n = 4
+    d = max_dimensions("WD", n)
+    x = np.random.default_rng(3).random((n, d))
+    total = Decimal(0)
+    for i in range(n):
+        for j in range(n):
+            p = Decimal(1)
+            for k in range(d):
+                t = abs(Decimal(x[i, k]) - Decimal(x[j, k]))
+                p *= Decimal(3) / 2 - t + t * t
+            total += p
+    want = -(Decimal(4) / 3) ** d + total / n ** 2
+    got = discrepancy(x, "WD")
+    assert abs(Decimal(got) - want) <= abs(want) * Decimal("1e-9"), (got, want)
+    with pytest.raises(ValueError, match=rf"discrepancy WD in d = {d + 1} dimensions: .* beyond d = {d}"):
+        discrepancy(np.random.default_rng(3).random((n, d + 1)), "WD")
+    for method in ("CD", "MD"):
+        m = max_dimensions(method, n)
+        assert np.isfinite(discrepancy(np.random.default_rng(4).random((n, m)), method))
+        with pytest.raises(ValueError, match=rf"discrepancy {method} in d = {m + 1} dimensions"):
+            discrepancy(np.random.default_rng(4).random((n, m + 1)), method)

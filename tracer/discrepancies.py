@@ -114,6 +114,29 @@ def _rows_md(x, rows, single):
         single[i] = p
 
 
+# Largest factor of the products in each method's sums (their pairwise kernels): CD's
+# 1 + |a|/2 + |b|/2 - |a - b|/2 and WD's 3/2 - |t| + t^2 reach 3/2, MD's 15/8 - ... reaches
+# 15/8.  The double sum of n^2 such products of d factors stays a float64 while
+# 2 n^2 factor^d <= the largest float.
+_KERNEL_MAX = {"CD": 1.5, "WD": 1.5, "MD": 15.0 / 8.0}
+
+
+def max_dimensions(method, n=1):
+    """The most dimensions ``method`` can be computed in with float64 for n points (None: no limit)."""
+    base = _KERNEL_MAX.get(method)
+    if base is None:
+        return None
+    return int((math.log(np.finfo(np.float64).max) - math.log(2.0 * n * n)) / math.log(base))
+
+
+def _check_range(method, d, n):
+    limit = max_dimensions(method, n)
+    if limit is not None and d > limit:
+        raise ValueError(f"discrepancy {method} in d = {d} dimensions: its terms grow as "
+                         f"{_KERNEL_MAX[method]:g}^d and their sum over {n} x {n} pairs leaves the float64 range "
+                         f"beyond d = {limit}; use L2-star (or star) for more dimensions")
+
+
 def _validate(points) -> np.ndarray:
     x = np.asarray(points, dtype=np.float64)
     if x.ndim == 1:
@@ -253,6 +276,7 @@ def discrepancy(points, method="CD"):
         raise ValueError(f"unknown discrepancy method {method!r}; valid: {', '.join(METHODS)}")
     x = _validate(points)
     n, d = x.shape
+    _check_range(method, d, n)
     if method == "star":
         if d == 1:
             return star_discrepancy_1d(x[:, 0])
