@@ -85,6 +85,7 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
         cam = prepared.scene.camera
         width, height = cam.width, cam.height
         sampler, randomize = prepared.kwargs["sampler"], prepared.kwargs["randomize"]
+        options = prepared.kwargs.get("sampler_options")
         warm = runtime.kernels_warm()
         self._stats("rendering" if warm else "compiling kernels (first run only)")
         t_handoff = time.perf_counter()
@@ -108,7 +109,7 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
             if version != shown_version:
                 self.update_progress(done / max(total, 1))
                 if not cancelled:
-                    self._stats(stats_line(done, total, sampler, randomize, sps))
+                    self._stats(stats_line(done, total, sampler, randomize, sps, options))
                 now = time.perf_counter()
                 if not ended and image is not None and now - last_refresh >= REFRESH_SECONDS:
                     combined.rect.foreach_set(rgba_rows(image).ravel())

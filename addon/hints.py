@@ -52,6 +52,33 @@ def sampler_module_hints(settings) -> list:
     return []
 
 
+def options_row(settings) -> ChoiceRow:
+    """The Sampler Options row: greyed when the sampler takes no options, red when the text is refused."""
+    from .properties import option_names, sampler_options
+    try:
+        names = option_names(settings)
+        sampler_options(settings)
+        bad = False
+    except (ValueError, KeyError):
+        names, bad = (), True
+    return ChoiceRow(active=bool(names) or bool(settings.sampler_options), alert=bad and bool(settings.sampler_options))
+
+
+def options_hints(settings) -> list:
+    """Below the Sampler Options row: why the text is refused, or which options the sampler takes."""
+    from .properties import option_names, sampler_options
+    try:
+        names = option_names(settings)
+        sampler_options(settings)
+    except ValueError as exc:
+        return [Hint(str(exc), "ERROR", alert=True)]
+    except KeyError:
+        return []
+    if names and not settings.sampler_options:
+        return [Hint(f"options: {', '.join(names)} (key=value, comma separated)")]
+    return []
+
+
 def randomize_row(settings) -> ChoiceRow:
     caps = sampler_capabilities(settings)
     valid = caps[1] if caps else ()

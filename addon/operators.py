@@ -79,7 +79,7 @@ class SAMPLING_LAB_OT_render_with_sampler(WorkerJobOperator, bpy.types.Operator)
         s = context.scene.sampling_lab
         col = self.layout.column()
         col.use_property_split = True
-        for name in ("sampler", "randomize", "mapping", "spp", "seed", "integrator"):
+        for name in ("sampler", "sampler_options", "randomize", "mapping", "spp", "seed", "integrator"):
             col.prop(s, name)
 
     def _start(self, context):
@@ -93,6 +93,7 @@ class SAMPLING_LAB_OT_render_with_sampler(WorkerJobOperator, bpy.types.Operator)
         report_warnings(self.report, prepared.warnings)
         self._export_seconds = prepared.export_seconds
         self._names = (prepared.kwargs["sampler"], prepared.kwargs["randomize"])
+        self._options = prepared.kwargs.get("sampler_options")
         return RenderJob(prepared.scene, prepared.kwargs).start()
 
     def _finish(self, context, job):
@@ -130,7 +131,7 @@ class SAMPLING_LAB_OT_render_with_sampler(WorkerJobOperator, bpy.types.Operator)
             return {"PASS_THROUGH"}
         _, done, total, _, sps = job.progress()
         wm.progress_update(done / max(total, 1))
-        context.workspace.status_text_set(stats_line(done, total, *self._names, sps)
+        context.workspace.status_text_set(stats_line(done, total, *self._names, sps, self._options)
                                           if done else f"{PREFIX}compiling kernels / first pass")
         if job.running:
             return {"RUNNING_MODAL"}

@@ -7,7 +7,7 @@ render) call :func:`prepare_render`, which
 
 1. checks that the tracer's packages can be imported (renders only),
 2. resolves ``scene.sampling_lab`` into the keyword arguments of
-   ``tracer.render`` (:func:`render_arguments`: sampler, randomization,
+   ``tracer.render`` (:func:`render_arguments`: sampler, its options, randomization,
    mapping, spp, seed, integrator, max depth, Russian roulette, threads with
    the add-on preference's default),
 3. exports the evaluated scene (the settings are stored in the scene file's
@@ -67,6 +67,11 @@ def settings_problem(settings, *, sampler=True) -> str | None:
         if settings.mapping not in maps:
             return (f"{property_name(settings, 'mapping')}: {name} does not support the {settings.mapping} "
                     f"mapping; choose one of: {', '.join(maps)}")
+        from .properties import sampler_options
+        try:
+            sampler_options(settings)
+        except ValueError as exc:
+            return f"{property_name(settings, 'sampler_options')}: {exc}"
     if settings.rr_start_depth == 0 and settings.max_depth == 0:
         return (f"{property_name(settings, 'max_depth')}: Russian roulette is off "
                 f"({property_name(settings, 'rr_start_depth')} = 0) and there is no bounce limit "
@@ -95,7 +100,11 @@ def render_arguments(settings, *, sampler=True) -> dict:
         "rr_start_depth": int(settings.rr_start_depth), "rr_threshold": float(settings.rr_threshold),
         "outline_samples": int(settings.outline_samples), "threads": threads,
     }
-    from .properties import PLUGIN, capabilities, plugin_path
+    from .properties import PLUGIN, capabilities, plugin_path, sampler_options
+    if sampler:
+        options = sampler_options(settings)
+        if options:
+            kwargs["sampler_options"] = options
     if sampler and settings.sampler == PLUGIN:          # a sampler module file: its own name, registered by render()
         kwargs["sampler"] = capabilities(settings)[0]
         kwargs["sampler_module"] = plugin_path(settings)

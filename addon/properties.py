@@ -39,6 +39,9 @@ INTEGRATORS = (
     ("nee", "Next-Event Estimation", "Light sampling combined with BSDF sampling by multiple importance sampling", 1),
 )
 
+# The option names of each built-in sampler (its entry's ``options``), from the catalogue.
+SAMPLER_OPTIONS = {e.name: tuple(e.options) for e in _catalogue.builtin_entries().values()}
+
 # (randomizations, mappings, default randomization) of each built-in sampler, from the catalogue.
 SAMPLER_CAPABILITIES = {e.name: (e.randomizations, e.mappings, e.default)
                         for e in _catalogue.builtin_entries().values()}
@@ -77,6 +80,25 @@ def capabilities(settings):
     return settings.sampler, rands, maps, default
 
 
+def option_names(settings) -> tuple:
+    """The names of the options the settings' sampler takes (a plug-in's from its file);
+    ValueError for an unreadable plug-in file."""
+    if settings.sampler == PLUGIN:
+        return tuple(plugin_entry(_abspath(settings.sampler_module)).options)
+    return SAMPLER_OPTIONS.get(settings.sampler, ())
+
+
+def sampler_options(settings) -> dict:
+    """The Sampler Options text (``strength=3``, ``base=7``) as ``tracer.render(sampler_options=)``;
+    ValueError, one line, for a malformed text or an option the sampler does not take."""
+    from ..tracer.labels import parse_options
+    options = parse_options(settings.sampler_options)
+    if options:
+        name = capabilities(settings)[0]
+        _catalogue.check_option_names(name, options, valid=option_names(settings))
+    return dict(options)
+
+
 def _abspath(path):
     return bpy.path.abspath(path) if path else path
 
@@ -99,7 +121,8 @@ def combination_problem(sampler: str, randomize: str, mapping: str = "per-pixel"
 
 
 def _sampler_changed(self, context):
-    """Switching sampler keeps the randomization when it is valid, else takes the sampler's default."""
+    """Switching sampler keeps the randomization and the Sampler Options when they are valid, else
+    takes the sampler's default randomization and no options."""
     try:
         _name, rands, maps, default = capabilities(self)
     except ValueError:
@@ -108,6 +131,10 @@ def _sampler_changed(self, context):
         self.randomize = default
     if self.mapping not in maps:
         self.mapping = maps[0]
+    try:
+        sampler_options(self)
+    except ValueError:
+        self.sampler_options = ""
 
 
 class SamplingLabSettings(bpy.types.PropertyGroup):
@@ -142,6 +169,12 @@ class SamplingLabSettings(bpy.types.PropertyGroup):
     threads: IntProperty(name="Threads", default=0, min=0, max=1024,
                          description="Worker threads of the tracer; 0 = the add-on preference's "
                                      "Default Threads (all cores unless set)")
+    sampler_options: StringProperty(name="Sampler Options", default="",
+                                    description="The sampler's own options, key=value separated by commas "
+                                                "(e.g. strength=3 for Orthogonal Array (Bush), base=7 for "
+                                                "the Faure sequence); empty = the sampler's defaults.  "
+                                                "Recorded in the EXR header and the stats line as "
+                                                "name{key=value}:randomization")
     sampler_module: StringProperty(name="Sampler Module", subtype="FILE_PATH", default="",
                                    options=BLEND_RELATIVE_PATH, update=_sampler_changed,
                                    description="Python file of a plug-in sampler (INFO entry and @numba.njit "

@@ -3,6 +3,7 @@
 Inside Blender (overrides after ``--``)::
 
     blender -b scene.blend --python addon/run.py -- --sampler halton --randomize owen --spp 64 -o out.exr
+    blender -b scene.blend --python addon/run.py -- --sampler "oa-bush{strength=3}:jitter" --spp 27 -o out.exr
 
 With the ``bpy`` module (no Blender binary; this is how the tests run it)::
 
@@ -35,7 +36,7 @@ import os
 import pathlib
 import sys
 
-OVERRIDES = ("sampler", "randomize", "mapping", "spp", "seed", "integrator", "max_depth", "rr_start_depth",
+OVERRIDES = ("sampler", "sampler_options", "randomize", "mapping", "spp", "seed", "integrator", "max_depth", "rr_start_depth",
              "rr_threshold", "outline_samples",
              "threads")
 
@@ -77,7 +78,9 @@ def ensure_addon():
 
 def override_parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="addon/run.py --", description="Override the scene's Sampling Lab settings")
-    ap.add_argument("--sampler")
+    ap.add_argument("--sampler", help="sampler name[{key=value,...}][:randomize], e.g. oa-bush{strength=3}:jitter")
+    ap.add_argument("--sampler-options", dest="sampler_options",
+                    help="the sampler's own options, key=value,... (Sampler Options), e.g. strength=3")
     ap.add_argument("--randomize")
     ap.add_argument("--mapping")
     ap.add_argument("--spp", type=int)
@@ -105,6 +108,31 @@ def blender_parser() -> argparse.ArgumentParser:
     ap.add_argument("-f", "--render-frame", dest="render_frame", type=int,
                     help="render this frame and save it (as blender -f)")
     return ap
+
+
+def split_sampler_label(pkg, args) -> None:
+    """``--sampler oa-bush{strength=3}:jitter`` -> sampler, Sampler Options and randomization
+    (tracer/labels.py reads the label); the same option or randomization also given by its own
+    flag with another value is refused (RunError naming both)."""
+    if not args.sampler:
+        return
+    labels = importlib.import_module(pkg.__name__ + ".tracer.labels")
+    try:
+        name, options, randomize = labels.parse_sampler_text(args.sampler)
+        given = labels.canonical_options(args.sampler_options or "")
+    except ValueError as exc:
+        raise RunError(f"--sampler: {exc}") from None
+    if randomize is not None:
+        if args.randomize is not None and args.randomize != randomize:
+            raise RunError(f"--sampler {args.sampler} names the randomization {randomize!r} and --randomize "
+                           f"{args.randomize!r} another: give it once")
+        args.randomize = randomize
+    if options:
+        if given and given != options:
+            raise RunError(f"--sampler {args.sampler} gives the options {labels.format_options(options)!r} and "
+                           f"--sampler-options {args.sampler_options!r}: give them once")
+        args.sampler_options = labels.format_options(options)
+    args.sampler = name
 
 
 def apply_overrides(scene, args) -> None:
@@ -210,6 +238,7 @@ def main(argv=None) -> int:
             scene.render.engine = b.engine
         elif tail:
             scene.render.engine = "SAMPLING_LAB"
+        split_sampler_label(pkg, o)
         apply_overrides(scene, o)
         save_path = None
         frame = o.frame

@@ -50,6 +50,8 @@ class SAMPLING_LAB_PT_sampling(SamplingLabPanel, bpy.types.Panel):
         if s.sampler == PLUGIN:
             layout.prop(s, "sampler_module")
             draw_hints(layout.column(align=True), hints.sampler_module_hints(s))
+        draw_choice(layout, s, "sampler_options", hints.options_row(s))
+        draw_hints(layout.column(align=True), hints.options_hints(s))
         draw_choice(layout, s, "randomize", hints.randomize_row(s))
         draw_hints(layout.column(align=True), hints.randomize_hints(s))
         draw_choice(layout, s, "mapping", hints.mapping_row(s))

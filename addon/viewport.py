@@ -141,6 +141,7 @@ class ViewportSession:
         self.settings_key = None
         self.view_key = None
         self.sampler_names = ("", "")    # (sampler, randomize) of the stats line
+        self.sampler_options = None      # and the render's sampler_options
         self.display = None
         self._thread = threading.Thread(target=self._loop, name="sampling-lab-viewport", daemon=True)
         self._thread.start()
@@ -243,8 +244,8 @@ class ViewportSession:
                 return "compiling kernels (first run only)"
             return "rendering"
         if f.preview > 1:
-            return f"preview at 1/{f.preview} resolution · {sampler_label(*self.sampler_names)}"
-        return stats_line(f.done, f.total, *self.sampler_names, f.samples_per_second)
+            return f"preview at 1/{f.preview} resolution · {sampler_label(*self.sampler_names, self.sampler_options)}"
+        return stats_line(f.done, f.total, *self.sampler_names, f.samples_per_second, self.sampler_options)
 
 
 def preview_factor(width: int, height: int) -> int:
@@ -344,6 +345,7 @@ def view_update(engine, context, depsgraph) -> None:
     session.base_scene = prepared.scene
     session.kwargs = prepared.kwargs
     session.sampler_names = (prepared.kwargs["sampler"], prepared.kwargs["randomize"])
+    session.sampler_options = prepared.kwargs.get("sampler_options")
     session.view_key = None                 # view_draw submits with the view it draws
 
 

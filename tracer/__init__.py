@@ -5,8 +5,9 @@ Public API
 load_scene(path) -> Scene              read and validate a scene file
 save_scene(scene, path)                write the JSON + NPZ pair
 render(scene, *, sampler="sobol", randomize=None (sobol: "owen"), spp=16, seed=0,
-       integrator="path", max_depth=None, threads=None, progress=None) -> RenderResult
+       integrator="path", max_depth=None, threads=None, progress=None, sampler_options=None) -> RenderResult
 points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options) -> ndarray
+    (``sampler`` may be a label ``name{key=value,...}:randomize``, e.g. "oa-bush{strength=3}:jitter")
 samplers() -> list of sampler descriptions
 discrepancy(points, method) -> float
 """

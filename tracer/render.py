@@ -16,6 +16,7 @@ import numpy as np
 
 from . import __version__
 from .integrator import render_rows
+from .labels import format_options, sampler_label
 from .kernel_args import (A_SUM, A_SUM_SQ, N_ACCUM, N_ACCUM_MOMENTS, N_STATS, S_DIMS, S_NONFINITE, S_OVERFLOW,
                           S_RAYS, S_TRUNCATED, FilmArgs, make_settings, sampler_args, scene_args)
 from .emitter_edges import lattice_generator
@@ -171,7 +172,8 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     scene : Scene
         A scene from :func:`tracer.load_scene`, the Blender exporter or code.
     sampler, randomize, mapping : str
-        The sampler (see :func:`tracer.samplers`), its randomization (``None``:
+        The sampler (see :func:`tracer.samplers`; also a label with options,
+        ``"oa-bush{strength=3}:jitter"``, see :mod:`tracer.labels`), its randomization (``None``:
         the sampler's default, e.g. "owen" for "sobol", so that ``render(scene)``
         renders with Owen-scrambled Sobol') and pixel mapping ("per-pixel" or
         "global").
@@ -209,7 +211,11 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     continue_from : RenderResult or None
         Continue an earlier render of the same scene and settings up to ``spp``.
     sampler_options : dict or None
-        Extra options for the sampler.
+        Extra options for the sampler (its own, e.g. ``{"strength": 3}`` for
+        ``oa-bush``, merged with those of a label in ``sampler``; and
+        ``decorrelate``, ``random_dims``).  The sampler's own options are
+        recorded in ``params["sampler_options"]`` (canonical text
+        ``"strength=3"``) and ``params["sampler_label"]``.
     moments : bool
         Also keep, per pixel and channel, the sums of the sample values and of
         their squares and the mean of the first spp // 2 samples
@@ -264,6 +270,8 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     if not isinstance(scene, Scene):
         raise ValueError(f"render() needs a tracer Scene, got {type(scene).__name__}")
 
+    from .sampling.sampler_text import read_sampler
+    sampler, randomize, sampler_options = read_sampler(sampler, randomize, sampler_options)
     state = continue_from._state if continue_from is not None else None
     settings = dict(sampler=sampler, randomize=randomize, mapping=mapping, seed=seed, integrator=integrator,
                     max_depth=max_depth, rr_start_depth=rr_start_depth, rr_threshold=rr_threshold, mis=mis,
@@ -361,7 +369,9 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
     image = film.image()
     totals = stats.sum(axis=0)
     dims_used = int(stats[:, S_DIMS].max()) if h else 0
-    params = {"sampler": ctx.name, "randomize": ctx.randomize, "mapping": ctx.mapping, "spp": film.spp,
+    own_text, label = _sampler_record(ctx.name, ctx.randomize, sampler_options)
+    params = {"sampler": ctx.name, "randomize": ctx.randomize, "sampler_options": own_text,
+              "sampler_label": label, "mapping": ctx.mapping, "spp": film.spp,
               "seed": seed, "integrator": integrator, "max_depth": max_depth, "rr_start_depth": rr_start_depth,
               "rr_threshold": rr_threshold, "mis": mis, "outline_samples": outline_samples,
               "seconds": round(seconds, 6),
@@ -396,6 +406,17 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
                         cancelled=cancelled, params=params,
                         recorded=rec[:film.spp, :max(dims_used, 2)].copy() if record_pixel is not None else None,
                         warnings=warnings, _state=new_state, moments=mom)
+
+
+def _sampler_record(name, randomize, options):
+    """(the sampler's own options as the label's canonical text ``"strength=3"``, ``""`` for none;
+    the label ``name{options}:randomize``) for ``params``."""
+    from .sampling.sampler_text import own_options
+    try:
+        own = own_options(name, options)
+    except ValueError:          # a plug-in's option value the text form cannot hold (e.g. a list)
+        return repr(dict(options)), sampler_label(name, randomize)
+    return format_options(own), sampler_label(name, randomize, own)
 
 
 def _pass_schedule(done, total, split_at=None):

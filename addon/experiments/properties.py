@@ -65,7 +65,8 @@ class SamplingLabCompareSettings(bpy.types.PropertyGroup):
     """Settings and results of the Compare samplers operator."""
 
     samplers: StringProperty(name="Samplers", default="random,halton:owen,sobol:owen",
-                             description="Comma list of sampler[:randomization]")
+                             description="Comma list of sampler[{key=value,...}][:randomization], "
+                                         "e.g. random,sobol:owen,oa-bush{strength=3}:jitter")
     spp: StringProperty(name="Samples", default="1..64",
                         description="Samples per pixel: a comma list or A..B (doubling)")
     seeds: IntProperty(name="Seeds", default=4, min=1, max=256,

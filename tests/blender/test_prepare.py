@@ -29,8 +29,15 @@ CASES = {
               {"sampler": "sobol", "randomize": "digit-shift", "mapping": "per-pixel", "spp": 2, "seed": 0,
                "integrator": "nee", "max_depth": None, "rr_start_depth": 1, "rr_threshold": 1.0,
                "outline_samples": 1, "threads": None}),
+    # the sampler's own options (Sampler Options, parsed like a label's {...}) go as sampler_options
+    "options": ({"sampler": "oa-bush", "randomize": "jitter", "sampler_options": "strength=3", "mapping": "per-pixel",
+                 "spp": 27, "seed": 1, "integrator": "nee", "max_depth": 3, "rr_start_depth": 1, "rr_threshold": 0.5,
+                 "outline_samples": 1, "threads": 1},
+                {"sampler": "oa-bush", "randomize": "jitter", "sampler_options": {"strength": 3},
+                 "mapping": "per-pixel", "spp": 27, "seed": 1, "integrator": "nee", "max_depth": 3,
+                 "rr_start_depth": 1, "rr_threshold": 0.5, "outline_samples": 1, "threads": 1}),
 }
-ARGUMENTS = tuple(CASES["explicit"][1])
+ARGUMENTS = tuple(CASES["explicit"][1]) + ("sampler_options",)
 
 
 def _scene(scene, tmp_path, settings):
@@ -134,6 +141,10 @@ BAD = {
     "max_depth": ({"sampler": "random", "randomize": "none", "rr_start_depth": 0, "max_depth": 0},
                   "Max Depth: Russian roulette is off (Russian Roulette From = 0) and there is no bounce limit "
                   "(Max Depth = 0): paths would never end; set Max Depth or turn Russian roulette on"),
+    "sampler_options": ({"sampler": "oa-bush", "randomize": "jitter", "sampler_options": "strenght=3"},
+                        "Sampler Options: oa-bush has no option 'strenght'; valid: strength"),
+    "sampler_options_syntax": ({"sampler": "halton", "randomize": "owen", "sampler_options": "base"},
+                               "Sampler Options: sampler options 'base': expected key=value, got 'base'"),
     "threads": ({"sampler": "random", "randomize": "none", "threads": 1024},
                 f"Threads: 1024 is more than the {numba.config.NUMBA_NUM_THREADS} threads the tracer runs on "
                 "this computer; set 0 for all of them"),

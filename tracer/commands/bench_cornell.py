@@ -15,7 +15,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ..labels import sampler_label
+from ..sampling.sampler_text import canonical_label
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -63,7 +63,7 @@ def run(args):
         scene = small_scene(scene, w, h)
         print(f"{Path(blend).name if blend else 'sample_scenes/cornell.json'} {w}x{h}, {spp} spp, max depth {depth} "
               f"(Cycles: {depth - 1} bounces), integrator {args.integrator}, "
-              f"sampler {sampler_label(args.sampler, args.randomize or 'default')}")
+              f"sampler {canonical_label(args.sampler, args.randomize)}")
         with tempfile.TemporaryDirectory() as cache:
             cold = _startup_seconds(cache)
             warm = _startup_seconds(cache)

@@ -6,7 +6,6 @@ import sys
 import time
 
 from ..cli import add_sampler_module_argument
-from ..labels import sampler_label
 
 
 def register(sub):
@@ -14,7 +13,9 @@ def register(sub):
                        description="Render SCENE (a scene .json; default: the bundled Cornell box) to an EXR.")
     p.add_argument("scene", nargs="?", help="scene file (.json); omitted: the bundled Cornell box")
     p.add_argument("-o", "--output", required=True, help="output EXR path (must end in .exr)")
-    p.add_argument("--sampler", default=None, help="sampler name (default: the scene's, else sobol)")
+    p.add_argument("--sampler", default=None,
+                   help="sampler name[{key=value,...}][:randomize], e.g. oa-bush{strength=3}:jitter "
+                        "(default: the scene's, else sobol)")
     p.add_argument("--randomize", default=None, help="randomization (default: the sampler's default)")
     p.add_argument("--mapping", default=None, choices=["per-pixel", "global"])
     p.add_argument("--spp", type=int, default=None, help="samples per pixel (default: the scene's, else 16)")
@@ -49,14 +50,15 @@ def register(sub):
                         "default 64,256,1024)")
     b.add_argument("--resolution", default="256", metavar="WxH", help="film size, WxH or a width (default 256)")
     b.add_argument("--max-depth", type=int, default=16, help="cornell: our max depth (Cycles: one bounce less)")
-    b.add_argument("--sampler", default="sobol")
+    b.add_argument("--sampler", default="sobol", help="cornell: name[{key=value,...}][:randomize] (default sobol)")
     b.add_argument("--randomize", default=None)
     b.add_argument("--integrator", default="nee", choices=["path", "nee"])
     b.add_argument("--no-cycles", action="store_true", help="skip the Cycles comparison (cornell)")
     b.add_argument("--blend", default=None, metavar="FILE.blend",
                    help="the scene both renderers render (default: the bundled sample_scenes/cornell.blend)")
     t = b.add_argument_group("time-to-error")
-    t.add_argument("--samplers", default="sobol:owen", help="our samplers, name[:randomize],... (default sobol:owen)")
+    t.add_argument("--samplers", default="sobol:owen",
+                   help="our samplers, name[{key=value,...}][:randomize],... (default sobol:owen)")
     t.add_argument("--bounces", type=int, default=16, help="Cycles bounces (default 16; our max depth = bounces + 1)")
     t.add_argument("--reference-spp", type=int, default=8192,
                    help="spp of the cached Cycles reference (default 8192; lower for quick runs)")
@@ -118,8 +120,10 @@ def progress_lines(stream=sys.stderr, every=10.0):
 
 def render_settings(defaults, args):
     """The render() settings: each flag given, else the scene file's ``render`` value, else
-    the tracer's default.  The scene's randomization only goes with the scene's sampler: an
-    explicit ``--sampler`` without ``--randomize`` gets that sampler's default (None)."""
+    the tracer's default.  The scene's randomization and sampler options only go with the
+    scene's sampler: an explicit ``--sampler`` without ``--randomize`` gets that sampler's
+    default (None) or the randomization its label names (``oa-bush{strength=3}:jitter``,
+    read by render())."""
     sampler_given = args.sampler is not None
     if args.randomize is not None:
         randomize = args.randomize
@@ -130,6 +134,7 @@ def render_settings(defaults, args):
     return dict(
         sampler=args.sampler if sampler_given else defaults.get("sampler", "sobol"),
         randomize=randomize,
+        **_given(sampler_options=None if sampler_given else defaults.get("sampler_options")),
         mapping=args.mapping or defaults.get("mapping", "per-pixel"),
         spp=args.spp if args.spp is not None else defaults.get("spp", 16),
         seed=args.seed if args.seed is not None else defaults.get("seed", 0),
@@ -181,7 +186,7 @@ def cmd_render(args):
     if result.cancelled:
         print(f"interrupted: kept the {result.spp} of {settings['spp']} spp finished in {args.output}",
               file=sys.stderr)
-    print(f"{args.output}: {result.spp} spp · {sampler_label(result.params['sampler'], result.params['randomize'])} · "
+    print(f"{args.output}: {result.spp} spp · {result.params['sampler_label']} · "
           f"{result.seconds:.2f} s ({time.perf_counter() - t0:.2f} s with start-up) · "
           f"{result.samples_per_second / 1e6:.2f} M samples/s · {result.dims_used} dimensions used")
     return 128 + stop.signum if result.cancelled else 0

@@ -7,18 +7,13 @@ from __future__ import annotations
 
 import os
 
-from ..labels import split_sampler_label
 from .cli import _level, _out_dir, _progress, load_scene_arg
-from .specs import parse_pair
+from .specs import parse_pair, parse_sampler_spec
 from ..cli import add_sampler_module_argument
 
 
 def _spec(text, flag):
-    from . import sources
-    name, rnd = split_sampler_label(text)
-    if not name:
-        raise ValueError(f"{flag}: expected name[:randomize], got {text!r}")
-    return sources.resolve(name, rnd)
+    return parse_sampler_spec(text, flag=flag)
 
 
 # -------------------------------------------------------------------- spectrum
@@ -55,7 +50,8 @@ def _add_spectrum(sub):
     p = sub.add_parser("spectrum", help="power spectrum of a 2-D projection of a sampler (or of one pixel's samples)",
                        description="Periodogram |sum exp(-2 pi i k.x)|^2 / n on the integer frequency grid, averaged "
                                    "over R randomizations; radial power and anisotropy (Lagae & Dutre 2008).")
-    p.add_argument("sampler", metavar="SAMPLER", help="name or name:randomize, e.g. sobol:owen")
+    p.add_argument("sampler", metavar="SAMPLER",
+                   help="name[{key=value,...}][:randomize], e.g. sobol:owen or oa-bush{strength=3}:jitter")
     p.add_argument("--dims", default="0,1", metavar="I,J", help="dimension pair (names allowed with --scene)")
     p.add_argument("-n", type=int, required=True, metavar="N", help="points per set (spp with --scene)")
     p.add_argument("--realizations", type=int, default=10, metavar="R", help="independent randomizations (10)")
@@ -100,7 +96,8 @@ def _add_dimensions(sub):
                                    "numbers; MSE ratio to the all-QMC render (jackknife interval over seeds) and "
                                    "Saltelli/Jansen Sobol' indices per group.")
     p.add_argument("scene", metavar="SCENE", help="scene file (.json), a .blend (needs bpy), or 'cornell'")
-    p.add_argument("--sampler", default="sobol:owen", help="name[:randomize] (default sobol:owen)")
+    p.add_argument("--sampler", default="sobol:owen",
+                   help="name[{key=value,...}][:randomize] (default sobol:owen)")
     p.add_argument("--spp", type=int, required=True)
     p.add_argument("--seeds", type=int, required=True, metavar="R", help="independent seeds (>= 3)")
     p.add_argument("--bounces", type=int, default=3, help="bounces with their own groups (3); later ones: one group")

@@ -10,8 +10,8 @@ import os
 
 from ..cli import (add_sampler_module_argument, available_memory, check_render_memory, fit_resolution,
                    parse_resolution)
-from ..labels import is_sampler_label, split_sampler_label
-from .specs import parse_int_list, parse_pair, parse_range_upper, parse_sampler_specs
+from ..labels import is_sampler_label
+from .specs import parse_int_list, parse_pair, parse_range_upper, parse_sampler_spec, parse_sampler_specs
 
 VIEW_SIZES = (64, 8192)       # --size: the raster backend's smallest legible plot .. a sane largest
 
@@ -106,7 +106,9 @@ def _add_study(sub):
                        description="Render each sampler at each spp for R seeds; write results.csv, summary.json "
                                    "and plots.")
     p.add_argument("scene", metavar="SCENE", help="scene file (.json), a .blend (needs bpy), or 'cornell'")
-    p.add_argument("--samplers", required=True, help="comma list of name[:randomize], e.g. random,sobol:owen")
+    p.add_argument("--samplers", required=True,
+                   help="comma list of name[{key=value,...}][:randomize], e.g. random,sobol:owen,"
+                        "oa-bush{strength=3}:jitter")
     p.add_argument("--spp", required=True, help="comma list or A..B (doubling), e.g. 1..1024")
     p.add_argument("--seeds", type=int, required=True, metavar="R", help="independent seeds per (sampler, spp)")
     p.add_argument("--reference", default="auto", metavar="REF.exr|auto|cycles",
@@ -192,7 +194,8 @@ def _add_integrate(sub):
     p.add_argument("--integrand", required=True, choices=INTEGRAND_NAMES, metavar="NAME",
                    help=", ".join(INTEGRAND_NAMES))
     p.add_argument("--dims", type=int, required=True, metavar="S")
-    p.add_argument("--samplers", required=True, help="comma list of name[:randomize]")
+    p.add_argument("--samplers", required=True,
+                   help="comma list of name[{key=value,...}][:randomize], e.g. faure-sequence{base=7}:owen")
     p.add_argument("--n", required=True, help="comma list or A..B (doubling), e.g. 16..65536")
     p.add_argument("--randomizations", type=int, required=True, metavar="R")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
@@ -214,8 +217,7 @@ def _add_integrate(sub):
 # ------------------------------------------------------------------------ view
 def _cmd_view(args):
     from . import view, sources
-    name, rnd = split_sampler_label(args.sampler)
-    spec = sources.resolve(name, args.randomize or rnd)
+    spec = parse_sampler_spec(args.sampler, flag="SAMPLER", randomize=args.randomize)
     if args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
     if not VIEW_SIZES[0] <= args.size <= VIEW_SIZES[1]:
@@ -278,7 +280,7 @@ def _add_view(sub):
     p = sub.add_parser("view", help="projection viewer: 2-D projections of sampler dimensions",
                        description="Scatter of dimensions I, J with marginals, pairs matrix, or the values a "
                                    "render consumed for one pixel.")
-    p.add_argument("sampler", metavar="SAMPLER", help="name or name:randomize")
+    p.add_argument("sampler", metavar="SAMPLER", help="name[{key=value,...}][:randomize], e.g. sobol:owen")
     p.add_argument("--dims", default=None, metavar="I,J", help="dimension pair (indices, or names with --scene)")
     p.add_argument("-n", type=int, default=None, metavar="N", help="number of points (spp with --scene)")
     p.add_argument("--randomize", default=None)

@@ -327,14 +327,14 @@ class StudyCluster(_ClusterBase):
 
     def reference_splits(self, spec, per, splits):
         fn = _remote("task_reference")
-        futures = {self.client.submit(fn, self.fingerprint, self._scene, (spec.sampler, spec.randomize), per, k,
+        futures = {self.client.submit(fn, self.fingerprint, self._scene, _fields(spec), per, k,
                                       self.opts, key=self._key("reference", k)): k for k in splits}
         yield from self.tasks.run(futures)
 
     def warm(self, specs, spp, progress=None):
         """One warm-up task per worker (compiles or loads the Numba cache of every sampler)."""
         fn = _remote("task_warm")
-        pairs = [(s.sampler, s.randomize) for s in specs]
+        pairs = [_fields(s) for s in specs]
         n = len(self.addresses)
         if progress:
             progress(0, n, f"warming the Numba cache on {n} workers")
@@ -353,9 +353,9 @@ class StudyCluster(_ClusterBase):
         fn = _remote("task_render")
         futures = {}
         for spec, spp, seed in items:
-            f = self.client.submit(fn, self.fingerprint, self._scene, (spec.sampler, spec.randomize), spp, seed,
+            f = self.client.submit(fn, self.fingerprint, self._scene, _fields(spec), spp, seed,
                                    self.opts, self._ref, crop_for(spec, spp, seed),
-                                   key=self._key("render", spec.sampler, spec.randomize, spp, seed))
+                                   key=self._key("render", spec.file_stem, spp, seed))
             futures[f] = (spec, spp, seed)
         yield from self.tasks.run(futures)
 
@@ -368,8 +368,8 @@ class IntegrateCluster(_ClusterBase):
         futures = {}
         for spec, n, reps in items:
             for r in range(reps):
-                f = self.client.submit(fn, self.fingerprint, integrand_args, (spec.sampler, spec.randomize), n,
-                                       seed + r, key=self._key("replicate", spec.sampler, spec.randomize, n, r))
+                f = self.client.submit(fn, self.fingerprint, integrand_args, _fields(spec), n,
+                                       seed + r, key=self._key("replicate", spec.file_stem, n, r))
                 futures[f] = (spec, n, r)
         for (spec, n, r), out in self.tasks.run(futures):
             yield (spec, n), r, out
@@ -421,9 +421,14 @@ def _opts(opts):
     return dict(opts, threads=threads)
 
 
-def _spec(pair):
+def _fields(spec):
+    """What a task receives of a spec: (sampler, randomize, options), plain picklable values."""
+    return (spec.sampler, spec.randomize, spec.options)
+
+
+def _spec(fields):
     from .sampler_spec import SamplerSpec
-    return SamplerSpec(*pair)
+    return SamplerSpec(*fields)
 
 
 def _warm(scene, spec, spp, opts):

@@ -93,7 +93,7 @@ def dimension_groups(layout, bounces, *, max_dims=MAX_MASK_DIMS):
 
 def _render(scene, spec, spp, seed, opts, random_dims=None):
     from .. import render
-    so = {"random_dims": random_dims} if random_dims else None
+    so = dict(spec.options_dict, **({"random_dims": random_dims} if random_dims else {}))
     return render(scene, sampler=spec.sampler, randomize=spec.randomize, spp=int(spp), seed=int(seed),
                   integrator=opts["integrator"], max_depth=opts["max_depth"], threads=opts["threads"],
                   sampler_options=so)
@@ -272,7 +272,8 @@ def run_dimensions(scene, spec, spp, seeds, *, bounces=3, integrator="path", max
             e = idx[row["group"]]
             row.update({"first_index": e["first"], "first_lo": e["first_lo"], "first_hi": e["first_hi"],
                         "total_index": e["total"], "total_lo": e["total_lo"], "total_hi": e["total_hi"]})
-    return {"sampler": spec.sampler, "randomize": spec.randomize, "spp": int(spp), "seeds": seeds,
+    return {"sampler": spec.sampler, "randomize": spec.randomize, "options": spec.options_text, "label": spec.label,
+            "spp": int(spp), "seeds": seeds,
             "bounces": int(bounces), "integrator": integrator, "max_depth": max_depth, "level": level,
             "index_spp": int(index_spp) if indices else None, "mse_full": _seed_variance_mse(full),
             "width": scene.camera.width, "height": scene.camera.height,
@@ -311,7 +312,7 @@ def write_dimensions(result, outdir, *, plots=True):
     write_json(files[1], result)
     if plots:
         from .analysis_plots import dimensions_plot
-        title = (f"{sampler_label(result['sampler'], result['randomize'])}  {result['spp']} spp  {result['seeds']} seeds  "
+        title = (f"{sampler_label(result['sampler'], result['randomize'], result.get('options', ''))}  {result['spp']} spp  {result['seeds']} seeds  "
                  f"{result['width']}x{result['height']}")
         files.append(dimensions_plot(result["rows"], os.path.join(outdir, "dimensions.png"), title=title))
     return files

@@ -209,14 +209,14 @@ def estimate_arrays(res):
     return out
 
 
-ESTIMATE_COLUMNS = ["sampler", "randomize", "spp", "seed", "true_mse", "iid_mse", "replicate_mse", "half_mse",
+ESTIMATE_COLUMNS = ["sampler", "randomize", "options", "spp", "seed", "true_mse", "iid_mse", "replicate_mse", "half_mse",
                     "iid_coverage", "replicate_coverage", "half_coverage"]
 
 
 class StudyEstimates:
     """Per-render error estimates and error spectra of a convergence study.
 
-    ``add`` after each render (saves DIR/estimates/<sampler>_<randomize>_spp<N>_seed<R>.npz atomically,
+    ``add`` after each render (saves DIR/estimates/<sampler>[{options}]_<randomize>_spp<N>_seed<R>.npz atomically,
     so a resumed study keeps them); ``finish`` at the end writes the tables and plots.
     """
 
@@ -232,7 +232,7 @@ class StudyEstimates:
         self.add_seconds = 0.0
 
     def _path(self, spec, spp, seed):
-        return os.path.join(self.folder, f"{spec.sampler}_{spec.randomize}_spp{int(spp)}_seed{int(seed)}.npz")
+        return os.path.join(self.folder, f"{spec.file_stem}_spp{int(spp)}_seed{int(seed)}.npz")
 
     def add(self, spec, spp, seed, arrays):
         """Save one render's image and its iid/half estimates (the float32 arrays of
@@ -283,7 +283,8 @@ class StudyEstimates:
                 for r, (seed, img) in enumerate(zip(seeds, images)):
                     sq = (img - ref) ** 2
                     ests = {"iid": iid[r], "replicate": loo[r], "half": half[r]}
-                    row = {"sampler": spec.sampler, "randomize": spec.randomize, "spp": int(spp), "seed": seed,
+                    row = {"sampler": spec.sampler, "randomize": spec.randomize, "options": spec.options_text,
+                           "spp": int(spp), "seed": seed,
                            "true_mse": float(sq.mean())}
                     agg["true"].append(row["true_mse"])
                     for k in ESTIMATORS:
@@ -307,11 +308,14 @@ class StudyEstimates:
                     "normalized": (p / mean_p).tolist() if mean_p > 0 else None,
                     "low_high_ratio": _band_ratio(f, p), "correlation_x": cx, "correlation_y": cy}
         os.makedirs(self.folder, exist_ok=True)
-        lines = [",".join(ESTIMATE_COLUMNS)]
+        import csv
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")        # quotes an options cell "base=7,dimensions=3"
+        writer.writerow(ESTIMATE_COLUMNS)
         for row in rows:
-            lines.append(",".join(_fmt(row[c]) for c in ESTIMATE_COLUMNS))
+            writer.writerow([_fmt(row[c]) for c in ESTIMATE_COLUMNS])
         files = [os.path.join(self.outdir, "estimates.csv"), os.path.join(self.outdir, "estimates.json")]
-        atomic_write_text(files[0], "\n".join(lines) + "\n")
+        atomic_write_text(files[0], buf.getvalue())
         t_plots = time.perf_counter()
         if plots and rows:
             files += self._plots(specs, spps, calib, spectra)

@@ -24,9 +24,9 @@ from .integrands import integrand as make_integrand
 from .runner import Cancelled, add_predictions, series_summary, stats_row, stop_check
 from .store import ResultTable, check_run_config, write_json
 
-RESULT_COLUMNS = ["sampler", "randomize", "n", "rmse", "bias", "seconds", "rmse_lo", "rmse_hi", "bias_se",
+RESULT_COLUMNS = ["sampler", "randomize", "options", "n", "rmse", "bias", "seconds", "rmse_lo", "rmse_hi", "bias_se",
                   "log_rmse_se", "mean", "exact", "replicates", "points_per_s"]
-KH_COLUMNS = ["sampler", "randomize", "n", "replicate", "abs_error", "star_discrepancy", "variation", "bound",
+KH_COLUMNS = ["sampler", "randomize", "options", "n", "replicate", "abs_error", "star_discrepancy", "variation", "bound",
               "holds"]
 
 
@@ -103,14 +103,15 @@ def _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_
     check_run_config(outdir, {"command": "integrate",
                               "fixed": {"integrand": f.name, "dims": f.dims, "params": f.params, "seed": seed,
                                         "randomizations": randomizations}})
-    table = ResultTable(results_path, RESULT_COLUMNS, ["sampler", "randomize", "n"],
-                        types={"sampler": str, "randomize": str, "n": int, "replicates": int})
+    table = ResultTable(results_path, RESULT_COLUMNS, ["sampler", "randomize", "options", "n"],
+                        types={"sampler": str, "randomize": str, "options": str, "n": int, "replicates": int},
+                        defaults={"options": ""})
     stop = stop_check(cancel)
     do_kh = koksma_hlawka and f.dims == 2 and f.variation is not None
     kh_ns = [n for n in ns if n <= kh_max_n] if do_kh else []
     total = len(specs) * len(ns) + len(specs) * len(kh_ns)
     pending = [(spec, n, randomizations if sources.is_randomized(spec) else 1) for spec in specs for n in ns
-               if not table.has(sampler=spec.sampler, randomize=spec.randomize, n=n)]
+               if not table.has(sampler=spec.sampler, randomize=spec.randomize, options=spec.options_text, n=n)]
     done = total - len(kh_ns) * len(specs) - len(pending)
     complete = False
     kh_table = None
@@ -134,16 +135,18 @@ def _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_
                 progress(done, total, f"{spec.label} n={n}")
         if do_kh:
             kh_table = ResultTable(os.path.join(outdir, "koksma_hlawka.csv"), KH_COLUMNS,
-                                   ["sampler", "randomize", "n", "replicate"],
-                                   types={"sampler": str, "randomize": str, "n": int, "replicate": int,
-                                          "holds": lambda t: t == "True"})
+                                   ["sampler", "randomize", "options", "n", "replicate"],
+                                   types={"sampler": str, "randomize": str, "options": str, "n": int,
+                                          "replicate": int, "holds": lambda t: t == "True"},
+                                   defaults={"options": ""})
             for spec in specs:
                 reps = min(kh_replicates, randomizations) if sources.is_randomized(spec) else 1
                 for n in kh_ns:
                     if progress:
                         progress(done, total, f"Koksma-Hlawka {spec.label} n={n}")
                     for r in range(reps):
-                        if kh_table.has(sampler=spec.sampler, randomize=spec.randomize, n=n, replicate=r):
+                        if kh_table.has(sampler=spec.sampler, randomize=spec.randomize, options=spec.options_text,
+                                        n=n, replicate=r):
                             continue
                         if stop():
                             raise Cancelled
@@ -151,7 +154,8 @@ def _run(f, specs, ns, randomizations, outdir, seed, level, a, u, plots, koksma_
                         err = abs(float(np.mean(f(x))) - f.exact)
                         dstar = sources.discrepancy(x, "star")
                         bound = f.variation * dstar
-                        kh_table.add({"sampler": spec.sampler, "randomize": spec.randomize, "n": n, "replicate": r,
+                        kh_table.add({"sampler": spec.sampler, "randomize": spec.randomize,
+                                      "options": spec.options_text, "n": n, "replicate": r,
                                       "abs_error": err, "star_discrepancy": dstar, "variation": f.variation,
                                       "bound": bound, "holds": bool(err <= bound * (1 + 1e-12) + 1e-15)})
                     done += 1
@@ -195,7 +199,7 @@ def _local_replicates(f, pending, seed, stop, progress, done, total):
 
 def _row(spec, n, est, secs, f, level):
     reps = len(est)
-    row = {"sampler": spec.sampler, "randomize": spec.randomize, "n": n,
+    row = {"sampler": spec.sampler, "randomize": spec.randomize, "options": spec.options_text, "n": n,
            "seconds": secs / reps, "mean": float(np.mean(est)), "exact": f.exact,
            "points_per_s": n * reps / secs if secs > 0 else float("inf")}
     row.update(stats_row(est, f.exact, level=level))
@@ -216,7 +220,7 @@ def _summarize(table, f, specs, ns, level, randomizations, seed, complete, kh_ta
     for label, entry in summary.items():
         per = entry["per_n"]
         randomized = any(int(r["replicates"]) > 1 for r in table.rows
-                         if sampler_label(r["sampler"], r["randomize"]) == label)
+                         if sampler_label(r["sampler"], r["randomize"], r.get("options", "")) == label)
         entry["randomized"] = randomized
         if randomized:
             # |bias| within 4 standard errors at every n (Sidak-safe for a handful of n).

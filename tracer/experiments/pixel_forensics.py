@@ -75,7 +75,8 @@ def pixel_forensics(scene, pixel, *, replicates=3, sampler="sobol", randomize=No
     indices, key = pixel_sample_indices(sampler, res.params["randomize"], mapping, int(seed), n, w, h, (x, y),
                                         **(render_kwargs.get("sampler_options") or {}))
     return {"pixel": (x, y), "value": mean, "spp": n, "seed": int(seed), "sampler": res.params["sampler"],
-            "randomize": res.params["randomize"], "recorded": res.recorded,
+            "randomize": res.params["randomize"], "options": res.params["sampler_options"],
+            "label": res.params["sampler_label"], "recorded": res.recorded,
             "dimension_names": list(res.dimension_names), "indices": indices, "key": key,
             "variance": var, "sigma": {k: float(np.sqrt(np.mean(v))) for k, v in var.items()},
             "replicate_values": values}
@@ -89,7 +90,8 @@ def summary_lines(report):
     shown = ", ".join(str(i) for i in idx[:6]) + (", ..." if len(idx) > 6 else "")
     s = report["sigma"]
     lines = [f"pixel {x},{y}: RGB {v[0]:.4g} {v[1]:.4g} {v[2]:.4g}",
-             f"{sampler_label(report['sampler'], report['randomize'])}  seed {report['seed']}  {report['spp']} spp  "
+             f"{report.get('label') or sampler_label(report['sampler'], report['randomize'])}  seed {report['seed']}  "
+             f"{report['spp']} spp  "
              f"key {report['key']:#018x}",
              f"sample indices {shown}",
              f"dimensions used {len(report['dimension_names'])}",

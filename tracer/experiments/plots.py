@@ -127,7 +127,7 @@ def koksma_hlawka_plot(rows, path, *, title):
     ax = fig.add_subplot(1, 1, 1)
     groups = {}
     for r in rows:
-        groups.setdefault(sampler_label(r["sampler"], r["randomize"]), []).append(r)
+        groups.setdefault(sampler_label(r["sampler"], r["randomize"], r.get("options", "")), []).append(r)
     lo, hi = np.inf, 0.0
     for label, rs in groups.items():
         b = np.array([float(r["bound"]) for r in rs])

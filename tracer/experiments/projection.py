@@ -68,7 +68,7 @@ class Grid:
         return f"{self.base_x}^{self.digits_x} x {self.base_y}^{self.digits_y}"
 
 
-def make_grid(sampler, dims, n, grid, split=None):
+def make_grid(sampler, dims, n, grid, split=None, options=()):
     """The elementary-interval grid for a projection.
 
     Parameters
@@ -84,10 +84,12 @@ def make_grid(sampler, dims, n, grid, split=None):
         sqrt(n) cells in its own base.
     split : int, optional
         Digits on the x axis (0..M).
+    options : tuple of (key, value), optional
+        The sampler's options (a spec's ``options``: e.g. the Faure sequence's base).
     """
     if grid is None:
         return None
-    bx, by = sources.dimension_base(sampler, dims[0]), sources.dimension_base(sampler, dims[1])
+    bx, by = sources.dimension_base(sampler, dims[0], options), sources.dimension_base(sampler, dims[1], options)
     if grid == "auto":
         if bx == by:
             m = int(math.floor(math.log(n) / math.log(bx) + 1e-9))

@@ -64,14 +64,14 @@ def series_summary(rows, *, xcol, level, seconds_col="seconds", extra=None):
     """
     groups = {}
     for row in rows:
-        groups.setdefault(sampler_label(row["sampler"], row["randomize"]), []).append(row)
+        groups.setdefault(sampler_label(row["sampler"], row["randomize"], row.get("options", "")), []).append(row)
     out = {}
     for label, rs in groups.items():
         rs = sorted(rs, key=lambda r: r[xcol])
         xs = [int(r[xcol]) for r in rs]
         rm = [float(r["rmse"]) for r in rs]
         lse = [float(r.get("log_rmse_se", float("nan"))) for r in rs]
-        entry = {"sampler": rs[0]["sampler"], "randomize": rs[0]["randomize"]}
+        entry = {"sampler": rs[0]["sampler"], "randomize": rs[0]["randomize"], "options": rs[0].get("options", "")}
         try:
             fit = fit_slope(xs, rm, log_se=lse if all(math.isfinite(v) for v in lse) else None, level=level)
             entry.update(slope=fit.slope, slope_ci=list(fit.slope_ci), slope_se=fit.slope_se,

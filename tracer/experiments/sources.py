@@ -9,12 +9,18 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..labels import canonical_options
 from .sampler_spec import SamplerSpec
 
 
 def _sampling():
     from .. import sampling
     return sampling
+
+
+def _catalogue_module():
+    from ..sampling import catalogue
+    return catalogue
 
 
 def _catalogue():
@@ -35,9 +41,17 @@ def sampler_info(name):
     return cat.get(name, {"name": name})
 
 
-def resolve(name, randomize=None):
-    """Validate ``name[:randomize]`` with the library and fill in the default randomization."""
+def resolve(name, randomize=None, options=()):
+    """Validate ``name{options}[:randomize]`` with the library and fill in the default randomization.
+
+    ``options`` (a dict, (key, value) pairs or ``"k=v,..."``) must be option
+    names of the sampler's catalogue entry (ValueError naming the valid ones);
+    their values are checked where the points are made (the sampler's ``build``).
+    """
     info = sampler_info(name)
+    options = canonical_options(options)
+    if options:
+        _catalogue_module().check_option_names(name, options)
     valid = info.get("randomizations") or info.get("randomize")
     default = info.get("default_randomize") or info.get("default_randomization") or info.get("default")
     if randomize is None:
@@ -47,7 +61,7 @@ def resolve(name, randomize=None):
         randomize = default
     if valid and randomize not in valid:
         raise ValueError(f"sampler {name} has no randomization {randomize!r}; valid: {', '.join(valid)}")
-    return SamplerSpec(name, str(randomize))
+    return SamplerSpec(name, str(randomize), options)
 
 
 def is_set(name):
@@ -66,12 +80,24 @@ def max_dims(name):
     return int(v) if v else None
 
 
+# Set sizes tried in turn until the library accepts one: 4 suits every built-in set with its
+# default options (the orthogonal arrays need n = q^2 or q^3); options may ask for other sizes
+# (oa-bush{strength=3}: 8 = 2^3, strength=4: 81 = 3^4; lattice{vector=fibonacci}: 8).
+_PROBE_SIZES = (4, 8, 81, 1024)
+
+
 @lru_cache(maxsize=None)
-def _seed_changes_points(sampler, randomize):
-    # n = 4: a set size every built-in set accepts (the orthogonal arrays need n = q^2 or q^3)
-    a = _sampling().points(sampler, 4, 2, seed=0, randomize=randomize)
-    b = _sampling().points(sampler, 4, 2, seed=1, randomize=randomize)
-    return not np.array_equal(a, b)
+def _seed_changes_points(sampler, randomize, options=()):
+    last = None
+    for n in _PROBE_SIZES:
+        try:
+            a = _sampling().points(sampler, n, 2, seed=0, randomize=randomize, **dict(options))
+            b = _sampling().points(sampler, n, 2, seed=1, randomize=randomize, **dict(options))
+        except ValueError as exc:
+            last = exc
+            continue
+        return not np.array_equal(a, b)
+    raise last
 
 
 def is_randomized(spec):
@@ -81,13 +107,13 @@ def is_randomized(spec):
     samplers, random scrambles) or it does not (``none``, Faure's deterministic
     permutations).
     """
-    return _seed_changes_points(spec.sampler, spec.randomize)
+    return _seed_changes_points(spec.sampler, spec.randomize, spec.options)
 
 
 def points(spec, n, dims, *, seed=0, start=0):
-    """``tracer.sampling.points`` for a :class:`SamplerSpec` (float64 (n, dims))."""
+    """``tracer.sampling.points`` for a :class:`SamplerSpec` (float64 (n, dims)), with its options."""
     pts = _sampling().points(spec.sampler, int(n), int(dims), seed=int(seed), randomize=spec.randomize,
-                             start=int(start))
+                             start=int(start), **spec.options_dict)
     return np.asarray(pts, dtype=np.float64)
 
 
@@ -96,13 +122,16 @@ def discrepancy(pts, method):
     return float(_disc(np.asarray(pts, dtype=np.float64), method))
 
 
-def dimension_base(sampler, dim):
+def dimension_base(sampler, dim, options=()):
     """Base of the digits of dimension ``dim`` (for elementary-interval grids).
 
     The sampler module's ``digit_base(dim)`` where it has one (Halton: the
-    dim-th prime; Hammersley: 2 for i/N, then the primes), else base 2.
+    dim-th prime; Hammersley: 2 for i/N, then the primes; the Faure sequence:
+    its base, ``digit_base(dim, options)`` with the spec's options), else base 2.
     """
     sampler_info(sampler)                       # validates the name
     from ..sampling.registry import sampler_module
     base = getattr(sampler_module(sampler), "digit_base", None)
-    return int(base(dim)) if base is not None else 2
+    if base is None:
+        return 2
+    return int(base(dim, dict(options))) if options else int(base(dim))

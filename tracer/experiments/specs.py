@@ -1,11 +1,12 @@
 """Parsing of the experiment commands' list arguments (user errors -> ValueError)."""
 from __future__ import annotations
 
-from ..labels import split_sampler_label
+from ..labels import parse_sampler_text, split_sampler_list
 from . import sources
 from .sampler_spec import SamplerSpec
 
-__all__ = ["SamplerSpec", "parse_int_list", "parse_pair", "parse_range_upper", "parse_sampler_specs"]
+__all__ = ["SamplerSpec", "parse_int_list", "parse_pair", "parse_range_upper", "parse_sampler_spec",
+           "parse_sampler_specs"]
 
 
 def parse_int_list(text, *, flag, minimum=1):
@@ -88,19 +89,38 @@ def parse_range_upper(text, *, flag):
     return d
 
 
-def parse_sampler_specs(text, *, flag="--samplers"):
-    """Parse ``"random,halton:owen,sobol:owen"`` into validated :class:`SamplerSpec`s.
+def parse_sampler_spec(text, *, flag="SAMPLER", randomize=None):
+    """Parse one ``name[{key=value,...}][:randomize]`` into a validated :class:`SamplerSpec`.
 
-    The randomization defaults to the sampler's own default; names and
-    combinations are checked against the sampler library (its message lists the
-    valid values).
+    ``randomize`` (a ``--randomize`` flag) takes the place of the label's; the
+    names, the option names and the combination are checked against the
+    sampler library (its message lists the valid values).  ValueError naming
+    ``flag`` for a malformed label.
+    """
+    try:
+        name, options, rnd = parse_sampler_text(text)
+    except ValueError as exc:
+        raise ValueError(f"{flag}: {exc}") from None
+    if not name:
+        raise ValueError(f"{flag}: expected name[{{key=value,...}}][:randomize], got {text!r}")
+    return sources.resolve(name, randomize or rnd, options)
+
+
+def parse_sampler_specs(text, *, flag="--samplers"):
+    """Parse ``"random,halton:owen,oa-bush{strength=3}:jitter"`` into validated :class:`SamplerSpec`s.
+
+    Items are separated by commas outside braces (``a,b{x=1,y=2},c`` is three
+    samplers).  The randomization defaults to the sampler's own default; names,
+    option names and combinations are checked against the sampler library (its
+    message lists the valid values).
     """
     specs = []
-    for item in str(text).split(","):
-        item = item.strip()
-        if not item:
-            continue
-        spec = sources.resolve(*split_sampler_label(item))
+    try:
+        items = split_sampler_list(text)
+    except ValueError as exc:
+        raise ValueError(f"{flag}: {exc}") from None
+    for item in items:
+        spec = parse_sampler_spec(item, flag=flag)
         if spec in specs:
             raise ValueError(f"{flag}: {spec.label} is listed twice")
         specs.append(spec)

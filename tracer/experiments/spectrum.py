@@ -211,7 +211,8 @@ def sampler_spectrum(spec, dims, n, realizations, *, kmax=None, seed=0, bin_widt
     power, count = power_spectrum(sets, kmax)
     title = f"{spec.label}  dims {i},{j}  n={n}  R={count}"
     return SpectrumResult(power, kmax, int(n), count, radial_profile(power, bin_width=bin_width), title,
-                          {"sampler": spec.sampler, "randomize": spec.randomize, "dims": [i, j], "seed": seed})
+                          {"sampler": spec.sampler, "randomize": spec.randomize, "options": spec.options_text,
+                           "label": spec.label, "dims": [i, j], "seed": seed})
 
 
 def pixel_spectrum(spec, scene, pixel, dims, spp, realizations, *, kmax=None, seed=0, integrator="path",
@@ -238,8 +239,8 @@ def pixel_spectrum(spec, scene, pixel, dims, spp, realizations, *, kmax=None, se
     reps = int(realizations) if sources.is_randomized(spec) else 1
     sets, names, sizes = [], None, []
     for r in range(reps):
-        res = render(scene, sampler=spec.sampler, randomize=spec.randomize, spp=int(spp), seed=seed + r,
-                     integrator=integrator, max_depth=max_depth, record_pixel=(x, y))
+        res = render(scene, sampler=spec.sampler, randomize=spec.randomize, sampler_options=spec.options_dict,
+                     spp=int(spp), seed=seed + r, integrator=integrator, max_depth=max_depth, record_pixel=(x, y))
         names = list(res.dimension_names)
         rec = np.asarray(res.recorded, np.float64)
         a, b = (dims if isinstance(dims, tuple) else parse_pair(dims, flag="--dims", names=names))
@@ -258,7 +259,8 @@ def pixel_spectrum(spec, scene, pixel, dims, spp, realizations, *, kmax=None, se
     title = f"{spec.label}  pixel {x},{y}  {la} x {lb}  spp={spp}  R={count}"
     return SpectrumResult(power, kmax, int(round(np.mean(sizes))), count,
                           radial_profile(power, bin_width=bin_width), title,
-                          {"sampler": spec.sampler, "randomize": spec.randomize, "dims": [a, b],
+                          {"sampler": spec.sampler, "randomize": spec.randomize, "options": spec.options_text,
+                           "label": spec.label, "dims": [a, b],
                            "dimension_names": [la, lb], "pixel": [x, y], "points_per_set": sizes,
                            "seed": seed, "scene": scene_name or scene.source})
 

@@ -46,7 +46,7 @@ from .metrics import image_errors
 from .runner import Cancelled, add_predictions, series_summary, stats_row, stop_check
 from .store import ResultTable, atomic_write_bytes, check_run_config, read_json, write_json
 
-RESULT_COLUMNS = ["sampler", "randomize", "spp", "seed", "seconds", "rmse", "relmse", "bias", "samples_per_s",
+RESULT_COLUMNS = ["sampler", "randomize", "options", "spp", "seed", "seconds", "rmse", "relmse", "bias", "samples_per_s",
                   "threads", "mapping", "integrator", "dimensions", "worker"]
 REFERENCE_SPLITS = 4
 REFERENCE_SEED = 7919
@@ -98,7 +98,8 @@ class _CancelFlag:
 
 def _render(scene, spec, spp, seed, opts, cancel=None):
     from .. import render
-    extra = {"sampler_options": {"decorrelate": False}} if opts.get("same_pattern") else {}
+    options = dict(spec.options_dict, **({"decorrelate": False} if opts.get("same_pattern") else {}))
+    extra = {"sampler_options": options} if options else {}
     return render(scene, sampler=spec.sampler, randomize=spec.randomize, spp=int(spp), seed=int(seed),
                   integrator=opts["integrator"], max_depth=opts["max_depth"], mapping=opts["mapping"],
                   threads=opts["threads"], cancel=None if cancel is None else _CancelFlag(stop_check(cancel)),
@@ -117,7 +118,8 @@ def render_row(scene, spec, spp, seed, opts, ref_image, crop_box=None, cancel=No
         return None                   # a render cut short is not a valid row
     image = np.asarray(res.image, np.float64)
     err = image_errors(image, ref_image)
-    row = {"sampler": spec.sampler, "randomize": spec.randomize, "spp": int(spp), "seed": int(seed),
+    row = {"sampler": spec.sampler, "randomize": spec.randomize, "options": spec.options_text, "spp": int(spp),
+           "seed": int(seed),
            "seconds": float(res.seconds), "rmse": err["rmse"], "relmse": err["relmse"], "bias": err["bias"],
            "samples_per_s": float(res.samples_per_second), "threads": _thread_count(opts["threads"]),
            "mapping": opts["mapping"], "integrator": opts["integrator"],
@@ -339,10 +341,11 @@ def _open_study_folder(outdir, overwrite, scene, scene_id, opts, reference):
                                         "same_pattern": opts["same_pattern"],
                                         "reference": reference if reference in ("auto", "cycles")
                                         else os.path.abspath(reference)}})
-    return ResultTable(os.path.join(outdir, "results.csv"), RESULT_COLUMNS, ["sampler", "randomize", "spp", "seed"],
-                       types={"sampler": str, "randomize": str, "spp": int, "seed": int, "threads": int,
-                              "mapping": str, "integrator": str, "dimensions": int, "worker": str},
-                       defaults={"worker": ""})
+    return ResultTable(os.path.join(outdir, "results.csv"), RESULT_COLUMNS,
+                       ["sampler", "randomize", "options", "spp", "seed"],
+                       types={"sampler": str, "randomize": str, "options": str, "spp": int, "seed": int,
+                              "threads": int, "mapping": str, "integrator": str, "dimensions": int, "worker": str},
+                       defaults={"worker": "", "options": ""})
 
 
 def _executor(scene, opts, cancel, client, cluster, progress):
@@ -457,7 +460,7 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
         todo = [(spec, spp, seed) for spec in specs for spp in spps for seed in range(seeds)]
         total = len(todo)
         pending = [(s, p, r) for s, p, r in todo
-                   if not table.has(sampler=s.sampler, randomize=s.randomize, spp=p, seed=r)]
+                   if not table.has(sampler=s.sampler, randomize=s.randomize, options=s.options_text, spp=p, seed=r)]
         done = total - len(pending)
         if warmup and pending:
             t0 = time.perf_counter()
@@ -474,7 +477,8 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
         for (spec, spp, seed), out in executor.renders(pending, crop_for):
             t_over = time.perf_counter()
             row = out["row"]
-            if table.has(sampler=spec.sampler, randomize=spec.randomize, spp=spp, seed=seed):
+            if table.has(sampler=spec.sampler, randomize=spec.randomize, options=spec.options_text, spp=spp,
+                         seed=seed):
                 continue              # a task a scheduler ran twice: the first row stays
             # the row last: a study killed in between re-renders it on resume, so no finished
             # row ever lacks its estimate file or its crop
@@ -528,7 +532,7 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
 
 
 def _crop_path(folder, spec, spp):
-    return os.path.join(folder, f"{spec.sampler}_{spec.randomize}_spp{spp}.npy")
+    return os.path.join(folder, f"{spec.file_stem}_spp{spp}.npy")
 
 
 def _save_crop(folder, spec, spp, crop):
@@ -552,14 +556,14 @@ def aggregate(rows, level):
     """Per (sampler, randomize, spp) statistics over seeds from per-render rows."""
     groups = {}
     for r in rows:
-        groups.setdefault((r["sampler"], r["randomize"], int(r["spp"])), []).append(r)
+        groups.setdefault((r["sampler"], r["randomize"], r.get("options", ""), int(r["spp"])), []).append(r)
     out = []
-    for (s, rnd, spp), rs in sorted(groups.items()):
+    for (s, rnd, options, spp), rs in sorted(groups.items()):
         mse = np.array([float(r["rmse"]) ** 2 for r in rs])
         bias = np.array([float(r["bias"]) for r in rs])
         st = stats_row(bias, 0.0, level=level, squared_errors=mse)
         st["bias"] = float(np.mean(bias))
-        row = {"sampler": s, "randomize": rnd, "spp": spp, "seconds": float(np.mean([float(r["seconds"]) for r in rs])),
+        row = {"sampler": s, "randomize": rnd, "options": options, "spp": spp, "seconds": float(np.mean([float(r["seconds"]) for r in rs])),
                "relmse": float(np.mean([float(r["relmse"]) for r in rs])),
                "samples_per_s": float(np.mean([float(r["samples_per_s"]) for r in rs]))}
         row.update(st)

@@ -242,7 +242,8 @@ class OurRenderer:
 
     def _render(self, scene, spp, seed):
         from .. import render
-        return render(scene, sampler=self.spec.sampler, randomize=self.spec.randomize, spp=int(spp), seed=int(seed),
+        return render(scene, sampler=self.spec.sampler, randomize=self.spec.randomize,
+                      sampler_options=self.spec.options_dict, spp=int(spp), seed=int(seed),
                       integrator=self.s.integrator, max_depth=self.s.bounces + 1, threads=self.threads,
                       **self.outline)
 

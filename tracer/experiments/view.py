@@ -49,7 +49,7 @@ class ViewData:
 
 def single_view(spec, dims, n, *, seed=0, start=0, grid=None, split=None):
     pts = projection.projection_points(spec, dims, n, seed=seed, start=start)
-    g = projection.make_grid(spec.sampler, dims, n, grid, split)
+    g = projection.make_grid(spec.sampler, dims, n, grid, split, spec.options)
     title = f"{spec.label}  dims {dims[0]},{dims[1]}  n={n}" + (f"  seed={seed}" if spec.randomize != "none" else "")
     if start:
         title += f"  start={start}"
@@ -89,7 +89,7 @@ def scene_view(spec, scene_path, pixel, dims_text, spp, *, seed=0, integrator="p
     x, y = pixel
     if not (0 <= x < w and 0 <= y < h):
         raise ValueError(f"--pixel {x},{y} is outside the {w}x{h} image of {scene_path}")
-    res = render(scene, sampler=spec.sampler, randomize=spec.randomize, spp=spp, seed=seed, integrator=integrator,
+    res = render(scene, sampler=spec.sampler, randomize=spec.randomize, sampler_options=spec.options_dict, spp=spp, seed=seed, integrator=integrator,
                  max_depth=max_depth, record_pixel=(x, y))
     names = list(res.dimension_names)
     rec = np.asarray(res.recorded, np.float64)[:, :len(names)]

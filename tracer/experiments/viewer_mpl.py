@@ -151,7 +151,7 @@ class InteractiveState:
     def update(self, _):
         dims, n, seed = self.values()
         pts = projection.projection_points(self.spec, dims, n, seed=seed, start=self.start)
-        grid = projection.make_grid(self.spec.sampler, dims, n, self.grid_arg)
+        grid = projection.make_grid(self.spec.sampler, dims, n, self.grid_arg, options=self.spec.options)
         title = f"{self.spec.label}  dims {dims[0]},{dims[1]}  n={n}  seed={seed}"
         self.points = pts
         self.scatter = _draw(self.ax, self.top, self.right, pts, grid, f"dimension {dims[0]}",

@@ -315,6 +315,20 @@ def sampler_names() -> list:
     return list(entries())
 
 
+def check_option_names(name, options, valid=None) -> None:
+    """Refuse option names that sampler ``name``'s entry does not list (its ``options``):
+    one line naming the valid ones, e.g. "oa-bush has no option 'strenght'; valid: strength".
+    ``options``: the keys (or (key, value) pairs) of a sampler label's ``{...}`` part;
+    ``valid``: the names to check against instead of the registered entry's (a plug-in file's
+    entry read before it is registered)."""
+    valid = tuple(get_entry(name).options if valid is None else valid)
+    for item in options:
+        key = item[0] if isinstance(item, tuple) else item
+        if key not in valid:
+            raise ValueError(f"{name} has no option {key!r}; " + (f"valid: {', '.join(valid)}" if valid
+                                                                  else "it takes no options"))
+
+
 def samplers():
     """Every sampler with its valid randomizations, mappings and limits (no Numba import).
 

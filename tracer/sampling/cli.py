@@ -1,6 +1,6 @@
 """Sampler commands of ``python -m tracer``:
 
-``samples SAMPLER -n N --dims D [--seed S] [--randomize R] [--start I] [--mapping M]
+``samples SAMPLER[{key=value,...}][:randomize] -n N --dims D [--seed S] [--randomize R] [--start I] [--mapping M]
 [--pixel X Y --width W --height H] -o FILE.npy|FILE.csv``
     writes the (N, D) float64 array of :func:`tracer.sampling.points`; CSV has a
     header ``d0,d1,...`` and 17 significant digits (round-trips float64).
@@ -20,7 +20,9 @@ from ..cli import add_sampler_module_argument
 def register(sub):
     p = sub.add_parser("samples", help="write sampler points to .npy or .csv",
                        description="Write n points of a sampler (the renderer's kernels) to a file.")
-    p.add_argument("sampler", help="sampler name (see `python -m tracer samples --list`)", nargs="?")
+    p.add_argument("sampler", nargs="?",
+                   help="sampler name[{key=value,...}][:randomize], e.g. oa-bush{strength=3}:jitter "
+                        "(names: `python -m tracer samples --list`)")
     p.add_argument("-n", type=int, help="number of points")
     p.add_argument("--dims", type=int, default=2, help="dimensions per point (default 2)")
     p.add_argument("--seed", type=int, default=0, help="randomization seed (default 0)")
@@ -46,10 +48,12 @@ def register(sub):
 def _samples(args) -> int:
     from ..imageio import atomic_output
     from . import points, samplers
+    from .sampler_text import canonical_label
     if args.list:
         for s in samplers():
             print(f"{s['name']:16s} {s['kind']:8s} max_dims={s['max_dims']:<6d} default={s['default_randomization']:<17s} "
-                  f"randomize: {', '.join(s['randomizations'])}; mappings: {', '.join(s['mappings'])}")
+                  f"randomize: {', '.join(s['randomizations'])}; mappings: {', '.join(s['mappings'])}"
+                  + (f"; options: {', '.join(s['options'])}" if s["options"] else ""))
         return 0
     if not args.sampler:
         raise ValueError("samples: a SAMPLER name is required (see --list)")
@@ -72,13 +76,14 @@ def _samples(args) -> int:
     _check_memory(args.n, args.dims)
     pts = points(args.sampler, args.n, args.dims, seed=args.seed, randomize=args.randomize,
                  start=args.start, mapping=args.mapping, **opts)
+    label = canonical_label(args.sampler, args.randomize)
     with atomic_output(out) as tmp, open(tmp, "wb") as fh:       # never a half-written file
         if out.suffix.lower() == ".npy":
             np.save(fh, pts)
         else:
             header = ",".join(f"d{k}" for k in range(pts.shape[1]))
             np.savetxt(fh, pts, delimiter=",", header=header, comments="", fmt="%.17g")
-    print(f"wrote {pts.shape[0]} x {pts.shape[1]} points of {args.sampler} to {out}")
+    print(f"wrote {pts.shape[0]} x {pts.shape[1]} points of {label} to {out}")
     return 0
 
 

@@ -117,8 +117,10 @@ class SamplerContext:
 
     @property
     def label(self) -> str:
-        """``sampler:randomize``, the one label format (CLI specs, studies, plots)."""
-        return f"{self.name}:{self.randomize}"
+        """``sampler{options}:randomize``, the one label format (CLI specs, studies, plots)."""
+        from ..labels import sampler_label
+        from .sampler_text import own_options
+        return sampler_label(self.name, self.randomize, own_options(self.name, self.options))
 
     @property
     def ip_random_dims(self) -> bool:

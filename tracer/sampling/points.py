@@ -7,6 +7,7 @@ from numba import njit
 
 from .kernel import pixel_sample_index, sample_value
 from .registry import _check_int, get_spec, make_context, sampler_module
+from .sampler_text import read_sampler
 
 
 @njit(cache=True, nogil=True)
@@ -35,7 +36,9 @@ def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
     Parameters
     ----------
     sampler : str
-        Sampler name (see :func:`samplers`).
+        Sampler name (see :func:`samplers`), or a label with options and
+        randomization, ``"oa-bush{strength=3}:jitter"`` (:mod:`tracer.labels`;
+        merged with ``randomize`` and ``**options``, a conflict is an error).
     n : int
         Number of points (> 0).
     dims : int
@@ -52,7 +55,10 @@ def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
         reproduce what the renderer consumed for that pixel: row j is the
         pixel's j-th sample, ``pixel_sample_index`` then ``sample_value``
         (dimensions 0, 1 are in-pixel offsets).  ``set_size`` (sets; default
-        ``start + n``).  Other options go to :func:`make_context`.
+        ``start + n``).  Other options go to :func:`make_context`: the
+        sampler's own (``strength=3`` for ``oa-bush``, ``base=7`` for
+        ``faure-sequence``, see ``samplers()[i]["options"]``), ``decorrelate``,
+        ``random_dims``.
 
     Returns
     -------
@@ -64,6 +70,7 @@ def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
         Bad sampler/randomization/option, n <= 0, dims out of range, negative
         seed or start, indices beyond the sampler's range or the set size.
     """
+    sampler, randomize, options = read_sampler(sampler, randomize, options)
     spec = get_spec(sampler)
     n = _check_int("n", n, 1)
     dims = _check_int("dims", dims, 1)

@@ -14,6 +14,7 @@ import numpy as np
 from . import catalogue
 from . import context as C
 from .context import SamplerContext
+from .sampler_text import read_sampler
 from .tables import BuildConfig, TableWriter
 
 MAX_SEED = (1 << 63) - 1
@@ -83,7 +84,8 @@ def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=
     Parameters
     ----------
     sampler : str
-        One of :func:`tracer.sampling.samplers` names.
+        One of :func:`tracer.sampling.samplers` names, or a label
+        ``name{key=value,...}:randomize`` (:func:`.sampler_text.read_sampler`).
     randomize : str or None
         Randomization; None selects the sampler's documented default.
     mapping : {"per-pixel", "global"}
@@ -109,6 +111,7 @@ def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=
         Unknown sampler, randomization, mapping or option; negative seed;
         n = 0 for a set; image too large for the global mapping.
     """
+    sampler, randomize, options = read_sampler(sampler, randomize, options)
     spec = get_spec(sampler)
     rand = resolve_randomization(spec, randomize)
     if mapping not in catalogue.MAPPINGS:
@@ -147,7 +150,9 @@ def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=
     if build is not None:
         build(cfg, tables)
     if options:
-        raise ValueError(f"unknown option(s) for sampler {spec.name!r}: {', '.join(sorted(options))}")
+        valid = tuple(spec.options) + ("decorrelate", "random_dims")
+        raise ValueError(f"unknown option(s) for sampler {spec.name!r}: {', '.join(sorted(options))}; "
+                         f"valid: {', '.join(valid)}")
     if random_dims is not None:
         ip[C.IP_TU_RANDOM_DIMS] = tables.add_u32(random_dims)
         ip[C.IP_RANDOM_DIMS_LEN] = random_dims.size

@@ -175,10 +175,13 @@ def generator_matrices(b: int, count: int, size: int) -> np.ndarray:
     return out
 
 
-def digit_base(dim):
+def digit_base(dim, options=None):
     """Base of dimension ``dim``'s digits (the viewer's elementary-interval grids):
-    the default base (callers of this hook pass no options)."""
-    return DEFAULT_BASE
+    the base the options ``dimensions`` / ``base`` choose (:func:`choose_base`), else the default."""
+    if not options:
+        return DEFAULT_BASE
+    from types import SimpleNamespace
+    return choose_base(SimpleNamespace(name=INFO.name, options=dict(options)))
 
 
 def build(cfg, tables):
