@@ -155,6 +155,8 @@ def test_interrupted_render_keeps_the_finished_passes(tmp_path, sig):
                           "--sampler", "random", "--seed", "5", "--integrator", "path"], cwd=tmp_path, env=_env(),
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     first = p.stderr.readline()
+    while first.startswith("compiling") or first.startswith("compiled"):     # a cold cache says so first
+        first = p.stderr.readline()
     assert first.startswith("render: 1/100000 spp done"), first
     time.sleep(0.3)
     p.send_signal(sig)

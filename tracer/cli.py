@@ -193,8 +193,14 @@ def register_sampler_modules(paths):
         print(f"sampler module {path}: registered sampler {name!r}", file=sys.stderr)
 
 
+def _say(line):
+    print(line, file=sys.stderr, flush=True)
+
+
 def main(argv=None) -> int:
+    from . import compile_notice
     from .scene_io import SceneError
+    compile_notice.announce = _say       # a cold compile of the kernels says so at once, and how long
     try:
         try:
             with _sigterm_unwinds():

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import __version__
+from . import __version__, compile_notice
 from .integrator import render_rows
 from .labels import format_options, sampler_label
 from .kernel_args import (A_SUM, A_SUM_SQ, N_ACCUM, N_ACCUM_MOMENTS, N_STATS, S_DIMS, S_NONFINITE, S_OVERFLOW,
@@ -290,6 +290,8 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
         if spp < film.spp:
             raise ValueError(f"spp={spp} is less than the {film.spp} samples already taken")
     w, h = arrays.width, arrays.height
+    # A cold compile is announced before the sampler's entries compile (make_context) and the kernel.
+    t_compile = compile_notice.starting(render_rows) if not _compiled["done"] else None
     ctx = sampling.make_context(sampler, randomize, mapping=mapping, seed=seed, n=spp, width=w, height=h,
                                 **(sampler_options or {}))
     if state is not None and ctx.is_set and state["n"] != spp:
@@ -333,6 +335,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
                 run(0, 0, 0, 0)              # compiles (or loads from cache); renders nothing
                 _compiled["seconds"] = time.perf_counter() - t0
                 _compiled["done"] = True
+        compile_notice.finished(t_compile)
         passes = _pass_schedule(film.spp, spp, split_at=spp // 2 if moments else None)
         half_sum = None
         rows_per_block = max(1, min(h, BLOCK_SAMPLES // max(1, w)))
@@ -379,7 +382,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
               "overflow_paths": int(totals[S_OVERFLOW]), "nonfinite": int(totals[S_NONFINITE]),
               "truncated_paths": int(totals[S_TRUNCATED]),
               "threads": threads or max_threads, "scene": scene.source}
-    warnings = list(scene.warnings)
+    warnings = list(scene.warnings) + list(ctx.warnings)
     if totals[S_OVERFLOW]:
         warnings.append(f"{int(totals[S_OVERFLOW])} paths used more than the {ctx.max_dims} dimensions of "
                         f"{ctx.name!r}; those dimensions came from a hashed PRNG")

@@ -88,7 +88,41 @@ def register(sub):
 def _load(path):
     from ..scene_io import load_scene
     from ..scenes import cornell_box
-    return cornell_box() if path is None else load_scene(path)
+    if path is None:
+        return cornell_box()
+    _refuse_blend(path)
+    return load_scene(path)
+
+
+# How a .blend file starts: uncompressed, zstd- (Blender >= 3.0) or gzip-compressed (older).
+BLEND_MAGIC = (b"BLENDER", b"\x28\xb5\x2f\xfd", b"\x1f\x8b")
+
+
+def _is_blend(path):
+    if str(path).lower().endswith(".blend"):
+        return True
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(8)
+    except OSError:
+        return False             # load_scene names the problem
+    return any(head.startswith(m) for m in BLEND_MAGIC)
+
+
+def _refuse_blend(path):
+    """A .blend given to ``render``: one line saying what ``render`` reads and how to export one
+    (addon/run.py with the bpy module, or the add-on's Export operator in Blender)."""
+    if not _is_blend(path):
+        return
+    from ..cli import CLIError
+    run = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "addon", "run.py")
+    run = os.path.relpath(run) if os.path.exists(run) else "addon/run.py"
+    out = os.path.splitext(os.path.basename(str(path)))[0] + ".json"
+    raise CLIError(f"{path} is a Blender file: `render` reads exported scene files (.json with its .npz); "
+                   f"export one with `python {run} {path} -- --export {out} --no-render` (bpy module) or, in "
+                   f"Blender, Render Properties > Sampling Lab Output > Export Sampling Lab Scene (operator "
+                   f"sampling_lab.export_scene), then `python -m tracer render {out} -o OUT.exr`; "
+                   f"`python {run} {path} -- -o OUT.exr` renders the .blend directly")
 
 
 def progress_bar(stream=sys.stderr, label=""):

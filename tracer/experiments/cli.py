@@ -251,8 +251,10 @@ def _cmd_view(args):
         if not args.pixel:
             raise ValueError("--scene needs --pixel X,Y")
         pixel = parse_pair(args.pixel, flag="--pixel")
-        data = view.scene_view(spec, args.scene, pixel, args.dims or "0,1", 64 if args.n is None else args.n,
-                               seed=args.seed, integrator=args.integrator, max_depth=args.max_depth)
+        scene = load_scene_arg(args.scene)            # a scene file, cornell or a .blend, as study reads them
+        data = view.scene_view(spec, scene, pixel, args.dims or "0,1", 64 if args.n is None else args.n,
+                               seed=args.seed, integrator=args.integrator, max_depth=args.max_depth,
+                               scene_name=args.scene)
     elif args.pixel:
         raise ValueError("--pixel needs --scene SCENE")
     elif args.pairs:
@@ -290,7 +292,9 @@ def _add_view(sub):
     p.add_argument("--grid-split", type=int, default=None, metavar="K", help="digits of the grid on the x axis")
     p.add_argument("--pairs", default=None, metavar="0..D", help="matrix of all pairs of dimensions 0..D")
     p.add_argument("--metric", default="L2-star", help="pair discrepancy of the matrix's heat map")
-    p.add_argument("--scene", default=None, help="scene whose consumed sample values are shown")
+    p.add_argument("--scene", default=None,
+                   help="scene whose consumed sample values are shown: a scene file (.json), a .blend "
+                        "(needs bpy) or 'cornell', as study takes them")
     p.add_argument("--pixel", default=None, metavar="X,Y")
     p.add_argument("--integrator", default="path", choices=("path", "nee"))
     p.add_argument("--max-depth", type=int, default=None)

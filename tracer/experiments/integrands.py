@@ -106,15 +106,25 @@ def _default_u(dims):
     return 0.5 + 0.1 * (np.mod(j * 0.6180339887498949, 1.0) - 0.5)
 
 
+def _per_dimension(values, dims, flag):
+    """One value (for every dimension) or ``dims`` values as a float array of length ``dims``;
+    ValueError naming the mismatch otherwise."""
+    v = np.atleast_1d(np.asarray(values, float))
+    if v.ndim != 1 or v.size not in (1, dims):
+        raise ValueError(f"{flag} gives {v.size} values but --dims is {dims}: give one value (used in every "
+                         f"dimension) or {dims}, one per dimension")
+    return np.broadcast_to(v, (dims,)).copy()
+
+
 def _genz_params(name, dims, a, u):
     if a is None:
         a = np.full(dims, _GENZ_DIFFICULTY[name] / dims)
     else:
-        a = np.broadcast_to(np.asarray(a, float), (dims,)).copy()
+        a = _per_dimension(a, dims, "--a")
     if u is None:
         u = _default_u(dims)
     else:
-        u = np.broadcast_to(np.asarray(u, float), (dims,)).copy()
+        u = _per_dimension(u, dims, "--u")
     if not np.all(np.isfinite(a)) or np.any(a <= 0):
         raise ValueError(f"{name}: parameter a must be finite and > 0, got {a.tolist()}")
     if not np.all(np.isfinite(u)) or np.any(u < 0) or np.any(u > 1):

@@ -125,6 +125,7 @@ def projection_points(spec, dims, n, *, seed=0, start=0):
     if n < 1:
         raise ValueError(f"-n must be >= 1, got {n}")
     i, j = dims
+    sources.check_dimensions(spec, dims)
     pts = sources.points(spec, n, max(i, j) + 1, seed=seed, start=start)
     return np.ascontiguousarray(pts[:, [i, j]])
 

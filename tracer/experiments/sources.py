@@ -80,6 +80,15 @@ def max_dims(name):
     return int(v) if v else None
 
 
+def check_dimensions(spec, dims, flag="--dims"):
+    """Refuse dimension indices beyond the sampler's (its catalogue ``max_dims``), naming the
+    valid range: "--dims 0,2000: halton has at most 1000 dimensions (0..999)"."""
+    upper = max_dims(spec.sampler)
+    if upper is not None and max(dims) >= upper:
+        raise ValueError(f"{flag} {','.join(str(d) for d in dims)}: {spec.sampler} has at most {upper} "
+                         f"dimensions (0..{upper - 1})")
+
+
 # Set sizes tried in turn until the library accepts one: 4 suits every built-in set with its
 # default options (the orthogonal arrays need n = q^2 or q^3); options may ask for other sizes
 # (oa-bush{strength=3}: 8 = 2^3, strength=4: 81 = 3^4; lattice{vector=fibonacci}: 8).

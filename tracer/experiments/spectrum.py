@@ -205,6 +205,7 @@ def sampler_spectrum(spec, dims, n, realizations, *, kmax=None, seed=0, bin_widt
     i, j = (int(d) for d in dims)
     if i < 0 or j < 0 or i == j:
         raise ValueError(f"--dims: two different non-negative dimensions needed, got {i},{j}")
+    sources.check_dimensions(spec, (i, j))
     kmax = default_kmax(n) if kmax is None else int(kmax)
     reps = int(realizations) if sources.is_randomized(spec) else 1
     sets = (sources.points(spec, n, max(i, j) + 1, seed=seed + r)[:, [i, j]] for r in range(reps))

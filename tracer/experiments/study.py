@@ -153,7 +153,9 @@ class LocalExecutor:
             yield k, reference_split(self.scene, spec, per, k, self.opts)
 
     def warm(self, specs, spp, progress=None):
-        for spec in specs:
+        for k, spec in enumerate(specs):
+            if progress:
+                progress(k, len(specs), f"warming up sampler {spec.label} (compiling on first use)")
             warm_up(self.scene, spec, spp, self.opts)
 
     def share_reference(self, image):

@@ -80,15 +80,18 @@ def correlated_note(data, limit=8):
             f"{shown}{more}")
 
 
-def scene_view(spec, scene_path, pixel, dims_text, spp, *, seed=0, integrator="path", max_depth=None):
-    """Render ``spp`` samples of a scene and return the values it consumed at ``pixel``."""
-    from .. import load_scene, render
+def scene_view(spec, scene, pixel, dims_text, spp, *, seed=0, integrator="path", max_depth=None, scene_name=None):
+    """Render ``spp`` samples of ``scene`` (a Scene, or a scene file's path) and return the
+    values it consumed at ``pixel``; ``scene_name`` names it in messages (default: its source)."""
+    from .. import Scene, load_scene, render
     from .specs import parse_pair
-    scene = load_scene(scene_path)
+    if not isinstance(scene, Scene):
+        scene_name = scene_name or str(scene)
+        scene = load_scene(scene)
     w, h = scene.camera.width, scene.camera.height
     x, y = pixel
     if not (0 <= x < w and 0 <= y < h):
-        raise ValueError(f"--pixel {x},{y} is outside the {w}x{h} image of {scene_path}")
+        raise ValueError(f"--pixel {x},{y} is outside the {w}x{h} image of {scene_name or scene.source}")
     res = render(scene, sampler=spec.sampler, randomize=spec.randomize, sampler_options=spec.options_dict, spp=spp, seed=seed, integrator=integrator,
                  max_depth=max_depth, record_pixel=(x, y))
     names = list(res.dimension_names)

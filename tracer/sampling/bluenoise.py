@@ -105,6 +105,18 @@ def level_for(n: int, levels) -> int:
     return len(levels) - 1
 
 
+def beyond_levels(name: str, n: int, levels):
+    """The one-line warning for ``n`` samples per pixel beyond the largest level the tiles were
+    optimized for (None within them): the points stay as stratified, their errors stop being
+    blue noise in screen space."""
+    top = int(max(int(v) for v in levels))
+    if n <= top:
+        return None
+    return (f"{name} at {n} samples per pixel: its blue-noise tiles were optimized for at most {top}, so the "
+            f"blue-noise property of the error ends there (the points stay as well stratified; "
+            f"use <= {top} spp for blue-noise error)")
+
+
 def pmj02_prefix_crc(tables: np.ndarray) -> int:
     """CRC-32 of the first 16 points of every pmj02 table (uint32[count, >=16, 2]): the
     tables the pmj02 keys were optimized for must be the ones the sampler generates."""

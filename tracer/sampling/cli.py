@@ -11,6 +11,7 @@
 """
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -47,7 +48,8 @@ def register(sub):
 
 def _samples(args) -> int:
     from ..imageio import atomic_output
-    from . import points, samplers
+    from . import samplers
+    from .points import points_and_warnings
     from .sampler_text import canonical_label
     if args.list:
         for s in samplers():
@@ -74,8 +76,8 @@ def _samples(args) -> int:
     if out.parent and not out.parent.exists():
         raise ValueError(f"samples: directory {str(out.parent)!r} does not exist")
     _check_memory(args.n, args.dims)
-    pts = points(args.sampler, args.n, args.dims, seed=args.seed, randomize=args.randomize,
-                 start=args.start, mapping=args.mapping, **opts)
+    pts, notes = points_and_warnings(args.sampler, args.n, args.dims, seed=args.seed, randomize=args.randomize,
+                                     start=args.start, mapping=args.mapping, **opts)
     label = canonical_label(args.sampler, args.randomize)
     with atomic_output(out) as tmp, open(tmp, "wb") as fh:       # never a half-written file
         if out.suffix.lower() == ".npy":
@@ -83,6 +85,8 @@ def _samples(args) -> int:
         else:
             header = ",".join(f"d{k}" for k in range(pts.shape[1]))
             np.savetxt(fh, pts, delimiter=",", header=header, comments="", fmt="%.17g")
+    for note in notes:
+        print(f"warning: {note}", file=sys.stderr)
     print(f"wrote {pts.shape[0]} x {pts.shape[1]} points of {label} to {out}")
     return 0
 

@@ -109,6 +109,7 @@ class SamplerContext:
     height: int = 1
     set_size: int = 0
     entries: object = field(default=None, repr=False, compare=False)
+    warnings: tuple = field(default=(), compare=False)    # the sampler's notes on this configuration
 
     @property
     def args(self):

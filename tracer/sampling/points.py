@@ -70,6 +70,13 @@ def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
         Bad sampler/randomization/option, n <= 0, dims out of range, negative
         seed or start, indices beyond the sampler's range or the set size.
     """
+    return points_and_warnings(sampler, n, dims, seed=seed, randomize=randomize, start=start, **options)[0]
+
+
+def points_and_warnings(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
+    """:func:`points` and the sampler's one-line notes on the configuration (a tuple of str,
+    e.g. a blue-noise sampler beyond the spp its tiles were optimized for), which the CLI
+    prints as ``warning: ...`` lines, as it prints a render's."""
     sampler, randomize, options = read_sampler(sampler, randomize, options)
     spec = get_spec(sampler)
     n = _check_int("n", n, 1)
@@ -111,9 +118,9 @@ def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
                        height=height, **options)
     out = np.empty((n, dims), dtype=np.float64)
     _fill_any(ctx, px, py, start, out, pixel_given=pixel is not None)
-    return out
+    return out, ctx.warnings
 
 
 from .catalogue import samplers  # noqa: E402  (re-exported: tracer.sampling.points.samplers)
 
-__all__ = ["points", "samplers"]
+__all__ = ["points", "points_and_warnings", "samplers"]

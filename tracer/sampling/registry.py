@@ -168,4 +168,4 @@ def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=
     return SamplerContext(name=spec.name, randomize=rand, mapping=mapping, ip=ip_arr, tu=tu, tf=tf,
                           max_dims=int(ip_arr[C.IP_MAX_DIMS]), is_set=is_set, n=n if is_set else 0,
                           options=dict(user_options, decorrelate=decorrelate), seed=seed,
-                          width=width, height=height, set_size=n, entries=fns)
+                          width=width, height=height, set_size=n, entries=fns, warnings=tuple(tables.warnings))

@@ -59,6 +59,10 @@ class TableWriter:
         self._tu_len = 0
         self._tf = [np.zeros(1, np.float64)]
         self._tf_len = 1
+        # One-line notes about the configuration (e.g. a blue-noise sampler beyond the spp its
+        # tiles were optimized for): SamplerContext.warnings, RenderResult.warnings, the CLI's
+        # "warning: ..." lines.
+        self.warnings = []
 
     def add_u32(self, arr) -> int:
         """Append a uint32 table (flattened, C order); returns its offset in ``tu``."""

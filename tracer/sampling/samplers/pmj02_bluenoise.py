@@ -27,8 +27,8 @@ Kensler, Kilpatrick 2018, "Progressive Multi-Jittered Sample Sequences", CGF 37(
 import numpy as np
 from numba import njit
 
-from ..bluenoise import (global_scramble_seed, level_for, load_tables, pmj02_prefix_crc, pmj_bn_u32, seed_shift_base,
-                         shift_stride, tile_entry)
+from ..bluenoise import (beyond_levels, global_scramble_seed, level_for, load_tables, pmj02_prefix_crc, pmj_bn_u32,
+                         seed_shift_base, shift_stride, tile_entry)
 from ..catalogue import SamplerInfo
 from ..context import (IP_A, IP_C, IP_D, IP_DECORRELATE, IP_E, IP_F, IP_RANDOMIZE, IP_SEED, IP_TU_AUX, IP_TU_AUX2,
                        RAND_NONE)
@@ -76,6 +76,9 @@ def build(cfg, tables):
     if pmj02_prefix_crc(pmj02_bn_tables(4)) != int(data["pmj02_crc"]):
         raise ValueError("the pmj02 tables generated now differ from those the blue-noise keys were "
                          "optimized for: regenerate them with scripts/optimize_bluenoise_keys.py")
+    note = beyond_levels(INFO.name, int(cfg.n), data["levels"])
+    if note:
+        tables.warnings.append(note)
     k = level_for(n, data["levels"])
     log2n = max(0, (n - 1).bit_length())
     tables.ip[IP_A] = t.bit_length() - 1

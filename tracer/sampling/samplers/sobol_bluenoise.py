@@ -25,8 +25,8 @@ SIGGRAPH Talks; key/rank tables with per-domain shifts as in OpenQMC
 import numpy as np
 from numba import njit
 
-from ..bluenoise import (global_scramble_seed, level_for, load_tables, seed_shift_base, shift_stride, sobol_bn_u32,
-                         tile_entry)
+from ..bluenoise import (beyond_levels, global_scramble_seed, level_for, load_tables, seed_shift_base, shift_stride,
+                         sobol_bn_u32, tile_entry)
 from ..catalogue import SamplerInfo
 from ..context import (IP_A, IP_C, IP_D, IP_DECORRELATE, IP_RANDOMIZE, IP_SEED, IP_TU_AUX, IP_TU_AUX2,
                        IP_TU_SOBOL_BYTES, RAND_NONE)
@@ -59,6 +59,9 @@ def build(cfg, tables):
     if 2 * t * t < INFO.max_dims:
         raise ValueError(f"blue-noise tile {t}x{t} gives {t * t} distinct pair shifts, fewer than "
                          f"max_dims / 2 = {INFO.max_dims // 2}: regenerate the tables")
+    note = beyond_levels(INFO.name, int(cfg.n), data["levels"])
+    if note:
+        tables.warnings.append(note)
     k = level_for(int(cfg.n), data["levels"])
     tables.ip[IP_A] = t.bit_length() - 1
     tables.ip[IP_C] = shift_stride(t)
