@@ -82,6 +82,8 @@ def test_old_syntax_unchanged():
     ("oa-bush:jitter{strength=3}", "the options {...} go right after the sampler's name"),
     ("oa-bush{strength=3}jitter", "only ':randomize' may follow"),
     ("oa-bush{a=1}{b=2}", "one pair of braces"),
+    ("oa-bush:strength=3", "has no randomization 'strength=3'; valid: correlated-multi-jitter, multi-jitter, "
+                           "jitter, cranley-patterson, none (options go in braces: oa-bush{strength=3})"),
 ])
 def test_malformed_or_unknown_options_are_refused_at_parse_time(text, message):
     with pytest.raises(ValueError) as err:

@@ -60,7 +60,8 @@ def resolve(name, randomize=None, options=()):
             default = ctx.randomize
         randomize = default
     if valid and randomize not in valid:
-        raise ValueError(f"sampler {name} has no randomization {randomize!r}; valid: {', '.join(valid)}")
+        hint = f" (options go in braces: {name}{{{randomize}}})" if "=" in str(randomize) else ""
+        raise ValueError(f"sampler {name} has no randomization {randomize!r}; valid: {', '.join(valid)}{hint}")
     return SamplerSpec(name, str(randomize), options)
 
 
