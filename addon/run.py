@@ -36,9 +36,8 @@ import os
 import pathlib
 import sys
 
-OVERRIDES = ("sampler", "sampler_options", "randomize", "mapping", "spp", "seed", "integrator", "max_depth", "rr_start_depth",
-             "rr_threshold", "outline_samples",
-             "threads")
+OVERRIDES = ("sampler", "sampler_options", "randomize", "mapping", "spp", "seed", "integrator", "max_depth",
+             "rr_start_depth", "rr_threshold", "outline_samples", "threads")
 
 
 class RunError(Exception):

@@ -246,3 +246,24 @@ def test_spectrum_and_view_name_the_label(tmp_path):
     assert (data.grid.base_x, data.grid.base_y, data.grid.cells_x * data.grid.cells_y) == (7, 7, 49)   # its base
     rc, _, err = run_cli(["view", "oa-bush{strenght=3}", "--dims", "0,1", "-n", "9", "-o", str(png)])
     assert rc == 2 and "valid: strength" in err
+
+
+def test_run_py_takes_the_label_and_exports_the_options(tmp_path):
+    # addon/run.py --sampler LABEL sets Sampler, Sampler Options and Randomization; the exported
+    # scene file's render block carries them for `python -m tracer render` (no render, no kernels)
+    import os
+    import subprocess
+    import sys
+    from tracer_scenes import REPO
+    out = tmp_path / "box.json"
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_PACKAGE")}
+    p = subprocess.run([sys.executable, str(REPO / "addon" / "run.py"), str(REPO / "sample_scenes" / "cornell.blend"),
+                        "--", "--sampler", "oa-bush{strength=3}:jitter", "--spp", "27", "--export", str(out),
+                        "--no-render"], capture_output=True, text=True, timeout=600, env=env, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    render = json.loads(out.read_text())["render"]
+    assert (render["sampler"], render["randomize"], render["sampler_options"]) == ("oa-bush", "jitter", {"strength": 3})
+    p = subprocess.run([sys.executable, str(REPO / "addon" / "run.py"), str(REPO / "sample_scenes" / "cornell.blend"),
+                        "--", "--sampler", "oa-bush{strenght=3}", "--export", str(out), "--no-render"],
+                       capture_output=True, text=True, timeout=600, env=env, cwd=tmp_path)
+    assert p.returncode == 2 and "Sampler Options: oa-bush has no option 'strenght'; valid: strength" in p.stderr
