@@ -312,7 +312,8 @@ def write_dimensions(result, outdir, *, plots=True):
     write_json(files[1], result)
     if plots:
         from .analysis_plots import dimensions_plot
-        title = (f"{sampler_label(result['sampler'], result['randomize'], result.get('options', ''))}  {result['spp']} spp  {result['seeds']} seeds  "
+        label = sampler_label(result['sampler'], result['randomize'], result.get('options', ''))
+        title = (f"{label}  {result['spp']} spp  {result['seeds']} seeds  "
                  f"{result['width']}x{result['height']}")
         files.append(dimensions_plot(result["rows"], os.path.join(outdir, "dimensions.png"), title=title))
     return files

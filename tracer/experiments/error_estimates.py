@@ -209,8 +209,8 @@ def estimate_arrays(res):
     return out
 
 
-ESTIMATE_COLUMNS = ["sampler", "randomize", "options", "spp", "seed", "true_mse", "iid_mse", "replicate_mse", "half_mse",
-                    "iid_coverage", "replicate_coverage", "half_coverage"]
+ESTIMATE_COLUMNS = ["sampler", "randomize", "options", "spp", "seed", "true_mse", "iid_mse", "replicate_mse",
+                    "half_mse", "iid_coverage", "replicate_coverage", "half_coverage"]
 
 
 class StudyEstimates:

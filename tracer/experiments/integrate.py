@@ -26,8 +26,8 @@ from .store import ResultTable, check_run_config, write_json
 
 RESULT_COLUMNS = ["sampler", "randomize", "options", "n", "rmse", "bias", "seconds", "rmse_lo", "rmse_hi", "bias_se",
                   "log_rmse_se", "mean", "exact", "replicates", "points_per_s"]
-KH_COLUMNS = ["sampler", "randomize", "options", "n", "replicate", "abs_error", "star_discrepancy", "variation", "bound",
-              "holds"]
+KH_COLUMNS = ["sampler", "randomize", "options", "n", "replicate", "abs_error", "star_discrepancy", "variation",
+              "bound", "holds"]
 
 
 def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0, level=0.95, a=None, u=None,

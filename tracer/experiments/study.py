@@ -46,8 +46,8 @@ from .metrics import image_errors
 from .runner import Cancelled, add_predictions, series_summary, stats_row, stop_check
 from .store import ResultTable, atomic_write_bytes, check_run_config, read_json, write_json
 
-RESULT_COLUMNS = ["sampler", "randomize", "options", "spp", "seed", "seconds", "rmse", "relmse", "bias", "samples_per_s",
-                  "threads", "mapping", "integrator", "dimensions", "worker"]
+RESULT_COLUMNS = ["sampler", "randomize", "options", "spp", "seed", "seconds", "rmse", "relmse", "bias",
+                  "samples_per_s", "threads", "mapping", "integrator", "dimensions", "worker"]
 REFERENCE_SPLITS = 4
 REFERENCE_SEED = 7919
 # Reference candidates by family, tried in order: the first whose family the study does not use.
@@ -565,7 +565,8 @@ def aggregate(rows, level):
         bias = np.array([float(r["bias"]) for r in rs])
         st = stats_row(bias, 0.0, level=level, squared_errors=mse)
         st["bias"] = float(np.mean(bias))
-        row = {"sampler": s, "randomize": rnd, "options": options, "spp": spp, "seconds": float(np.mean([float(r["seconds"]) for r in rs])),
+        row = {"sampler": s, "randomize": rnd, "options": options, "spp": spp,
+               "seconds": float(np.mean([float(r["seconds"]) for r in rs])),
                "relmse": float(np.mean([float(r["relmse"]) for r in rs])),
                "samples_per_s": float(np.mean([float(r["samples_per_s"]) for r in rs]))}
         row.update(st)

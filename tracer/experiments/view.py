@@ -92,7 +92,8 @@ def scene_view(spec, scene, pixel, dims_text, spp, *, seed=0, integrator="path",
     x, y = pixel
     if not (0 <= x < w and 0 <= y < h):
         raise ValueError(f"--pixel {x},{y} is outside the {w}x{h} image of {scene_name or scene.source}")
-    res = render(scene, sampler=spec.sampler, randomize=spec.randomize, sampler_options=spec.options_dict, spp=spp, seed=seed, integrator=integrator,
+    res = render(scene, sampler=spec.sampler, randomize=spec.randomize, sampler_options=spec.options_dict, spp=spp,
+                 seed=seed, integrator=integrator,
                  max_depth=max_depth, record_pixel=(x, y))
     names = list(res.dimension_names)
     rec = np.asarray(res.recorded, np.float64)[:, :len(names)]
