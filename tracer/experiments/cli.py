@@ -11,8 +11,8 @@ import sys
 
 from ..cli import (add_sampler_module_argument, available_memory, check_render_memory, fit_resolution,
                    parse_resolution)
-from ..labels import is_sampler_label, split_sampler_label
-from .specs import parse_int_list, parse_pair, parse_range_upper, parse_sampler_specs
+from ..labels import is_sampler_label
+from .specs import parse_int_list, parse_pair, parse_range_upper, parse_sampler_spec, parse_sampler_specs
 
 VIEW_SIZES = (64, 8192)       # --size: the raster backend's smallest legible plot .. a sane largest
 
@@ -175,7 +175,9 @@ def _add_study(sub):
                                    "summary.json and plots.  Render settings: a flag, else the scene file's, else "
                                    "the tracer's default (as render); the outline lattice is off unless asked.")
     p.add_argument("scene", metavar="SCENE", help="scene file (.json), a .blend (needs bpy), or 'cornell'")
-    p.add_argument("--samplers", required=True, help="comma list of name[:randomize], e.g. random,sobol:owen")
+    p.add_argument("--samplers", required=True,
+                   help="comma list of name[{key=value,...}][:randomize], e.g. random,sobol:owen,"
+                        "oa-bush{strength=3}:jitter")
     p.add_argument("--spp", required=True, help="comma list or A..B (doubling), e.g. 1..1024")
     p.add_argument("--seeds", type=int, required=True, metavar="R", help="independent seeds per (sampler, spp)")
     p.add_argument("--reference", default="auto", metavar="REF.exr|auto|cycles",
@@ -274,7 +276,8 @@ def _add_integrate(sub):
     p.add_argument("--integrand", required=True, choices=INTEGRAND_NAMES, metavar="NAME",
                    help=", ".join(INTEGRAND_NAMES))
     p.add_argument("--dims", type=int, required=True, metavar="S")
-    p.add_argument("--samplers", required=True, help="comma list of name[:randomize]")
+    p.add_argument("--samplers", required=True,
+                   help="comma list of name[{key=value,...}][:randomize], e.g. faure-sequence{base=7}:owen")
     p.add_argument("--n", required=True, help="comma list or A..B (doubling), e.g. 16..65536")
     p.add_argument("--randomizations", type=int, required=True, metavar="R")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
@@ -300,8 +303,7 @@ def _add_integrate(sub):
 # ------------------------------------------------------------------------ view
 def _cmd_view(args):
     from . import view, sources
-    name, rnd = split_sampler_label(args.sampler)
-    spec = sources.resolve(name, args.randomize or rnd)
+    spec = parse_sampler_spec(args.sampler, flag="SAMPLER", randomize=args.randomize)
     if args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
     if not VIEW_SIZES[0] <= args.size <= VIEW_SIZES[1]:
@@ -335,9 +337,10 @@ def _cmd_view(args):
         if not args.pixel:
             raise ValueError("--scene needs --pixel X,Y")
         pixel = parse_pair(args.pixel, flag="--pixel")
-        data = view.scene_view(spec, args.scene, pixel, args.dims or "0,1", 64 if args.n is None else args.n,
-                               seed=args.seed, integrator=args.integrator, max_depth=args.max_depth,
-                               rr_start_depth=args.rr_start_depth, mis=args.mis)
+        scene = load_scene_arg(args.scene)            # a scene file, cornell or a .blend, as study reads them
+        data = view.scene_view(spec, scene, pixel, args.dims or "0,1", 64 if args.n is None else args.n,
+                               seed=args.seed, scene_name=args.scene, integrator=args.integrator,
+                               max_depth=args.max_depth, rr_start_depth=args.rr_start_depth, mis=args.mis)
     elif args.pixel:
         raise ValueError("--pixel needs --scene SCENE")
     elif args.pairs:
@@ -365,7 +368,7 @@ def _add_view(sub):
     p = sub.add_parser("view", help="projection viewer: 2-D projections of sampler dimensions",
                        description="Scatter of dimensions I, J with marginals, pairs matrix, or the values a "
                                    "render consumed for one pixel.")
-    p.add_argument("sampler", metavar="SAMPLER", help="name or name:randomize")
+    p.add_argument("sampler", metavar="SAMPLER", help="name[{key=value,...}][:randomize], e.g. sobol:owen")
     p.add_argument("--dims", default=None, metavar="I,J", help="dimension pair (indices, or names with --scene)")
     p.add_argument("-n", type=int, default=None, metavar="N", help="number of points (spp with --scene)")
     p.add_argument("--randomize", default=None)
@@ -375,7 +378,9 @@ def _add_view(sub):
     p.add_argument("--grid-split", type=int, default=None, metavar="K", help="digits of the grid on the x axis")
     p.add_argument("--pairs", default=None, metavar="0..D", help="matrix of all pairs of dimensions 0..D")
     p.add_argument("--metric", default="L2-star", help="pair discrepancy of the matrix's heat map")
-    p.add_argument("--scene", default=None, help="scene whose consumed sample values are shown")
+    p.add_argument("--scene", default=None,
+                   help="scene whose consumed sample values are shown: a scene file (.json), a .blend "
+                        "(needs bpy) or 'cornell', as study takes them")
     p.add_argument("--pixel", default=None, metavar="X,Y")
     p.add_argument("--integrator", default=None, choices=("path", "nee"),
                    help="with --scene: default the scene file's, else path")

@@ -368,10 +368,8 @@ class IntegrateCluster(_ClusterBase):
         futures = {}
         for spec, n, reps in items:
             for r in range(reps):
-                f = self.client.submit(fn, self.fingerprint, integrand_args,
-                                       (spec.sampler, spec.randomize, tuple(getattr(spec, "options", ()) or ())),
-                                       n, seed + r, seed,
-                                       key=self._key("replicate", spec.sampler, spec.randomize, n, r))
+                f = self.client.submit(fn, self.fingerprint, integrand_args, _fields(spec), n, seed + r, seed,
+                                       key=self._key("replicate", spec.file_stem, n, r))
                 futures[f] = (spec, n, r)
         for (spec, n, r), out in self.tasks.run(futures):
             yield (spec, n), r, out
@@ -424,18 +422,21 @@ def _opts(opts):
     return dict(opts, render=dict(render, threads=threads))
 
 
+def _fields(spec):
+    """What an ``integrate`` task receives of a spec: (sampler, randomize, options), plain picklable values."""
+    return (spec.sampler, spec.randomize, spec.options)
+
+
 def _spec(task):
     """The study curve (study.Series) of a task's plain values."""
     from .study import Series
     return Series.from_task(task)
 
 
-def _sampler_spec(task):
-    """The SamplerSpec of an ``integrate`` task's plain values (sampler, randomize[, options])."""
-    import dataclasses
+def _sampler_spec(fields):
+    """The SamplerSpec of an ``integrate`` task's plain values (:func:`_fields`)."""
     from .sampler_spec import SamplerSpec
-    spec = SamplerSpec(task[0], task[1])
-    return dataclasses.replace(spec, options=tuple(task[2])) if len(task) > 2 and task[2] else spec
+    return SamplerSpec(*fields)
 
 
 def _warm(scene, series, spp, opts):

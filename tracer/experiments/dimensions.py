@@ -94,9 +94,7 @@ def dimension_groups(layout, bounces, *, max_dims=MAX_MASK_DIMS):
 def _render(scene, spec, spp, seed, opts, random_dims=None):
     """A render with the resolved settings ``opts`` (render() keywords)."""
     from .. import render
-    so = dict(getattr(spec, "options", ()) or ())
-    if random_dims:
-        so["random_dims"] = random_dims
+    so = dict(spec.options_dict, **({"random_dims": random_dims} if random_dims else {}))
     return render(scene, sampler=spec.sampler, randomize=spec.randomize, spp=int(spp), seed=int(seed),
                   sampler_options=so or None, **opts)
 
@@ -287,7 +285,8 @@ def run_dimensions(scene, spec, spp, seeds, *, bounces=3, level=0.95, indices=Tr
             e = idx[row["group"]]
             row.update({"first_index": e["first"], "first_lo": e["first_lo"], "first_hi": e["first_hi"],
                         "total_index": e["total"], "total_lo": e["total_lo"], "total_hi": e["total_hi"]})
-    return {"sampler": spec.sampler, "randomize": spec.randomize, "spp": int(spp), "seeds": seeds,
+    return {"sampler": spec.sampler, "randomize": spec.randomize, "options": spec.options_text, "label": spec.label,
+            "spp": int(spp), "seeds": seeds,
             "bounces": int(bounces), "integrator": opts["integrator"], "max_depth": opts["max_depth"],
             "render": opts, "render_origins": resolved.origins, "level": level,
             "index_spp": int(index_spp) if indices else None, "mse_full": _seed_variance_mse(full),
@@ -327,7 +326,7 @@ def write_dimensions(result, outdir, *, plots=True):
     write_json(files[1], result)
     if plots:
         from .analysis_plots import dimensions_plot
-        title = (f"dimension groups — {sampler_label(result['sampler'], result['randomize'])}, {result['spp']} spp, "
+        title = (f"dimension groups — {sampler_label(result['sampler'], result['randomize'], result.get('options', ''))}, {result['spp']} spp, "
                  f"{result['seeds']} seeds, {result['width']}×{result['height']} px, {result['integrator']}")
         if result.get("index_spp"):
             title += f"; Sobol' indices: random sampler at {result['index_spp']} spp"

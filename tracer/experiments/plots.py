@@ -322,7 +322,7 @@ def koksma_hlawka_figure(rows, *, title):
     ax = fig.add_subplot(1, 1, 1)
     groups = {}
     for r in rows:
-        groups.setdefault(sampler_label(r["sampler"], r["randomize"]), []).append(r)
+        groups.setdefault(sampler_label(r["sampler"], r["randomize"], r.get("options", "")), []).append(r)
     vals = []
     for (label, rs), c in zip(groups.items(), fl.colors(len(groups))):
         b = np.array([float(r["bound"]) for r in rs])

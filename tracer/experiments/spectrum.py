@@ -205,13 +205,15 @@ def sampler_spectrum(spec, dims, n, realizations, *, kmax=None, seed=0, bin_widt
     i, j = (int(d) for d in dims)
     if i < 0 or j < 0 or i == j:
         raise ValueError(f"--dims: two different non-negative dimensions needed, got {i},{j}")
+    sources.check_dimensions(spec, (i, j))
     kmax = default_kmax(n) if kmax is None else int(kmax)
     reps = int(realizations) if sources.is_randomized(spec) else 1
     sets = (sources.points(spec, n, max(i, j) + 1, seed=seed + r)[:, [i, j]] for r in range(reps))
     power, count = power_spectrum(sets, kmax)
     title = f"{spec.label}  dims {i},{j}  n={n}  R={count}"
     return SpectrumResult(power, kmax, int(n), count, radial_profile(power, bin_width=bin_width), title,
-                          {"sampler": spec.sampler, "randomize": spec.randomize, "dims": [i, j], "seed": seed})
+                          {"sampler": spec.sampler, "randomize": spec.randomize, "options": spec.options_text,
+                           "label": spec.label, "dims": [i, j], "seed": seed})
 
 
 def pixel_spectrum(spec, scene, pixel, dims, spp, realizations, *, kmax=None, seed=0, bin_width=1.0, scene_name=None,
@@ -243,8 +245,8 @@ def pixel_spectrum(spec, scene, pixel, dims, spp, realizations, *, kmax=None, se
     reps = int(realizations) if sources.is_randomized(spec) else 1
     sets, names, sizes = [], None, []
     for r in range(reps):
-        res = render(scene, sampler=spec.sampler, randomize=spec.randomize, spp=int(spp), seed=seed + r,
-                     record_pixel=(x, y), **settings.render_kwargs())
+        res = render(scene, sampler=spec.sampler, randomize=spec.randomize, sampler_options=spec.options_dict,
+                     spp=int(spp), seed=seed + r, record_pixel=(x, y), **settings.render_kwargs())
         names = list(res.dimension_names)
         rec = np.asarray(res.recorded, np.float64)
         a, b = (dims if isinstance(dims, tuple) else parse_pair(dims, flag="--dims", names=names))
@@ -263,7 +265,8 @@ def pixel_spectrum(spec, scene, pixel, dims, spp, realizations, *, kmax=None, se
     title = f"{spec.label}  pixel {x},{y}  {la} x {lb}  spp={spp}  R={count}"
     return SpectrumResult(power, kmax, int(round(np.mean(sizes))), count,
                           radial_profile(power, bin_width=bin_width), title,
-                          {"sampler": spec.sampler, "randomize": spec.randomize, "dims": [a, b],
+                          {"sampler": spec.sampler, "randomize": spec.randomize, "options": spec.options_text,
+                           "label": spec.label, "dims": [a, b],
                            "dimension_names": [la, lb], "pixel": [x, y], "points_per_set": sizes,
                            "seed": seed, "scene": scene_name or scene.source})
 

@@ -84,11 +84,6 @@ MAX_RENDERS = 1 << 20         # curves x spp values x seeds
 
 
 # ------------------------------------------------------------------------ curves
-def options_text(spec):
-    """The canonical ``k=v,...`` text of a spec's sampler options ('' for none)."""
-    return ",".join(f"{k}={v}" for k, v in (getattr(spec, "options", ()) or ()))
-
-
 @dataclasses.dataclass(frozen=True)
 class Series:
     """One curve of a study: a sampler (with its options and randomization) and the
@@ -108,31 +103,27 @@ class Series:
 
     @property
     def options(self):
-        return options_text(self.spec)
+        """The sampler options' canonical text (results.csv's ``options``)."""
+        return self.spec.options_text
+
+    options_text = options          # the name SamplerSpec gives it (error_estimates reads either)
 
     @property
     def file_stem(self):
-        """A file-name-safe stem unique to the curve (crops, estimates)."""
-        text = f"{self.sampler}_{self.randomize}"
-        if self.options:
-            text += "_" + self.options
-        if " outline=" in self.label:
-            text += f"_outline{self.outline_samples}"
-        return "".join(c if c.isalnum() or c in "-_.=" else "_" for c in text)
+        """The stem of the curve's files (crops, estimates): the spec's, with the outline setting
+        when the study compares several."""
+        stem = self.spec.file_stem
+        return stem + f"_outline{self.outline_samples}" if " outline=" in self.label else stem
 
     @property
     def task(self):
         """Plain values a Dask worker rebuilds the curve from (no package-qualified classes)."""
-        return (self.sampler, self.randomize, tuple(getattr(self.spec, "options", ()) or ()), self.outline_samples,
-                self.label)
+        return (self.sampler, self.randomize, tuple(self.spec.options), self.outline_samples, self.label)
 
     @classmethod
     def from_task(cls, task):
         sampler, randomize, options, outline, label = task
-        spec = SamplerSpec(sampler, randomize)
-        if options:
-            spec = dataclasses.replace(spec, options=tuple(options))
-        return cls(spec, int(outline), label)
+        return cls(SamplerSpec(sampler, randomize, tuple(tuple(kv) for kv in options)), int(outline), label)
 
     def row_key(self):
         return {"sampler": self.sampler, "randomize": self.randomize, "options": self.options,
@@ -188,7 +179,7 @@ def _render(scene, series, spp, seed, opts, cancel=None):
     """One render of ``series`` with the study's settings (``opts["render"]``: the
     :class:`tracer.render_settings.RenderSettings` as keywords; ``opts["same_pattern"]``)."""
     from .. import render
-    sampler_options = dict(getattr(series.spec, "options", ()) or ())
+    sampler_options = series.spec.options_dict
     if opts.get("same_pattern"):
         sampler_options["decorrelate"] = False
     kwargs = dict(opts["render"], outline_samples=series.outline_samples)
@@ -246,7 +237,7 @@ class LocalExecutor:
     def warm(self, series, spp, progress=None):
         for k, s in enumerate(series):
             if progress:
-                progress(k, len(series), f"warming up {s.label} (compiles on first use)")
+                progress(k, len(series), f"warming up sampler {s.label} (compiling on first use)")
             warm_up(self.scene, s, spp, self.opts)
 
     def share_reference(self, image):
@@ -887,7 +878,8 @@ def aggregate(rows, level, label):
         secs = np.array([float(r["seconds"]) for r in rs])
         st = stats_row(bias, 0.0, level=level, squared_errors=mse)
         st["bias"] = float(np.mean(bias))
-        row = {"label": lab, "sampler": rs[0]["sampler"], "randomize": rs[0]["randomize"], "spp": spp,
+        row = {"label": lab, "sampler": rs[0]["sampler"], "randomize": rs[0]["randomize"],
+               "options": rs[0].get("options", "") or "", "spp": spp,
                "seconds": float(np.mean(secs)),
                "relmse": float(np.mean([float(r["relmse"]) for r in rs])),
                "samples_per_s": float(np.mean([float(r["samples_per_s"]) for r in rs]))}

@@ -49,7 +49,7 @@ class ViewData:
 
 def single_view(spec, dims, n, *, seed=0, start=0, grid=None, split=None):
     pts = projection.projection_points(spec, dims, n, seed=seed, start=start)
-    g = projection.make_grid(spec.sampler, dims, n, grid, split)
+    g = projection.make_grid(spec.sampler, dims, n, grid, split, spec.options)
     title = f"{spec.label}  dims {dims[0]},{dims[1]}  n={n}" + (f"  seed={seed}" if spec.randomize != "none" else "")
     if start:
         title += f"  start={start}"
@@ -80,20 +80,23 @@ def correlated_note(data, limit=8):
             f"{shown}{more}")
 
 
-def scene_view(spec, scene_path, pixel, dims_text, spp, *, seed=0, **render_given):
-    """Render ``spp`` samples of a scene and return the values it consumed at ``pixel``
-    (render settings: those given, else the scene file's, else the tracer's, as ``render``)."""
-    from .. import load_scene, render
+def scene_view(spec, scene, pixel, dims_text, spp, *, seed=0, scene_name=None, **render_given):
+    """Render ``spp`` samples of ``scene`` (a Scene, or a scene file's path) and return the
+    values it consumed at ``pixel``; ``scene_name`` names it in messages (default: its source).
+    Render settings: those given, else the scene file's, else the tracer's, as ``render``."""
+    from .. import Scene, load_scene, render
     from .specs import parse_pair
-    scene = load_scene(scene_path)
+    if not isinstance(scene, Scene):
+        scene_name = scene_name or str(scene)
+        scene = load_scene(scene)
     w, h = scene.camera.width, scene.camera.height
     x, y = pixel
     if not (0 <= x < w and 0 <= y < h):
-        raise ValueError(f"--pixel {x},{y} is outside the {w}x{h} image of {scene_path}")
+        raise ValueError(f"--pixel {x},{y} is outside the {w}x{h} image of {scene_name or scene.source}")
     from ..render_settings import resolve_settings
-    settings = resolve_settings(render_given, scene.render, scene_name=scene_path).settings
-    res = render(scene, sampler=spec.sampler, randomize=spec.randomize, spp=spp, seed=seed, record_pixel=(x, y),
-                 **settings.render_kwargs())
+    settings = resolve_settings(render_given, scene.render, scene_name=scene_name or scene.source).settings
+    res = render(scene, sampler=spec.sampler, randomize=spec.randomize, sampler_options=spec.options_dict, spp=spp,
+                 seed=seed, record_pixel=(x, y), **settings.render_kwargs())
     names = list(res.dimension_names)
     rec = np.asarray(res.recorded, np.float64)[:, :len(names)]
     i, j = parse_pair(dims_text, flag="--dims", names=names)

@@ -109,6 +109,7 @@ class SamplerContext:
     height: int = 1
     set_size: int = 0
     entries: object = field(default=None, repr=False, compare=False)
+    warnings: tuple = field(default=(), compare=False)    # the sampler's notes on this configuration
 
     @property
     def args(self):
@@ -117,8 +118,10 @@ class SamplerContext:
 
     @property
     def label(self) -> str:
-        """``sampler:randomize``, the one label format (CLI specs, studies, plots)."""
-        return f"{self.name}:{self.randomize}"
+        """``sampler{options}:randomize``, the one label format (CLI specs, studies, plots)."""
+        from ..labels import sampler_label
+        from .sampler_text import own_options
+        return sampler_label(self.name, self.randomize, own_options(self.name, self.options))
 
     @property
     def ip_random_dims(self) -> bool:
