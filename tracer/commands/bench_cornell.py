@@ -48,6 +48,18 @@ def _scene(args, tmp):
     return load_scene(export_blend_scene(blend, tmp)), blend
 
 
+def _check_arguments(args):
+    """Every argument checked before anything compiles (a fresh cache compiles for minutes)."""
+    from ..experiments.sources import check_counts
+    from ..experiments.specs import parse_sampler_spec
+    from ..render_settings import RenderSettings, check_int, checked
+    check_int("--spp", args.spp, 1, 1 << 24)
+    checked(RenderSettings(integrator=args.integrator, max_depth=args.max_depth, threads=args.threads),
+            {"integrator": "--integrator", "max_depth": "--max-depth", "threads": "--threads"})
+    spec = parse_sampler_spec(args.sampler, flag="--sampler", randomize=args.randomize)
+    check_counts([spec], [args.spp], flag="--spp")
+
+
 def run(args):
     from ..cli import check_render_memory, fit_resolution, parse_resolution
     from .. import render          # the package's function (importing ..render first would rebind it)
@@ -56,6 +68,7 @@ def run(args):
     spp, depth = args.spp, args.max_depth
     if depth < 1:
         raise ValueError(f"--max-depth must be >= 1 for the Cycles comparison (bounces = max depth - 1), got {depth}")
+    _check_arguments(args)
     with tempfile.TemporaryDirectory() as tmp:
         scene, blend = _scene(args, tmp)
         w, h = fit_resolution(parsed, scene.camera.width, scene.camera.height)

@@ -193,7 +193,7 @@ def cmd_render(args):
     check_output_path(args.output, ".exr", "-o")
     if args.png:
         check_output_path(args.png, ".png", "--png")
-    parsed = parse_resolution(args.resolution) if args.resolution else None
+    parsed = parse_resolution(args.resolution) if args.resolution is not None else None
     scene = _load(args.scene)
     cam = scene.camera
     if parsed:
@@ -249,7 +249,7 @@ def _time_to_error(args):
     from ..experiments.specs import parse_int_list, parse_sampler_specs
     from ..experiments.time_to_error import DEFAULT_BLEND, Settings, run_time_to_error
     settings = Settings(blend=args.blend or DEFAULT_BLEND, output=args.output,
-                        spps=parse_int_list(args.spp or "64,256,1024", flag="--spp"),
+                        spps=parse_int_list("64,256,1024" if args.spp is None else args.spp, flag="--spp"),
                         samplers=parse_sampler_specs(args.samplers), resolution=parse_resolution(args.resolution),
                         bounces=args.bounces, integrator=args.integrator, reference_spp=args.reference_spp,
                         reference_cache=args.reference_cache, repeats=args.repeats, threads=args.threads,

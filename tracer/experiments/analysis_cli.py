@@ -5,6 +5,7 @@ exit status 2 from tracer.cli).
 """
 from __future__ import annotations
 
+import math
 import os
 
 from .cli import _announce, _level, _out_dir, _progress, add_render_setting_arguments, load_scene_arg, render_given
@@ -16,14 +17,20 @@ def _spec(text, flag):
     return parse_sampler_spec(text, flag=flag)
 
 
+# Radial annuli of the spectrum (integer frequency units): far below 1 the profile has more annuli
+# than grid frequencies (1e-300 asked for 1e300 of them); above 10^4 one annulus covers every grid.
+MIN_BIN_WIDTH, MAX_BIN_WIDTH = 0.01, 1e4
+
+
 # -------------------------------------------------------------------- spectrum
 def _cmd_spectrum(args):
     from . import spectrum
     spec = _spec(args.sampler, "SAMPLER")
     if args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
-    if not args.bin_width > 0:
-        raise ValueError(f"--bin-width must be > 0, got {args.bin_width}")
+    if not (math.isfinite(args.bin_width) and MIN_BIN_WIDTH <= args.bin_width <= MAX_BIN_WIDTH):
+        raise ValueError(f"--bin-width must be in [{MIN_BIN_WIDTH:g}, {MAX_BIN_WIDTH:g}] (integer frequency units), "
+                         f"got {args.bin_width}")
     out = _out_dir(args.output)
     if args.scene:
         if not args.pixel:

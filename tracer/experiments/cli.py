@@ -15,6 +15,7 @@ from ..labels import is_sampler_label
 from .specs import parse_int_list, parse_pair, parse_range_upper, parse_sampler_spec, parse_sampler_specs
 
 VIEW_SIZES = (64, 8192)       # --size: the raster backend's smallest legible plot .. a sane largest
+MAX_VIEW_POINTS = 1 << 22     # -n: more points than an 8192^2 plot has pixels to tell apart
 
 
 def _level(text):
@@ -310,6 +311,9 @@ def _cmd_view(args):
         raise ValueError(f"--size must be in [{VIEW_SIZES[0]}, {VIEW_SIZES[1]}] pixels, got {args.size}")
     if args.start < 0:
         raise ValueError(f"--start must be >= 0, got {args.start}")
+    if args.n is not None and not 1 <= args.n <= MAX_VIEW_POINTS:
+        raise ValueError(f"-n must be in [1, {MAX_VIEW_POINTS}] (a projection of more points shows no more), "
+                         f"got {args.n}")
     grid = None
     if args.grid is not None:
         if args.grid == "auto":

@@ -70,6 +70,10 @@ def parse_address(text):
             n = 0
         if n < 1:
             raise ValueError(f"--cluster {text}: local:N needs a worker count N >= 1")
+        cores = os.cpu_count() or 1
+        if n > cores:
+            raise ValueError(f"--cluster {text}: {n} worker processes on this computer's {cores} cores; local:N "
+                             f"takes at most {cores} (a scheduler's address, tcp://HOST:PORT, reaches more)")
         return "local", n
     if text.startswith(("tcp://", "tls://")):
         host, _, port = text.split("://", 1)[1].rpartition(":")

@@ -43,7 +43,14 @@ import numpy as np
 
 from ..labels import sampler_label
 MIN_SEEDS = 3
+MAX_BOUNCES = 64          # --bounces: groups of their own (later bounces form one group)
 MAX_MASK_DIMS = 8192      # the last group reaches this far (paths deeper than it are hashed anyway)
+
+
+def _check_bounces(bounces):
+    if isinstance(bounces, bool) or not isinstance(bounces, int) or not 0 <= bounces <= MAX_BOUNCES:
+        raise ValueError(f"--bounces must be an integer in [0, {MAX_BOUNCES}] (later bounces form one group), "
+                         f"got {bounces!r}")
 
 
 def group_name(dim_name):
@@ -79,8 +86,7 @@ def dimension_groups(layout, bounces, *, max_dims=MAX_MASK_DIMS):
     list of (str, list of int)
         Group names and their dimension indices, in layout order.
     """
-    if bounces < 0:
-        raise ValueError(f"--bounces must be >= 0, got {bounces}")
+    _check_bounces(bounces)
     names = layout.names(bounces)
     groups = {}
     for d, n in enumerate(names):
@@ -225,6 +231,7 @@ def run_dimensions(scene, spec, spp, seeds, *, bounces=3, level=0.95, indices=Tr
         raise ValueError(f"--spp must be >= 1, got {spp}")
     if int(index_spp) < 1:
         raise ValueError(f"--index-spp must be >= 1, got {index_spp}")
+    _check_bounces(bounces)
     from .sources import is_randomized
     if not is_randomized(spec):
         raise ValueError(f"sampler {spec.label}: seeds do not change its points (randomization "

@@ -172,6 +172,11 @@ class SpectrumResult:
         return -10.0 * math.log10(self.realizations)
 
 
+# The periodogram costs n (2 kmax + 1)^2 complex multiply-adds per realization; beyond this many
+# in all a run takes hours on any machine (a 2-core machine does about 2e9 a second).
+MAX_SPECTRUM_WORK = 1e12
+
+
 def _check_counts(n, realizations, kmax):
     if int(n) < 1:
         raise ValueError(f"-n must be >= 1, got {n}")
@@ -179,6 +184,12 @@ def _check_counts(n, realizations, kmax):
         raise ValueError(f"--realizations must be >= 1, got {realizations}")
     if kmax is not None and not 1 <= int(kmax) <= MAX_KMAX:
         raise ValueError(f"--kmax must be in [1, {MAX_KMAX}], got {kmax}")
+    k = default_kmax(n) if kmax is None else int(kmax)
+    work = float(n) * (2 * k + 1) ** 2 * int(realizations)
+    if work > MAX_SPECTRUM_WORK:
+        raise ValueError(f"-n {n} with --kmax {k} and --realizations {realizations}: the periodograms need about "
+                         f"{work:.1e} complex multiply-adds (hours; at most {MAX_SPECTRUM_WORK:.0e}); lower -n, "
+                         "--kmax or --realizations")
 
 
 def sampler_spectrum(spec, dims, n, realizations, *, kmax=None, seed=0, bin_width=1.0):

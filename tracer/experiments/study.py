@@ -81,6 +81,7 @@ REFERENCE_SEED = 7919
 DEFAULT_REFERENCE_SAMPLER = "sobol:owen"
 MAX_SEEDS = 1 << 16           # --seeds: beyond this a study would not finish (and its seeds list fill memory)
 MAX_RENDERS = 1 << 20         # curves x spp values x seeds
+MAX_SPP = 1 << 24             # render()'s limit on spp (also of a reference split)
 
 
 # ------------------------------------------------------------------------ curves
@@ -565,6 +566,8 @@ def _check_scope(specs, spps, seeds, outlines):
         raise ValueError("--samplers: no sampler given")
     if not spps:
         raise ValueError("--spp: no value given")
+    if max(spps) > MAX_SPP:
+        raise ValueError(f"--spp: at most {MAX_SPP} samples per pixel (render's limit), got {max(spps)}")
     total = len(specs) * len(outlines) * len(spps) * int(seeds)
     if total > MAX_RENDERS:
         raise ValueError(f"--samplers x --outline-samples x --spp x --seeds is {total} renders, more than "
@@ -670,10 +673,10 @@ def run_study(scene, specs, spps, seeds, outdir, *, reference="auto", reference_
         raise ValueError(f"--target-rmse must be a finite number > 0, got {target_rmse}")
     if reference_spp is not None:
         from ..render_settings import check_int
-        reference_spp = check_int("--reference-spp", reference_spp, 1, 1 << 24)
+        reference_spp = check_int("--reference-spp", reference_spp, 1, REFERENCE_SPLITS * MAX_SPP)
     given_ref = None
     plan = None
-    rspp = reference_spp or max(16 * max(spps), 256)
+    rspp = reference_spp or min(max(16 * max(spps), 256), REFERENCE_SPLITS * MAX_SPP)
     if reference == "cycles":
         if not scene_path or not str(scene_path).endswith(".blend"):
             raise ValueError("--reference cycles needs a .blend SCENE (Cycles renders the same file)")

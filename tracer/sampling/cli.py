@@ -112,14 +112,23 @@ def load_points(path) -> np.ndarray:
         elif p.suffix.lower() == ".csv":
             with open(p) as fh:
                 first = fh.readline()
-            skip = 0 if first and all(_is_number(t) for t in first.strip().split(",")) else 1
-            x = np.loadtxt(p, delimiter=",", skiprows=skip, ndmin=2)
+            if not first.strip():
+                raise ValueError("the file holds no points")
+            skip = 0 if all(_is_number(t) for t in first.strip().split(",")) else 1
+            import warnings
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")          # numpy's "empty input file" warning: an error line
+                x = np.loadtxt(p, delimiter=",", skiprows=skip, ndmin=2)
         else:
             raise ValueError(f"discrepancy: file {str(p)!r} must be .npy or .csv")
-    except ValueError as exc:
+    except (ValueError, EOFError, OSError, UserWarning) as exc:
         if str(exc).startswith("discrepancy:"):
             raise
-        raise ValueError(f"discrepancy: cannot read points from {str(p)!r}: {exc}") from None
+        why = "the file is empty" if isinstance(exc, EOFError) else str(exc)
+        raise ValueError(f"discrepancy: cannot read points from {str(p)!r}: {why}") from None
+    if not isinstance(x, np.ndarray) or x.dtype.kind not in "fiub":
+        kind = x.dtype if isinstance(x, np.ndarray) else type(x).__name__
+        raise ValueError(f"discrepancy: {str(p)!r} holds {kind} values; points must be real numbers")
     return x
 
 

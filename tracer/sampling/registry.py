@@ -18,6 +18,7 @@ from .sampler_text import read_sampler
 from .tables import BuildConfig, TableWriter
 
 MAX_SEED = (1 << 63) - 1
+MAX_IMAGE_SIDE = 1 << 16      # the renderer's largest film side (tracer.cli.MAX_SIDE)
 _MODULES: dict = {}          # sampler name -> imported module
 
 
@@ -123,8 +124,8 @@ def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=
         raise ValueError(f"seed must be >= 0, got {seed}")
     seed = _check_int("seed", seed, 0, MAX_SEED)
     n = _check_int("n", n, 0)
-    width = _check_int("width", width, 1)
-    height = _check_int("height", height, 1)
+    width = _check_int("width", width, 1, MAX_IMAGE_SIDE)
+    height = _check_int("height", height, 1, MAX_IMAGE_SIDE)
     user_options = dict(options)
     decorrelate = bool(options.pop("decorrelate", True))
     random_dims = _random_dims_mask(options.pop("random_dims", None))
