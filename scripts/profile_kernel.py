@@ -46,7 +46,7 @@ from tracer.emitter_edges import lattice_generator
 from tracer.kernel_args import (S_NONFINITE, S_RAYS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE,
                                 O_OUTLINE_SAMPLES, O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH, F_RR_THRESHOLD,
                                 FilmArgs, make_settings, sampler_args, scene_args)
-from tracer.layout import LY_BASE, LY_BLOCK, LY_CHOICE, LY_LIGHT
+from tracer.layout import LY_BLOCK, LY_CAMERA, LY_CHOICE, LY_LIGHT
 from tracer.lights import sample_light, select_light
 from tracer.render import OUTLINE_SAMPLES, RR_CAP_DEPTH, RR_THRESHOLD, SAFETY_DEPTH
 from tracer.sampling import make_context
@@ -121,13 +121,13 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
     n_lights = lights.shape[0]
     outline = opts[O_OUTLINE_SAMPLES] > 1 and scene.emitter_px[y, x] != 0
     outline_nee = nee and n_lights > 0 and max_depth != 0
-    n_base = layout[LY_BASE]
+    n_camera = layout[LY_CAMERA]
     c0 = cycles()
-    sample_block_inline(ip, tu, tf, x, y, idx, 0, K._bounce_base(layout, K.PREFETCH_BOUNCES + 1), key, ubuf)
-    K._record(ubuf, 0, n_base, rec, rec_row)
+    sample_block_inline(ip, tu, tf, x, y, idx, 0, K._prefetch_count(layout), key, ubuf)
+    K._record(ubuf, 0, n_camera, rec, rec_row)
     c1 = cycles()
     prof[y, P_SAMPLER] += c1 - c0
-    top = n_base
+    top = n_camera
     o, d = K.camera_ray(scene.cam, layout, ubuf, x, y, film.width, film.height)
     prof[y, P_CAMERA] += cycles() - c1
     L = (0.0, 0.0, 0.0)

@@ -73,7 +73,8 @@ def test_r2_renders_and_points_match_the_values_the_renderer_consumed(r2):
     rec = np.asarray(res.recorded)
     dims = min(rec.shape[1], 8)
     pts = tracer.points(r2, 8, dims, seed=5, pixel=(4, 3), width=12, height=10)
-    np.testing.assert_array_equal(rec[:, :dims], pts)
+    used = [d for d in range(dims) if not res.dimension_names[d].endswith(".pad")]   # no path consumes a pad
+    np.testing.assert_array_equal(rec[:, used], pts[:, used])
     # the same expected image as an independent-random render: image means within 4 standard errors
     # (each from the per-pixel sample variance of its own render)
     def mean_and_se(sampler):

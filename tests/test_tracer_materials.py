@@ -129,17 +129,19 @@ def test_layout_holds_only_what_the_scene_needs():
     s.camera.shutter = (0.0, 0.5)
     r = tracer.render(s, sampler="random", spp=1, integrator="nee", rr_start_depth=2, max_depth=3)
     # The square light is one rectangle light: no choice between its two triangles.
-    assert r.layout.names(2) == ["pixel.x", "pixel.y", "lens.u", "lens.v", "time",
+    # Spans of odd length (the camera's five, bounce 2's five) end with a pad (issue 26).
+    assert r.layout.names(2) == ["pixel.x", "pixel.y", "lens.u", "lens.v", "time", "camera.pad",
                                  "bounce1.light.u", "bounce1.light.v", "bounce1.bsdf.u", "bounce1.bsdf.v",
                                  "bounce2.light.u", "bounce2.light.v", "bounce2.bsdf.u", "bounce2.bsdf.v",
-                                 "bounce2.rr"]
-    assert r.layout.describe(8) == "bounce 1 · BSDF v"
-    assert r.layout.bounce_base(3) == 14
+                                 "bounce2.rr", "bounce2.pad"]
+    assert r.layout.describe(9) == "bounce 1 · BSDF v"
+    assert r.layout.describe(15) == "bounce 2 · pad (unused)"
+    assert r.layout.bounce_base(3) == 16
     # A second light adds the choice, after the bounce's 2-D pairs.
     s.lights = [Light("point", position=(0, 0, 1), intensity=(1, 1, 1))]
     r = tracer.render(s, sampler="random", spp=1, integrator="nee", rr_start_depth=2, max_depth=3)
-    assert r.layout.names(2)[5:] == ["bounce1.light.u", "bounce1.light.v", "bounce1.bsdf.u", "bounce1.bsdf.v",
-                                     "bounce1.light.choice",
+    assert r.layout.names(2)[6:] == ["bounce1.light.u", "bounce1.light.v", "bounce1.bsdf.u", "bounce1.bsdf.v",
+                                     "bounce1.light.choice", "bounce1.pad",
                                      "bounce2.light.u", "bounce2.light.v", "bounce2.bsdf.u", "bounce2.bsdf.v",
                                      "bounce2.light.choice", "bounce2.rr"]
     # One point light only: no light choice and no light position dimensions.

@@ -67,7 +67,7 @@ def test_a_quad_of_one_emitter_is_one_rectangle_light():
     assert list(a.tri_i[:, TI_LIGHT]) == [0, 0]
     assert a.lights[0, L_AREA] == pytest.approx(0.7 * 0.5, rel=1e-12)
     assert a.layout("nee", 1).names(1) == ["pixel.x", "pixel.y", "bounce1.light.u", "bounce1.light.v",
-                                           "bounce1.bsdf.u", "bounce1.bsdf.v", "bounce1.rr"]
+                                           "bounce1.bsdf.u", "bounce1.bsdf.v", "bounce1.rr", "bounce1.pad"]
 
 
 @pytest.mark.parametrize("case", ["parallelogram", "two materials", "folded", "switched off"])

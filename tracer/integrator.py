@@ -47,8 +47,8 @@ from .frame import orthonormal_basis, to_local, to_world
 from .kernel_args import (A_SUM, A_SUM_SQ, F_RR_THRESHOLD, N_ACCUM_MOMENTS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE,
                           O_OUTLINE_LATTICE, O_OUTLINE_SAMPLES, O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH,
                           S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS, S_TRUNCATED)
-from .layout import (DIM_PIXEL_X, DIM_PIXEL_Y, LY_BASE, LY_BLOCK, LY_BSDF, LY_CHOICE, LY_COMP, LY_LENS, LY_LIGHT,
-                     LY_RR_START)
+from .layout import (DIM_PIXEL_X, DIM_PIXEL_Y, LY_BASE, LY_BLOCK, LY_BSDF, LY_CAMERA, LY_CHOICE, LY_COMP, LY_LENS,
+                     LY_LIGHT, LY_RR_START, LY_SPAN, LY_SPAN_RR)
 from .lights import (L_CAMERA_VISIBLE, L_RGB, L_TRI, L_TYPE, LIGHT_RECT, LIGHT_TRIANGLE, area_light_pdf,
                      hittable_light_emission, sample_light, select_light, selection_pmf)
 from .sampling.context import IP_MAX_DIMS
@@ -68,10 +68,11 @@ _STEP = dict(cache=True, nogil=True, inline="always")
 # ---------------------------------------------------------------- small helpers
 
 # The camera's dimensions and those of the first PREFETCH_BOUNCES bounces are drawn in one
-# sampler call (they are contiguous, see tracer.layout): a call costs about as much as
-# eight values (the entry's arguments and set-up), and nearly every path that leaves
-# the camera bounces.  Values are a function of the dimension alone, so the image is
-# the same; only what a path consumes is recorded and counted.
+# sampler call (they are contiguous, with the pads of the camera's and the first bounces'
+# spans between them, see tracer.layout): a call costs about as much as eight values
+# (the entry's arguments and set-up), and nearly every path that leaves the camera
+# bounces.  Values are a function of the dimension alone, so the image is the same;
+# only what a path consumes is recorded and counted.
 PREFETCH_BOUNCES = 2
 
 
@@ -88,7 +89,7 @@ def _record(ub, d0, count, rec, rec_row):
 def ubuf_size(layout):
     """Entries of the per-path buffer of sample values: the prefetched dimensions
     (camera and the first PREFETCH_BOUNCES bounces), or a later bounce's block."""
-    return max(_bounce_base(layout, PREFETCH_BOUNCES + 1), layout[LY_BLOCK] + 1)
+    return max(_prefetch_count(layout), layout[LY_BLOCK] + 1)
 
 
 @njit(**_STEP)
@@ -101,10 +102,19 @@ def _mis(pa, pb, power):
 
 @njit(**_STEP)
 def _bounce_base(layout, k):
-    """First dimension of bounce k (see DimensionLayout.bounce_base)."""
+    """First dimension of bounce k (see DimensionLayout.bounce_base): the camera's
+    span, then the even spans of bounces 1 .. k-1 (those from rr_start on hold rr)."""
     rr_start = layout[LY_RR_START]
-    rr = max(0, k - rr_start) if rr_start > 0 else 0
-    return layout[LY_BASE] + (k - 1) * layout[LY_BLOCK] + rr
+    plain = k - 1 if rr_start <= 0 else min(k - 1, rr_start - 1)
+    return layout[LY_BASE] + plain * layout[LY_SPAN] + (k - 1 - plain) * layout[LY_SPAN_RR]
+
+
+@njit(**_STEP)
+def _prefetch_count(layout):
+    """Dimensions drawn with the camera's: up to the last one bounce PREFETCH_BOUNCES
+    consumes (the pads between the spans included, the last span's own pad not)."""
+    k = PREFETCH_BOUNCES
+    return _bounce_base(layout, k) + layout[LY_BLOCK] + (1 if _roulette_at(layout, k) else 0)
 
 
 @njit(**_STEP)
@@ -515,10 +525,10 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
     # end of a path that ended at its camera ray.
     outline = opts[O_OUTLINE_SAMPLES] > 1 and scene.emitter_px[y, x] != 0
     outline_nee = nee and n_lights > 0 and max_depth != 0
-    n_base = layout[LY_BASE]
-    sample_block_inline(ip, tu, tf, x, y, idx, 0, _bounce_base(layout, PREFETCH_BOUNCES + 1), key, ubuf)
-    _record(ubuf, 0, n_base, rec, rec_row)
-    top = n_base
+    n_camera = layout[LY_CAMERA]
+    sample_block_inline(ip, tu, tf, x, y, idx, 0, _prefetch_count(layout), key, ubuf)
+    _record(ubuf, 0, n_camera, rec, rec_row)
+    top = n_camera
     o, d = camera_ray(scene.cam, layout, ubuf, x, y, film.width, film.height)
     L = (0.0, 0.0, 0.0)
     beta = (1.0, 1.0, 1.0)

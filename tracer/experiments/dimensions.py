@@ -42,6 +42,7 @@ import time
 import numpy as np
 
 from ..labels import sampler_label
+from ..layout import is_pad
 MIN_SEEDS = 3
 MAX_MASK_DIMS = 8192      # the last group reaches this far (paths deeper than it are hashed anyway)
 
@@ -77,14 +78,17 @@ def dimension_groups(layout, bounces, *, max_dims=MAX_MASK_DIMS):
     Returns
     -------
     list of (str, list of int)
-        Group names and their dimension indices, in layout order.
+        Group names and their dimension indices, in layout order; the layout's
+        pads (``camera.pad``, ``bounceK.pad``: no decision consumes them) are in
+        none of bounces 1..B's groups.
     """
     if bounces < 0:
         raise ValueError(f"--bounces must be >= 0, got {bounces}")
     names = layout.names(bounces)
     groups = {}
     for d, n in enumerate(names):
-        groups.setdefault(group_name(n), []).append(d)
+        if not is_pad(n):           # a pad is consumed by no decision: nothing to randomize
+            groups.setdefault(group_name(n), []).append(d)
     out = list(groups.items())
     first_rest = layout.bounce_base(bounces + 1)
     out.append((f"bounce{bounces + 1}+", list(range(first_rest, max(first_rest + 1, max_dims)))))
