@@ -1,16 +1,25 @@
 """Every 2-D decision of a path starts at an even dimension (issue 26), so that a
-pair-padded sampler gives it one of its 2-D sets.
+pair-padded sampler gives it one of its 2-D sets (dimensions 2p, 2p + 1).
 
 The check is on the values the renderer consumed (``record_pixel``): for every
 2-D decision -- the pixel position, the lens position, and at every bounce the
-light position (``nee``) and the BSDF direction -- the N = 2^m recorded (u, v)
-pairs of one pixel must form a (0, m, 2)-net in base 2: every elementary
-interval [i / 2^a, (i + 1) / 2^a) x [j / 2^b, (j + 1) / 2^b) with a + b = m
-holds exactly one point.  That is an exact integer count, which pmj02
-(Christensen et al. 2018, with or without its digit shift or Owen scrambling)
-and the padded Owen-scrambled Sobol' pairs (Burley 2020) guarantee for each of
-their 2-D sets, and which two values from two different sets fail (for N = 64
-the chance that two independent 64-point sets pass all seven counts is nil).
+light position (``nee``) and the BSDF direction -- the N = 64 = 2^m recorded
+(u, v) pairs of one pixel must form the sampler's 2-D construction, counted
+exactly in integers:
+
+* a (0, m, 2)-net in base 2 -- every elementary interval
+  [i / 2^a, (i + 1) / 2^a) x [j / 2^b, (j + 1) / 2^b) with a + b = m holds
+  exactly one point -- for pmj02 (Christensen et al. 2018; a digit shift or
+  Owen scrambling keeps nets), the padded Owen-scrambled Sobol' pairs (Burley
+  2020), padded pmj02, ZSobol and the two blue-noise samplers;
+* one point in each cell of the jittered 8 x 8 grid for ``stratified``;
+* that grid and 64 strata along each axis for ``cmj`` (Kensler 2013).
+
+Under the old layout (one span after the other without alignment, commit
+986e4b0) 966 of the 1159 tests of this file failed; of its 2-D decisions at odd dimensions, the values failed
+these counts for every sampler but the unrandomized ``stratified`` and ``cmj``,
+whose 2-D sets are all the same set (so that the v of one and the u of the next
+make a transposed copy of it).
 
 The scenes are a closed box whose walls reflect with albedo 1 (one wall emits),
 seen from inside: every path stays alive (throughput 1, so Russian roulette at
