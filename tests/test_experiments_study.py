@@ -132,17 +132,27 @@ def test_study_summary_fields(done_study):
     assert js["run"]["complete"] is True
 
 
-def test_random_rmse_halves_with_4x_spp(done_study):
+@pytest.fixture(scope="module")
+def mc_study(scene, tmp_path_factory):
+    """The random sampler alone at spp 2 and 8 over 24 seeds (its own study: the shared one's 3
+    seeds give a tolerance too wide to tell a rate)."""
+    outdir = str(tmp_path_factory.mktemp("mc"))
+    summary = st.run_study(scene, parse_sampler_specs("random"), [2, 8], 24, outdir, reference="auto",
+                           reference_spp=512, plots=False)
+    return summary, outdir
+
+
+def test_random_rmse_halves_with_4x_spp(mc_study):
     # MC: RMSE(8) / RMSE(2) = 1/2 -- a reference-noise floor or per-seed correlation would break it.
     # Tolerance: 4 standard errors of the ratio, from the spread of the per-seed squared errors
     # (delta method: rel. SE of sqrt(m8 / m2) = 1/2 sqrt((se8 / m8)^2 + (se2 / m2)^2)).
-    summary, outdir, _ = done_study
+    summary, outdir = mc_study
     per = {p["spp"]: p["rmse"] for p in summary["random:none"]["per_spp"]}
     rel = []
     for spp in (2, 8):
         mse = np.array([float(r["rmse"]) ** 2 for r in _rows(outdir)
                         if r["sampler"] == "random" and int(r["spp"]) == spp])
-        assert len(mse) == SEEDS
+        assert len(mse) == 24
         rel.append(mse.std(ddof=1) / math.sqrt(len(mse)) / mse.mean())
     tolerance = 4.0 * 0.5 * math.hypot(*rel)
     assert tolerance < 0.5              # still tells 1/2 from 1 (no gain) and 1/4
