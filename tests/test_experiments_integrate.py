@@ -233,7 +233,7 @@ def test_cli_integrate_writes_files(tmp_path):
     (["--integrand", "bogus"], "argument --integrand: invalid choice: 'bogus'"),
     (["--n", "0,16"], "--n: values must be >= 1, got 0"),
     (["--n", "16..x"], "--n: cannot read '16..x'"),
-    (["--randomizations", "0"], "--randomizations must be >= 1, got 0"),
+    (["--randomizations", "0"], "--randomizations must be in [1, 65536], got 0"),
     (["--samplers", "sobol:nonsense"], "sobol"),
     (["--samplers", "nosuchsampler"], "unknown sampler 'nosuchsampler'"),
     (["--dims", "0"], "--dims must be >= 1, got 0"),

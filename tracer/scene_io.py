@@ -478,6 +478,8 @@ def load_scene(path) -> Scene:
         _no_unknown(c, ld, f, {"type", "name", "position", "direction", "intensity", "irradiance",
                                 "cone_angle", "blend", "angle", "radius", "camera_visible"})
         kind = c.get(ld, "type", f)
+        if not isinstance(kind, str):
+            c.fail(f"{f}.type", f"expected one of {', '.join(LIGHT_TYPES)}, got {quoted(kind)}")
         for key in LIGHT_REQUIRED.get(kind, ()):
             c.get(ld, key, f)                        # a light without its intensity is not "0 by default"
         if "name" in ld and not isinstance(ld["name"], str):

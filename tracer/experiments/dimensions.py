@@ -44,6 +44,7 @@ import numpy as np
 from ..labels import sampler_label
 from ..layout import is_pad
 MIN_SEEDS = 3
+MAX_SEEDS = 1 << 16       # as a study's --seeds: more would not finish
 MAX_BOUNCES = 64          # --bounces: groups of their own (later bounces form one group)
 MAX_MASK_DIMS = 8192      # the last group reaches this far (paths deeper than it are hashed anyway)
 
@@ -229,12 +230,12 @@ def run_dimensions(scene, spec, spp, seeds, *, bounces=3, level=0.95, indices=Tr
         ``mse_full``, ``seconds`` and the settings.
     """
     from .sources import resolve
-    if int(seeds) < MIN_SEEDS:
-        raise ValueError(f"--seeds must be >= {MIN_SEEDS} (the interval is a jackknife over seeds), got {seeds}")
-    if int(spp) < 1:
-        raise ValueError(f"--spp must be >= 1, got {spp}")
-    if int(index_spp) < 1:
-        raise ValueError(f"--index-spp must be >= 1, got {index_spp}")
+    if not MIN_SEEDS <= int(seeds) <= MAX_SEEDS:
+        raise ValueError(f"--seeds must be in [{MIN_SEEDS}, {MAX_SEEDS}] (the interval is a jackknife over seeds), "
+                         f"got {seeds}")
+    from ..render_settings import check_int
+    check_int("--spp", spp, 1, 1 << 24)                 # render()'s limit, before anything renders
+    check_int("--index-spp", index_spp, 1, 1 << 24)
     _check_bounces(bounces)
     from .sources import is_randomized
     if not is_randomized(spec):

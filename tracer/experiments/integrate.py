@@ -25,6 +25,7 @@ from .provenance import provenance
 from .runner import Cancelled, add_baseline_ratios, add_predictions, fit_warnings, series_summary, stats_row, stop_check
 from .store import ResultTable, check_run_config, folder_lock, interrupts_deferred, write_json
 
+MAX_RANDOMIZATIONS = 1 << 16      # as a study's --seeds: more would not finish
 RESULT_COLUMNS = ["sampler", "randomize", "options", "n", "rmse", "bias", "seconds", "rmse_lo", "rmse_hi", "bias_se",
                   "log_rmse_se", "mean", "exact", "replicates", "points_per_s", "seconds_se"]
 KH_COLUMNS = ["sampler", "randomize", "options", "n", "replicate", "abs_error", "star_discrepancy", "variation",
@@ -86,8 +87,8 @@ def run_integrate(integrand, dims, specs, ns, randomizations, outdir, *, seed=0,
         False when the run was cancelled or interrupted.
     """
     f = make_integrand(integrand, dims, a=a, u=u)
-    if randomizations < 1:
-        raise ValueError(f"--randomizations must be >= 1, got {randomizations}")
+    if not 1 <= randomizations <= MAX_RANDOMIZATIONS:
+        raise ValueError(f"--randomizations must be in [1, {MAX_RANDOMIZATIONS}], got {randomizations}")
     if seed < 0:
         raise ValueError(f"--seed must be >= 0, got {seed}")
     if not specs:
