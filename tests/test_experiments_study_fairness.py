@@ -308,3 +308,21 @@ def test_two_quick_interrupts_still_write_the_summary_and_stale_temporaries_go(t
     assert proc.returncode == 130, err
     js = json.loads((out / "summary.json").read_text())
     assert js["run"]["complete"] is False and js["run"]["rows"] == len(_rows(str(out)))
+
+
+def test_the_scene_is_stored_as_named_so_a_resume_from_another_folder_works(tmp_path, monkeypatch):
+    """`study cornell` stored the keyword as an absolute path of the working directory, so a resume
+    from another directory was refused as another experiment; the name as typed is stored now."""
+    out = tmp_path / "run"
+    argv = ["study", "cornell", "--samplers", "random", "--spp", "1", "--seeds", "1", "--resolution", "8",
+            "--reference-spp", "8", "-o", str(out), "-q", "--no-plots"]
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    monkeypatch.chdir(tmp_path / "a")
+    rc, _, err = run_cli(argv)
+    assert rc == 0, err
+    assert json.loads((out / "run.json").read_text())["fixed"]["scene"] == "cornell"
+    monkeypatch.chdir(tmp_path / "b")
+    rc, _, err = run_cli(argv[:argv.index("--seeds") + 1] + ["2"] + argv[argv.index("--seeds") + 2:])
+    assert rc == 0, err
+    assert len(_rows(str(out))) == 2
