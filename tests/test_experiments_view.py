@@ -231,7 +231,7 @@ def test_cli_scene_pixel(tiny_scene_file, tmp_path):
     (["view", "sobol", "--pairs", "2..5", "-n", "16", "-o", "x.png"], "starts at dimension 0"),
     (["view", "sobol", "--dims", "0,1", "-n", "16", "--pixel", "1,1", "-o", "x.png"], "--pixel needs --scene"),
     (["view", "sobol", "--dims", "0,1", "-n", "16", "--grid", "many", "-o", "x.png"], "--grid must be 'auto'"),
-    (["view", "sobol", "--dims", "0,1", "-n", "0", "-o", "x.png"], "-n must be >= 1, got 0"),
+    (["view", "sobol", "--dims", "0,1", "-n", "0", "-o", "x.png"], "-n must be in [1, 4194304] (a projection of more points shows no more), got 0"),
     (["view", "sobol", "--dims", "0,1", "-n", "16", "--seed", "-1", "-o", "x.png"], "--seed must be >= 0"),
     (["view", "nosuch", "--dims", "0,1", "-n", "16", "-o", "x.png"], "unknown sampler 'nosuch'"),
 ])

@@ -8,6 +8,8 @@ elementary interval with exact integer digits."""
 import itertools
 from math import comb
 
+import re
+
 import numpy as np
 import pytest
 
@@ -332,7 +334,9 @@ def test_global_mapping_errors_and_render():
     import math
     import tracer
     from tracer_scenes import rectangle_irradiance, small_light_scene
-    with pytest.raises(ValueError, match="global mapping supports images up to 65536"):
+    # An image wider than 65536 pixels is refused where every sampler's context is made
+    # (before the global mapping's own digit-count check could run).
+    with pytest.raises(ValueError, match=re.escape("width must be in [1, 65536], got 70000")):
         tracer.points("faure-sequence", 1, 2, mapping="global", width=70000, height=2)
     half, h, le, albedo = 0.05, 1.0, 100.0, 0.5
     expected = albedo / math.pi * le * 4 * rectangle_irradiance(half, half, h)

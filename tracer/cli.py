@@ -193,6 +193,16 @@ def register_sampler_modules(paths):
         print(f"sampler module {path}: registered sampler {name!r}", file=sys.stderr)
 
 
+def _ignore_further_signals(as_program):
+    """The run has been interrupted and its files are on disk: another Ctrl-C (or SIGTERM)
+    while the process ends must not turn exit status 130 into a death by signal.  Only when
+    :func:`main` is the program (``python -m tracer``); a caller in the same process keeps
+    its handlers."""
+    if as_program and threading.current_thread() is threading.main_thread():
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_IGN)
+
+
 def _say(line):
     print(line, file=sys.stderr, flush=True)
 
@@ -201,6 +211,7 @@ def main(argv=None) -> int:
     from . import compile_notice
     from .scene_io import SceneError
     compile_notice.announce = _say       # a cold compile of the kernels says so at once, and how long
+    as_program = argv is None
     try:
         try:
             with _sigterm_unwinds():
@@ -222,8 +233,10 @@ def main(argv=None) -> int:
         print(f"error: {msg}", file=sys.stderr)
         return 2
     except Terminated:
+        _ignore_further_signals(as_program)
         print("terminated", file=sys.stderr)
         return 128 + signal.SIGTERM
     except KeyboardInterrupt:
+        _ignore_further_signals(as_program)
         print("interrupted", file=sys.stderr)
         return 130

@@ -126,7 +126,7 @@ def test_engine_operators_and_viewport_give_the_tracer_the_settings(empty_scene,
     me = SimpleNamespace(report=lambda kind, text: pytest.fail(text))
     assert operators.SAMPLING_LAB_OT_compare_samplers._start(me, bpy.context) is not None
     assert {k: started[k] for k in operators.STUDY_RENDER_ARGUMENTS} == \
-        {k: expected[k] for k in ("integrator", "max_depth", "mapping", "threads")}
+        {k: expected[k] for k in ("integrator", "max_depth", "rr_start_depth", "rr_threshold", "mapping", "threads")}
 
 
 def _sampling_lab_lines(exc):
