@@ -11,9 +11,9 @@ points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options) -> ndarr
 samplers() -> list of sampler descriptions
 discrepancy(points, method) -> float
 """
-__version__ = "0.1.0"
-
 import sys as _sys
+
+from .version import __version__
 
 if "bpy" not in _sys.modules:       # inside Blender the add-on chooses the cache folder
     from . import jit_cache as _jit_cache

@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import __version__, compile_notice
+from . import compile_notice
+from .version import __version__
 from .integrator import render_rows
 from .labels import format_options, sampler_label
 from .kernel_args import (A_SUM, A_SUM_SQ, N_ACCUM, N_ACCUM_MOMENTS, N_STATS, S_DIMS, S_NONFINITE, S_OVERFLOW,

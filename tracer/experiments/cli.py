@@ -400,14 +400,8 @@ def _add_view(sub):
     p.set_defaults(func=_cmd_view)
 
 
-def _add_analysis(sub):
-    from .analysis_cli import register as register_analysis     # spectrum, dimensions (issue 14)
-    register_analysis(sub)
-
-
 def register(sub):
     """Add ``study``, ``integrate`` and ``view`` to the ``python -m tracer`` sub-parsers."""
     _add_study(sub)
     _add_integrate(sub)
     _add_view(sub)
-    _add_analysis(sub)

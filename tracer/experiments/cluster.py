@@ -147,14 +147,14 @@ def _sigint_ignored_by_children():
 
 
 def _remote(name):
-    """A task function that calls ``tracer.experiments.cluster.<name>`` on the worker.
+    """A task function that calls ``tracer.experiments.cluster_tasks.<name>`` on the worker.
 
     Defined in a closure so that cloudpickle ships it by value: it names the
     worker's ``tracer`` package, not the client's (Blender: sampling_lab.tracer).
     """
     def call(*args):
         import importlib
-        return getattr(importlib.import_module("tracer.experiments.cluster"), name)(*args)
+        return getattr(importlib.import_module("tracer.experiments.cluster_tasks"), name)(*args)
     call.__name__ = f"sampling_lab_{name}"
     return call
 
@@ -379,112 +379,6 @@ class IntegrateCluster(_ClusterBase):
             yield (spec, n), r, out
 
 
-# --------------------------------------------------------------- worker side
-_WORKER = {"scenes": {}, "warm": set(), "integrands": {}, "fingerprint": None}
-_RENDER_LOCK = threading.Lock()      # one render at a time per worker process
-
-
-def _check_version(expected):
-    if _WORKER["fingerprint"] is None:
-        from ..jit_cache import source_fingerprint
-        _WORKER["fingerprint"] = source_fingerprint()
-    if _WORKER["fingerprint"] != expected:
-        raise RuntimeError(f"worker {socket.gethostname()} runs other tracer sources (fingerprint "
-                           f"{_WORKER['fingerprint']} in {_tracer_root()}, the client {expected}); refused")
-
-
-def _scene(payload):
-    scene = _WORKER["scenes"].get(payload["digest"])
-    if scene is None:
-        from .. import load_scene
-        with tempfile.TemporaryDirectory(prefix="sampling-lab-scene-") as d:
-            for name, data in payload["files"].items():
-                with open(os.path.join(d, name), "wb") as fh:
-                    fh.write(data)
-            scene = load_scene(os.path.join(d, payload["json"]))
-        _WORKER["scenes"] = {payload["digest"]: scene}      # keep only the current scene
-    return scene
-
-
-def _worker_threads():
-    try:
-        from distributed import get_worker
-        w = get_worker()
-        n = getattr(w, "nthreads", None) or w.state.nthreads
-    except (ImportError, ValueError, AttributeError):
-        n = 1
-    import numba
-    return max(1, min(int(n), int(numba.config.NUMBA_NUM_THREADS)))
-
-
-def _opts(opts):
-    """The render options on this worker: threads = the worker's thread count unless given
-    (and never more than this worker's Numba allows)."""
-    import numba
-    render = opts["render"]
-    threads = min(int(render.get("threads") or _worker_threads()), int(numba.config.NUMBA_NUM_THREADS))
-    return dict(opts, render=dict(render, threads=threads))
-
-
 def _fields(spec):
     """What an ``integrate`` task receives of a spec: (sampler, randomize, options), plain picklable values."""
     return (spec.sampler, spec.randomize, spec.options)
-
-
-def _spec(task):
-    """The study curve (study.Series) of a task's plain values."""
-    from .study import Series
-    return Series.from_task(task)
-
-
-def _sampler_spec(fields):
-    """The SamplerSpec of an ``integrate`` task's plain values (:func:`_fields`)."""
-    from .sampler_spec import SamplerSpec
-    return SamplerSpec(*fields)
-
-
-def _warm(scene, series, spp, opts):
-    from . import study
-    key = (series, tuple(sorted(opts["render"].items())), bool(opts["same_pattern"]))
-    if key not in _WORKER["warm"]:
-        study.warm_up(scene, series, spp, opts)
-        _WORKER["warm"].add(key)
-
-
-def task_warm(expected, payload, pairs, spp, opts):
-    _check_version(expected)
-    t0 = time.perf_counter()
-    scene, opts = _scene(payload), _opts(opts)
-    with _RENDER_LOCK:
-        for pair in pairs:
-            _warm(scene, _spec(pair), spp, opts)
-    return {"worker": socket.gethostname(), "seconds": time.perf_counter() - t0}
-
-
-def task_reference(expected, payload, pair, per, k, opts):
-    from . import study
-    _check_version(expected)
-    scene, opts = _scene(payload), _opts(opts)
-    with _RENDER_LOCK:
-        return study.reference_split(scene, _spec(pair), per, k, opts)
-
-
-def task_render(expected, payload, pair, spp, seed, opts, ref_image, crop_box):
-    from . import study
-    _check_version(expected)
-    scene, opts, spec = _scene(payload), _opts(opts), _spec(pair)
-    with _RENDER_LOCK:
-        _warm(scene, spec, spp, opts)      # a worker that joined (or restarted) after the warm-up
-        return study.render_row(scene, spec, spp, seed, opts, ref_image, crop_box)
-
-
-def task_replicate(expected, integrand_args, pair, n, seed, construction_seed=None):
-    from . import integrate
-    _check_version(expected)
-    f = _WORKER["integrands"].get(integrand_args)
-    if f is None:
-        from .integrands import integrand
-        name, dims, a, u = integrand_args
-        f = integrand(name, dims, a=a, u=u)
-        _WORKER["integrands"] = {integrand_args: f}
-    return integrate.replicate(f, _sampler_spec(pair), n, seed, construction_seed=construction_seed)

@@ -67,7 +67,7 @@ def _version(module):
 
 def provenance():
     """The tracer version and commit, Python and the numerical libraries, the machine."""
-    from .. import __version__
+    from ..version import __version__
     commit, dirty = git_commit()
     return {"tracer_version": __version__, "git_commit": commit, "git_dirty": dirty,
             "python": sys.version.split()[0], "numpy": _version("numpy"), "numba": _version("numba"),

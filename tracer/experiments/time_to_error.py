@@ -351,7 +351,7 @@ def _write_csv(path, columns, rows):
 def run_time_to_error(s, log=print, report=print):
     """Run the benchmark of ``s`` (:class:`Settings`); returns the summary dict (also in summary.json).
     ``log`` gets the progress lines, ``report`` the final table."""
-    from ..cli import check_render_memory, fit_resolution
+    from ..render_limits import check_render_memory, fit_resolution
     from .. import load_scene
     from .cycles import cycles_server, export_blend_scene
     from .study import small_scene, _thread_count

@@ -7,7 +7,7 @@ samplers are added with :func:`register_sampler`.  Names are imported lazily:
 ``tracer.sampling.catalogue`` alone never imports Numba.
 """
 _LAZY = {
-    "SamplerContext": ".context", "make_context": ".registry", "check_sample_count": ".registry",
+    "SamplerContext": ".registry", "make_context": ".registry", "check_sample_count": ".registry",
     "pixel_sample_index": ".kernel", "sample_value": ".kernel", "hashed_uniform": ".kernel",
     "points": ".points", "samplers": ".catalogue", "register_sampler": ".plugins",
 }

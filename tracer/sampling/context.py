@@ -1,4 +1,4 @@
-"""The sampler context: what the Numba kernels need to evaluate one sampler.
+"""The sampler context's layout: the slots of the arrays the Numba kernels read.
 
 A sampler configuration (name, randomization, mapping, seed, set size, image
 size, tables) is flattened into three arrays so that every sampler shares one
@@ -8,12 +8,12 @@ Numba signature and the render kernel compiles once for all of them:
         the sampler (offsets into ``tu``/``tf``, sizes, ...).
 ``tu``  uint32 tables (Sobol generator matrices, permutations, ...).
 ``tf``  float64 tables (lattice vectors, jitter tables, ...).
+
+The configured object holding the three arrays, :class:`SamplerContext`, is made by
+:func:`.registry.make_context` and lives there (it is rebuilt from its configuration
+when unpickled, which needs the registry); this module is the layout both sides share.
 """
 from __future__ import annotations
-
-from dataclasses import dataclass, field
-
-import numpy as np
 
 from .catalogue import RANDOMIZATION_IDS as _RANDOMIZATION_IDS
 
@@ -70,76 +70,3 @@ RAND_CORRELATED_MULTI_JITTER = RANDOMIZATION_IDS["correlated-multi-jitter"]
 
 MAPPING_PER_PIXEL = 0
 MAPPING_GLOBAL = 1
-
-
-@dataclass(frozen=True)
-class SamplerContext:
-    """A configured sampler, ready for the Numba kernels.
-
-    Attributes
-    ----------
-    name, randomize, mapping : str
-        The configuration, as the user typed it (randomize resolved to the default).
-    ip, tu, tf : ndarray
-        Flattened parameters and tables (int64, uint32, float64), see module doc;
-        ``ip`` also holds the addresses of the sampler's compiled entries, valid
-        in this process only (a pickled context is rebuilt from its
-        configuration where it is unpickled, e.g. on a Dask worker).
-    max_dims : int
-        Number of dimensions the sampler supports; the renderer switches higher
-        dimensions to a hashed PRNG and counts them.
-    is_set : bool
-        True when the sampler needs N up front (``n`` below); indices >= n are invalid.
-    n : int
-        The set size (0 for sequences).
-    """
-
-    name: str
-    randomize: str
-    mapping: str
-    ip: np.ndarray
-    tu: np.ndarray
-    tf: np.ndarray
-    max_dims: int
-    is_set: bool
-    n: int = 0
-    options: dict = field(default_factory=dict)
-    seed: int = 0
-    width: int = 1
-    height: int = 1
-    set_size: int = 0
-    entries: object = field(default=None, repr=False, compare=False)
-    warnings: tuple = field(default=(), compare=False)    # the sampler's notes on this configuration
-
-    @property
-    def args(self):
-        """The (ip, tu, tf) tuple the kernels take."""
-        return (self.ip, self.tu, self.tf)
-
-    @property
-    def label(self) -> str:
-        """``sampler{options}:randomize``, the one label format (CLI specs, studies, plots)."""
-        from ..labels import sampler_label
-        from .sampler_text import own_options
-        return sampler_label(self.name, self.randomize, own_options(self.name, self.options))
-
-    @property
-    def ip_random_dims(self) -> bool:
-        """True when the option ``random_dims`` replaces some dimensions."""
-        return bool(self.ip[IP_RANDOM_DIMS_LEN] > 0)
-
-    def __reduce__(self):
-        return (_rebuild, (self.name, self.randomize, self.mapping, self.seed, self.set_size, self.width,
-                           self.height, dict(self.options), _plugin_source(self.name)))
-
-
-def _plugin_source(name):
-    from .plugins import source_of
-    return source_of(name)
-
-
-def _rebuild(name, randomize, mapping, seed, n, width, height, options, plugin):
-    from .plugins import ensure_registered
-    from .registry import make_context
-    ensure_registered(name, plugin)
-    return make_context(name, randomize, mapping=mapping, seed=seed, n=n, width=width, height=height, **options)

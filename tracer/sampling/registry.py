@@ -7,19 +7,85 @@ and stores the addresses of its compiled entries (:mod:`.entries`).
 """
 from __future__ import annotations
 
-import importlib
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import catalogue
 from . import context as C
-from .context import SamplerContext
+from .context import IP_RANDOM_DIMS_LEN
+from .sampler_modules import cache_key, ensure_registered, sampler_module, source_of
 from .sampler_text import read_sampler
 from .tables import BuildConfig, TableWriter
 
 MAX_SEED = (1 << 63) - 1
 MAX_IMAGE_SIDE = 1 << 16      # the renderer's largest film side (tracer.cli.MAX_SIDE)
-_MODULES: dict = {}          # sampler name -> imported module
+
+
+@dataclass(frozen=True)
+class SamplerContext:
+    """A configured sampler, ready for the Numba kernels.
+
+    Attributes
+    ----------
+    name, randomize, mapping : str
+        The configuration, as the user typed it (randomize resolved to the default).
+    ip, tu, tf : ndarray
+        Flattened parameters and tables (int64, uint32, float64), see module doc;
+        ``ip`` also holds the addresses of the sampler's compiled entries, valid
+        in this process only (a pickled context is rebuilt from its
+        configuration where it is unpickled, e.g. on a Dask worker).
+    max_dims : int
+        Number of dimensions the sampler supports; the renderer switches higher
+        dimensions to a hashed PRNG and counts them.
+    is_set : bool
+        True when the sampler needs N up front (``n`` below); indices >= n are invalid.
+    n : int
+        The set size (0 for sequences).
+    """
+
+    name: str
+    randomize: str
+    mapping: str
+    ip: np.ndarray
+    tu: np.ndarray
+    tf: np.ndarray
+    max_dims: int
+    is_set: bool
+    n: int = 0
+    options: dict = field(default_factory=dict)
+    seed: int = 0
+    width: int = 1
+    height: int = 1
+    set_size: int = 0
+    entries: object = field(default=None, repr=False, compare=False)
+    warnings: tuple = field(default=(), compare=False)    # the sampler's notes on this configuration
+
+    @property
+    def args(self):
+        """The (ip, tu, tf) tuple the kernels take."""
+        return (self.ip, self.tu, self.tf)
+
+    @property
+    def label(self) -> str:
+        """``sampler{options}:randomize``, the one label format (CLI specs, studies, plots)."""
+        from ..labels import sampler_label
+        from .sampler_text import own_options
+        return sampler_label(self.name, self.randomize, own_options(self.name, self.options))
+
+    @property
+    def ip_random_dims(self) -> bool:
+        """True when the option ``random_dims`` replaces some dimensions."""
+        return bool(self.ip[IP_RANDOM_DIMS_LEN] > 0)
+
+    def __reduce__(self):
+        return (_rebuild, (self.name, self.randomize, self.mapping, self.seed, self.set_size, self.width,
+                           self.height, dict(self.options), source_of(self.name)))
+
+
+def _rebuild(name, randomize, mapping, seed, n, width, height, options, plugin):
+    ensure_registered(name, plugin)
+    return make_context(name, randomize, mapping=mapping, seed=seed, n=n, width=width, height=height, **options)
 
 
 def get_spec(sampler):
@@ -29,17 +95,6 @@ def get_spec(sampler):
 
 def sampler_names():
     return catalogue.sampler_names()
-
-
-def sampler_module(sampler):
-    """The module of ``sampler`` (imported once)."""
-    entry = get_spec(sampler)
-    mod = _MODULES.get(entry.name)
-    if mod is None:
-        from . import plugins
-        mod = plugins.module_of(entry) or importlib.import_module(entry.module)
-        _MODULES[entry.name] = mod
-    return mod
 
 
 def resolve_randomization(spec, randomize) -> str:
@@ -158,9 +213,8 @@ def make_context(sampler="random", randomize=None, *, mapping="per-pixel", seed=
         ip[C.IP_TU_RANDOM_DIMS] = tables.add_u32(random_dims)
         ip[C.IP_RANDOM_DIMS_LEN] = random_dims.size
 
-    from .entries import entries_for
-    from . import plugins
-    fns = entries_for(module, plugins.cache_key(module), spec.name)
+    from .entries import entries_for          # imports Numba: on first use, not with the module
+    fns = entries_for(module, cache_key(module), spec.name)
     ip[C.IP_FN_VALUE] = fns.value
     ip[C.IP_FN_BLOCK] = fns.block
     ip[C.IP_FN_INDEX] = fns.index if tables.custom_index else 0
