@@ -68,6 +68,7 @@ from . import sources
 from .error_estimates import StudyEstimates, estimate_arrays
 from .metrics import image_errors
 from .provenance import command_line, load_average, provenance
+from .scene_size import _thread_count, small_scene  # noqa: F401  (study.small_scene)
 from .runner import (Cancelled, add_baseline_ratios, add_predictions, fit_warnings, series_summary, stats_row,
                      stop_check)
 from .sampler_spec import SamplerSpec
@@ -149,23 +150,6 @@ def render_order(series, spps, seeds):
     for r, (seed, spp) in enumerate((seed, spp) for seed in range(seeds) for spp in spps):
         out += [(series[(r + i) % k], spp, seed) for i in range(k)]
     return out
-
-
-def small_scene(scene, width, height=None):
-    """A copy of ``scene`` rendered at ``width`` x ``height`` pixels (same film rectangle)."""
-    height = height or max(1, round(width * scene.camera.height / scene.camera.width))
-    cam = dataclasses.replace(scene.camera, width=int(width), height=int(height))
-    return dataclasses.replace(scene, camera=cam)
-
-
-def _thread_count(threads):
-    if threads:
-        return int(threads)
-    try:
-        import numba
-        return int(numba.get_num_threads())
-    except Exception:  # pragma: no cover - numba always present with the tracer
-        return os.cpu_count() or 1
 
 
 class _CancelFlag:

@@ -237,7 +237,7 @@ class OurRenderer:
         self.scene, self.spec, self.s, self.threads = scene, spec, settings, threads
         self.outline = {} if outline_samples is None else {"outline_samples": int(outline_samples)}
         self.sampler = spec.label if outline_samples is None else f"{spec.label} outline={int(outline_samples)}"
-        from .study import small_scene
+        from .scene_size import small_scene
         self._render(small_scene(scene, 8), 1, 0)          # compile / load the kernels
 
     def _render(self, scene, spp, seed):
@@ -354,7 +354,7 @@ def run_time_to_error(s, log=print, report=print):
     from ..render_limits import check_render_memory, fit_resolution
     from .. import load_scene
     from .cycles import cycles_server, export_blend_scene
-    from .study import small_scene, _thread_count
+    from .scene_size import _thread_count, small_scene
     check_settings(s)
     os.makedirs(s.output, exist_ok=True)
     threads = s.threads or os.cpu_count() or 1
