@@ -33,7 +33,7 @@ class PrepareError(Exception):
 
 @dataclass
 class PreparedRender:
-    scene: object                # tracer.scene.Scene, ready for tracer.render
+    scene: object                # tracer.scene.model.Scene, ready for tracer.render
     kwargs: dict                 # tracer.render keyword arguments
     warnings: list               # the exporter's warnings (also in the Scene Check panel)
     export_seconds: float

@@ -91,7 +91,7 @@ def option_names(settings) -> tuple:
 def sampler_options(settings) -> dict:
     """The Sampler Options text (``strength=3``, ``base=7``) as ``tracer.render(sampler_options=)``;
     ValueError, one line, for a malformed text or an option the sampler does not take."""
-    from ..tracer.labels import parse_options
+    from ..tracer.base.labels import parse_options
     options = parse_options(settings.sampler_options)
     if options:
         name = capabilities(settings)[0]

@@ -14,14 +14,14 @@ def stats_line(done: int, total: int, sampler: str, randomize: str, samples_per_
                options=None) -> str:
     """The status text shared by the render window, the viewport and ``-b`` output
     (``options``: the render's ``sampler_options``, shown in the label as ``name{k=v}:randomize``)."""
-    from ..tracer.labels import sampler_label
+    from ..tracer.base.labels import sampler_label
     rate = samples_per_second / 1e6
     return f"pass {done}/{total} · {sampler_label(sampler, randomize, options)} · {rate:.1f} M samples/s"
 
 
 def done_line(result) -> str:
     """What a finished (or cancelled) render says: spp, seconds, ``sampler:randomize``, rate."""
-    from ..tracer.labels import sampler_label
+    from ..tracer.base.labels import sampler_label
     label = result.params.get("sampler_label") or sampler_label(result.params["sampler"], result.params["randomize"])
     text = f"{result.spp} spp in {result.seconds:.2f} s · {label} · {result.samples_per_second / 1e6:.1f} M samples/s"
     return "cancelled: kept " + text if result.cancelled else text

@@ -111,11 +111,11 @@ def blender_parser() -> argparse.ArgumentParser:
 
 def split_sampler_label(pkg, args) -> None:
     """``--sampler oa-bush{strength=3}:jitter`` -> sampler, Sampler Options and randomization
-    (tracer/labels.py reads the label); the same option or randomization also given by its own
+    (tracer/base/labels.py reads the label); the same option or randomization also given by its own
     flag with another value is refused (RunError naming both)."""
     if not args.sampler:
         return
-    labels = importlib.import_module(pkg.__name__ + ".tracer.labels")
+    labels = importlib.import_module(pkg.__name__ + ".tracer.base.labels")
     try:
         name, options, randomize = labels.parse_sampler_text(args.sampler)
         given = labels.canonical_options(args.sampler_options or "")

@@ -38,9 +38,9 @@ def numba_cache_dir(base: str) -> str:
 
     Numba's cache checks only the file that defines a kernel, not the files of
     the functions it calls, so the folder is keyed by all tracer sources
-    (:mod:`tracer.jit_cache`, which does not import Numba).
+    (:mod:`tracer.base.jit_cache`, which does not import Numba).
     """
-    from ..tracer.jit_cache import keyed_cache_dir
+    from ..tracer.base.jit_cache import keyed_cache_dir
     return keyed_cache_dir(base)
 
 
@@ -79,7 +79,7 @@ def configure_numba_cache() -> str | None:
     """
     if "numba" in sys.modules:
         return None
-    from ..tracer import jit_cache
+    from ..tracer.base import jit_cache
     if os.environ.get("NUMBA_CACHE_DIR") and os.environ.get(jit_cache.OWNER_VARIABLE) in (None, jit_cache.PACKAGE):
         return os.environ["NUMBA_CACHE_DIR"]      # the user's cache, or ours already: keep it
     return jit_cache.claim(numba_cache_dir(cache_base()))
@@ -202,7 +202,7 @@ def warm_up() -> None:
     """Compile (or load from the cache) every kernel a default render uses: a 4x4 Cornell box
     with the default sampler (Sobol', Owen) and integrator (next-event estimation), 1 spp."""
     from ..tracer import render
-    from ..tracer.scenes import cornell_box
+    from ..tracer.scene.scenes import cornell_box
     render(cornell_box(width=4, height=4), sampler="sobol", randomize="owen", spp=1, integrator="nee")
     mark_kernels_warm()
 

@@ -57,7 +57,7 @@ def view_camera(region_data, width: int, height: int, aperture_radius=0.0, focus
     + P03 and w = -P32 + P33, so the image edges x' = +-w lie at
     x = (+-w + P02 - P03) / P00 (likewise for y; P01 = P10 = 0 for views).
     """
-    from ..tracer.scene import Camera
+    from ..tracer.scene.model import Camera
     from .export.camera import rigid
     proj = np.array(region_data.window_matrix, dtype=np.float64)
     if abs(proj[3, 2]) < 1e-12:                   # orthographic: w does not depend on depth
@@ -235,7 +235,7 @@ class ViewportSession:
         from . import runtime
         from .prepare import PREFIX
         from .render_job import stats_line
-        from ..tracer.labels import sampler_label
+        from ..tracer.base.labels import sampler_label
         if self.error:
             return f"{PREFIX}{self.error}"
         f = self.frame
@@ -350,7 +350,7 @@ def view_update(engine, context, depsgraph) -> None:
 
 
 def _placeholder_camera():
-    from ..tracer.scene import Camera
+    from ..tracer.scene.model import Camera
     return Camera(to_world=np.eye(4), width=1, height=1, film_rect=(-0.5, 0.5, -0.5, 0.5))
 
 

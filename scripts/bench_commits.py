@@ -19,7 +19,7 @@ CHILD = r"""
 import json, sys, time
 t0 = time.perf_counter()
 import tracer
-from tracer.scenes import cornell_box
+from tracer.scene.scenes import cornell_box
 t_import = time.perf_counter() - t0
 size, spp, sampler, rnd, threads = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3], sys.argv[4] or None, int(sys.argv[5])
 scene = cornell_box(size, size)

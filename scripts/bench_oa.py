@@ -2,7 +2,7 @@
 
     PYTHONPATH=. python scripts/bench_oa.py [-o DIR] [--randomizations 64] [--max-q 71]
 
-For the integrands exp-sum, genz-gaussian and disk of tracer/experiments/integrands.py
+For the integrands exp-sum, genz-gaussian and disk of tracer/experiments/studies/integrands.py
 in 2 and 4 dimensions, at n = q^2 for the primes q = 5 .. --max-q (Mitsuba's
 ``orthogonal`` only takes the square of a prime: any other sample count is rounded
 up), it draws R independent randomizations of
@@ -91,7 +91,7 @@ def main(argv=None):
     ap.add_argument("--max-q", type=int, default=71)
     ap.add_argument("--no-mitsuba", action="store_true")
     args = ap.parse_args(argv)
-    from tracer.experiments.integrands import integrand
+    from tracer.experiments.studies.integrands import integrand
 
     qs = primes_between(args.min_q, args.max_q)
     ns = [q * q for q in qs]

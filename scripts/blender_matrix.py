@@ -239,7 +239,7 @@ def run_version(version: str, zips: dict, plat: str, work: pathlib.Path) -> dict
         if (header.get("sampler"), header.get("randomize"), int(header.get("spp", -1))) != ("halton", "owen", SPP) \
                 or not img.size or not (img == img).all():
             p.append(f"run.py overrides not applied: {header.get('sampler')}:{header.get('randomize')} "
-                     f"at {header.get('spp')} spp")       # the sampler:randomize form of tracer/labels.py
+                     f"at {header.get('spp')} spp")       # the sampler:randomize form of tracer/base/labels.py
         frame, _ = read_exr(out / "frame_0001.exr")
         if frame.shape[:2] != (256, 256):
             p.append(f"run.py -f 1 wrote a {frame.shape} image")

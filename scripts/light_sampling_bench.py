@@ -3,7 +3,7 @@
     python scripts/light_sampling_bench.py SCENE.json REF_A.npy REF_B.npy MODE[,MODE...] SPP[,SPP...] [SEED]
 
 MODE: ``old`` (whatever the imported tracer does by default; for a tracer without
-tracer.scene_arrays.LIGHT_SAMPLING), ``area`` (area sampling, power pmf), ``sa``
+tracer.kernel.scene_arrays.LIGHT_SAMPLING), ``area`` (area sampling, power pmf), ``sa``
 (solid angle, power pmf), ``sel`` (area, per-point choice), ``both``; a suffix
 ``:S`` on ``sa`` or ``both`` sets ``SOLID_ANGLE_SPREAD_MIN`` (solid angle only where
 the squared distances to the light spread by S or more; ``sa:0``: wherever the
@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from tracer.render import render
-from tracer.scene_io import load_scene
+from tracer.scene.scene_io import load_scene
 
 MODES = {"area": (False, False), "sa": (True, False), "sel": (False, True), "both": (True, True)}
 DEFAULT_SPREAD = {}      # the imported tracer's SOLID_ANGLE_SPREAD_MIN, kept for modes without a suffix
@@ -37,7 +37,7 @@ def main():
     for spp in [int(s) for s in spps.split(",")]:
         for mode in modes.split(","):
             if mode != "old":
-                from tracer import scene_arrays
+                from tracer.kernel import scene_arrays
                 name, _, spread = mode.partition(":")
                 scene_arrays.LIGHT_SAMPLING["solid_angle"], scene_arrays.LIGHT_SAMPLING["local_selection"] = \
                     MODES[name]

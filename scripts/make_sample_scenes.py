@@ -50,7 +50,7 @@ def _settings(scene, **kw):
 
 
 def build_cornell(resolution=256):
-    """The measured Cornell box (tracer.scenes.cornell_box geometry), metres, Z up, mesh light."""
+    """The measured Cornell box (tracer.scene.scenes.cornell_box geometry), metres, Z up, mesh light."""
     from sampling_lab.tracer.scenes import cornell_box
     ref = cornell_box()
     scene = bpy.context.scene

@@ -84,7 +84,7 @@ def main(argv=None):
     os.environ["SAMPLING_LAB_CACHE_DIR"] = cache
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     import tracer
-    from tracer.experiments.study import small_scene
+    from tracer.experiments.studies.study import small_scene
     scene = tracer.cornell_box(args.size, args.size)
     tracer.render(small_scene(scene, 8), spp=1, integrator="nee", threads=args.threads)
     symbols, path = write_perf_map()

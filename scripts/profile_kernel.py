@@ -6,7 +6,7 @@ Usage::
     PYTHONPATH=$PWD .venv/bin/python scripts/profile_kernel.py --size 64 --spp 8 --integrator path --threads 1
 
 Renders the Cornell box with an instrumented copy of the path loop -- the same
-step functions of :mod:`tracer.integrator` in the same order, with the CPU's
+step functions of :mod:`tracer.kernel.integrator` in the same order, with the CPU's
 cycle counter (``llvm.readcyclecounter``) read around each -- and prints the
 cycles per path sample spent in each part:
 
@@ -38,21 +38,21 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 import tracer
-from tracer import integrator as K
-from tracer.borrow import borrowed
-from tracer.bvh import intersect_bvh
-from tracer.frame import orthonormal_basis, to_local
-from tracer.emitter_edges import lattice_generator
-from tracer.kernel_args import (S_NONFINITE, S_RAYS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE,
-                                O_OUTLINE_SAMPLES, O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH, F_RR_THRESHOLD,
-                                FilmArgs, make_settings, sampler_args, scene_args)
-from tracer.layout import LY_BLOCK, LY_CAMERA, LY_CHOICE, LY_LIGHT
-from tracer.lights import sample_light, select_light
+from tracer.kernel import integrator as K
+from tracer.kernel.borrow import borrowed
+from tracer.geometry.bvh import intersect_bvh
+from tracer.kernel.frame import orthonormal_basis, to_local
+from tracer.kernel.emitter_edges import lattice_generator
+from tracer.kernel.kernel_args import (S_NONFINITE, S_RAYS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE, O_OUTLINE_SAMPLES,
+                                       O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH, F_RR_THRESHOLD, FilmArgs,
+                                       make_settings, sampler_args, scene_args)
+from tracer.kernel.layout import LY_BLOCK, LY_CAMERA, LY_CHOICE, LY_LIGHT
+from tracer.kernel.lights import sample_light, select_light
 from tracer.render import OUTLINE_SAMPLES, RR_CAP_DEPTH, RR_THRESHOLD, SAFETY_DEPTH
 from tracer.sampling import make_context
 from tracer.sampling.block import sample_block_inline
 from tracer.sampling.kernel import pixel_sample_index, randomization_key
-from tracer.scene_arrays import M_COUNT, M_FIRST, TI_MATERIAL, flatten_scene
+from tracer.kernel.scene_arrays import M_COUNT, M_FIRST, TI_MATERIAL, flatten_scene
 
 PARTS = ("sampler", "camera", "bvh", "emission", "shading", "nee", "shadow", "outline", "film", "total")
 P_SAMPLER, P_CAMERA, P_BVH, P_EMISSION, P_SHADING, P_NEE, P_SHADOW, P_OUTLINE, P_FILM, P_TOTAL = range(len(PARTS))

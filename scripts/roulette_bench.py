@@ -19,8 +19,8 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 import tracer  # noqa: E402
-from tracer.experiments.study import small_scene  # noqa: E402
-from tracer.imageio import read_exr  # noqa: E402
+from tracer.experiments.studies.study import small_scene  # noqa: E402
+from tracer.base.imageio import read_exr  # noqa: E402
 
 
 def _numbers(text, kind):

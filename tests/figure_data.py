@@ -90,7 +90,7 @@ def koksma_rows():
 
 
 def dimension_rows():
-    from tracer.experiments.dimensions import group_label
+    from tracer.experiments.analysis.dimensions import group_label
     groups = ["pixel", "lens", "time", "bounce1.light", "bounce1.pick", "bounce1.bsdf", "bounce1.rr",
               "bounce2.light", "bounce2.bsdf", "bounce3+"]
     rng = np.random.default_rng(4)

@@ -18,7 +18,7 @@ import pytest
 
 from cli_runner import run_cli
 
-from tracer.experiments import time_to_error as tte
+from tracer.experiments.peers import time_to_error as tte
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BLEND = os.path.join(ROOT, "sample_scenes", "cornell.blend")
@@ -172,7 +172,7 @@ def test_tiny_cycles_vs_tracer_run_tables_cache_and_agreement(tmp_path):
     ref, header = tracer.read_exr(ref_path)
     ref = np.asarray(ref, np.float64)
     scene = tracer.load_scene(str(folder / "scene" / "scene.json"))
-    from tracer.experiments.study import small_scene
+    from tracer.experiments.studies.study import small_scene
     scene = small_scene(scene, 16, 16)
 
     def ours(sampler, spp, seed):
@@ -200,12 +200,12 @@ def test_mitsuba_peer_agrees_with_the_cycles_reference(tmp_path):
     """The Mitsuba conversion (camera half turn, two-sided diffuse, emitter facing, units) renders
     the same image as Cycles within noise: scalar_rgb, independent sampler, two seeds."""
     import tracer
-    from tracer.experiments.cycles import PeerServer, cycles_server, export_blend_scene
+    from tracer.experiments.peers.cycles import PeerServer, cycles_server, export_blend_scene
     scene_json = export_blend_scene(BLEND, str(tmp_path / "scene"))
     with cycles_server(BLEND, width=16, height=16, bounces=16, threads=2) as cyc:
         params = tte.reference_params("test", 16, 16, 16, 256, cyc.info["blender"])
         ref, info = tte.cycles_reference_image(cyc, str(tmp_path / "cache"), BLEND, params, log=lambda s: None)
-    argv = [os.sys.executable, "-m", "tracer.experiments.mitsuba_peer", scene_json, "--serve", "--variant",
+    argv = [os.sys.executable, "-m", "tracer.experiments.peers.mitsuba_peer", scene_json, "--serve", "--variant",
             "scalar_rgb", "--bounces", "16", "--width", "16", "--height", "16", "--threads", "2"]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([ROOT, os.environ.get("PYTHONPATH", "")]))
     with PeerServer(argv, "Mitsuba scalar_rgb", env=env) as mts:
@@ -268,7 +268,7 @@ for line in sys.stdin:
 
 
 def test_peer_server_protocol_log_noise_and_a_dying_server(tmp_path):
-    from tracer.experiments.cycles import PeerServer
+    from tracer.experiments.peers.cycles import PeerServer
     script = tmp_path / "fake.py"
     script.write_text(_FAKE_SERVER)
     with PeerServer([os.sys.executable, str(script)], "fake") as srv:

@@ -28,13 +28,13 @@ from scipy import stats
 
 import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numba is imported)
 from numba import njit  # noqa: E402
-from tracer.bsdf import (C_ALPHA, C_IOR, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX, MIRROR,
-                         N_COMP_COLS, eval_lobe, sample_material)
-from tracer.lights import (L_PMF, L_SA_MIN, L_SOLID_ANGLE, SOLID_ANGLE_MAX, SOLID_ANGLE_MIN, choose_light,
-                           hittable_light_emission, sample_light, area_light_pdf)
-from tracer.scene import Camera, Light, Material, Mesh, Scene
-from tracer.scene_arrays import flatten_scene
-from tracer.scene_io import validate_scene
+from tracer.kernel.bsdf import (C_ALPHA, C_IOR, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX, MIRROR,
+                                N_COMP_COLS, eval_lobe, sample_material)
+from tracer.kernel.lights import (L_PMF, L_SA_MIN, L_SOLID_ANGLE, SOLID_ANGLE_MAX, SOLID_ANGLE_MIN, choose_light,
+                                  hittable_light_emission, sample_light, area_light_pdf)
+from tracer.scene.model import Camera, Light, Material, Mesh, Scene
+from tracer.kernel.scene_arrays import flatten_scene
+from tracer.scene.scene_io import validate_scene
 
 from test_tracer_light_sampling import girard
 

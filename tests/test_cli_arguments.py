@@ -203,7 +203,7 @@ def test_scene_sampler_keeps_the_scene_randomization(tmp_path):
 
 
 def test_python_render_explicit_sampler_ignores_the_scene_defaults():
-    from tracer.experiments.study import small_scene
+    from tracer.experiments.studies.study import small_scene
     scene = small_scene(tracer.load_scene(CORNELL), 8)
     r = tracer.render(scene, sampler="random", spp=1)
     assert r.params["randomize"] == CATALOGUE["random"]["default_randomization"]

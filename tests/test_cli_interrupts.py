@@ -72,7 +72,7 @@ def test_a_real_import_error_is_not_taken_for_an_interruption(monkeypatch):
 
 
 def test_interrupts_deferred_finishes_the_block_then_delivers_ctrl_c():
-    from tracer.experiments.store import interrupts_deferred
+    from tracer.experiments.common.store import interrupts_deferred
     done = []
     with pytest.raises(KeyboardInterrupt):
         with interrupts_deferred():
@@ -86,7 +86,7 @@ def test_interrupts_deferred_finishes_the_block_then_delivers_ctrl_c():
 def test_ctrl_c_right_after_the_table_file_is_replaced_keeps_file_and_memory_equal(tmp_path, monkeypatch):
     # The window that left summary.json one row short of results.csv: SIGINT after the
     # new file is in place but before the row is recorded in memory.
-    from tracer.experiments.store import ResultTable
+    from tracer.experiments.common.store import ResultTable
     table = ResultTable(str(tmp_path / "results.csv"), ["k", "v"], key=["k"])
     table.add({"k": 1, "v": 0.5})
     write = table._write

@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from tracer import jit_cache
+from tracer.base import jit_cache
 from tracer_scenes import REPO
 
 DAY = 86400.0

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from scipy.stats import qmc
 
-from tracer.discrepancies import (LowerBound, discrepancy, star_discrepancy_2d,
-                                star_discrepancy_brute_force, star_discrepancy_lower_bound)
+from tracer.base.discrepancies import (LowerBound, discrepancy, star_discrepancy_2d, star_discrepancy_brute_force,
+                                       star_discrepancy_lower_bound)
 
 
 def _vdc(i):
@@ -137,7 +137,7 @@ def test_wrap_around_discrepancy_at_its_float_limit_and_refused_beyond():
     60-digit decimals (Hickernell 1998: -(4/3)^d + n^-2 sum_ij prod_k (3/2 - |t| + t^2), t = x_ik -
     x_jk); one dimension more is one clear error (before: OverflowError from fsum)."""
     from decimal import Decimal, getcontext
-    from tracer.discrepancies import max_dimensions
+    from tracer.base.discrepancies import max_dimensions
     getcontext().prec = 60
     n = 4
     d = max_dimensions("WD", n)

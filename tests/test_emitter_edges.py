@@ -1,4 +1,4 @@
-"""The supersampled emission of emitter-outline pixels (tracer.emitter_edges).
+"""The supersampled emission of emitter-outline pixels (tracer.kernel.emitter_edges).
 
 Independent references: the exact coverage of a pixel by a straight emitter
 edge (closed form), the scatter of independent renders (seeds) for the
@@ -12,9 +12,9 @@ import pytest
 from scipy.spatial import cKDTree
 
 import tracer
-from tracer.emitter_edges import lattice_generator, outline_edges
-from tracer.scene import Camera, Component, Light, Material, Mesh, Scene
-from tracer.scene_arrays import flatten_scene
+from tracer.kernel.emitter_edges import lattice_generator, outline_edges
+from tracer.scene.model import Camera, Component, Light, Material, Mesh, Scene
+from tracer.kernel.scene_arrays import flatten_scene
 
 
 def _quad_scene(corners, *, size=8, aperture=0.0, focus=1.0, radiance=4.0, film=0.5):

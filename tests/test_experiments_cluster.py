@@ -24,10 +24,10 @@ distributed = pytest.importorskip("distributed")
 
 import tracer  # noqa: E402
 from cli_runner import run_cli  # noqa: E402
-from tracer.experiments import cluster as cl  # noqa: E402
-from tracer.experiments import study as st  # noqa: E402
-from tracer.experiments.integrate import run_integrate  # noqa: E402
-from tracer.experiments.specs import parse_sampler_specs  # noqa: E402
+from tracer.experiments.studies import cluster as cl  # noqa: E402
+from tracer.experiments.studies import study as st  # noqa: E402
+from tracer.experiments.studies.integrate import run_integrate  # noqa: E402
+from tracer.experiments.common.specs import parse_sampler_specs  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 HOST = "127.0.0.1"

@@ -9,13 +9,13 @@ import pytest
 
 import tracer
 from tracer import sampling
-from tracer.scene import Camera, Component, Material, Scene
-from tracer.scenes import look_at, quads_to_mesh
+from tracer.scene.model import Camera, Component, Material, Scene
+from tracer.scene.scenes import look_at, quads_to_mesh
 from tracer.sampling.block import sample_block
 from tracer.sampling.context import IP_MAX_DIMS
 from tracer.sampling.kernel import hashed_uniform, randomization_key, sample_value_keyed
-from tracer.experiments import sources
-from tracer.experiments.dimensions import dimension_groups, run_dimensions, sobol_indices
+from tracer.experiments.common import sources
+from tracer.experiments.analysis.dimensions import dimension_groups, run_dimensions, sobol_indices
 
 
 @pytest.mark.parametrize("name,rnd", [("sobol", "owen"), ("halton", "owen"), ("random", None), ("pmj02", None)])
@@ -147,7 +147,7 @@ def test_cli_dimensions_table_files_and_errors(tmp_path):
     import csv
     import json
     from cli_runner import run_cli
-    from tracer.scene_io import save_scene
+    from tracer.scene.scene_io import save_scene
     path = str(tmp_path / "plane.json")
     save_scene(_plane_under_light(6), path)
     out = tmp_path / "dims"

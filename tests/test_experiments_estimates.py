@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 import tracer
-from tracer.experiments import sources
+from tracer.experiments.common import sources
 from tracer_scenes import furnace_scene, small_light_scene
-from tracer.experiments.error_estimates import (coverage, error_spectrum, half_split_variance, iid_variance,
-                                                neighbour_correlation, radial_error_spectrum, replicate_variance,
-                                                replicate_variance_loo, t_quantile)
+from tracer.experiments.analysis.error_estimates import (coverage, error_spectrum, half_split_variance, iid_variance,
+                                                         neighbour_correlation, radial_error_spectrum,
+                                                         replicate_variance, replicate_variance_loo, t_quantile)
 
 C = 1.0
 D = 2
@@ -116,7 +116,7 @@ def test_render_moments_are_the_sums_of_the_samples():
 
 def test_study_writes_estimates_calibrated_for_random_on_an_exact_reference(tmp_path):
     # Furnace: radiance emission / (1 - albedo) = 2 everywhere, so the reference is exact.
-    from tracer.experiments import study as st
+    from tracer.experiments.studies import study as st
     scene = furnace_scene(albedo=0.5, emission=1.0, size=8)
     ref = str(tmp_path / "ref.exr")
     tracer.write_exr(ref, np.full((8, 8, 3), 2.0, np.float32), {})
@@ -149,7 +149,7 @@ def test_error_spectrum_of_white_noise_is_flat_and_uncorrelated():
 
 
 def test_pixel_forensics_reports_the_pixels_samples_and_replicates():
-    from tracer.experiments.pixel_forensics import pixel_forensics, summary_lines
+    from tracer.experiments.analysis.pixel_forensics import pixel_forensics, summary_lines
     scene = small_light_scene(size=4)
     rep = pixel_forensics(scene, (1, 2), replicates=3, sampler="sobol", randomize="owen", spp=8, seed=2,
                           integrator="nee")
@@ -170,7 +170,7 @@ def test_estimates_keep_each_renders_own_seed_when_one_is_missing(tmp_path):
     # when another seed's estimate file is missing (an interrupted older study).
     import csv
     import os
-    from tracer.experiments import study as st
+    from tracer.experiments.studies import study as st
     scene = furnace_scene(albedo=0.5, emission=1.0, size=8)
     ref = str(tmp_path / "ref.exr")
     tracer.write_exr(ref, np.full((8, 8, 3), 2.0, np.float32), {})

@@ -6,8 +6,8 @@ import pytest
 from scipy import integrate as spi
 from scipy.stats import qmc
 
-from tracer.experiments.convergence import error_stats, fit_slope
-from tracer.experiments.integrands import INTEGRAND_NAMES, integrand
+from tracer.experiments.studies.convergence import error_stats, fit_slope
+from tracer.experiments.studies.integrands import INTEGRAND_NAMES, integrand
 
 
 @pytest.mark.parametrize("name", [n for n in INTEGRAND_NAMES if n != "soft-shadow"])

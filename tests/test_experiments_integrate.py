@@ -9,11 +9,11 @@ import pytest
 from cli_runner import run_cli
 
 import tracer
-from tracer.discrepancies import discrepancy
-from tracer.experiments import integrate as integ
-from tracer.experiments import sources, store
-from tracer.experiments.integrands import integrand
-from tracer.experiments.specs import SamplerSpec, parse_sampler_specs
+from tracer.base.discrepancies import discrepancy
+from tracer.experiments.studies import integrate as integ
+from tracer.experiments.common import sources, store
+from tracer.experiments.studies.integrands import integrand
+from tracer.experiments.common.specs import SamplerSpec, parse_sampler_specs
 
 NS = [2 ** k for k in range(6, 15)]        # 64 .. 16384, as catalogue item 49
 LEVEL = 0.99

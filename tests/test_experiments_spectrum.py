@@ -1,11 +1,11 @@
-"""Point-set spectra against exact values and theory (tracer.experiments.spectrum)."""
+"""Point-set spectra against exact values and theory (tracer.experiments.analysis.spectrum)."""
 import math
 
 import numpy as np
 import pytest
 
-from tracer.experiments import sources
-from tracer.experiments.spectrum import periodogram, power_spectrum, radial_profile, sampler_spectrum
+from tracer.experiments.common import sources
+from tracer.experiments.analysis.spectrum import periodogram, power_spectrum, radial_profile, sampler_spectrum
 
 
 def _direct(points, kx, ky):

@@ -9,9 +9,9 @@ import pytest
 from cli_runner import run_cli
 
 import tracer
-from tracer.experiments import study as st
-from tracer.experiments.metrics import image_errors
-from tracer.experiments.specs import parse_sampler_specs
+from tracer.experiments.studies import study as st
+from tracer.experiments.common.metrics import image_errors
+from tracer.experiments.common.specs import parse_sampler_specs
 
 SPP = [1, 2, 4, 8]
 SEEDS = 3

@@ -12,9 +12,9 @@ import pytest
 from cli_runner import run_cli
 
 import tracer
-from tracer.experiments import study as st
-from tracer.experiments.runner import add_baseline_ratios, series_summary
-from tracer.experiments.specs import parse_sampler_specs
+from tracer.experiments.studies import study as st
+from tracer.experiments.studies.runner import add_baseline_ratios, series_summary
+from tracer.experiments.common.specs import parse_sampler_specs
 
 TIMING = ("seconds", "samples_per_s", "worker")
 

@@ -6,9 +6,9 @@ import pytest
 from cli_runner import run_cli
 
 import tracer
-from tracer.discrepancies import discrepancy
-from tracer.experiments import projection, raster, view
-from tracer.experiments.specs import SamplerSpec
+from tracer.base.discrepancies import discrepancy
+from tracer.experiments.viewer import projection, raster, view
+from tracer.experiments.common.specs import SamplerSpec
 
 SOBOL = SamplerSpec("sobol", "none")
 SOBOL_OWEN = SamplerSpec("sobol", "owen")
@@ -152,7 +152,7 @@ def test_cli_pairs_matrix(tmp_path):
 def test_interactive_sliders_headless():
     from matplotlib.figure import Figure
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from tracer.experiments.viewer_mpl import InteractiveState
+    from tracer.experiments.viewer.viewer_mpl import InteractiveState
     fig = Figure()
     FigureCanvasAgg(fig)
     st = InteractiveState(fig, SOBOL_OWEN, dims=(0, 1), n=64, seed=0, start=0, grid="auto", max_dim=8)
@@ -182,7 +182,7 @@ def test_pretty_dimension_names():
 
 @pytest.fixture(scope="module")
 def tiny_scene_file(tmp_path_factory):
-    from tracer.experiments.study import small_scene
+    from tracer.experiments.studies.study import small_scene
     folder = tmp_path_factory.mktemp("scene")
     path = str(folder / "box.json")
     tracer.save_scene(small_scene(tracer.cornell_box(), 12), path)
@@ -250,7 +250,7 @@ def test_cli_view_errors(tmp_path, argv, message):
 
 @pytest.mark.parametrize("case", ["random", "ties", "halton", "sobol", "single", "corners"])
 def test_fast_2d_l2_star_equals_library(case):
-    from tracer.experiments.pair_discrepancy import l2_star_2d
+    from tracer.experiments.analysis.pair_discrepancy import l2_star_2d
     rng = np.random.default_rng(7)
     pts = {"random": rng.random((777, 2)),
            "ties": np.floor(rng.random((600, 2)) * 6) / 6,            # many equal coordinates
@@ -262,7 +262,7 @@ def test_fast_2d_l2_star_equals_library(case):
 
 
 def test_fast_2d_l2_star_errors():
-    from tracer.experiments.pair_discrepancy import l2_star_2d
+    from tracer.experiments.analysis.pair_discrepancy import l2_star_2d
     with pytest.raises(ValueError, match=r"shape \(n, 2\)"):
         l2_star_2d(np.zeros((4, 3)))
     with pytest.raises(ValueError, match=r"must lie in \[0, 1\]\^2"):

@@ -15,9 +15,9 @@ import pytest
 
 import figure_checks as fc
 import figure_data as fd
-from tracer.experiments import analysis_plots as ap
-from tracer.experiments import figure_layout as fl
-from tracer.experiments import plots
+from tracer.experiments.analysis import analysis_plots as ap
+from tracer.experiments.common import figure_layout as fl
+from tracer.experiments.viewer import plots
 
 
 def _assert_clean(fig, name=""):
@@ -325,7 +325,7 @@ def test_error_spectra_band_and_layout():
 
 def test_radial_error_band_is_the_t_interval_of_the_per_seed_spectra():
     from scipy import stats
-    from tracer.experiments.error_estimates import error_spectrum, radial_error_band, radial_error_spectrum
+    from tracer.experiments.analysis.error_estimates import error_spectrum, radial_error_band, radial_error_spectrum
     rng = np.random.default_rng(6)
     e = rng.normal(size=(5, 16, 24)) * np.linspace(0.5, 1.5, 24)
     f, mean, (lo, hi) = radial_error_band(e, level=0.9)
@@ -362,14 +362,14 @@ def test_calibration_and_estimate_images_layout():
 
 
 def test_spectrum_figure_layout():
-    from tracer.experiments.sources import resolve
-    from tracer.experiments.spectrum import sampler_spectrum
+    from tracer.experiments.common.sources import resolve
+    from tracer.experiments.analysis.spectrum import sampler_spectrum
     res = sampler_spectrum(resolve("sobol", "owen"), (0, 1), 256, 4)
     _assert_clean(ap.spectrum_figure(res), "spectrum")
 
 
 def test_time_to_error_figure_layout():
-    from tracer.experiments import time_to_error as tte
+    from tracer.experiments.peers import time_to_error as tte
     table = []
     for renderer, sampler, c, rate in (("cycles", "tabulated-sobol", 0.2, 1e6),
                                        ("mitsuba-llvm_ad_rgb", "independent", 0.25, 3e6),
@@ -388,8 +388,8 @@ def test_time_to_error_figure_layout():
 
 
 def test_viewer_figures_layout():
-    from tracer.experiments import view, viewer_mpl
-    from tracer.experiments.sources import resolve
+    from tracer.experiments.viewer import view, viewer_mpl
+    from tracer.experiments.common.sources import resolve
     for data in (view.single_view(resolve("sobol", "owen"), (0, 1), 256, grid="auto"),
                  view.single_view(resolve("halton", "permute-digits"), (3, 4), 4096, grid="auto", seed=3)):
         _assert_clean(viewer_mpl.projection_figure(data.points, grid=data.grid, xlabel=data.xlabel,
@@ -437,8 +437,8 @@ def _pngs(outdir):
 
 
 def test_integrate_command_figures(tmp_path, written):
-    from tracer.experiments import integrate as integ
-    from tracer.experiments.specs import parse_sampler_specs
+    from tracer.experiments.studies import integrate as integ
+    from tracer.experiments.common.specs import parse_sampler_specs
     specs = parse_sampler_specs("random,sobol:owen,halton:none,padded-pmj02:owen")
     integ.run_integrate("exp-sum", 2, specs, [16, 32, 64, 128, 256], 4, str(tmp_path), plots=True, kh_max_n=64)
     assert _pngs(tmp_path) == ["efficiency.png", "error_vs_n.png", "error_vs_seconds.png",
@@ -450,8 +450,8 @@ def test_integrate_command_figures(tmp_path, written):
 
 def test_study_command_figures(tmp_path, written):
     import tracer
-    from tracer.experiments import study as st
-    from tracer.experiments.specs import parse_sampler_specs
+    from tracer.experiments.studies import study as st
+    from tracer.experiments.common.specs import parse_sampler_specs
     scene = st.small_scene(tracer.cornell_box(), 8)
     specs = parse_sampler_specs("random,sobol:owen")
     summary = st.run_study(scene, specs, [1, 2, 4, 8], 3, str(tmp_path), reference="auto", reference_spp=32,
@@ -479,7 +479,7 @@ def test_study_command_figures(tmp_path, written):
 
 def test_spectrum_view_and_dimensions_command_figures(tmp_path, written):
     from cli_runner import run_cli
-    from tracer.scene_io import save_scene
+    from tracer.scene.scene_io import save_scene
     from test_experiments_dimensions import _plane_under_light
     rc, _, err = run_cli(["spectrum", "sobol:owen", "--dims", "0,1", "-n", "64", "--realizations", "3",
                           "--kmax", "16", "-o", str(tmp_path / "spec")])

@@ -13,7 +13,7 @@ import pytest
 from cli_runner import run_cli
 
 import tracer
-from tracer.scene_io import SceneError, load_scene
+from tracer.scene.scene_io import SceneError, load_scene
 from tracer_scenes import REPO
 
 SCENES = ("cornell", "cornell_box", "glossy", "outdoor", "extremes")

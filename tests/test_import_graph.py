@@ -19,8 +19,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGES = ("addon", "tracer")
 
 # The former circles (and addon.engine <-> addon.viewport, found with them).
-FREED = ("addon.experiments.properties", "addon.experiments.viewer", "tracer.experiments.specs",
-         "tracer.experiments.sources", "addon.engine", "addon.viewport")
+FREED = ("addon.experiments.properties", "addon.experiments.viewer", "tracer.experiments.common.specs",
+         "tracer.experiments.common.sources", "addon.engine", "addon.viewport")
 
 
 def _module_name(path: pathlib.Path) -> str:
@@ -88,7 +88,7 @@ def test_the_graph_reader_finds_a_circle():
     # The reader itself: a made-up two-module circle through a function-level import is found.
     assert cycles({"a": {"b"}, "b": {"a"}, "c": {"a"}}) == [{"a", "b"}]
     graph = import_graph()
-    assert "tracer.experiments.sources" in graph["tracer.experiments.specs"]     # specs uses sources
+    assert "tracer.experiments.common.sources" in graph["tracer.experiments.common.specs"]     # specs uses sources
 
 
 @pytest.mark.parametrize("module", FREED)
@@ -99,8 +99,8 @@ def test_no_circle_through(module):
     assert around == [], f"{module} is on the import circle {sorted(around[0])}"
 
 
-@pytest.mark.parametrize("module", ["tracer.experiments.specs", "tracer.experiments.sources",
-                                    "tracer.experiments.sampler_spec", "tracer.labels"])
+@pytest.mark.parametrize("module", ["tracer.experiments.common.specs", "tracer.experiments.common.sources",
+                                    "tracer.experiments.common.sampler_spec", "tracer.base.labels"])
 def test_imports_alone_in_a_fresh_interpreter(module):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     code = f"import {module}, sys; assert 'numba' not in sys.modules, 'imported numba'"

@@ -1,11 +1,11 @@
-"""One text form of a sampler with its randomization, ``sampler:randomize`` (tracer/labels.py),
+"""One text form of a sampler with its randomization, ``sampler:randomize`` (tracer/base/labels.py),
 read back by the same parser that reads ``--samplers``."""
 import pytest
 
-from tracer.experiments.runner import series_summary
-from tracer.experiments.sampler_spec import SamplerSpec
-from tracer.experiments.specs import parse_sampler_specs
-from tracer.labels import is_sampler_label, sampler_label, split_sampler_label
+from tracer.experiments.studies.runner import series_summary
+from tracer.experiments.common.sampler_spec import SamplerSpec
+from tracer.experiments.common.specs import parse_sampler_specs
+from tracer.base.labels import is_sampler_label, sampler_label, split_sampler_label
 
 
 def test_label_form():

@@ -34,8 +34,8 @@ import numpy as np
 import pytest
 
 import tracer
-from tracer.scene import Camera, Component, Light, Material, Scene
-from tracer.scenes import look_at, quads_to_mesh
+from tracer.scene.model import Camera, Component, Light, Material, Scene
+from tracer.scene.scenes import look_at, quads_to_mesh
 from tracer_scenes import cube_quads
 
 SPP = 64                 # N = 2^M samples of one pixel
@@ -205,11 +205,11 @@ def test_pads_are_neither_consumed_nor_counted():
 
 @pytest.mark.parametrize("rr_start", [0, 1, 2, 3, 5])
 def test_every_layout_starts_its_pairs_and_bounces_at_even_dimensions(rr_start):
-    # All combinations of the optional decisions, 12 bounces: the rule of tracer.layout,
+    # All combinations of the optional decisions, 12 bounces: the rule of tracer.kernel.layout,
     # and the kernel's bounce starts (integrator._bounce_base, from the LY_* slots) at
     # the first dimension of each bounce's names.
-    from tracer.integrator import _bounce_base
-    from tracer.layout import DimensionLayout
+    from tracer.kernel.integrator import _bounce_base
+    from tracer.kernel.layout import DimensionLayout
     for flags in itertools.product((False, True), repeat=5):
         layout = DimensionLayout(*flags, rr_start=rr_start)
         names = layout.names(12)

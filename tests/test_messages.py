@@ -46,7 +46,7 @@ def test_first_run_in_a_new_cache_announces_the_compile_at_once(tmp_path, monkey
     (keyed,) = [d for d in cache.iterdir() if d.is_dir() and len(d.name) == 12]
     recorded = json.loads((cache / "compile-seconds.json").read_text())["seconds"]
     assert recorded > 1.0
-    from tracer import compile_notice
+    from tracer.base import compile_notice
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(keyed))
     assert compile_notice.estimate().endswith("on this machine, as its last compile took")
     # a second run loads the kernels: no notice
@@ -140,8 +140,8 @@ def test_bluenoise_samplers_beyond_their_tiles_warn(tmp_path):
 
 def test_study_warm_up_announces_itself_in_the_progress_line(tmp_path):
     import tracer
-    from tracer.experiments import study as st
-    from tracer.experiments.specs import parse_sampler_specs
+    from tracer.experiments.studies import study as st
+    from tracer.experiments.common.specs import parse_sampler_specs
     texts = []
     scene = st.small_scene(tracer.cornell_box(), 8)
     st.run_study(scene, parse_sampler_specs("random,sobol:owen"), [1, 2], 1, str(tmp_path), reference_spp=4,

@@ -8,8 +8,8 @@ import pytest
 from cli_runner import run_cli
 
 import tracer
-from tracer.render_settings import (DEFAULT, EXPERIMENT, GIVEN, OUTLINE_SAMPLES, RR_THRESHOLD, SCENE,
-                                    resolve_settings)
+from tracer.scene.render_settings import (DEFAULT, EXPERIMENT, GIVEN, OUTLINE_SAMPLES, RR_THRESHOLD, SCENE,
+                                          resolve_settings)
 
 SCENE_FILE = os.path.join(os.path.dirname(__file__), "..", "sample_scenes", "cornell.json")
 
@@ -111,9 +111,9 @@ def test_study_rows_equal_renders_with_the_resolved_settings(tmp_path):
     """A study row's error is that of tracer.render with the scene's integrator and the outline
     lattice off; with --outline-samples 1,8 the outline-8 curve's rows are those of render's
     outline_samples=8 (to the last bit)."""
-    from tracer.experiments import study as st
-    from tracer.experiments.metrics import image_errors
-    from tracer.experiments.specs import parse_sampler_specs
+    from tracer.experiments.studies import study as st
+    from tracer.experiments.common.metrics import image_errors
+    from tracer.experiments.common.specs import parse_sampler_specs
     scene = st.small_scene(tracer.load_scene(SCENE_FILE), 32)
     out = str(tmp_path / "o")
     summary = st.run_study(scene, parse_sampler_specs("sobol:owen"), [2, 4], 1, out, reference="auto",

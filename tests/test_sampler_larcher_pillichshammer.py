@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.stats import qmc
 
-from tracer.discrepancies import discrepancy
+from tracer.base.discrepancies import discrepancy
 from tracer.sampling.catalogue import RANDOMIZATION_IDS
 from tracer.sampling.context import IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_SEED
 from tracer.sampling.samplers import larcher_pillichshammer as mod

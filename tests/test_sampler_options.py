@@ -19,10 +19,10 @@ import pytest
 
 import tracer
 from cli_runner import run_cli
-from tracer.experiments.sampler_spec import SamplerSpec
-from tracer.experiments.specs import parse_sampler_specs
-from tracer.labels import (canonical_options, format_options, parse_sampler_text, sampler_label,
-                           split_sampler_label, split_sampler_list)
+from tracer.experiments.common.sampler_spec import SamplerSpec
+from tracer.experiments.common.specs import parse_sampler_specs
+from tracer.base.labels import (canonical_options, format_options, parse_sampler_text, sampler_label,
+                                split_sampler_label, split_sampler_list)
 
 
 # ----------------------------------------------------------------- the text form
@@ -165,7 +165,7 @@ def test_render_records_the_options_in_the_exr_header(tmp_path):
 
 
 def test_render_api_takes_the_text_form(tmp_path):
-    from tracer.experiments.study import small_scene
+    from tracer.experiments.studies.study import small_scene
     res = tracer.render(small_scene(tracer.cornell_box(), 4), sampler="faure-sequence{base=7}", spp=2)
     assert res.params["sampler_options"] == "base=7"
     assert res.params["sampler_label"] == "faure-sequence{base=7}:owen"
@@ -240,7 +240,7 @@ def test_spectrum_and_view_name_the_label(tmp_path):
     rc, _, err = run_cli(["view", "faure-sequence{base=7}:none", "--dims", "0,1", "-n", "49", "--grid", "auto",
                           "--backend", "raster", "-o", str(png)])
     assert rc == 0, err
-    from tracer.experiments import view
+    from tracer.experiments.viewer import view
     data = view.single_view(SamplerSpec("faure-sequence", "none", {"base": 7}), (0, 1), 49, grid="auto")
     assert data.title.startswith("faure-sequence{base=7}:none")
     assert (data.grid.base_x, data.grid.base_y, data.grid.cells_x * data.grid.cells_y) == (7, 7, 49)   # its base

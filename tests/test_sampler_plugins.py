@@ -64,7 +64,7 @@ def test_r2_randomized_pairs_are_uniform_and_decorrelated(r2):
 
 
 def test_r2_renders_and_points_match_the_values_the_renderer_consumed(r2):
-    from tracer.scenes import cornell_box
+    from tracer.scene.scenes import cornell_box
     scene = cornell_box(12, 10)
     res = tracer.render(scene, sampler=r2, spp=8, seed=5, integrator="nee", max_depth=3,
                         record_pixel=(4, 3), threads=1)

@@ -228,7 +228,7 @@ def test_cli_samples_and_discrepancy(tmp_path):
     assert r.returncode == 0, r.stderr
     np.testing.assert_array_equal(np.loadtxt(csv, delimiter=",", skiprows=1),
                                   points("halton", 16, 2, randomize="none"))
-    from tracer.discrepancies import discrepancy
+    from tracer.base.discrepancies import discrepancy
     r = _run("discrepancy", str(csv), "--method", "star")
     assert r.returncode == 0 and float(r.stdout.split()[0]) == discrepancy(np.loadtxt(csv, delimiter=",", skiprows=1), "star")
     r = _run("discrepancy", str(npy), "--method", "CD")

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import tracer
-from tracer.scene_io import SceneError, load_scene, save_scene
+from tracer.scene.scene_io import SceneError, load_scene, save_scene
 
 
 @pytest.fixture
@@ -283,7 +283,7 @@ def test_a_zero_dimensional_infinite_material_id_is_one_error(saved):
 
 def test_normals_of_any_length_are_normalised_without_warnings(tmp_path):
     import warnings
-    from tracer.scene import Mesh
+    from tracer.scene.model import Mesh
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
     scene = tracer.cornell_box(4, 4)
     for scale in (1e200, 1e-200):
@@ -291,7 +291,7 @@ def test_normals_of_any_length_are_normalised_without_warnings(tmp_path):
         scene.meshes = [mesh]
         with warnings.catch_warnings():
             warnings.simplefilter("error")
-            tracer.scene_io.validate_scene(scene)
+            tracer.scene.scene_io.validate_scene(scene)
         np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, rtol=1e-15)
         np.testing.assert_allclose(mesh.normals, 1 / np.sqrt(3), rtol=1e-15)
 

@@ -14,8 +14,8 @@ import pytest
 
 import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numba is imported)
 from numba import njit  # noqa: E402
-from tracer.bvh import build_bvh, intersect_bvh
-from tracer.triangle import intersect_triangle, prepare_ray
+from tracer.geometry.bvh import build_bvh, intersect_bvh
+from tracer.geometry.triangle import intersect_triangle, prepare_ray
 
 
 @njit(cache=True)

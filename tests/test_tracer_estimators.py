@@ -93,8 +93,8 @@ def test_oblique_light_on_one_large_floor_triangle(floor_size, integrator):
     # Regression: shadow rays from an offset origin must not hit the light itself.
     # A point 1.5 away from below the centre of a square emitter at height 1 sees it
     # at ~56 degrees; the floor is one big triangle.
-    from tracer.scene import Mesh
-    from tracer.scenes import look_at
+    from tracer.scene.model import Mesh
+    from tracer.scene.scenes import look_at
     half, h, le, albedo, x0 = 0.25, 1.0, 50.0, 0.5, 1.5
     s = small_light_scene(half, h, le, albedo, size=4)
     L = floor_size

@@ -20,12 +20,12 @@ import pytest
 
 import tracer
 from numba import njit  # noqa: E402
-from tracer.bvh import _columns, build_bvh, intersect_bvh, ray_meets_tree, safe_inverse
-from tracer.slab4 import slab4
-from tracer.scene import Camera, Component, Light, Material, Mesh, Scene
-from tracer.scene_io import SceneError, load_scene, save_scene, validate_scene
-from tracer.scenes import look_at, quads_to_mesh
-from tracer.triangle import intersect_triangle, prepare_ray
+from tracer.geometry.bvh import _columns, build_bvh, intersect_bvh, ray_meets_tree, safe_inverse
+from tracer.geometry.slab4 import slab4
+from tracer.scene.model import Camera, Component, Light, Material, Mesh, Scene
+from tracer.scene.scene_io import SceneError, load_scene, save_scene, validate_scene
+from tracer.scene.scenes import look_at, quads_to_mesh
+from tracer.geometry.triangle import intersect_triangle, prepare_ray
 from tracer_scenes import REPO, furnace_scene, rectangle_irradiance, small_light_scene
 
 # The module holding SAFETY_DEPTH (``tracer.render`` is the function; resolving it first imports
@@ -61,8 +61,8 @@ def test_sun_irradiance_is_continuous_down_to_zero_angle(angle):
 def test_narrow_sun_is_a_disk_until_it_cannot_be_represented():
     # The disk's radiance E / (pi sin^2 h) stays below MAX_RADIANCE down to h ~ sqrt(E / (pi 1e30));
     # below that (and when 1 - cos h underflows) the sun is a delta light of the same irradiance.
-    from tracer.lights import L_RGB, L_SUN_OMC
-    from tracer.scene_arrays import flatten_scene
+    from tracer.kernel.lights import L_RGB, L_SUN_OMC
+    from tracer.kernel.scene_arrays import flatten_scene
     s = small_light_scene(size=2)
     out = {}
     for angle in (1e-7, 1e-12, 1e-16, 1e-200):
@@ -161,7 +161,7 @@ def test_a_ray_from_one_plate_reaches_the_other_1e_3_scale_away(scale, offset):
 
 
 def test_degeneracy_is_judged_on_the_triangle_itself():
-    from tracer.scene_io import degenerate_triangles
+    from tracer.scene.scene_io import degenerate_triangles
     rng = np.random.default_rng(4)
     p = rng.normal(size=(200, 3, 3))
     for scale in (1e-4, 1.0, 1e5):

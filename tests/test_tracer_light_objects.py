@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import tracer
-from tracer.scene import Camera, Material
-from tracer.scenes import look_at, quads_to_mesh
+from tracer.scene.model import Camera, Material
+from tracer.scene.scenes import look_at, quads_to_mesh
 from tracer_scenes import rectangle_irradiance, sky_scene, small_light_scene
 
 from test_tracer_estimators import mean_and_se
@@ -61,7 +61,7 @@ def _looking_up_at_panel(facing_up, camera_visible, light_object=True):
     """Camera at the origin looking up (+y) through a light panel at y = 1 into a sky of 0.5."""
     cam = Camera(to_world=look_at([0, 0, 0], [0, 1, 0], [0, 0, 1]), width=4, height=4,
                  film_rect=(-0.5, 0.5, -0.5, 0.5))
-    from tracer.scene import Scene
+    from tracer.scene.model import Scene
     s = Scene(camera=cam, materials=[], meshes=[], background=(0.5, 0.5, 0.5), source="<panel>")
     return _with_light_panel(s, 1.0, facing_up, radiance=5.0, light_object=light_object,
                              camera_visible=camera_visible)
@@ -104,7 +104,7 @@ def test_light_object_flush_with_a_ceiling_still_shines(scale):
     # A panel in the plane of a solid ceiling (a common way to place an area light): a tie
     # in distance counts the light as in front of the surface, for every camera sample
     # (and bounce ray: the same query).  Without the tie rule 1 sample in 8 missed it here.
-    from tracer.scene import Component, Mesh
+    from tracer.scene.model import Component, Mesh
     s = _looking_up_at_panel(False, True)
     s.background = (0.0, 0.0, 0.0)
     s.materials.append(Material("ceiling", [Component("diffuse", (0.5, 0.5, 0.5))]))
@@ -119,7 +119,7 @@ def test_light_object_flush_with_a_ceiling_still_shines(scale):
 # ----------------------------------------------------------------- point and spot lights with a radius
 
 def _floor_under_disk_light(radius, height, intensity, albedo, kind="point"):
-    from tracer.scene import Light
+    from tracer.scene.model import Light
     s = small_light_scene(0.05, 5.0, 0.0, albedo, size=8)        # the floor and the camera only
     s.meshes = s.meshes[:1]
     s.lights = [Light(type=kind, position=(0.0, 0.0, height), intensity=(intensity,) * 3, radius=radius,
@@ -146,7 +146,7 @@ def test_light_with_radius_gives_the_facing_disk_irradiance(integrator, kind):
 
 @pytest.mark.parametrize("camera_visible,expected", [(True, 20.0 / (math.pi * 0.4 ** 2) + 0.5), (False, 0.5)])
 def test_camera_sees_a_light_with_radius_only_when_visible(camera_visible, expected):
-    from tracer.scene import Light, Scene
+    from tracer.scene.model import Light, Scene
     cam = Camera(to_world=look_at([0, 0, 0], [0, 1, 0], [0, 0, 1]), width=4, height=4,
                  film_rect=(-0.05, 0.05, -0.05, 0.05))
     s = Scene(camera=cam, background=(0.5, 0.5, 0.5), source="<disk>", materials=[Material("unused")],

@@ -18,13 +18,13 @@ import pytest
 
 import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numba is imported)
 from numba import njit  # noqa: E402
-from tracer.lights import (L_LOCAL_SEL, L_PMF, L_SA_MIN, L_SOLID_ANGLE, L_TYPE, LIGHT_TRIANGLE, SOLID_ANGLE_MAX,
-                           SOLID_ANGLE_MIN, light_importance, sample_light, select_light, selection_pmf,
-                           area_light_pdf)
-from tracer.scene import Camera, Light, Material, Mesh, Scene
-from tracer.scene_arrays import SOLID_ANGLE_SPREAD_MIN, flatten_scene
-from tracer.scene_io import validate_scene
-from tracer.spherical import sample_spherical_triangle, spherical_triangle_area, triangle_directions
+from tracer.kernel.lights import (L_LOCAL_SEL, L_PMF, L_SA_MIN, L_SOLID_ANGLE, L_TYPE, LIGHT_TRIANGLE,
+                                  SOLID_ANGLE_MAX, SOLID_ANGLE_MIN, light_importance, sample_light, select_light,
+                                  selection_pmf, area_light_pdf)
+from tracer.scene.model import Camera, Light, Material, Mesh, Scene
+from tracer.kernel.scene_arrays import SOLID_ANGLE_SPREAD_MIN, flatten_scene
+from tracer.scene.scene_io import validate_scene
+from tracer.geometry.spherical import sample_spherical_triangle, spherical_triangle_area, triangle_directions
 
 
 def girard(p, q):

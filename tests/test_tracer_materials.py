@@ -7,8 +7,8 @@ import pytest
 
 import tracer
 from test_bsdf_chi2 import ggx_albedo
-from tracer.scene import Camera, Component, Light, Material, Scene
-from tracer.scenes import look_at, quads_to_mesh
+from tracer.scene.model import Camera, Component, Light, Material, Scene
+from tracer.scene.scenes import look_at, quads_to_mesh
 from tracer_scenes import furnace_scene, sky_scene, small_light_scene
 
 

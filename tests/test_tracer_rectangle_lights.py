@@ -18,13 +18,13 @@ from scipy import stats
 
 import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numba is imported)
 from numba import njit  # noqa: E402
-from tracer import scene_arrays
-from tracer.lights import (L_AREA, L_SA_MIN, L_SOLID_ANGLE, L_TYPE, LIGHT_RECT, LIGHT_TRIANGLE, SOLID_ANGLE_MAX,
-                           SOLID_ANGLE_MIN, light_importance, sample_light)
-from tracer.scene import Camera, Material, Mesh, Scene
-from tracer.scene_arrays import TI_LIGHT, flatten_scene
-from tracer.scene_io import validate_scene
-from tracer.spherical_rectangle import rectangle_frame, spherical_rectangle_angles
+from tracer.kernel import scene_arrays
+from tracer.kernel.lights import (L_AREA, L_SA_MIN, L_SOLID_ANGLE, L_TYPE, LIGHT_RECT, LIGHT_TRIANGLE,
+                                  SOLID_ANGLE_MAX, SOLID_ANGLE_MIN, light_importance, sample_light)
+from tracer.scene.model import Camera, Material, Mesh, Scene
+from tracer.kernel.scene_arrays import TI_LIGHT, flatten_scene
+from tracer.scene.scene_io import validate_scene
+from tracer.geometry.spherical_rectangle import rectangle_frame, spherical_rectangle_angles
 
 from test_tracer_light_sampling import _irradiance_samples, _pdf_pairs, girard, lambert_irradiance
 

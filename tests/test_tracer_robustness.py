@@ -8,12 +8,12 @@ import pytest
 
 import tracer  # (first: it chooses Numba's cache folder before Numba is imported)
 from numba import njit  # noqa: E402
-from tracer.bsdf import C_ALPHA, C_TYPE, GGX, N_COMP_COLS, sample_lobe, eval_lobe
-from tracer.frame import orthonormal_basis
-from tracer.scene import Light
-from tracer.triangle import intersect_triangle, prepare_ray
-from tracer.warps import sample_cosine_hemisphere, sample_uniform_cone, sample_uniform_disk_concentric, \
-    sample_uniform_triangle
+from tracer.kernel.bsdf import C_ALPHA, C_TYPE, GGX, N_COMP_COLS, sample_lobe, eval_lobe
+from tracer.kernel.frame import orthonormal_basis
+from tracer.scene.model import Light
+from tracer.geometry.triangle import intersect_triangle, prepare_ray
+from tracer.kernel.warps import (sample_cosine_hemisphere, sample_uniform_cone, sample_uniform_disk_concentric,
+                                 sample_uniform_triangle)
 from test_bsdf_chi2 import ggx_albedo
 from tracer_scenes import small_light_scene
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from numba import njit
 
-from tracer.trig import COS_COEFFS, SIN_COEFFS, sin_cos_2pi
+from tracer.kernel.trig import COS_COEFFS, SIN_COEFFS, sin_cos_2pi
 
 TWO_PI_LONG = np.longdouble("6.28318530717958647692528676655900576839")
 

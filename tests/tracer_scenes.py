@@ -9,8 +9,8 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from tracer.scene import Camera, Component, Material, Scene  # noqa: E402
-from tracer.scenes import look_at, quads_to_mesh  # noqa: E402
+from tracer.scene.model import Camera, Component, Material, Scene  # noqa: E402
+from tracer.scene.scenes import look_at, quads_to_mesh  # noqa: E402
 
 
 def cube_quads(half=1.0, center=(0.0, 0.0, 0.0)):

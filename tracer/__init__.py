@@ -13,21 +13,21 @@ discrepancy(points, method) -> float
 """
 import sys as _sys
 
-from .version import __version__
+from .base.version import __version__
 
 if "bpy" not in _sys.modules:       # inside Blender the add-on chooses the cache folder
-    from . import jit_cache as _jit_cache
+    from .base import jit_cache as _jit_cache
     _jit_cache.configure()
 
 _LAZY = {
-    "load_scene": ".scene_io", "save_scene": ".scene_io", "SceneError": ".scene_io",
-    "Scene": ".scene", "Camera": ".scene", "Material": ".scene", "Component": ".scene",
-    "Mesh": ".scene", "Light": ".scene",
+    "load_scene": ".scene.scene_io", "save_scene": ".scene.scene_io", "SceneError": ".scene.scene_io",
+    "Scene": ".scene.model", "Camera": ".scene.model", "Material": ".scene.model", "Component": ".scene.model",
+    "Mesh": ".scene.model", "Light": ".scene.model",
     "render": ".render", "RenderResult": ".render",
-    "cornell_box": ".scenes",
-    "write_exr": ".imageio", "read_exr": ".imageio", "write_png": ".imageio",
+    "cornell_box": ".scene.scenes",
+    "write_exr": ".base.imageio", "read_exr": ".base.imageio", "write_png": ".base.imageio",
     "points": ".sampling", "samplers": ".sampling", "register_sampler": ".sampling",
-    "discrepancy": ".discrepancies",
+    "discrepancy": ".base.discrepancies",
 }
 
 

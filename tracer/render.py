@@ -15,18 +15,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import compile_notice
-from .version import __version__
-from .integrator import render_rows
-from .labels import format_options, sampler_label
-from .kernel_args import (A_SUM, A_SUM_SQ, N_ACCUM, N_ACCUM_MOMENTS, N_STATS, S_DIMS, S_NONFINITE, S_OVERFLOW,
-                          S_RAYS, S_TRUNCATED, FilmArgs, make_settings, sampler_args, scene_args)
-from .emitter_edges import lattice_generator
-from .scene import Scene
-from .scene_arrays import flatten_scene
-from .scene_io import printable, validate_scene
-from .render_settings import (INTEGRATORS, MAX_OUTLINE_SAMPLES, MIS_HEURISTICS, OUTLINE_SAMPLES,  # noqa: F401
-                              RR_THRESHOLD, SAFETY_DEPTH, RenderSettings, check_int, checked)
+from .base import compile_notice
+from .base.version import __version__
+from .kernel.integrator import render_rows
+from .base.labels import format_options, sampler_label
+from .kernel.kernel_args import (A_SUM, A_SUM_SQ, N_ACCUM, N_ACCUM_MOMENTS, N_STATS, S_DIMS, S_NONFINITE, S_OVERFLOW,
+                                 S_RAYS, S_TRUNCATED, FilmArgs, make_settings, sampler_args, scene_args)
+from .kernel.emitter_edges import lattice_generator
+from .scene.model import Scene
+from .kernel.scene_arrays import flatten_scene
+from .scene.scene_io import printable, validate_scene
+from .scene.render_settings import (INTEGRATORS, MAX_OUTLINE_SAMPLES, MIS_HEURISTICS, OUTLINE_SAMPLES, RR_THRESHOLD,
+                                    SAFETY_DEPTH, RenderSettings, check_int, checked)
 
 MAX_PASS_SPP = 16
 # Russian roulette is capped from RR_CAP_DEPTH on (survival <= 1 - 1 / RR_CAP_DEPTH, unbiased), so
@@ -143,7 +143,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
         A scene from :func:`tracer.load_scene`, the Blender exporter or code.
     sampler, randomize, mapping : str
         The sampler (see :func:`tracer.samplers`; also a label with options,
-        ``"oa-bush{strength=3}:jitter"``, see :mod:`tracer.labels`), its randomization (``None``:
+        ``"oa-bush{strength=3}:jitter"``, see :mod:`tracer.base.labels`), its randomization (``None``:
         the sampler's default, e.g. "owen" for "sobol", so that ``render(scene)``
         renders with Owen-scrambled Sobol') and pixel mapping ("per-pixel" or
         "global").
@@ -191,18 +191,18 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
         their squares and the mean of the first spp // 2 samples
         (``RenderResult.moments``: ``sum``, ``sum_sq``, ``half``, ``half_spp``;
         float64) for the iid and half-split
-        error estimates of :mod:`tracer.experiments.error_estimates`.
+        error estimates of :mod:`tracer.experiments.analysis.error_estimates`.
 
     sampler_module : str, path or list of them, or None
         Plug-in sampler file(s) to register first (:func:`tracer.register_sampler`),
         so that ``sampler`` may name a sampler they define.
     outline_samples : int in [1, 4096]
         In the pixels that the outline of a camera-visible emitter crosses
-        (:mod:`tracer.emitter_edges`), each path sample averages the light it
+        (:mod:`tracer.kernel.emitter_edges`), each path sample averages the light it
         finds before its first bounce -- the emission its camera ray sees and
         the light sampled at its first vertex -- over this many positions in the
         pixel: its own and copies shifted by a rank-1 lattice, one camera ray
-        and at most one shadow ray each (:func:`tracer.integrator.
+        and at most one shadow ray each (:func:`tracer.kernel.integrator.
         outline_direct_light`); 1 switches it off.  Unbiased either way; on the
         Cornell box the default 8 takes the squared error of the lamp's
         outline pixels down 2.8x at 256 spp.

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 
-from .errors import CLIError
+from .base.errors import CLIError
 
 
 MAX_SIDE = 65536          # the scene format's limit on camera.resolution

@@ -12,7 +12,7 @@ import traceback
 
 
 class CompareJob:
-    """Run ``tracer.experiments.study.run_study`` in a worker thread.
+    """Run ``tracer.experiments.studies.study.run_study`` in a worker thread.
 
     Parameters
     ----------
@@ -49,7 +49,7 @@ class CompareJob:
             return self._progress
 
     def _run(self):
-        from ...tracer.experiments.study import run_study
+        from ...tracer.experiments.studies.study import run_study
         try:
             self.summary = run_study(self.scene, self.specs, self.spps, self.seeds, self.outdir,
                                      reference="auto", reference_spp=self.reference_spp, plots=False,

@@ -182,7 +182,7 @@ def main(argv=None):
     scene = bpy.context.scene
     _set_resolution(scene, args.width, args.height)
     pkg = _addon_run_module().ensure_addon()
-    imageio = importlib.import_module(pkg.__name__ + ".tracer.imageio")
+    imageio = importlib.import_module(pkg.__name__ + ".tracer.base.imageio")
     if args.export:
         try:
             bpy.ops.sampling_lab.export_scene(filepath=os.path.abspath(args.export))

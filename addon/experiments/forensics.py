@@ -1,7 +1,7 @@
 """Pixel forensics in the Image Editor's "Sampling Lab" tab: pick a pixel of the
 Sampling Lab result (coordinates, or the Image Editor's 2-D cursor) and see the
 values it consumed as a labelled projection, its estimated error by each
-estimator, its sample indices and seed (:mod:`tracer.experiments.pixel_forensics`).
+estimator, its sample indices and seed (:mod:`tracer.experiments.analysis.pixel_forensics`).
 
 Settings: ``scene.sampling_lab_forensics``; operator
 ``sampling_lab.pixel_forensics``; image datablock "Sampling Lab Pixel".
@@ -48,10 +48,10 @@ def cursor_pixel(space, width, height):
 
 def run_forensics(context, settings):
     """Export the scene, analyse the pixel, draw the projection; returns the report dict."""
-    from ...tracer.experiments import projection
-    from ...tracer.experiments.pixel_forensics import pixel_forensics, summary_lines
-    from ...tracer.experiments.specs import parse_pair
-    from ...tracer.experiments.view import pretty_dimension
+    from ...tracer.experiments.viewer import projection
+    from ...tracer.experiments.analysis.pixel_forensics import pixel_forensics, summary_lines
+    from ...tracer.experiments.common.specs import parse_pair
+    from ...tracer.experiments.viewer.view import pretty_dimension
     from ..prepare import prepare_render
     from .images import canvas_to_image, show
     scene = context.scene

@@ -63,10 +63,10 @@ def _output_dir(scene, settings):
 
 def publish_results(context, scene, summary, outdir):
     """Charts and crop montage as images (and PNGs in ``outdir``); summary rows into the settings."""
-    from ...tracer.experiments import charts
-    from ...tracer.experiments.raster import write_png
-    from ...tracer.experiments.study import _load_crops, series_of_summary
-    from ...tracer.labels import is_sampler_label
+    from ...tracer.experiments.viewer import charts
+    from ...tracer.experiments.viewer.raster import write_png
+    from ...tracer.experiments.studies.study import _load_crops, series_of_summary
+    from ...tracer.base.labels import is_sampler_label
     settings = scene.sampling_lab_compare
     settings.rows.clear()
     labels = [k for k, v in summary.items() if is_sampler_label(k) and isinstance(v, dict)]
@@ -122,8 +122,8 @@ Esc stops after the current render and keeps the finished rows"""
         return True
 
     def _start(self, context):
-        from ...tracer.experiments.specs import parse_int_list, parse_sampler_specs
-        from ...tracer.experiments.study import small_scene
+        from ...tracer.experiments.common.specs import parse_int_list, parse_sampler_specs
+        from ...tracer.experiments.studies.study import small_scene
         from ..prepare import PrepareError, prepare_render
         from .compare_job import CompareJob
         scene = context.scene
@@ -135,7 +135,7 @@ Esc stops after the current render and keeps the finished rows"""
             outlines = parse_int_list(cs.outline_samples, flag=property_name(cs, "outline_samples"))
             _check_mapping(specs, scene.sampling_lab)
             if cluster:
-                from ...tracer.experiments.cluster import check_cluster_args
+                from ...tracer.experiments.studies.cluster import check_cluster_args
                 check_cluster_args(cluster, None)       # address and dask installed: one line, before export
             # The scene's sampler is not used (the list above is), its light paths, mapping and threads are.
             prepared = prepare_render(context.evaluated_depsgraph_get(), scene, sampler=False)

@@ -11,7 +11,8 @@ IMAGE_NAME = "Sampling Lab Projection"
 
 def render_canvas(settings):
     """The viewer's canvas for ``settings`` (a SamplingLabViewerSettings or namespace)."""
-    from ...tracer.experiments import projection, sources
+    from ...tracer.experiments.viewer import projection
+    from ...tracer.experiments.common import sources
     spec = sources.resolve(settings.sampler, settings.randomize)
     n = int(settings.count)
     if settings.pairs:
@@ -50,7 +51,7 @@ def update_viewer(scene, context=None):
         return None
     image = canvas_to_image(canvas, IMAGE_NAME)
     if settings.png_path:
-        from ...tracer.experiments.raster import write_png
+        from ...tracer.experiments.viewer.raster import write_png
         path = bpy.path.abspath(settings.png_path)
         try:
             write_png(path, canvas)

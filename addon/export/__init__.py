@@ -28,7 +28,7 @@ __all__ = ["ExportError", "ExportReport", "ExportResult", "export_depsgraph", "s
 
 @dataclass
 class ExportResult:
-    scene: object                    # tracer.scene.Scene
+    scene: object                    # tracer.scene.model.Scene
     warnings: list
     seconds: float
     triangles: int
@@ -64,7 +64,7 @@ class _MaterialTable:
 
     def emitter(self, name, radiance, camera_visible) -> int:
         """A light object's material: one-sided emission, transparent to every ray."""
-        from ...tracer.scene import Material
+        from ...tracer.scene.model import Material
         self.materials.append(Material(name=f"light '{name}'", components=[],
                                        emission=tuple(float(x) for x in radiance), emission_two_sided=False,
                                        light_object=True, camera_visible=bool(camera_visible)))
@@ -116,7 +116,7 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, cam
     ExportError
         No camera, degenerate camera or nothing to render.
     """
-    from ...tracer.scene import Mesh, Scene
+    from ...tracer.scene.model import Mesh, Scene
     from .camera import export_camera
     from .lights import export_light
     from .materials import export_world

@@ -58,7 +58,7 @@ def export_camera(scene, camera_object, report: ExportReport, depsgraph=None):
     ExportError
         No camera, not a perspective camera, zero resolution, lens or sensor size.
     """
-    from ...tracer.scene import Camera
+    from ...tracer.scene.model import Camera
 
     if camera_object is None:
         raise ExportError(f"scene '{scene.name}' has no active camera (Scene Properties > Camera)")

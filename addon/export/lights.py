@@ -145,7 +145,7 @@ def export_light(ob, matrix, report: ExportReport):
         (name, vertices, triangles, radiance, camera_visible) for lights that
         are geometry (light objects).
     """
-    from ...tracer.scene import Light
+    from ...tracer.scene.model import Light
 
     light = ob.data
     owner = f"light '{ob.name}'"

@@ -204,7 +204,7 @@ def _output_node(tree):
 
 
 def _to_material(name: str, closure: _Closure, report: ExportReport, owner: str):
-    from ...tracer.scene import Component, Material
+    from ...tracer.scene.model import Component, Material
 
     # Merge identical lobes (e.g. a Mix of two diffuse BSDFs of one colour would
     # otherwise cost a component dimension for nothing).
@@ -230,7 +230,7 @@ def _to_material(name: str, closure: _Closure, report: ExportReport, owner: str)
 
 def default_material():
     """Cycles' surface for objects without a material: grey diffuse."""
-    from ...tracer.scene import Component, Material
+    from ...tracer.scene.model import Component, Material
     return Material(name="(default)", components=[Component(type="diffuse", color=FALLBACK_ALBEDO)])
 
 
@@ -242,7 +242,7 @@ def export_material(mat, report: ExportReport):
     rd = _NodeReader(owner, report)
     tree = mat.node_tree
     if tree is None:
-        from ...tracer.scene import Component, Material
+        from ...tracer.scene.model import Component, Material
         color = tuple(float(c) for c in np.clip(_rgb(mat.diffuse_color), 0, 1))
         return Material(name=mat.name, components=[Component(type="diffuse", color=color)])
     out = _output_node(tree)

@@ -36,8 +36,8 @@ def _pixels(img):
 
 
 def test_viewer_draws_rasteriser_image_and_png(addon, empty_scene, tmp_path):
-    proj = _mod("tracer.experiments.projection")
-    raster = _mod("tracer.experiments.raster")
+    proj = _mod("tracer.experiments.viewer.projection")
+    raster = _mod("tracer.experiments.viewer.raster")
     v = empty_scene.sampling_lab_viewer
     v.auto_update = False
     v.sampler, v.randomize = "sobol", "owen"
@@ -132,8 +132,8 @@ def test_compare_samplers_outline_list_gives_a_curve_per_value(addon, empty_scen
 def test_compare_job_stop_keeps_rows(addon, tmp_path):
     from sampling_lab.addon.experiments.compare_job import CompareJob
     tracer = addon.tracer
-    st = _mod("tracer.experiments.study")
-    specs = _mod("tracer.experiments.specs").parse_sampler_specs("random")
+    st = _mod("tracer.experiments.studies.study")
+    specs = _mod("tracer.experiments.common.specs").parse_sampler_specs("random")
     scene = st.small_scene(tracer.cornell_box(), 12)
     job = CompareJob(scene, specs, [1, 2, 4, 8], 2, str(tmp_path / "job"), reference_spp=64)
     seen = []

@@ -39,7 +39,7 @@ def test_study_blend_with_cycles_reference(addon, empty_scene, tmp_path):
     ref, header = tracer.read_exr(str(out / "reference.exr"))
     assert ref.shape == (16, 16, 3)
     scene = tracer.load_scene(str(out / "scene" / "scene.json"))
-    st = importlib.import_module("sampling_lab.tracer.experiments.study")
+    st = importlib.import_module("sampling_lab.tracer.experiments.studies.study")
     small = st.small_scene(scene, 16)
     ours = np.mean([tracer.render(small, sampler="random", spp=256, seed=s, integrator="nee", max_depth=6).image
                     for s in (3, 4, 5, 6)], axis=0)

@@ -1,23 +1,16 @@
 """Experiments: the speed-accuracy trade measured, and why it comes out as it does.
 
-Modules (one concept each; matplotlib is imported lazily, never here):
+Folders, each importing only those before it (``tests/test_import_graph.py``):
 
-``integrands``        test integrands with exact integrals and Hardy-Krause variations
-``convergence``       error statistics over randomizations, log-log slope fits with CIs
-``store``             atomic, resumable CSV/JSON files
-``integrate``         the integrand test bed (``python -m tracer integrate``)
-``study``             the render convergence study (``python -m tracer study``)
-``metrics``           image error metrics (RMSE, relMSE, bias)
-``projection``        projections, elementary-interval grids, pair discrepancies, rasterised views
-``pair_discrepancy``  O(n log n) 2-D L2-star discrepancy for the pairs matrix
-``raster``            numpy rasteriser and PNG I/O (no matplotlib; used inside Blender)
-``charts``            rasterised log-log charts and crop montages (Blender)
-``plots``, ``viewer_mpl``  matplotlib figures, the interactive viewer
-``figure_layout``     the figures' shared layout: margins, legends, base-2 and log ticks, fitted ranges
-``view``              the projection viewer (``python -m tracer view``)
-``cycles``            Cycles reference / .blend export through a bpy subprocess
-``cli``               registers ``study``, ``integrate``, ``view``
-``bench``             ``python -m tracer.experiments.bench`` (timings vs targets)
+``common``    sampler specs, point sources, storage, metrics, figure layout
+``analysis``  spectra, error estimates, dimensions, pixel forensics
+``peers``     other renderers: Cycles, Mitsuba, time to error (beside ``analysis``, neither imports the other)
+``viewer``    projections, rasterised charts, matplotlib figures, the viewer
+``studies``   the render study, ``integrate``, their Dask cluster
 
-See ``docs/experiments.md``.
+``bench``, ``analysis_bench`` (here) time them against targets: ``python -m tracer.experiments.bench``.
+The command-line front ends are ``tracer.cli``'s.  May import: the tracer below
+(base ... render, the ``tracer`` package's API); never ``tracer.cli``.  matplotlib is imported lazily.
+
+See ``docs/experiments.md`` and ``docs/architecture.md``.
 """

@@ -18,11 +18,11 @@ import time
 
 import numpy as np
 
-from ..timing import best_of
+from ..base.timing import best_of
 
 
 def bench_spectrum(repeat=3):
-    from .spectrum import periodogram
+    from .analysis.spectrum import periodogram
     pts = np.random.default_rng(0).random((4096, 2))
     periodogram(pts, 128)
     return best_of(lambda: periodogram(pts, 128), repeat)
@@ -30,8 +30,8 @@ def bench_spectrum(repeat=3):
 
 def bench_study_estimates(threads=2):
     from .. import cornell_box
-    from .specs import parse_sampler_specs
-    from .study import run_study, small_scene
+    from .common.specs import parse_sampler_specs
+    from .studies.study import run_study, small_scene
     scene = small_scene(cornell_box(), 64)
     with tempfile.TemporaryDirectory() as d:
         s = run_study(scene, parse_sampler_specs("random,sobol:owen"), [16, 32, 64], 4, d, reference_spp=256,
@@ -45,9 +45,9 @@ def bench_study_estimates(threads=2):
 
 def bench_dimensions(threads=2):
     from .. import cornell_box
-    from .dimensions import run_dimensions
-    from .sources import resolve
-    from .study import small_scene
+    from .analysis.dimensions import run_dimensions
+    from .common.sources import resolve
+    from .studies.study import small_scene
     scene = small_scene(cornell_box(), 64)
     t0 = time.perf_counter()
     res = run_dimensions(scene, resolve("sobol", "owen"), 64, 8, threads=threads)

@@ -16,11 +16,12 @@ import argparse
 import os
 import tempfile
 
-from ..timing import best_of
+from ..base.timing import best_of
 
 
 def bench_projection(repeat=3):
-    from . import projection, sources, view
+    from .viewer import projection, view
+    from .common import sources
     spec = sources.resolve("sobol", "owen")
     n = 1 << 16
     out = {}
@@ -39,7 +40,8 @@ def bench_projection(repeat=3):
 
 
 def bench_pairs(repeat=2):
-    from . import projection, sources, view
+    from .viewer import projection, view
+    from .common import sources
     spec = sources.resolve("halton", "none")
     n, d = 4096, 16
     out = {}
@@ -63,8 +65,8 @@ def bench_pairs(repeat=2):
 
 def bench_study(width=256, spps=(1, 2, 4, 8, 16, 32, 64), seeds=2):
     from .. import cornell_box, render, write_exr
-    from .specs import parse_sampler_specs
-    from .study import run_study, small_scene
+    from .common.specs import parse_sampler_specs
+    from .studies.study import run_study, small_scene
     scene = small_scene(cornell_box(), width)
     specs = parse_sampler_specs("random,sobol:owen,halton:owen")
     with tempfile.TemporaryDirectory() as d:
@@ -87,9 +89,9 @@ def bench_cluster(width=64, seeds=20, workers=2, repeat=1):
     import sys
     import time
     from .. import cornell_box, render, save_scene, write_exr
-    from .cluster import open_client
-    from .specs import parse_sampler_specs
-    from .study import run_study, small_scene
+    from .studies.cluster import open_client
+    from .common.specs import parse_sampler_specs
+    from .studies.study import run_study, small_scene
     scene = small_scene(cornell_box(), width)
     specs = parse_sampler_specs("random,sobol:owen")
     spps = [1, 2, 4, 8, 16]                     # 2 samplers x 5 spp x 20 seeds = 200 renders

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..timing import best_of
+from ..base.timing import best_of
 
 
 def run(args=None) -> int:

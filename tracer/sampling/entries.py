@@ -84,7 +84,7 @@ announce = None        # callable(message) told before a sampler's first compile
 def _folder(key: str) -> str:
     base = os.environ.get("NUMBA_CACHE_DIR")
     if not base:
-        from .. import jit_cache
+        from ..base import jit_cache
         base = jit_cache.configure()
     path = os.path.join(base, "sampler-entries", key)
     os.makedirs(path, exist_ok=True)
@@ -98,7 +98,7 @@ def tracer_fingerprint() -> str:
     """The tracer's source fingerprint (hashing every source file: computed once per process)."""
     global _FP
     if _FP is None:
-        from .. import jit_cache
+        from ..base import jit_cache
         _FP = jit_cache.source_fingerprint()
     return _FP
 

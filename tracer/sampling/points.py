@@ -37,7 +37,7 @@ def points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options):
     ----------
     sampler : str
         Sampler name (see :func:`samplers`), or a label with options and
-        randomization, ``"oa-bush{strength=3}:jitter"`` (:mod:`tracer.labels`;
+        randomization, ``"oa-bush{strength=3}:jitter"`` (:mod:`tracer.base.labels`;
         merged with ``randomize`` and ``**options``, a conflict is an error).
     n : int
         Number of points (> 0).

@@ -69,7 +69,7 @@ class SamplerContext:
     @property
     def label(self) -> str:
         """``sampler{options}:randomize``, the one label format (CLI specs, studies, plots)."""
-        from ..labels import sampler_label
+        from ..base.labels import sampler_label
         from .sampler_text import own_options
         return sampler_label(self.name, self.randomize, own_options(self.name, self.options))
 

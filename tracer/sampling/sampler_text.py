@@ -2,14 +2,14 @@
 
 ``tracer.render(scene, sampler="oa-bush{strength=3}:jitter")``,
 ``tracer.points("faure-sequence{base=7}", n, dims)`` and
-``tracer.sampling.make_context`` take the text form of :mod:`tracer.labels`
+``tracer.sampling.make_context`` take the text form of :mod:`tracer.base.labels`
 as well as a plain name; :func:`read_sampler` is the one place that splits it
 and merges it with the explicit ``randomize=`` and keyword options.  Pure
 Python (no Numba): the catalogue knows the option names.
 """
 from __future__ import annotations
 
-from ..labels import canonical_options, format_options, parse_sampler_text, sampler_label
+from ..base.labels import canonical_options, format_options, parse_sampler_text, sampler_label
 from . import catalogue
 
 

@@ -1,0 +1,131 @@
+"""Analysis commands (issue 14): ``spectrum`` and ``dimensions``.
+
+``register(sub)`` adds the sub-parsers; user errors raise ValueError (one line,
+exit status 2 from tracer.cli).
+"""
+from __future__ import annotations
+
+import math
+import os
+
+from .experiments_cmd import (_announce, _level, _out_dir, _progress, add_render_setting_arguments, load_scene_arg,
+                              render_given)
+from ..experiments.common.specs import parse_pair, parse_sampler_spec
+from . import add_sampler_module_argument
+
+
+def _spec(text, flag):
+    return parse_sampler_spec(text, flag=flag)
+
+
+# Radial annuli of the spectrum (integer frequency units): far below 1 the profile has more annuli
+# than grid frequencies (1e-300 asked for 1e300 of them); above 10^4 one annulus covers every grid.
+MIN_BIN_WIDTH, MAX_BIN_WIDTH = 0.01, 1e4
+
+
+# -------------------------------------------------------------------- spectrum
+def _cmd_spectrum(args):
+    from ..experiments.analysis import spectrum
+    spec = _spec(args.sampler, "SAMPLER")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    if not (math.isfinite(args.bin_width) and MIN_BIN_WIDTH <= args.bin_width <= MAX_BIN_WIDTH):
+        raise ValueError(f"--bin-width must be in [{MIN_BIN_WIDTH:g}, {MAX_BIN_WIDTH:g}] (integer frequency units), "
+                         f"got {args.bin_width}")
+    out = _out_dir(args.output)
+    if args.scene:
+        if not args.pixel:
+            raise ValueError("--scene needs --pixel X,Y")
+        pixel = parse_pair(args.pixel, flag="--pixel")
+        scene = load_scene_arg(args.scene)
+        res = spectrum.pixel_spectrum(spec, scene, pixel, args.dims, args.n, args.realizations, kmax=args.kmax,
+                                      seed=args.seed, integrator=args.integrator, max_depth=args.max_depth,
+                                      rr_start_depth=args.rr_start_depth, mis=args.mis,
+                                      bin_width=args.bin_width, scene_name=args.scene)
+    else:
+        if args.pixel:
+            raise ValueError("--pixel needs --scene SCENE")
+        dims = parse_pair(args.dims, flag="--dims")
+        res = spectrum.sampler_spectrum(spec, dims, args.n, args.realizations, kmax=args.kmax, seed=args.seed,
+                                        bin_width=args.bin_width)
+    files = spectrum.write_spectrum(res, out, plots=not args.no_plots)
+    if res.realizations < args.realizations:
+        print(f"note: {spec.label} is deterministic; one realization instead of {args.realizations}")
+    print(f"wrote {', '.join(os.path.basename(f) for f in files)} to {out}")
+    return 0
+
+
+def _add_spectrum(sub):
+    p = sub.add_parser("spectrum", help="power spectrum of a 2-D projection of a sampler (or of one pixel's samples)",
+                       description="Periodogram |sum exp(-2 pi i k.x)|^2 / n on the integer frequency grid, averaged "
+                                   "over R randomizations; radial power and anisotropy (Lagae & Dutre 2008).")
+    p.add_argument("sampler", metavar="SAMPLER",
+                   help="name[{key=value,...}][:randomize], e.g. sobol:owen or oa-bush{strength=3}:jitter")
+    p.add_argument("--dims", default="0,1", metavar="I,J", help="dimension pair (names allowed with --scene)")
+    p.add_argument("-n", type=int, required=True, metavar="N", help="points per set (spp with --scene)")
+    p.add_argument("--realizations", type=int, default=10, metavar="R", help="independent randomizations (10)")
+    p.add_argument("--kmax", type=int, default=None, help="frequency grid -K..K (default 5 sqrt(N), PSA's range)")
+    p.add_argument("--bin-width", type=float, default=1.0, help="annulus width of the radial average (1)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the first realization")
+    p.add_argument("--scene", default=None, help="spectrum of the values a render consumed for --pixel")
+    p.add_argument("--pixel", default=None, metavar="X,Y")
+    p.add_argument("--integrator", default=None, choices=("path", "nee"),
+                   help="with --scene: default the scene file's, else path")
+    p.add_argument("--max-depth", type=int, default=None, help="with --scene: default the scene's, else unlimited")
+    p.add_argument("--rr-start-depth", type=int, default=None, help="with --scene: default the scene's, else 1")
+    p.add_argument("--mis", default=None, choices=("power", "balance"), help="with --scene: default power")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    add_sampler_module_argument(p)
+    p.set_defaults(func=_cmd_spectrum)
+
+
+# ------------------------------------------------------------------ dimensions
+def _cmd_dimensions(args):
+    from ..experiments.analysis import dimensions
+    spec = _spec(args.sampler, "--sampler")
+    scene = load_scene_arg(args.scene, args.resolution)
+    out = _out_dir(args.output) if args.output else None
+    res = dimensions.run_dimensions(scene, spec, args.spp, args.seeds, bounces=args.bounces,
+                                    level=_level(args.level), indices=not args.no_indices, index_spp=args.index_spp,
+                                    progress=_progress(args), scene_name=args.scene,
+                                    outline_samples=args.outline_samples, on_start=_announce,
+                                    **render_given(args))
+    res["scene"] = args.scene
+    print(dimensions.format_table(res))
+    print(f"all-QMC MSE {res['mse_full']:.4g}; {res['seconds']:.1f} s")
+    if out:
+        files = dimensions.write_dimensions(res, out, plots=not args.no_plots)
+        print(f"wrote {', '.join(os.path.basename(f) for f in files)} to {out}")
+    return 0
+
+
+def _add_dimensions(sub):
+    p = sub.add_parser("dimensions", help="which dimension groups matter: MSE ratio with one group random, "
+                                          "Sobol' indices",
+                       description="Re-render with each group of the dimension layout replaced by independent random "
+                                   "numbers; MSE ratio to the all-QMC render (jackknife interval over seeds) and "
+                                   "Saltelli/Jansen Sobol' indices per group.")
+    p.add_argument("scene", metavar="SCENE", help="scene file (.json), a .blend (needs bpy), or 'cornell'")
+    p.add_argument("--sampler", default="sobol:owen",
+                   help="name[{key=value,...}][:randomize] (default sobol:owen)")
+    p.add_argument("--spp", type=int, required=True)
+    p.add_argument("--seeds", type=int, required=True, metavar="R", help="independent seeds (>= 3)")
+    p.add_argument("--bounces", type=int, default=3, help="bounces with their own groups (3); later ones: one group")
+    add_render_setting_arguments(p, outline="one")
+    p.add_argument("--resolution", default=None, metavar="WxH",
+                   help="render at WxH pixels, or at this width with the film's aspect ratio")
+    p.add_argument("--index-spp", type=int, default=4, help="spp of the Sobol' index renders (4)")
+    p.add_argument("--no-indices", action="store_true", help="skip the Sobol' indices")
+    p.add_argument("--level", default="0.95")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.add_argument("-o", "--output", default=None, metavar="DIR", help="write dimensions.csv/json/png here")
+    add_sampler_module_argument(p)
+    p.set_defaults(func=_cmd_dimensions)
+
+
+def register(sub):
+    """Add ``spectrum`` and ``dimensions`` to the ``python -m tracer`` sub-parsers."""
+    _add_spectrum(sub)
+    _add_dimensions(sub)

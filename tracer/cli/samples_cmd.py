@@ -1,0 +1,156 @@
+"""Sampler commands of ``python -m tracer``:
+
+``samples SAMPLER[{key=value,...}][:randomize] -n N --dims D [--seed S] [--randomize R] [--start I] [--mapping M]
+[--pixel X Y --width W --height H] -o FILE.npy|FILE.csv``
+    writes the (N, D) float64 array of :func:`tracer.sampling.points`; CSV has a
+    header ``d0,d1,...`` and 17 significant digits (round-trips float64).
+
+``discrepancy FILE [--method M]``
+    reads a .npy or .csv point file and prints the discrepancy (see
+    :func:`tracer.base.discrepancies.discrepancy`; which methods are squared is printed).
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+from . import add_sampler_module_argument
+
+
+def register(sub):
+    p = sub.add_parser("samples", help="write sampler points to .npy or .csv",
+                       description="Write n points of a sampler (the renderer's kernels) to a file.")
+    p.add_argument("sampler", nargs="?",
+                   help="sampler name[{key=value,...}][:randomize], e.g. oa-bush{strength=3}:jitter "
+                        "(names: `python -m tracer samples --list`)")
+    p.add_argument("-n", type=int, help="number of points")
+    p.add_argument("--dims", type=int, default=2, help="dimensions per point (default 2)")
+    p.add_argument("--seed", type=int, default=0, help="randomization seed (default 0)")
+    p.add_argument("--randomize", default=None, help="randomization (default: the sampler's default)")
+    p.add_argument("--start", type=int, default=0, help="index of the first point (default 0)")
+    p.add_argument("--mapping", default="per-pixel", help="per-pixel (default) or global")
+    p.add_argument("--pixel", type=int, nargs=2, metavar=("X", "Y"), default=None,
+                   help="the pixel whose samples to write (with --width/--height)")
+    p.add_argument("--width", type=int, default=None)
+    p.add_argument("--height", type=int, default=None)
+    p.add_argument("--list", action="store_true", help="list the samplers and exit")
+    p.add_argument("-o", "--output", help="output file, .npy or .csv")
+    add_sampler_module_argument(p)
+    p.set_defaults(func=_samples)
+
+    q = sub.add_parser("discrepancy", help="discrepancy of a point file",
+                       description="Print the discrepancy of the points in a .npy or .csv file.")
+    q.add_argument("file", help="point file (.npy, or .csv with an optional header)")
+    q.add_argument("--method", default="CD", help="L2-star, CD, WD, MD or star (default CD)")
+    q.set_defaults(func=_discrepancy)
+
+
+def _samples(args) -> int:
+    from ..base.imageio import atomic_output
+    from ..sampling import samplers
+    from ..sampling.points import points_and_warnings
+    from ..sampling.sampler_text import canonical_label
+    if args.list:
+        for s in samplers():
+            print(f"{s['name']:16s} {s['kind']:8s} max_dims={s['max_dims']:<6d} default={s['default_randomization']:<17s} "
+                  f"randomize: {', '.join(s['randomizations'])}; mappings: {', '.join(s['mappings'])}"
+                  + (f"; options: {', '.join(s['options'])}" if s["options"] else ""))
+        return 0
+    if not args.sampler:
+        raise ValueError("samples: a SAMPLER name is required (see --list)")
+    if args.n is None:
+        raise ValueError("samples: -n N is required")
+    if not args.output:
+        raise ValueError("samples: -o FILE.npy|FILE.csv is required")
+    out = Path(args.output)
+    if out.suffix.lower() not in (".npy", ".csv"):
+        raise ValueError(f"samples: output file {str(out)!r} must end in .npy or .csv")
+    opts = {}
+    if args.pixel is not None:
+        opts["pixel"] = tuple(args.pixel)
+    if args.width is not None:
+        opts["width"] = args.width
+    if args.height is not None:
+        opts["height"] = args.height
+    if out.parent and not out.parent.exists():
+        raise ValueError(f"samples: directory {str(out.parent)!r} does not exist")
+    _check_memory(args.n, args.dims)
+    pts, notes = points_and_warnings(args.sampler, args.n, args.dims, seed=args.seed, randomize=args.randomize,
+                                     start=args.start, mapping=args.mapping, **opts)
+    label = canonical_label(args.sampler, args.randomize)
+    with atomic_output(out) as tmp, open(tmp, "wb") as fh:       # never a half-written file
+        if out.suffix.lower() == ".npy":
+            np.save(fh, pts)
+        else:
+            header = ",".join(f"d{k}" for k in range(pts.shape[1]))
+            np.savetxt(fh, pts, delimiter=",", header=header, comments="", fmt="%.17g")
+    for note in notes:
+        print(f"warning: {note}", file=sys.stderr)
+    print(f"wrote {pts.shape[0]} x {pts.shape[1]} points of {label} to {out}")
+    return 0
+
+
+def _check_memory(n, dims):
+    from . import available_memory
+    if not isinstance(n, int) or not isinstance(dims, int) or n < 1 or dims < 1:
+        return                                    # points() names the bad value
+    need, have = 8 * n * dims, available_memory()
+    if have is not None and need > have:
+        raise ValueError(f"samples: -n {n} --dims {dims} needs {need / 2**30:.1f} GiB of memory, more than "
+                         f"the {have / 2**30:.1f} GiB available")
+
+
+def load_points(path) -> np.ndarray:
+    """Read a point file written by ``samples`` (.npy, or .csv with optional header)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"discrepancy: file {str(p)!r} not found")
+    try:
+        if p.suffix.lower() == ".npy":
+            x = np.load(p, allow_pickle=False)
+        elif p.suffix.lower() == ".csv":
+            with open(p) as fh:
+                first = fh.readline()
+            if not first.strip():
+                raise ValueError("the file holds no points")
+            skip = 0 if all(_is_number(t) for t in first.strip().split(",")) else 1
+            import warnings
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")          # numpy's "empty input file" warning: an error line
+                x = np.loadtxt(p, delimiter=",", skiprows=skip, ndmin=2)
+        else:
+            raise ValueError(f"discrepancy: file {str(p)!r} must be .npy or .csv")
+    except (ValueError, EOFError, OSError, UserWarning) as exc:
+        if str(exc).startswith("discrepancy:"):
+            raise
+        why = "the file is empty" if isinstance(exc, EOFError) else str(exc)
+        raise ValueError(f"discrepancy: cannot read points from {str(p)!r}: {why}") from None
+    if not isinstance(x, np.ndarray) or x.dtype.kind not in "fiub":
+        kind = x.dtype if isinstance(x, np.ndarray) else type(x).__name__
+        raise ValueError(f"discrepancy: {str(p)!r} holds {kind} values; points must be real numbers")
+    return x
+
+
+def _is_number(tok: str) -> bool:
+    try:
+        float(tok)
+        return True
+    except ValueError:
+        return False
+
+
+def _discrepancy(args) -> int:
+    from ..base.discrepancies import discrepancy
+    x = load_points(args.file)
+    try:
+        value = discrepancy(x, args.method)
+    except ValueError as exc:
+        raise ValueError(f"discrepancy: {args.file}: {exc}") from None
+    what = {"L2-star": "L2-star discrepancy (root, as scipy)", "CD": "CD^2 (squared, as scipy)",
+            "WD": "WD^2 (squared, as scipy)", "MD": "MD^2 (squared, as scipy)"}.get(args.method)
+    if args.method == "star":
+        what = ("star discrepancy D* >= (lower bound, d > 2)" if getattr(value, "is_lower_bound", False)
+                else "star discrepancy D* (exact)")
+    print(f"{float(value):.17g}\t{what}")
+    return 0
