@@ -61,7 +61,7 @@ def f12(scene, engine, tmp):
 def bench_scene(label, scene, tmp, repeat):
     from sampling_lab.addon import output
     from sampling_lab.addon.export import export_depsgraph
-    from sampling_lab.tracer.scene_io import validate_scene
+    from sampling_lab.tracer.scene.scene_io import validate_scene
     dg = bpy.context.evaluated_depsgraph_get()
     export_s = best_of(lambda: export_depsgraph(dg, scene=scene), repeat)
     exported = export_depsgraph(dg, scene=scene)

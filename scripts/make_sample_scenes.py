@@ -51,7 +51,7 @@ def _settings(scene, **kw):
 
 def build_cornell(resolution=256):
     """The measured Cornell box (tracer.scene.scenes.cornell_box geometry), metres, Z up, mesh light."""
-    from sampling_lab.tracer.scenes import cornell_box
+    from sampling_lab.tracer.scene.scenes import cornell_box
     ref = cornell_box()
     scene = bpy.context.scene
     names = ["white", "red", "green", "light"]

@@ -42,7 +42,7 @@ from sampling_lab.addon import runtime  # noqa: E402  (imports bpy, not numba)
 # like the add-on's own cache: Numba does not notice changes in called modules,
 # so the cache next to the sources can be stale while the tracer is edited.
 # The install test (test_install.py) checks the add-on's user-folder cache.
-from sampling_lab.tracer import jit_cache  # noqa: E402
+from sampling_lab.tracer.base import jit_cache  # noqa: E402
 
 NUMBA_CACHE = jit_cache.claim(runtime.numba_cache_dir(str(ROOT / ".pytest_cache" / "numba_blender")))
 

@@ -11,7 +11,7 @@ from mathutils import Vector
 
 import scene_builders as sb
 from sampling_lab.addon.export import ExportError, export_depsgraph
-from sampling_lab.tracer.scene_io import validate_scene
+from sampling_lab.tracer.scene.scene_io import validate_scene
 
 
 def export():

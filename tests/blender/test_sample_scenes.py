@@ -10,7 +10,7 @@ import pytest
 import make_sample_scenes as samples
 from sampling_lab import tracer
 from sampling_lab.addon.export import export_depsgraph
-from sampling_lab.tracer.scene_io import validate_scene
+from sampling_lab.tracer.scene.scene_io import validate_scene
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 

@@ -20,7 +20,7 @@ from cli_runner import run_cli
 
 from tracer.experiments.peers import time_to_error as tte
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 BLEND = os.path.join(ROOT, "sample_scenes", "cornell.blend")
 HAS_BPY = importlib.util.find_spec("bpy") is not None
 

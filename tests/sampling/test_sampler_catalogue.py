@@ -12,7 +12,7 @@ import pytest
 import tracer
 from tracer.sampling import catalogue, sampler_docs
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 
 # The ids .blend files store (addon/properties.py before the catalogue existed): never renumbered.
 HISTORICAL_SAMPLER_IDS = {"random": 0, "xorshift": 1, "mt19937": 2, "rand15": 3, "stratified": 4,

@@ -11,7 +11,7 @@ import tracer
 from tracer.scene.render_settings import (DEFAULT, EXPERIMENT, GIVEN, OUTLINE_SAMPLES, RR_THRESHOLD, SCENE,
                                           resolve_settings)
 
-SCENE_FILE = os.path.join(os.path.dirname(__file__), "..", "sample_scenes", "cornell.json")
+SCENE_FILE = os.path.join(os.path.dirname(__file__), "..", "..", "sample_scenes", "cornell.json")
 
 
 def test_precedence_flag_then_scene_then_default():

@@ -29,7 +29,7 @@ from tracer.experiments.studies import study as st  # noqa: E402
 from tracer.experiments.studies.integrate import run_integrate  # noqa: E402
 from tracer.experiments.common.specs import parse_sampler_specs  # noqa: E402
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 HOST = "127.0.0.1"
 WORKER_DEPENDENT = {"seconds", "samples_per_s", "threads", "worker", "points_per_s", "seconds_se"}
 SPECS = "random,sobol:owen"

@@ -15,7 +15,7 @@ from tracer.sampling.pcg32 import pcg32_advance, pcg32_output, pcg32_seed, pcg32
 from tracer.sampling.rand15 import rand15_at
 from tracer.sampling.xorshift import ZERO_STATE_REMAP, xorshift32_seed, xorshift32_step
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PY = str(ROOT / ".venv" / "bin" / "python") if (ROOT / ".venv" / "bin" / "python").exists() else sys.executable
 
 

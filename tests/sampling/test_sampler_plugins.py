@@ -17,7 +17,7 @@ from tracer.sampling import catalogue, plugins
 
 from cli_runner import run_cli
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 R2 = REPO / "docs" / "examples" / "r2_sampler.py"
 
 
