@@ -5,6 +5,13 @@ parser it adds sets ``func`` to a callable taking the parsed arguments and
 returning an exit status.  User errors raise :class:`CLIError` (or
 ``ValueError``/``OSError``/``SceneError``) and end as one line on stderr with
 exit status 2 -- never a traceback.
+
+Modules: this one (the parser, ``main``, the flags several commands share;
+it re-exports ``CLIError`` and the render limits of :mod:`tracer.render_limits`),
+``render_cmd`` (render, bench), ``bench_cornell``, ``samples_cmd`` (samples,
+discrepancy), ``experiments_cmd`` (study, integrate, view) and ``analysis_cmd``
+(spectrum, dimensions).  The top layer of ``tracer/``: it may import every other
+folder, and none imports it (docs/architecture.md).
 """
 from __future__ import annotations
 

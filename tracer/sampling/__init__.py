@@ -5,6 +5,14 @@ The renderer uses :func:`make_context` and the kernels :func:`pixel_sample_index
 use :func:`points` and :func:`samplers`, which run the same kernels.  Plug-in
 samplers are added with :func:`register_sampler`.  Names are imported lazily:
 ``tracer.sampling.catalogue`` alone never imports Numba.
+
+Layers, bottom to top (``tests/test_import_graph.py``): the contract
+(``catalogue``, ``context``: the ip slots, ``tables``, ``sampler_text``,
+``entries``, ``dispatch``, ``hashing``); the constructions (every other module:
+``sobol``, ``owen``, ``pmj02``, ..., ``kernel``, ``block``, the built-ins in
+``samplers/``); the configuration (``sampler_modules`` -> ``registry``:
+``make_context`` and ``SamplerContext`` -> ``points`` -> ``plugins``); the tools
+(this module, ``bench``, ``sampler_docs``).  May import: ``tracer.base`` only.
 """
 _LAZY = {
     "SamplerContext": ".registry", "make_context": ".registry", "check_sample_count": ".registry",
