@@ -9,7 +9,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from tracer.scene.model import Camera, Component, Material, Scene  # noqa: E402
+from tracer.scene.model import Camera, Component, Material, Mesh, Scene  # noqa: E402
 from tracer.scene.scenes import look_at, quads_to_mesh  # noqa: E402
 
 
@@ -81,3 +81,30 @@ def rectangle_irradiance(a, b, h):
     A = math.hypot(a, h)
     B = math.hypot(b, h)
     return 0.5 * (a / A * math.atan(b / A) + b / B * math.atan(a / B))
+
+
+def uv_sphere(radius, center, n_theta=12, n_phi=24, material=0, smooth=False, name="sphere"):
+    """Triangulated sphere (outward winding) as a Mesh of ``material``; ``smooth``: with
+    the exact sphere normals as shading normals (Blender's Shade Smooth)."""
+    c = np.asarray(center, dtype=float)
+    verts = [c + [0, 0, radius]]
+    for i in range(1, n_theta):
+        th = math.pi * i / n_theta
+        for j in range(n_phi):
+            ph = 2 * math.pi * j / n_phi
+            verts.append(c + radius * np.array([math.sin(th) * math.cos(ph), math.sin(th) * math.sin(ph),
+                                                math.cos(th)]))
+    verts.append(c + [0, 0, -radius])
+    tris = []
+    ring = lambda i, j: 1 + (i - 1) * n_phi + (j % n_phi)   # noqa: E731
+    last = len(verts) - 1
+    for j in range(n_phi):
+        tris.append([0, ring(1, j), ring(1, j + 1)])
+        tris.append([last, ring(n_theta - 1, j + 1), ring(n_theta - 1, j)])
+    for i in range(1, n_theta - 1):
+        for j in range(n_phi):
+            a, b, cc, d = ring(i, j), ring(i, j + 1), ring(i + 1, j), ring(i + 1, j + 1)
+            tris += [[a, cc, d], [a, d, b]]
+    verts = np.array(verts)
+    normals = (verts - c) / radius if smooth else None
+    return Mesh(name, verts, np.array(tris), np.full(len(tris), material, dtype=np.int64), normals=normals)

@@ -22,6 +22,7 @@ from .base.labels import format_options, sampler_label
 from .kernel.kernel_args import (A_SUM, A_SUM_SQ, N_ACCUM, N_ACCUM_MOMENTS, N_STATS, S_DIMS, S_NONFINITE, S_OVERFLOW,
                                  S_RAYS, S_TRUNCATED, FilmArgs, make_settings, sampler_args, scene_args)
 from .kernel.emitter_edges import lattice_generator
+from .kernel.enclosed_lights import enclosed_light_warnings
 from .scene.model import Scene
 from .kernel.scene_arrays import flatten_scene
 from .scene.scene_io import printable, validate_scene
@@ -346,7 +347,7 @@ def render(scene: Scene, *, sampler="sobol", randomize=None, spp=16, seed=0, int
               "overflow_paths": int(totals[S_OVERFLOW]), "nonfinite": int(totals[S_NONFINITE]),
               "truncated_paths": int(totals[S_TRUNCATED]),
               "threads": threads or max_threads, "scene": printable(scene.source)}
-    warnings = list(scene.warnings) + list(ctx.warnings)
+    warnings = list(scene.warnings) + list(ctx.warnings) + enclosed_light_warnings(scene, arrays, integrator)
     if totals[S_OVERFLOW]:
         warnings.append(f"{int(totals[S_OVERFLOW])} paths used more than the {ctx.max_dims} dimensions of "
                         f"{ctx.name!r}; those dimensions came from a hashed PRNG")

@@ -46,7 +46,28 @@ CASES = {
     # Blender's default point light with a radius (Soft Falloff on): a disk facing the shaded point,
     # here near the block and seen by the camera.
     "outdoor-soft-lamp": (lambda: _soft_lamp(samples.build_outdoor(resolution=(64, 48), ground=4.0)), 256, 256, 3),
+    # An emitting ball inside a glass ball (issue 32, item 14): the radiance convention of refraction.
+    # Cycles scales a refracted path by the Fresnel transmittance only (no 1/eta^2), so the floor gets
+    # about n^2 T = 2.16 times the light it gets without the glass; pbrt's convention would give 0.96.
+    "light-in-glass": (lambda: _light_in_glass(), 256, 256, 4),
 }
+
+
+def _light_in_glass(ior=1.5):
+    import scene_builders as sb
+    floor = sb.new_material("Floor", "diffuse", (0.8, 0.8, 0.8))
+    sb.add_quad("Floor", [(-3, -3, 0), (3, -3, 0), (3, 3, 0), (-3, 3, 0)], floor)
+    for name, radius, mat in (("Emitter", 0.2, sb.new_material("Emit", "emission", (1, 1, 1), Strength=5.0)),
+                              ("GlassBall", 0.4, sb.new_material("Glass", "glass", (1, 1, 1), IOR=ior))):
+        bpy.ops.mesh.primitive_uv_sphere_add(radius=radius, location=(0, 0, 0.6), segments=64, ring_count=32)
+        ob = bpy.context.active_object
+        ob.name = name
+        ob.data.materials.append(mat)
+        bpy.ops.object.shade_smooth()
+    sb.add_camera(location=(0.3, -0.2, 3.5), rotation=(0, 0, 0), lens=35.0)
+    sb.set_resolution(64, 64)
+    sb.set_world((0.0, 0.0, 0.0), 0.0)
+    return bpy.context.scene
 
 
 def _soft_lamp(scene):

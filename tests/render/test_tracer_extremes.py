@@ -26,7 +26,7 @@ from tracer.scene.model import Camera, Component, Light, Material, Mesh, Scene
 from tracer.scene.scene_io import SceneError, load_scene, save_scene, validate_scene
 from tracer.scene.scenes import look_at, quads_to_mesh
 from tracer.geometry.triangle import intersect_triangle, prepare_ray
-from tracer_scenes import REPO, furnace_scene, rectangle_irradiance, small_light_scene
+from tracer_scenes import REPO, furnace_scene, rectangle_irradiance, small_light_scene, uv_sphere
 
 # The module holding SAFETY_DEPTH (``tracer.render`` is the function; resolving it first imports
 # the module without rebinding the package attribute).
@@ -81,30 +81,6 @@ def test_narrow_sun_is_a_disk_until_it_cannot_be_represented():
 
 
 # ---------------------------------------------------------------- item 5: small and far
-
-def uv_sphere(radius, center, n_theta=12, n_phi=24):
-    """Triangulated sphere (outward winding) as a Mesh of material 0."""
-    c = np.asarray(center, dtype=float)
-    verts = [c + [0, 0, radius]]
-    for i in range(1, n_theta):
-        th = math.pi * i / n_theta
-        for j in range(n_phi):
-            ph = 2 * math.pi * j / n_phi
-            verts.append(c + radius * np.array([math.sin(th) * math.cos(ph), math.sin(th) * math.sin(ph),
-                                                math.cos(th)]))
-    verts.append(c + [0, 0, -radius])
-    tris = []
-    ring = lambda i, j: 1 + (i - 1) * n_phi + (j % n_phi)   # noqa: E731
-    last = len(verts) - 1
-    for j in range(n_phi):
-        tris.append([0, ring(1, j), ring(1, j + 1)])
-        tris.append([last, ring(n_theta - 1, j + 1), ring(n_theta - 1, j)])
-    for i in range(1, n_theta - 1):
-        for j in range(n_phi):
-            a, b, cc, d = ring(i, j), ring(i, j + 1), ring(i + 1, j), ring(i + 1, j + 1)
-            tris += [[a, cc, d], [a, d, b]]
-    return Mesh("sphere", np.array(verts), np.array(tris), np.zeros(len(tris), dtype=np.int64))
-
 
 def _object_scene(kind, scale, offset):
     off = np.array([offset, 0.7 * offset, -0.4 * offset])
