@@ -263,3 +263,33 @@ def test_ray_through_shared_edge_hits_one_of_two_triangles():
 def test_parallel_ray_misses():
     tri = np.array([[0, 0, 0, 1, 0, 0, 0, 1, 0]], dtype=float)
     assert intersect_triangle(tri, 0, *prepare_ray((-1.0, 0.2, 0.0), (1.0, 0.0, 0.0)), math.inf)[0] < 0
+
+
+# ---------------------------------------------------------------- issue 32, item 11: MIS weights at underflow
+
+@pytest.mark.parametrize("pa, pb, power, expected", [
+    (0.3, 0.4, True, 0.09 / (0.09 + 0.16)),          # the usual form, to the bit
+    (0.3, 0.4, False, 0.3 / 0.7),
+    (3e-200, 4e-200, True, 9 / 25),                  # squares underflow to 0: the ratio form, exact 9/25
+    (5e-324, 5e-324, True, 0.5),                     # denormal pdfs (a light of denormal power)
+    (5e-324, 5e-324, False, 0.5),
+    (1e-170, 0.0, True, 1.0),
+    (0.0, 1e-170, True, 0.0),
+    (0.0, 0.0, True, 0.0),                           # was 0 / 0: ZeroDivisionError under Numba's error model
+    (0.0, 0.0, False, 0.0),
+])
+def test_mis_weights_survive_underflow(pa, pb, power, expected):
+    from tracer.kernel.integrator import _mis
+    assert _mis(pa, pb, power) == pytest.approx(expected, rel=1e-15, abs=0.0)
+
+
+def test_a_light_of_denormal_emission_renders_without_an_error():
+    # Emission 5e-324 (the smallest float64): every estimator's weights stay finite, the image is
+    # black in float32 and nothing is dropped as non-finite.
+    scene = tracer.cornell_box(16, 16)
+    for m in scene.materials:
+        if any(e > 0 for e in m.emission):
+            m.emission = (5e-324,) * 3
+    for integrator in ("nee", "path"):
+        r = tracer.render(scene, sampler="random", spp=4, seed=3, integrator=integrator, threads=1)
+        assert r.nonfinite == 0 and np.all(r.image == 0.0)

@@ -94,10 +94,24 @@ def ubuf_size(layout):
 
 @njit(**_STEP)
 def _mis(pa, pb, power):
+    """MIS weight of the strategy with pdf ``pa`` against ``pb`` (Veach 1997, 9.2.4):
+    power heuristic pa^2 / (pa^2 + pb^2) or balance heuristic pa / (pa + pb).
+    Where the squares (or both pdfs) underflow to 0 (pdfs below ~1e-162, e.g. a
+    light of denormal power) the same weight is taken as 1 / (1 + (pb/pa)^2): Numba
+    raises ZeroDivisionError on x / 0.0, which ended renders (issue 32, item 11)."""
     if power:
         a = pa * pa
-        return a / (a + pb * pb)
-    return pa / (pa + pb)
+        s = a + pb * pb
+        if s > 0.0:
+            return a / s
+    else:
+        s = pa + pb
+        if s > 0.0:
+            return pa / s
+    if not pa > 0.0:
+        return 0.0
+    r = pb / pa
+    return 1.0 / (1.0 + r * r) if power else 1.0 / (1.0 + r)
 
 
 @njit(**_STEP)
