@@ -16,7 +16,7 @@ from tracer_scenes import REPO
 DAY = 86400.0
 _HOLD = r"""
 import sys, time
-from tracer import jit_cache
+from tracer.base import jit_cache
 jit_cache.keyed_cache_dir(sys.argv[1], sys.argv[2])
 print("holding", flush=True)
 time.sleep(60)
