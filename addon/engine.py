@@ -71,7 +71,7 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
 
     def _render(self, depsgraph):
         from . import output, runtime
-        from .prepare import PREFIX, PrepareError, prepare_render, report_warnings
+        from .prepare import PREFIX, PrepareError, prepare_render, render_warnings, report_warnings
         from .render_job import RenderJob, done_line, stats_line
 
         t_start = time.perf_counter()
@@ -130,8 +130,10 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
         self.end_result(result)
         self.update_progress(1.0)
         done = done_line(res)
-        if getattr(res, "nonfinite", 0):
-            self.report({"WARNING"}, f"{PREFIX}{res.nonfinite} non-finite samples dropped")
+        # What the render itself found (non-finite samples, paths past the sampler's dimensions, a light
+        # only caustic paths reach, ...); the export's warnings were reported before the render.
+        for line in render_warnings(res, prepared.warnings):
+            self.report({"WARNING"}, f"{PREFIX}{line}")
         try:
             path = output.save_render(scene, res, prepared.export_seconds)
             self.report({"INFO"}, f"{PREFIX}{done}; EXR: {path}")

@@ -177,6 +177,13 @@ def prepare_render(depsgraph, scene=None, *, render=True, sampler=True, camera=N
                           export_seconds=exported.seconds, triangles=exported.triangles)
 
 
+def render_warnings(result, export_warnings) -> list:
+    """The warnings of a finished render that the export did not already give (those are
+    reported before the render starts)."""
+    seen = set(export_warnings)
+    return [w for w in getattr(result, "warnings", ()) if w not in seen]
+
+
 def report_warnings(report, warnings, limit: int = WARNINGS_SHOWN) -> None:
     """``report({"WARNING"}, line)`` for the first ``limit`` export warnings, then one line counting the rest."""
     for w in warnings[:limit]:

@@ -304,3 +304,25 @@ def test_path_integrator_hint_names_exactly_the_lights_it_cannot_hit(empty_scene
     exported = export_depsgraph(bpy.context.evaluated_depsgraph_get(), scene=empty_scene)
     res = tracer.render(exported.scene, sampler="random", spp=1, integrator="path", max_depth=2)
     assert any("cannot hit" in w for w in res.warnings) is unhittable, res.warnings
+
+
+def test_f12_reports_what_the_render_found_a_lamp_inside_glass(empty_scene, tmp_path):
+    """A point light of radius 0 inside a glass ball: F12 renders a black floor and says why
+    (issue 32, item 14), as tracer.render's warnings do, instead of a silent black image."""
+    sb.add_camera(location=(0, -4, 1.5), rotation=(1.2, 0, 0))
+    sb.set_resolution(16, 12)
+    sb.add_quad("Floor", [(-3, -3, 0), (3, -3, 0), (3, 3, 0), (-3, 3, 0)], sb.new_material("Grey"))
+    glass = sb.new_material("Glass", "glass", (1, 1, 1), IOR=1.5)
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=0.5, location=(0, 0, 1), segments=24, ring_count=12)
+    bpy.context.active_object.data.materials.append(glass)
+    sb.add_light("Bulb", "POINT", 50.0, (0, 0, 1)).data.shadow_soft_size = 0.0
+    sb.set_world((0.0, 0.0, 0.0), 0.0)
+    s = empty_scene.sampling_lab
+    s.sampler, s.randomize, s.spp, s.seed, s.integrator = "random", "none", 4, 3, "nee"
+    s.exr_path = str(tmp_path / "bulb.exr")
+    fake = _EscEngine(empty_scene, break_after=1 << 30)
+    fake._render(bpy.context.evaluated_depsgraph_get())
+    warnings = [m for k, m in fake.reports if k == "WARNING" and "caustic" in m]
+    assert len(warnings) == 1 and "'Bulb'" in warnings[0], fake.reports
+    image, _ = tracer.read_exr(tmp_path / "bulb.exr")
+    assert float(np.abs(image[..., :3]).max()) == 0.0
