@@ -1,5 +1,7 @@
 """The sampler catalogue (issue 10): stable ids, one module per sampler, the
-generated tables in SAMPLERS.md and README.md."""
+generated tables in tracer/sampling/SAMPLERS.md and docs/samplers.md (README.md's
+until issue 31)."""
+import importlib.util
 import os
 import re
 import subprocess
@@ -13,6 +15,15 @@ import tracer
 from tracer.sampling import catalogue, sampler_docs
 
 REPO = Path(__file__).resolve().parents[2]
+
+
+def _generator():
+    """scripts/generate_sampler_docs.py as a module: it names the files that hold the tables."""
+    spec = importlib.util.spec_from_file_location("generate_sampler_docs",
+                                                  REPO / "scripts" / "generate_sampler_docs.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 # The ids .blend files store (addon/properties.py before the catalogue existed): never renumbered.
 HISTORICAL_SAMPLER_IDS = {"random": 0, "xorshift": 1, "mt19937": 2, "rand15": 3, "stratified": 4,
@@ -67,15 +78,32 @@ def test_samplers_lists_the_catalogue_with_its_fields():
 
 
 def test_generated_sampler_tables_have_not_drifted():
-    for path, text in sampler_docs.expected_files().items():
+    expected = _generator().expected_files()
+    assert sorted(Path(p).resolve() for p in expected) == sorted(
+        [REPO / "tracer" / "sampling" / "SAMPLERS.md", REPO / "docs" / "samplers.md"])
+    for path, text in expected.items():
         with open(path, encoding="utf-8") as f:
             assert f.read() == text, f"{path} is out of date: run python scripts/generate_sampler_docs.py"
 
 
-def test_readme_table_names_every_sampler_with_its_default():
-    readme = (REPO / "README.md").read_text()
+def test_a_drifted_table_is_seen_and_rewritten(tmp_path, monkeypatch):
+    gen = _generator()
+    doc = tmp_path / "samplers.md"
+    doc.write_text((REPO / "docs" / "samplers.md").read_text().replace("| `halton` | sequence |", "| `halton` | set |"))
+    monkeypatch.setattr(gen, "targets", lambda: [(str(doc), sampler_docs.readme_table())])
+    assert gen.expected_files()[str(doc)] != doc.read_text()
+    assert gen.update_files() == [str(doc)] and gen.update_files() == []
+    assert doc.read_text() == (REPO / "docs" / "samplers.md").read_text()
+
+
+def test_samplers_doc_table_names_every_sampler_with_its_default():
+    doc = (REPO / "docs" / "samplers.md").read_text()
     for e in catalogue.builtin_entries().values():
-        assert re.search(rf"\| `{re.escape(e.name)}` \| {e.kind} \|[^\n]*\*\*`{re.escape(e.default)}`\*\*", readme)
+        assert re.search(rf"\| `{re.escape(e.name)}` \| {e.kind} \|[^\n]*\*\*`{re.escape(e.default)}`\*\*", doc)
+
+
+def test_readme_points_to_the_samplers_doc():
+    assert "(docs/samplers.md)" in (REPO / "README.md").read_text()
 
 
 @pytest.mark.parametrize("field,value,message", [
