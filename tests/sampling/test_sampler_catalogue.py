@@ -1,7 +1,6 @@
 """The sampler catalogue (issue 10): stable ids, one module per sampler, the
 generated tables in tracer/sampling/SAMPLERS.md and docs/samplers.md (README.md's
 until issue 31)."""
-import importlib.util
 import os
 import re
 import subprocess
@@ -16,14 +15,6 @@ from tracer.sampling import catalogue, sampler_docs
 
 REPO = Path(__file__).resolve().parents[2]
 
-
-def _generator():
-    """scripts/generate_sampler_docs.py as a module: it names the files that hold the tables."""
-    spec = importlib.util.spec_from_file_location("generate_sampler_docs",
-                                                  REPO / "scripts" / "generate_sampler_docs.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 # The ids .blend files store (addon/properties.py before the catalogue existed): never renumbered.
 HISTORICAL_SAMPLER_IDS = {"random": 0, "xorshift": 1, "mt19937": 2, "rand15": 3, "stratified": 4,
@@ -78,7 +69,7 @@ def test_samplers_lists_the_catalogue_with_its_fields():
 
 
 def test_generated_sampler_tables_have_not_drifted():
-    expected = _generator().expected_files()
+    expected = sampler_docs.expected_files()
     assert sorted(Path(p).resolve() for p in expected) == sorted(
         [REPO / "tracer" / "sampling" / "SAMPLERS.md", REPO / "docs" / "samplers.md"])
     for path, text in expected.items():
@@ -87,10 +78,10 @@ def test_generated_sampler_tables_have_not_drifted():
 
 
 def test_a_drifted_table_is_seen_and_rewritten(tmp_path, monkeypatch):
-    gen = _generator()
+    gen = sampler_docs
     doc = tmp_path / "samplers.md"
     doc.write_text((REPO / "docs" / "samplers.md").read_text().replace("| `halton` | sequence |", "| `halton` | set |"))
-    monkeypatch.setattr(gen, "targets", lambda: [(str(doc), sampler_docs.readme_table())])
+    monkeypatch.setattr(gen, "targets", lambda: [(str(doc), sampler_docs.short_table())])
     assert gen.expected_files()[str(doc)] != doc.read_text()
     assert gen.update_files() == [str(doc)] and gen.update_files() == []
     assert doc.read_text() == (REPO / "docs" / "samplers.md").read_text()

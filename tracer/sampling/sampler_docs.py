@@ -1,9 +1,9 @@
-"""The sampler tables of ``SAMPLERS.md`` and ``README.md``, generated from the catalogue.
+"""The sampler tables of ``tracer/sampling/SAMPLERS.md`` and ``docs/samplers.md``, generated from the catalogue.
 
 ``python scripts/generate_sampler_docs.py`` rewrites the text between the
 ``<!-- samplers:begin -->`` and ``<!-- samplers:end -->`` markers of both
-files; ``tests/test_sampler_docs.py`` fails when they drift from the
-catalogue.  Numba-free.
+files; ``tests/sampling/test_sampler_catalogue.py`` fails when they drift from
+the catalogue.  Numba-free.
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ BEGIN = "<!-- samplers:begin (generated from the catalogue by scripts/generate_s
 END = "<!-- samplers:end -->"
 HERE = os.path.dirname(os.path.abspath(__file__))
 SAMPLERS_MD = os.path.join(HERE, "SAMPLERS.md")
-README_MD = os.path.join(os.path.dirname(os.path.dirname(HERE)), "README.md")
+SAMPLERS_DOC = os.path.join(os.path.dirname(os.path.dirname(HERE)), "docs", "samplers.md")
 
 
 def _cell(text):
@@ -38,8 +38,8 @@ def samplers_md_table(entries=None) -> str:
     return "\n".join(rows)
 
 
-def readme_table(entries=None) -> str:
-    """The short table of README.md."""
+def short_table(entries=None) -> str:
+    """The short table of docs/samplers.md."""
     entries = list((entries or catalogue.builtin_entries()).values())
     rows = ["| sampler | kind | randomizations (default in bold) | max dims | reference |",
             "| --- | --- | --- | --- | --- |"]
@@ -57,10 +57,15 @@ def replace_block(text: str, table: str, path: str) -> str:
     return f"{head}{BEGIN}\n{table}\n{END}{tail}"
 
 
+def targets() -> list:
+    """[(path, table)]: the files that hold a generated table, and the table."""
+    return [(SAMPLERS_MD, samplers_md_table()), (SAMPLERS_DOC, short_table())]
+
+
 def expected_files() -> dict:
     """{path: expected content} of the generated files."""
     out = {}
-    for path, table in ((SAMPLERS_MD, samplers_md_table()), (README_MD, readme_table())):
+    for path, table in targets():
         with open(path, encoding="utf-8") as f:
             out[path] = replace_block(f.read(), table, path)
     return out
