@@ -169,7 +169,7 @@ def prepare_render(depsgraph, scene=None, *, render=True, sampler=True, camera=N
         exported = export_depsgraph(depsgraph, scene=scene, settings=kwargs, camera=camera)
     except ExportError as exc:
         raise PrepareError(str(exc)) from None
-    store_warnings(scene.name, exported.warnings)
+    store_warnings(scene.name, exported.warnings, exported.report)
     cam = exported.scene.camera
     if resolution is not None and (cam.width, cam.height) != tuple(resolution):
         cam.width, cam.height = int(resolution[0]), int(resolution[1])

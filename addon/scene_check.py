@@ -11,12 +11,20 @@ import bpy
 from bpy.app.handlers import persistent
 
 _WARNINGS: dict = {}          # scene name -> list of warning lines
+_REPORTS: dict = {}           # scene name -> what each part became (ExportReport.lines)
 _PENDING = {"flag": False}    # a re-check timer is registered and has not run yet
 RECHECK_SECONDS = 0.5
 
 
-def store_warnings(scene_name: str, warnings: list) -> None:
+def store_warnings(scene_name: str, warnings: list, report=None) -> None:
     _WARNINGS[scene_name] = list(warnings)
+    if report is not None:
+        _REPORTS[scene_name] = list(report)
+
+
+def scene_report(scene_name: str) -> list:
+    """What each object, light, material and the world became in the last check or export."""
+    return _REPORTS.get(scene_name, [])
 
 
 def scene_warnings(scene_name: str):
@@ -26,9 +34,9 @@ def scene_warnings(scene_name: str):
 
 def check_scene(context) -> list:
     """Export checks of the current scene without geometry; stores and returns the warnings."""
-    from .export import scan_depsgraph
-    warnings = scan_depsgraph(context.evaluated_depsgraph_get(), context.scene)
-    store_warnings(context.scene.name, warnings)
+    from .export import scan_depsgraph_report
+    warnings, report = scan_depsgraph_report(context.evaluated_depsgraph_get(), context.scene)
+    store_warnings(context.scene.name, warnings, report)
     return warnings
 
 

@@ -101,6 +101,9 @@ class SAMPLING_LAB_PT_output(SamplingLabPanel, bpy.types.Panel):
         col.operator("sampling_lab.export_scene", icon="EXPORT")
 
 
+REPORT_LINES_SHOWN = 16        # lines of "Exported as" in the Scene Check panel
+
+
 class SAMPLING_LAB_PT_warnings(SamplingLabPanel, bpy.types.Panel):
     bl_label = "Scene Check"
 
@@ -112,6 +115,16 @@ class SAMPLING_LAB_PT_warnings(SamplingLabPanel, bpy.types.Panel):
         layout = self.layout
         layout.row().operator("sampling_lab.check_scene", icon="VIEWZOOM")
         draw_hints(layout.column(align=True), hints.scene_check_hints(scene_check.scene_warnings(context.scene.name)))
+        report = scene_check.scene_report(context.scene.name)
+        if report:
+            box = layout.box()
+            box.label(text="Exported as", icon="EXPORT")
+            col = box.column(align=True)
+            for line in report[:REPORT_LINES_SHOWN]:
+                col.label(text=line, icon="ERROR" if "-- approximated" in line else "CHECKMARK")
+            if len(report) > REPORT_LINES_SHOWN:
+                col.label(text=f"... {len(report) - REPORT_LINES_SHOWN} more (Export Scene writes all "
+                               f"into the file's meta.export_report)")
 
 
 CLASSES = (SAMPLING_LAB_PT_sampling, SAMPLING_LAB_PT_light_paths, SAMPLING_LAB_PT_performance,

@@ -18,12 +18,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .report import ExportError, ExportReport
+from .report import ExportError, ExportReport, describe_light, describe_material
 
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT", "CURVES", "POINTCLOUD"}
 IGNORED_TYPES = {"CAMERA", "EMPTY", "ARMATURE", "LATTICE", "SPEAKER", "LIGHT_PROBE", "GPENCIL", "GREASEPENCIL"}
 
-__all__ = ["ExportError", "ExportReport", "ExportResult", "export_depsgraph", "scan_depsgraph"]
+__all__ = ["ExportError", "ExportReport", "ExportResult", "export_depsgraph", "scan_depsgraph",
+           "scan_depsgraph_report"]
 
 
 @dataclass
@@ -33,6 +34,7 @@ class ExportResult:
     seconds: float
     triangles: int
     stats: dict = field(default_factory=dict)
+    report: list = field(default_factory=list)   # what each part became (ExportReport.lines)
 
 
 def _instances(depsgraph):
@@ -59,7 +61,10 @@ class _MaterialTable:
         key = None if mat is None else mat.name_full
         if key not in self.index:
             self.index[key] = len(self.materials)
-            self.materials.append(export_material(mat, self.report))
+            converted = export_material(mat, self.report)
+            self.materials.append(converted)
+            owner = "objects without a material" if mat is None else f"material '{mat.name}'"
+            self.report.became(owner, describe_material(converted))
         return self.index[key]
 
     def emitter(self, name, radiance, camera_visible) -> int:
@@ -133,10 +138,12 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, cam
     n_tris = 0
     n_objects = 0
     checked = set()
+    shapes = {}                      # object owner -> [instances, triangles, material names]
     for ob, matrix, is_instance in _instances(depsgraph):
         if ob.type == "LIGHT":
             ls, emitters = export_light(ob, matrix, report)
             lights += ls
+            _note_light(report, ob, ls, emitters)
             for name, v, t, radiance, camera_visible in emitters:
                 mid = table.emitter(name, radiance, camera_visible)
                 if geometry:
@@ -154,6 +161,7 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, cam
             _check_object(ob, report)
         slot_mat = _slot_materials(ob, table)
         n_objects += 1
+        shapes.setdefault(f"object '{ob.name}'", [0, 0, [table.materials[i].name for i in slot_mat]])[0] += 1
         if not geometry:
             continue
         key = ob.name_full if not is_instance else ("instance", ob.name_full)
@@ -177,13 +185,17 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, cam
         meshes.append(Mesh(name=ob.name, vertices=v, triangles=t, material_ids=mids,
                            normals=normals, smooth=smooth))
         n_tris += len(t)
+        shapes[f"object '{ob.name}'"][1] += len(t)
     if geometry and n_tris == 0:
         raise ExportError(f"scene '{scene.name}' has nothing to render: no visible mesh objects or area lights")
     materials = table.materials or []
     from .materials import default_material
     if not materials:
         materials = [default_material()]
+    _note_objects(report, shapes, geometry)
     background = export_world(scene.world, report)
+    if scene.world is not None:
+        report.became(f"world '{scene.world.name}'", f"constant background {_rgb3(background)}")
     from ...tracer import __version__ as tracer_version
     import bpy
     meta = {
@@ -193,6 +205,7 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, cam
         "scene": scene.name,
         "frame": int(scene.frame_current),
         "exporter_warnings": list(report.warnings),
+        "export_report": report.lines(),
         "tracer_version": tracer_version,
     }
     result_scene = Scene(camera=camera, materials=materials, meshes=meshes, lights=lights,
@@ -200,12 +213,44 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, cam
                          source=f"blender scene '{scene.name}'")
     return ExportResult(scene=result_scene, warnings=list(report.warnings), seconds=time.perf_counter() - t0,
                         triangles=n_tris, stats={"objects": n_objects, "lights": len(lights),
-                                                 "materials": len(materials)})
+                                                 "materials": len(materials)}, report=report.lines())
+
+
+def _rgb3(c):
+    return "(" + ", ".join(f"{float(x):.3g}" for x in c) + ")"
+
+
+def _note_light(report, ob, lights, emitters):
+    owner = f"light '{ob.name}'"
+    if lights:
+        report.became(owner, describe_light(lights[0]))
+    elif emitters:
+        _name, _v, t, radiance, camera_visible = emitters[0]
+        seen = "seen by the camera" if camera_visible else "hidden from the camera"
+        report.became(owner, f"{ob.data.type.lower()} light as {len(t)} emitting triangles of radiance "
+                             f"{_rgb3(radiance)}, transparent, {seen}")
+    else:
+        report.became(owner, "skipped (no power, zero area or an unsupported type)")
+
+
+def _note_objects(report, shapes, geometry):
+    for owner, (count, tris, names) in shapes.items():
+        copies = f"{count} instances, " if count > 1 else ""
+        size = f"{tris} triangles" if geometry else "mesh"
+        mats = ", ".join(f"'{n}'" for n in dict.fromkeys(names))
+        report.became(owner, f"{copies}{size}, material{'s' if len(set(names)) > 1 else ''} {mats}")
 
 
 def scan_depsgraph(depsgraph, scene=None) -> list:
     """Warnings and the fatal error (if any) of exporting ``depsgraph``, without geometry."""
+    return scan_depsgraph_report(depsgraph, scene)[0]
+
+
+def scan_depsgraph_report(depsgraph, scene=None) -> tuple:
+    """(warnings and the fatal error if any, what each part became) of exporting
+    ``depsgraph`` without geometry."""
     try:
-        return export_depsgraph(depsgraph, scene=scene, geometry=False).warnings
+        exported = export_depsgraph(depsgraph, scene=scene, geometry=False)
     except ExportError as exc:
-        return [f"error: {exc}"]
+        return [f"error: {exc}"], []
+    return exported.warnings, exported.report

@@ -330,6 +330,33 @@ def test_world_background(cam_scene):
     assert export().scene.background == pytest.approx((0.5, 1.0, 2.0))
 
 
+def test_export_report_says_what_each_part_became_and_marks_the_approximated(cam_scene):
+    """Issue 29, item 6: one line per object, light, material and the world; the parts the
+    exporter approximated (rough glass rendered smooth) are marked with their warning count."""
+    red = sb.new_material("Red", color=(0.8, 0.1, 0.1))
+    glass = sb.new_material("Frosted", "glass", (1, 1, 1), IOR=1.45, Roughness=0.3)
+    sb.add_box("Floor", (-5, -5, -1), (5, 5, -0.9), red)
+    sb.add_box("Cube", (-0.5, -0.5, -0.5), (0.5, 0.5, 0.5), glass)
+    sb.add_light("Lamp", "POINT", 4 * math.pi * 10.0, (0, 0, 3)).data.shadow_soft_size = 0.0
+    sb.add_light("Panel", "AREA", 50.0, (0, 0, 2.5), size=1.0)
+    sb.set_world((0.2, 0.4, 0.8), 2.5)
+    result = export()
+    lines = result.report
+    assert lines == result.scene.meta["export_report"]
+    assert lines == [
+        "object 'Floor': 12 triangles, material 'Red'",
+        "object 'Cube': 12 triangles, material 'Frosted'",
+        "light 'Lamp': point light, intensity (10, 10, 10) W/sr (delta)",
+        "light 'Panel': area light as 2 emitting triangles of radiance "
+        f"({50 / (math.pi * 1.0):.3g}, {50 / (math.pi * 1.0):.3g}, {50 / (math.pi * 1.0):.3g}), transparent, "
+        "hidden from the camera",
+        "material 'Red': diffuse (0.8, 0.1, 0.1)",
+        "material 'Frosted': smooth glass IOR 1.45 -- approximated (1 warning)",
+        "world 'World': constant background (0.5, 1, 2)",
+    ]
+    assert any(w.startswith("material 'Frosted': ") and "smooth glass" in w for w in result.warnings)
+
+
 # ----------------------------------------------------------------------------- camera
 
 def _project(cam, p):
