@@ -35,6 +35,9 @@ RANDOMIZATIONS = (
     ("multi-jitter", "Multi-Jitter", "Jitter that is also Latin (one sample per 1/n interval) in every dimension", 8),
     ("correlated-multi-jitter", "Correlated Multi-Jitter", "Multi-jitter with one shuffle per row/column "
      "(Kensler 2013)", 9),
+    ("lms", "Linear Matrix Scrambling", "A random nonsingular lower-triangular matrix mod b per dimension "
+     "applied to the generator matrix (Matousek 1998)", 10),
+    ("lms-shift", "LMS + Digital Shift", "Linear matrix scrambling followed by a random digital shift", 11),
 )
 RANDOMIZATION_IDS = {name: rid for name, _label, _desc, rid in RANDOMIZATIONS}
 

@@ -1,0 +1,375 @@
+"""digital-net: generator matrices read from data (Joe–Kuo direction numbers, matrix text,
+arrays), its randomizations in base b, and the readers' errors.
+
+Independent sources: scipy's unscrambled Sobol' points (``scipy.stats.qmc.Sobol``,
+public API), from which the Joe–Kuo file of the test is derived (direction numbers
+m_k from the points at Gray-code positions 2^k - 1, the polynomial found by search and
+checked against the number of primitive polynomials of each degree); Faure's matrices
+from the closed form P^j[r, k] = binom(k, r) j^(k-r) mod b with Python integers; digits
+of points and counts of points per elementary interval in exact integer arithmetic;
+closed-form irradiance of a small emitter for the render."""
+import math
+import re
+from fractions import Fraction
+from math import comb
+
+import numpy as np
+import pytest
+
+import tracer
+
+DIMS = 40          # dimensions of the Joe–Kuo file derived from scipy (degrees up to 8)
+KNOWN = 14         # m_1 .. m_KNOWN read from scipy's points; later columns come from the reader's recurrence
+
+
+# ---------------------------------------------------------------------------
+# Independent data
+
+
+def _gray_to_natural(pts):
+    """scipy enumerates Sobol' points in Gray-code order: position g holds natural index g ^ (g >> 1)."""
+    g = np.arange(len(pts))
+    out = np.empty_like(pts)
+    out[g ^ (g >> 1)] = pts
+    return out
+
+
+def _phi(n):
+    return sum(1 for k in range(1, n + 1) if math.gcd(k, n) == 1)
+
+
+def _derive_joe_kuo(dims, known):
+    """(s, a, m_1..m_s) of dimensions 2..dims from scipy's unscrambled points: the point at
+    Gray position 2^k - 1 has coordinate v_k = m_k / 2^k; the degree s and coefficients a
+    are the smallest that reproduce every known m_k through V_i = V_(i-s) ^ (V_(i-s) >> s)
+    ^ XOR_k a_k V_(i-k) on 30-bit left-aligned V (Bratley and Fox 1988)."""
+    from scipy.stats import qmc
+    pts = qmc.Sobol(dims, scramble=False, bits=30).random_base2(known)
+    rows = []
+    for j in range(1, dims):
+        m = [int(round(pts[(1 << k) - 1, j] * (1 << k))) for k in range(1, known + 1)]
+        vv = [mk << (30 - k) for k, mk in enumerate(m, start=1)]
+        found = None
+        for s in range(1, known - 2):
+            for a in range(1 << (s - 1)):
+                ok = True
+                for i in range(s, known):
+                    v = vv[i - s] ^ (vv[i - s] >> s)
+                    for k in range(1, s):
+                        if (a >> (s - 1 - k)) & 1:
+                            v ^= vv[i - k]
+                    if v != vv[i]:
+                        ok = False
+                        break
+                if ok:
+                    found = (s, a)
+                    break
+            if found:
+                break
+        assert found, f"no polynomial reproduces dimension {j + 1}"
+        rows.append((j + 1, found[0], found[1], m[:found[0]]))
+    # Joe and Kuo use every primitive polynomial of a degree before the next degree: phi(2^s - 1) / s of them
+    degrees = [s for _, s, _, _ in rows]
+    assert degrees == sorted(degrees)
+    for s in set(degrees[:-1]) - {degrees[-1]}:
+        assert degrees.count(s) == _phi((1 << s) - 1) // s
+    return rows
+
+
+@pytest.fixture(scope="module")
+def joe_kuo_file(tmp_path_factory):
+    rows = _derive_joe_kuo(DIMS, KNOWN)
+    path = tmp_path_factory.mktemp("jk") / "new-joe-kuo-test.txt"
+    text = "d       s       a       m_i\n" + "".join(
+        f"{d}       {s}       {a}       {' '.join(map(str, m))} \n" for d, s, a, m in rows)
+    path.write_text(text)
+    return str(path)
+
+
+def _faure_matrices(b, count, size):
+    """P^j[r, k] = binom(k, r) j^(k-r) mod b (0^0 = 1: P^0 = I), Python integers."""
+    return np.array([[[comb(k, r) * j ** (k - r) % b if k >= r else 0 for k in range(size)]
+                      for r in range(size)] for j in range(count)], dtype=np.int64)
+
+
+def _exact_digits(x, b):
+    """The integers R with x = R / b^K (K the largest with b^K <= 2^53), exact: x was R / b^K rounded once."""
+    k = 0
+    while b ** (k + 1) <= 1 << 53:
+        k += 1
+    big = b ** k
+    out = np.empty(x.shape, dtype=object)
+    for pos, v in np.ndenumerate(x):
+        p, q = float(v).as_integer_ratio()
+        out[pos] = (2 * p * big + q) // (2 * q)
+    return out, k
+
+
+# ---------------------------------------------------------------------------
+# Sobol' from a Joe–Kuo file
+
+
+def test_joe_kuo_file_gives_scipys_sobol_points(joe_kuo_file):
+    from scipy.stats import qmc
+    m = 16                  # columns 14, 15 come from the reader's recurrence only
+    want = _gray_to_natural(qmc.Sobol(DIMS, scramble=False, bits=30).random_base2(m))
+    got = tracer.points("digital-net", 1 << m, DIMS, randomize="none", matrices=joe_kuo_file)
+    np.testing.assert_array_equal(got, want)
+    explicit = tracer.points("digital-net", 64, DIMS, randomize="none", matrices=joe_kuo_file, format="joe-kuo")
+    np.testing.assert_array_equal(explicit, want[:64])
+
+
+@pytest.mark.parametrize("start,n", [(0, 4096), ((1 << 31) - 128, 128), ((1 << 32) - 256, 256)])
+def test_joe_kuo_file_equals_builtin_sobol_bit_for_bit(joe_kuo_file, start, n):
+    # digital-net enumerates in natural order, the built-in sobol (like scipy) in Gray-code order:
+    # sobol's index i is digital-net's g = i ^ (i >> 1); the aligned block of n = 2^m indices from
+    # start = h 2^m goes to the aligned block from (h ^ (h >> 1)) 2^m.
+    h = start // n
+    first = (h ^ (h >> 1)) * n
+    got = tracer.points("digital-net", n, DIMS, randomize="none", matrices=joe_kuo_file, start=first)
+    want = tracer.points("sobol", n, DIMS, randomize="none", start=start)
+    assert got.dtype == want.dtype
+    i = start + np.arange(n)
+    np.testing.assert_array_equal(got[(i ^ (i >> 1)) - first], want)
+
+
+def test_joe_kuo_reader_matrices(joe_kuo_file):
+    from tracer.sampling.construction_files import detect_format, read_joe_kuo
+    mats = read_joe_kuo(joe_kuo_file)
+    assert mats.shape == (DIMS, 32, 32) and detect_format(joe_kuo_file) == "joe-kuo"
+    assert np.array_equal(mats[0], np.eye(32))
+    # dimension 2 (s = 1, a = 0, m_1 = 1): m_k = m_(k-1) ^ 2 m_(k-1), the rows of Pascal's triangle
+    # mod 2, so C[r, k] = binom(k, r) mod 2: Faure's P in base 2
+    assert np.array_equal(mats[1], _faure_matrices(2, 2, 32)[1])
+    assert all(np.array_equal(np.tril(c, -1), np.zeros((32, 32))) and np.all(np.diag(c) == 1) for c in mats)
+    assert read_joe_kuo(joe_kuo_file, max_dims=5).shape == (5, 32, 32)
+
+
+def test_index_limit_of_the_data(joe_kuo_file):
+    with pytest.raises(ValueError, match=r"4294967296 samples per pixel at most"):
+        tracer.points("digital-net", 2, 2, randomize="none", matrices=joe_kuo_file, start=(1 << 32) - 1)
+    pts = tracer.points("digital-net", 4, 3, randomize="none", matrices=np.eye(2, dtype=int)[None].repeat(3, 0))
+    np.testing.assert_array_equal(pts[:, 0], [0, 0.5, 0.25, 0.75])
+
+
+# ---------------------------------------------------------------------------
+# Matrix text: Faure's matrices in base 5, a general base-3 matrix
+
+
+def _write_matrix_text(path, mats):
+    path.write_text("\n\n".join("\n".join(" ".join(map(str, row)) for row in c) for c in mats) + "\n")
+    return str(path)
+
+
+def test_faure_matrices_as_base5_text_give_faure_sequence_bit_for_bit(tmp_path):
+    b, k = 5, 22                        # K = 22 digits for b = 5 (5^22 <= 2^53)
+    path = _write_matrix_text(tmp_path / "faure5.txt", _faure_matrices(b, b, k))
+    from tracer.sampling.construction_files import detect_format
+    assert detect_format(path) == "matrix"
+    for start, n in ((0, 3125), (5 ** 20 - 50, 100)):
+        got = tracer.points("digital-net", n, 5, randomize="none", matrices=path, base=5, start=start)
+        want = tracer.points("faure-sequence", n, 5, randomize="none", base=5, start=start)
+        np.testing.assert_array_equal(got, want)
+    got = tracer.points("digital-net", 125, 5, randomize="none", matrices=path, base=5, format="matrix")
+    np.testing.assert_array_equal(got, tracer.points("faure-sequence", 125, 5, randomize="none"))
+
+
+def test_general_base3_matrices_match_the_definition(tmp_path):
+    # Not triangular, rectangular (5 rows, 7 columns): y_r = sum_k C[r, k] a_k mod 3, x = sum_r y_r 3^-(r+1).
+    rng = np.random.default_rng(7)
+    b, s, rows, cols = 3, 3, 5, 7
+    mats = rng.integers(0, b, size=(s, rows, cols))
+    path = _write_matrix_text(tmp_path / "general3.txt", mats)
+    n = b ** cols
+    got = tracer.points("digital-net", n, s, randomize="none", matrices=path, base=3)
+    for i in range(0, n, 37):
+        a = [(i // b ** k) % b for k in range(cols)]
+        for j in range(s):
+            y = [sum(int(mats[j, r, k]) * a[k] for k in range(cols)) % b for r in range(rows)]
+            assert got[i, j] == float(sum(Fraction(d, b ** (r + 1)) for r, d in enumerate(y)))
+    with pytest.raises(ValueError, match=r"2187 samples per pixel at most"):
+        tracer.points("digital-net", 1, s, randomize="none", matrices=path, base=3, start=n)
+
+
+# ---------------------------------------------------------------------------
+# Net property under every digital randomization, base 3 and 5
+
+
+NET_RANDOMIZATIONS = ("none", "digit-shift", "lms", "lms-shift", "owen")
+
+
+@pytest.mark.parametrize("b,m", [(3, 4), (5, 3)])
+@pytest.mark.parametrize("rand", NET_RANDOMIZATIONS)
+def test_net_property_exact_interval_counts(b, m, rand):
+    # Faure's I, P, P^2 in base b >= 3 form a (0, 3)-sequence: every block of b^m points is a
+    # (0, m, 3)-net, so each elementary box b^-m0 x b^-m1 x b^-m2 (m0 + m1 + m2 = m) holds one point.
+    mats = _faure_matrices(b, 3, 10)
+    for seed in (0, 1, 2):
+        pts = tracer.points("digital-net", 2 * b ** m, 3, seed=seed, randomize=rand, matrices=mats, base=b)
+        digits, k = _exact_digits(pts, b)
+        for block in range(2):
+            r = digits[block * b ** m:(block + 1) * b ** m]
+            for m0 in range(m + 1):
+                for m1 in range(m + 1 - m0):
+                    m2 = m - m0 - m1
+                    cells = {(int(x // b ** (k - m0)), int(y // b ** (k - m1)), int(z // b ** (k - m2)))
+                             for x, y, z in r}
+                    assert len(cells) == b ** m, (rand, seed, block, m0, m1, m2)
+
+
+def test_lms_changes_the_points_and_keeps_zero():
+    mats = _faure_matrices(3, 2, 8)
+    plain = tracer.points("digital-net", 27, 2, randomize="none", matrices=mats, base=3)
+    lms = tracer.points("digital-net", 27, 2, randomize="lms", seed=4, matrices=mats, base=3)
+    assert np.all(lms[0] == 0) and not np.array_equal(plain, lms)       # L 0 = 0: LMS alone is not uniform
+    lms2 = tracer.points("digital-net", 64, 2, randomize="lms", seed=4, matrices=np.eye(6, dtype=int)[None]
+                         .repeat(2, 0))
+    assert np.all(lms2[0] == 0) and len(set(lms2[:, 0])) == 64
+
+
+# ---------------------------------------------------------------------------
+# Uniformity over seeds
+
+
+@pytest.mark.parametrize("b", [2, 3])
+@pytest.mark.parametrize("rand", ["digit-shift", "lms-shift", "owen", "cranley-patterson"])
+def test_uniform_over_seeds(b, rand):
+    from scipy import stats
+    mats = _faure_matrices(b, 2, 12)
+    seeds = 256
+    vals = np.array([tracer.points("digital-net", 8, 2, seed=s, randomize=rand, matrices=mats, base=b)
+                     for s in range(seeds)])          # (seed, index, dim)
+    for index, dim in ((0, 0), (5, 1), (7, 0)):
+        x = vals[:, index, dim]
+        se = math.sqrt(1 / 12 / seeds)
+        assert abs(x.mean() - 0.5) < 4 * se, (index, dim, x.mean())
+        assert stats.kstest(x, "uniform").pvalue > 1e-3, (index, dim)
+
+
+# ---------------------------------------------------------------------------
+# Bad input: one line naming what is wrong (and the file and line)
+
+
+def _one_line_error(match, **kw):
+    with pytest.raises(ValueError) as e:
+        tracer.points("digital-net", 4, 2, randomize="none", **kw)
+    text = str(e.value)
+    assert "\n" not in text
+    assert re.search(match, text), text
+    return text
+
+
+@pytest.mark.parametrize("base,match", [(4, r"option base must be a prime .*got 4"),
+                                        (1, r"option base must be a prime in \[2, 1021\], got 1"),
+                                        (1024, r"got 1024"), ("3", r"option base must be an integer")])
+def test_bad_base(base, match):
+    _one_line_error(match, matrices=np.zeros((2, 3, 3), dtype=int), base=base)
+
+
+def test_bad_arrays():
+    _one_line_error(r"needs the option matrices")
+    _one_line_error(r"shape \(s, k, k\).*got shape \(3, 3\)", matrices=np.eye(3, dtype=int))
+    _one_line_error(r"got shape \(2, 0, 3\)", matrices=np.zeros((2, 0, 3), dtype=int))
+    bad = np.zeros((2, 3, 3), dtype=int)
+    bad[1, 2, 0] = 3
+    _one_line_error(r"digit 3 at \[1, 2, 0\] is not in \[0, 3\)", matrices=bad, base=3)
+    _one_line_error(r"digit -1 at", matrices=-np.ones((1, 2, 2), dtype=int))
+    _one_line_error(r"integer array of digits, got dtype float64", matrices=np.zeros((1, 2, 2)))
+    _one_line_error(r"option format applies to a matrices file", matrices=np.zeros((1, 2, 2), dtype=int),
+                    format="matrix")
+
+
+JK_HEADER = "d       s       a       m_i\n"
+
+
+@pytest.mark.parametrize("body,line,match", [
+    ("2 1 0 1\n3 2 1 1 2\n", 3, r"dimension 3: m_2 = 2 must be odd and below 2\^2 = 4"),
+    ("2 1 0 1\n3 2 1 1 5\n", 3, r"m_2 = 5 must be odd and below 2\^2 = 4"),
+    ("2 1 0 3\n", 2, r"m_1 = 3 must be odd and below 2\^1 = 2"),
+    ("2 1 0 1\n4 2 1 1 3\n", 3, r"dimension 4 out of order: expected dimension 3"),
+    ("2 1 0 1\n3 2 1 1\n", 3, r"expected s = 2 initial direction numbers m_i, got 1"),
+    ("2 1 0 1\n3 2 2 1 3\n", 3, r"coefficients a = 2 must be below 2\^\(s-1\) = 2"),
+    ("2 1 0 1\n3 2 x 1 3\n", 3, r"'x' is not a non-negative integer"),
+    ("2 0 0\n", 2, r"at least 4 integers"),
+])
+def test_joe_kuo_errors_name_file_and_line(tmp_path, body, line, match):
+    path = tmp_path / "jk.txt"
+    path.write_text(JK_HEADER + body)
+    text = _one_line_error(match, matrices=str(path))
+    assert text.startswith(f"{path}:{line}: "), text
+
+
+@pytest.mark.parametrize("body,line,match", [
+    ("1 0\n0 1\n\n1 1\n0 1\n", None, None),
+    ("1 0\n0 x\n", 2, r"'x' is not a non-negative integer digit"),
+    ("1 0\n0 1\n\n1 3\n0 1\n", 4, r"digit 3 is not below the base 3"),
+    ("1 0\n0 1 1\n", 2, r"ragged rows: this row has 3 digits, the matrix's first row \(line 1\) 2"),
+    ("1 0\n0 1\n\n1 1 0\n0 1 0\n1 1 1\n", 4, r"matrix 2 \(dimension 1\) is 3x3, the first is 2x2"),
+])
+def test_matrix_text_errors_name_file_and_line(tmp_path, body, line, match):
+    path = tmp_path / "m.txt"
+    path.write_text(body)
+    if match is None:
+        pts = tracer.points("digital-net", 4, 2, randomize="none", matrices=str(path), base=3)
+        assert pts.shape == (4, 2)
+        return
+    text = _one_line_error(match, matrices=str(path), base=3)
+    assert text.startswith(f"{path}:{line}: "), text
+
+
+def test_file_errors(tmp_path):
+    missing = tmp_path / "nope.txt"
+    _one_line_error(rf"{re.escape(str(missing))}: cannot read the matrices file", matrices=str(missing))
+    empty = tmp_path / "empty.txt"
+    empty.write_text("\n\n")
+    _one_line_error(r"empty\.txt: the matrices file is empty", matrices=str(empty))
+    jk = tmp_path / "jk.txt"
+    jk.write_text(JK_HEADER + "2 1 0 1\n")
+    _one_line_error(r"Joe–Kuo direction numbers are base 2, got base=3", matrices=str(jk), base=3)
+    _one_line_error(r"option format must be one of joe-kuo, matrix or auto, got 'npy'", matrices=str(jk),
+                    format="npy")
+
+
+# ---------------------------------------------------------------------------
+# Catalogue, global mapping, render
+
+
+def test_catalogue_entry():
+    info = next(s for s in tracer.samplers() if s["name"] == "digital-net")
+    assert info["default_randomization"] == "owen"
+    assert set(info["randomizations"]) == {"none", "cranley-patterson", "digit-shift", "lms", "lms-shift", "owen"}
+    assert info["mappings"] == ["per-pixel", "global"] and info["options"] == ["matrices", "format", "base"]
+
+
+def test_global_mapping_puts_each_sample_in_its_pixel(joe_kuo_file):
+    from tracer.sampling import make_context, pixel_sample_index, sample_value
+    w, h = 5, 3
+    ctx = make_context("digital-net", "owen", mapping="global", width=w, height=h, seed=3, matrices=joe_kuo_file)
+    ex, ey = 3, 2
+    plain = tracer.points("digital-net", 1 << 8, 2, randomize="none", matrices=joe_kuo_file)
+    seen = set()
+    for py in range(h):
+        for px in range(w):
+            for j in range(3):
+                i = int(pixel_sample_index(*ctx.args, px, py, j))
+                assert i >> (ex + ey) == j and i not in seen
+                seen.add(i)
+                x0, x1 = plain[i]
+                assert (int(x0 * 2 ** ex), int(x1 * 2 ** ey)) == (px, py)
+                assert sample_value(*ctx.args, px, py, i, 0) == x0 * 2 ** ex - px
+    with pytest.raises(ValueError, match=r"\(0, 2, 2\)-net in base 3"):
+        tracer.points("digital-net", 1, 2, mapping="global", width=3, height=3, base=3,
+                      matrices=np.ones((2, 4, 4), dtype=int))
+
+
+@pytest.mark.parametrize("mapping,rand", [("per-pixel", None), ("per-pixel", "lms-shift"), ("global", None)])
+def test_render_is_unbiased(joe_kuo_file, mapping, rand):
+    from tracer_scenes import rectangle_irradiance, small_light_scene
+    half, h, le, albedo = 0.05, 1.0, 100.0, 0.5
+    expected = albedo / math.pi * le * 4 * rectangle_irradiance(half, half, h)
+    r = tracer.render(small_light_scene(half, h, le, albedo, size=8), sampler="digital-net", randomize=rand,
+                      spp=32, seed=5, integrator="nee", max_depth=1, rr_start_depth=0, mapping=mapping,
+                      sampler_options={"matrices": joe_kuo_file})
+    v = r.image[..., 0].astype(np.float64).ravel()
+    assert r.nonfinite == 0 and np.all(np.isfinite(v))
+    assert abs(v.mean() - expected) < 4 * v.std(ddof=1) / math.sqrt(v.size) + 1e-5 * expected

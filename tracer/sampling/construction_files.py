@@ -1,0 +1,262 @@
+"""Readers of published constructions: generator matrices of digital nets as data.
+
+Pure Python and numpy (no Numba): the ``digital-net`` sampler
+(:mod:`tracer.sampling.samplers.digital_net`) reads its matrices with these, and
+they can be used on their own.  Every reader returns an integer array of shape
+(s, rows, columns): matrix j maps the index digits a_k (column k, k = 0 the
+least significant) to the output digits y_r = sum_k C_j[r, k] a_k mod b
+(row r = 0 the most significant, the digit of b^-1).
+
+Formats
+-------
+``joe-kuo``
+    Sobol' direction numbers in the layout of Joe and Kuo's
+    ``new-joe-kuo-6.21201`` (S. Joe and F. Y. Kuo, "Constructing Sobol
+    sequences with better two-dimensional projections", SIAM J. Sci. Comput.
+    30 (2008) 2635-2654; https://web.maths.unsw.edu.au/~fkuo/sobol/): a header
+    line (``d s a m_i``), then one line per dimension ``d s a m_1 .. m_s``
+    (d = 2, 3, ...; dimension 1 is implicit, the van der Corput sequence:
+    C_0 = I).  s is the degree of the primitive polynomial
+    x^s + a_1 x^(s-1) + ... + a_(s-1) x + 1 over GF(2), ``a`` the integer with
+    the bits a_1 .. a_(s-1) (a_1 the most significant), m_i odd with
+    m_i < 2^i.  The further m_k follow from the recurrence of Bratley and Fox
+    (ACM TOMS 14, 1988, Algorithm 659)
+    m_k = 2 a_1 m_(k-1) ^ 2^2 a_2 m_(k-2) ^ ... ^ 2^(s-1) a_(s-1) m_(k-s+1)
+    ^ 2^s m_(k-s) ^ m_(k-s) (^ is XOR), the direction number is
+    v_k = m_k / 2^k, and column k - 1 of the generator matrix holds the binary
+    digits of v_k: C[r, k - 1] = bit k - 1 - r of m_k.  Base 2.
+``matrix``
+    MatBuilder's and UTK's matrix text (Ahmed and Wonka / Paulin et al.,
+    MatBuilder, SIGGRAPH 2022; UTK's ``SamplerGenerativeMatrices``): one
+    matrix per dimension, each row a line of digits separated by spaces, the
+    matrices separated by blank lines; the base is given separately (the
+    ``base`` argument), every digit must be below it.  Lines starting with
+    ``#`` are comments.
+
+Errors are one line, ``FILE:LINE: what is wrong``, as :class:`ValueError`.
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+FORMATS = ("joe-kuo", "matrix")
+JOE_KUO_BITS = 32          # the columns (and rows) a Joe–Kuo file is expanded to by default
+
+
+def _lines(path):
+    """(line number, text) of every line of ``path``; ValueError naming the file if unreadable."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            return list(enumerate(f.read().splitlines(), start=1))
+    except OSError as e:
+        raise ValueError(f"{path}: cannot read the matrices file ({e.strerror or e})") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a text file (expected Joe–Kuo direction numbers or matrix text)") from None
+
+
+def _ints(path, no, text):
+    """The integers of one line; ValueError naming the first token that is not a non-negative integer."""
+    out = []
+    for tok in text.split():
+        if not tok.isdigit():
+            raise ValueError(f"{path}:{no}: {tok!r} is not a non-negative integer digit")
+        out.append(int(tok))
+    return out
+
+
+def _is_int_line(text):
+    return bool(text.split()) and all(t.isdigit() for t in text.split())
+
+
+def detect_format(path) -> str:
+    """``"joe-kuo"`` or ``"matrix"`` from the content of ``path``: a first line
+    that is not all integers (Joe–Kuo's header ``d s a m_i``) or data lines whose
+    first numbers count 2, 3, 4, ... without blank lines between them are Joe–Kuo;
+    anything else is matrix text."""
+    lines = [(no, t) for no, t in _lines(path) if not t.lstrip().startswith("#")]
+    while lines and not lines[-1][1].strip():
+        lines.pop()
+    while lines and not lines[0][1].strip():
+        lines.pop(0)
+    if not lines:
+        raise ValueError(f"{path}: the matrices file is empty")
+    if not _is_int_line(lines[0][1]):
+        return "joe-kuo"
+    if all(t.strip() for _, t in lines) and all(_is_int_line(t) and int(t.split()[0]) == d + 2
+                                                 for d, (_, t) in enumerate(lines)):
+        return "joe-kuo"
+    return "matrix"
+
+
+def joe_kuo_matrix(s: int, a: int, m_init, bits: int = JOE_KUO_BITS) -> np.ndarray:
+    """The bits x bits generator matrix of one Sobol' dimension from its
+    primitive polynomial (degree ``s``, coefficients ``a``) and initial
+    direction numbers ``m_init`` = m_1 .. m_s (the recurrence of the module
+    doc).  Returns uint8[bits, bits], upper triangular with a unit diagonal."""
+    m = [int(v) for v in m_init[:bits]]
+    for k in range(len(m) + 1, bits + 1):          # m_k, k = s+1 .. bits (1-based)
+        new = m[k - s - 1] ^ (m[k - s - 1] << s)
+        for i in range(1, s):
+            if (a >> (s - 1 - i)) & 1:
+                new ^= m[k - i - 1] << i
+        m.append(new)
+    out = np.zeros((bits, bits), dtype=np.uint8)
+    for c in range(bits):                           # column c: v_(c+1) = m_(c+1) / 2^(c+1)
+        for r in range(c + 1):
+            out[r, c] = (m[c] >> (c - r)) & 1
+    return out
+
+
+def read_joe_kuo(path, *, max_dims=None, bits: int = JOE_KUO_BITS) -> np.ndarray:
+    """Base-2 generator matrices from a Joe–Kuo direction-number file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file (``new-joe-kuo-6.21201`` layout, see the module doc).
+    max_dims : int, optional
+        Read the first ``max_dims`` dimensions only (dimension 1, van der
+        Corput, included); default: all of the file.
+    bits : int
+        Rows and columns of each matrix (1..64): indices below 2^bits, values
+        with ``bits`` binary digits.
+
+    Returns
+    -------
+    ndarray of uint8, shape (s, bits, bits)
+
+    Raises
+    ------
+    ValueError
+        ``FILE:LINE: ...`` for a dimension out of order, a degree s < 1, a
+        coefficient a >= 2^(s-1), a wrong count of m_i, an m_i that is even or
+        >= 2^i, a token that is not an integer; an unreadable or empty file.
+
+    References
+    ----------
+    S. Joe and F. Y. Kuo, "Constructing Sobol sequences with better
+    two-dimensional projections", SIAM J. Sci. Comput. 30 (2008) 2635-2654.
+    P. Bratley and B. L. Fox, "Algorithm 659: Implementing Sobol's
+    quasirandom sequence generator", ACM TOMS 14 (1988) 88-100.
+    """
+    if not 1 <= int(bits) <= 64:
+        raise ValueError(f"{path}: bits must be in [1, 64], got {bits}")
+    lines = [(no, t) for no, t in _lines(path) if t.strip() and not t.lstrip().startswith("#")]
+    if lines and not _is_int_line(lines[0][1]):
+        lines = lines[1:]                           # the header "d s a m_i"
+    mats = [np.eye(bits, dtype=np.uint8)]           # dimension 1: van der Corput
+    for no, text in lines:
+        if max_dims is not None and len(mats) >= max_dims:
+            break
+        vals = _ints(path, no, text)
+        if len(vals) < 4:
+            raise ValueError(f"{path}:{no}: expected 'd s a m_1 .. m_s' (at least 4 integers), got {len(vals)}")
+        d, s, a, m = vals[0], vals[1], vals[2], vals[3:]
+        if d != len(mats) + 1:
+            raise ValueError(f"{path}:{no}: dimension {d} out of order: expected dimension {len(mats) + 1} "
+                             f"(dimension 1 is implicit; lines give d = 2, 3, ...)")
+        if s < 1:
+            raise ValueError(f"{path}:{no}: dimension {d}: degree s must be >= 1, got {s}")
+        if a >= 1 << (s - 1):
+            raise ValueError(f"{path}:{no}: dimension {d}: polynomial coefficients a = {a} must be below "
+                             f"2^(s-1) = {1 << (s - 1)} for degree s = {s}")
+        if len(m) != s:
+            raise ValueError(f"{path}:{no}: dimension {d}: expected s = {s} initial direction numbers m_i, "
+                             f"got {len(m)}")
+        for i, mi in enumerate(m, start=1):
+            if mi % 2 == 0 or mi >= 1 << i:
+                raise ValueError(f"{path}:{no}: dimension {d}: m_{i} = {mi} must be odd and below 2^{i} = "
+                                 f"{1 << i}")
+        mats.append(joe_kuo_matrix(s, a, m, bits))
+    return np.stack(mats)
+
+
+def read_matrix_text(path, base: int) -> np.ndarray:
+    """Generator matrices from MatBuilder / UTK matrix text (see the module doc).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        One matrix per dimension, rows of digits separated by spaces, matrices
+        separated by blank lines.
+    base : int
+        The base b of the digits (every digit must be below it).
+
+    Returns
+    -------
+    ndarray of int64, shape (s, rows, columns)
+
+    Raises
+    ------
+    ValueError
+        ``FILE:LINE: ...`` for a token that is not a digit, a digit >= base,
+        a row whose length differs from its matrix's first row, a matrix whose
+        shape differs from the first; an unreadable or empty file.
+
+    References
+    ----------
+    A. G. M. Ahmed, M. Skopenkov, M. Hadwiger, P. Wonka, "Analysis and
+    synthesis of digital dyadic sequences", ACM TOG 42 (2023) (MatBuilder);
+    UTK, the Uniform Toolkit (https://github.com/utk-team/utk),
+    ``SamplerGenerativeMatrices``.
+    """
+    blocks, cur = [], []
+    for no, text in _lines(path):
+        if text.lstrip().startswith("#"):
+            continue
+        if not text.strip():
+            if cur:
+                blocks.append(cur)
+                cur = []
+            continue
+        row = _ints(path, no, text)
+        for v in row:
+            if v >= base:
+                raise ValueError(f"{path}:{no}: digit {v} is not below the base {base}")
+        if cur and len(row) != len(cur[0][1]):
+            raise ValueError(f"{path}:{no}: ragged rows: this row has {len(row)} digits, the matrix's first row "
+                             f"(line {cur[0][0]}) {len(cur[0][1])}")
+        cur.append((no, row))
+    if cur:
+        blocks.append(cur)
+    if not blocks:
+        raise ValueError(f"{path}: no matrix found (expected rows of digits, matrices separated by blank lines)")
+    rows, cols = len(blocks[0]), len(blocks[0][0][1])
+    for j, blk in enumerate(blocks[1:], start=1):
+        if (len(blk), len(blk[0][1])) != (rows, cols):
+            raise ValueError(f"{path}:{blk[0][0]}: matrix {j + 1} (dimension {j}) is {len(blk)}x{len(blk[0][1])}, "
+                             f"the first is {rows}x{cols}: every dimension needs a matrix of the same shape")
+    return np.array([[row for _, row in blk] for blk in blocks], dtype=np.int64)
+
+
+def read_matrices(path, format=None, base=None, *, max_dims=None):
+    """Generator matrices and their base from a file in one of :data:`FORMATS`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    format : {"joe-kuo", "matrix"} or None
+        None (or ``"auto"``): :func:`detect_format`.
+    base : int or None
+        The digits' base: required to be 2 (or None) for Joe–Kuo files; the
+        base of matrix text (default 2).
+    max_dims : int, optional
+        Joe–Kuo files: read the first ``max_dims`` dimensions only.
+
+    Returns
+    -------
+    mats : ndarray of int64, shape (s, rows, columns)
+    base : int
+    """
+    path = os.fspath(path)
+    if format in (None, "auto"):
+        format = detect_format(path)
+    if format not in FORMATS:
+        raise ValueError(f"{path}: unknown matrices format {format!r}; valid: {', '.join(FORMATS)} (or auto)")
+    if format == "joe-kuo":
+        if base not in (None, 2):
+            raise ValueError(f"{path}: Joe–Kuo direction numbers are base 2, got base={base}")
+        return read_joe_kuo(path, max_dims=max_dims).astype(np.int64), 2
+    return read_matrix_text(path, 2 if base is None else int(base)), 2 if base is None else int(base)

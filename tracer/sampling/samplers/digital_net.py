@@ -1,0 +1,171 @@
+"""A digital (t, m, s)-net or (t, s)-sequence in a prime base b, from generator matrices given as data.
+
+Construction (Niederreiter 1992, "Random Number Generation and Quasi-Monte
+Carlo Methods", §4.3): write the index as i = sum_k a_k b^k; coordinate j has
+the digits y_r = sum_k C_j[r, k] a_k mod b and the value sum_r y_r b^-(r+1)
+(r = 0 the most significant digit).  The matrices C_j come from the option
+``matrices``:
+
+* a file path: Joe–Kuo direction numbers (``new-joe-kuo-6.21201`` layout,
+  base 2, expanded to 32 x 32 matrices: Sobol' points, equal to the built-in
+  ``sobol`` with ``randomize="none"``) or MatBuilder / UTK matrix text (one
+  matrix per dimension, rows of digits, blank lines between; the option
+  ``base``), read by :mod:`tracer.sampling.construction_files`; the format
+  from the option ``format`` (``joe-kuo``, ``matrix``) or detected from the
+  content;
+* from Python, an integer array of shape (s, k, k) (or (s, rows, columns)) of
+  digits below the option ``base`` (default 2).
+
+The s matrices give dimensions 0..s-1 (ip[IP_MAX_DIMS] = s); higher ones come
+from ``hashed_uniform``.  Indices below b^columns are accepted (the index
+limit ip[IP_J_LIMIT]; beyond it the points would repeat).
+
+Digits and precision: the machinery of ``faure-sequence``
+(:mod:`tracer.sampling.digital`): the index's digits are exact integers, K
+output digits are formed with b^K <= 2^53 (K = 53 for b = 2, 33 for b = 3, 22
+for b = 5) and the value is R / b^K, exact.  A matrix with more rows than K
+is cut to its first K rows (digits below float64 resolution); base 2 keeps up
+to 53 digits exactly, not the 64 a 64-bit integer could.  Rows the data does
+not give are zero, and are still randomized (so a scrambled value has K
+random digits).
+
+Randomizations (per coordinate, with the key of (pixel, dimension)):
+
+* ``owen``: nested uniform scrambling in base b (Owen 1995, "Randomly permuted
+  (t, m, s)-nets and (t, s)-sequences"), hashed per tree node as faure's;
+* ``lms``: linear matrix scrambling (Matoušek 1998, "On the L2-discrepancy for
+  anchored boxes", J. Complexity 14): the generator matrix L C_j for a random
+  nonsingular lower-triangular L mod b (diagonal uniform in 1..b-1, below it
+  uniform in 0..b-1).  It keeps the net but not uniformity: point 0 stays 0,
+  and a digit above a point's first nonzero digit stays 0;
+* ``lms-shift``: LMS then a digital shift (uniform, and a net);
+* ``digit-shift``: y_r + e_r mod b with independent uniform digits e_r;
+* ``cranley-patterson``: a random toroidal shift (not a net);
+* ``none``: the plain net.
+
+Global mapping: as faure's (one sequence over the image; pixel cells of a
+b^ex x b^ey grid), which needs coordinates 0 and 1 to be a (0, 2)-sequence
+(the system of their first rows invertible mod b; refused otherwise).
+"""
+import os
+
+import numpy as np
+from numba import njit
+
+from ..catalogue import SamplerInfo
+from ..construction_files import FORMATS, read_matrices
+from ..context import (IP_E, IP_F, IP_J, IP_J_LIMIT, IP_MAPPING, IP_MAX_DIMS, IP_RANDOMIZE, IP_SEED,
+                       MAPPING_GLOBAL, RAND_CRANLEY_PATTERSON)
+from ..base2 import cp_shift_float
+from ..digital import digit_counts, global_tables, in_pixel, is_prime, net_value, sample_index, store_matrices
+from ..hashing import clamp_unit, dim_key
+from ..kernel import hashed_uniform
+
+__all__ = ["INFO", "build", "value", "sample_index", "load_matrices"]
+
+INFO = SamplerInfo(
+    name="digital-net", family="digital-net", sid=21, kind="sequence",
+    randomizations=("none", "cranley-patterson", "digit-shift", "lms", "lms-shift", "owen"),
+    default="owen", mappings=("per-pixel", "global"), max_dims=1 << 16, max_index=1 << 64,
+    summary="digital net / (t, s)-sequence in a prime base b from generator matrices given as data: option "
+            "matrices=FILE (Joe-Kuo direction numbers or MatBuilder/UTK matrix text, format=joe-kuo|matrix) "
+            "or an (s, k, k) digit array with base=b",
+    padding="dimensions >= s (the number of matrices given) come from hashed_uniform",
+    label="Digital Net (Matrices File)",
+    description="A digital net in a prime base from generator matrices read from a file "
+                "(Joe-Kuo direction numbers, MatBuilder/UTK matrices)",
+    reference="Niederreiter 1992, Random Number Generation and Quasi-Monte Carlo Methods, §4.3; "
+              "Joe and Kuo 2008, SIAM J. Sci. Comput. 30; Matousek 1998, J. Complexity 14",
+    options=("matrices", "format", "base"),
+)
+
+MAX_BASE = 1021          # as faure-sequence: digits packed in <= 10 bits
+
+
+def _fail(cfg, text):
+    raise ValueError(f"sampler {cfg.name!r}: {text}")
+
+
+def _base(cfg, base):
+    if isinstance(base, (bool, np.bool_)) or not isinstance(base, (int, np.integer)):
+        _fail(cfg, f"option base must be an integer, got {base!r}")
+    base = int(base)
+    if not 2 <= base <= MAX_BASE:
+        _fail(cfg, f"option base must be a prime in [2, {MAX_BASE}], got {base}")
+    if not is_prime(base):
+        _fail(cfg, f"option base must be a prime (digital nets here are over the field Z_b), got {base}")
+    return base
+
+
+def load_matrices(cfg):
+    """(mats, b): the generator matrices (int64[s, rows, columns], digits < b)
+    and the base from the options ``matrices``, ``format``, ``base`` (popped
+    from ``cfg.options``); ValueError with one line naming what is wrong."""
+    src = cfg.options.pop("matrices", None)
+    fmt = cfg.options.pop("format", None)
+    base = cfg.options.pop("base", None)
+    if base is not None:
+        base = _base(cfg, base)
+    if src is None:
+        _fail(cfg, "needs the option matrices: a file (Joe-Kuo direction numbers or matrix text) or, from "
+                   "Python, an integer array of shape (s, k, k)")
+    if isinstance(src, (str, os.PathLike)):
+        if fmt not in (None, "auto") + FORMATS:
+            _fail(cfg, f"option format must be one of {', '.join(FORMATS)} or auto, got {fmt!r}")
+        mats, base = read_matrices(src, fmt, base)
+        return mats, base
+    if fmt is not None:
+        _fail(cfg, "option format applies to a matrices file, not to an array")
+    base = 2 if base is None else base
+    arr = np.asarray(src)
+    if arr.dtype == bool:
+        arr = arr.astype(np.int64)
+    if not np.issubdtype(arr.dtype, np.integer):
+        _fail(cfg, f"option matrices: expected an integer array of digits, got dtype {arr.dtype}")
+    if arr.ndim != 3 or 0 in arr.shape:
+        _fail(cfg, f"option matrices: expected an array of shape (s, k, k) (one k x k matrix per dimension), "
+                   f"got shape {arr.shape}")
+    bad = np.argwhere((arr < 0) | (arr >= base))
+    if bad.size:
+        where = tuple(int(v) for v in bad[0])
+        _fail(cfg, f"option matrices: digit {int(arr[where])} at {list(where)} is not in [0, {base}) "
+                   f"(base {base})")
+    return arr.astype(np.int64), base
+
+
+def build(cfg, tables):
+    """The matrices (cut to K rows and to the index digits of 2^64) in the layout of
+    :func:`tracer.sampling.digital.store_matrices`; ip[IP_J] = ip[IP_MAX_DIMS] = s."""
+    mats, b = load_matrices(cfg)
+    k_out, d_in = digit_counts(b)
+    mats = np.ascontiguousarray(mats[:, :k_out, :d_in])
+    s, _rows, cols = mats.shape
+    if s > INFO.max_dims:
+        _fail(cfg, f"{s} matrices given, at most {INFO.max_dims} dimensions are supported")
+    store_matrices(tables, b, mats)
+    ip = tables.ip
+    ip[IP_MAX_DIMS] = s
+    ip[IP_J] = s
+    ip[IP_J_LIMIT] = b ** cols if b ** cols < 1 << 62 else 0        # indices below b^columns
+    tables.custom_index = False
+    if cfg.mapping == "global":
+        if s < 2:
+            _fail(cfg, "the global mapping needs at least 2 dimensions (matrices for coordinates 0 and 1)")
+        global_tables(cfg, tables, b, mats, k_out)         # b^(K - m) samples per pixel at most
+        m = int(ip[IP_E] + ip[IP_F])
+        if b ** cols < 1 << 62:                           # and sample j's index j b^m + l below b^columns
+            ip[IP_J_LIMIT] = min(int(ip[IP_J_LIMIT]), b ** (cols - m))
+
+
+@njit(cache=True, nogil=True)
+def value(ip, tu, tf, px, py, index, dim, key):
+    if dim >= ip[IP_J]:
+        return hashed_uniform(ip[IP_SEED], px, py, index, dim)     # beyond the s matrices
+    if dim < 2 and ip[IP_MAPPING] == MAPPING_GLOBAL:
+        return clamp_unit(in_pixel(ip, tu, index, dim))
+    mode = ip[IP_RANDOMIZE]
+    kd = dim_key(key, dim)
+    x = net_value(ip, tu, index, dim, mode, kd)
+    if mode == RAND_CRANLEY_PATTERSON:
+        return cp_shift_float(x, kd)
+    return clamp_unit(x)
