@@ -145,6 +145,14 @@ def test_joe_kuo_reader_matrices(joe_kuo_file):
     assert read_joe_kuo(joe_kuo_file, max_dims=5).shape == (5, 32, 32)
 
 
+def test_default_matrices_are_the_builtin_sobols():
+    n = 1 << 10
+    got = tracer.points("digital-net", n, 64, randomize="none")
+    want = tracer.points("sobol", n, 64, randomize="none")
+    i = np.arange(n)
+    np.testing.assert_array_equal(got[i ^ (i >> 1)], want)
+
+
 def test_index_limit_of_the_data(joe_kuo_file):
     with pytest.raises(ValueError, match=r"4294967296 samples per pixel at most"):
         tracer.points("digital-net", 2, 2, randomize="none", matrices=joe_kuo_file, start=(1 << 32) - 1)
@@ -267,7 +275,8 @@ def test_bad_base(base, match):
 
 
 def test_bad_arrays():
-    _one_line_error(r"needs the option matrices")
+    _one_line_error(r"option base needs the option matrices", base=3)
+    _one_line_error(r"option format needs the option matrices", format="matrix")
     _one_line_error(r"shape \(s, k, k\).*got shape \(3, 3\)", matrices=np.eye(3, dtype=int))
     _one_line_error(r"got shape \(2, 0, 3\)", matrices=np.zeros((2, 0, 3), dtype=int))
     bad = np.zeros((2, 3, 3), dtype=int)

@@ -14,7 +14,9 @@ the digits y_r = sum_k C_j[r, k] a_k mod b and the value sum_r y_r b^-(r+1)
   from the option ``format`` (``joe-kuo``, ``matrix``) or detected from the
   content;
 * from Python, an integer array of shape (s, k, k) (or (s, rows, columns)) of
-  digits below the option ``base`` (default 2).
+  digits below the option ``base`` (default 2);
+* left out: the built-in ``sobol``'s matrices (1024 dimensions, 32 x 32, base
+  2), so that ``digital-net`` runs everywhere without options.
 
 The s matrices give dimensions 0..s-1 (ip[IP_MAX_DIMS] = s); higher ones come
 from ``hashed_uniform``.  Indices below b^columns are accepted (the index
@@ -60,8 +62,9 @@ from ..base2 import cp_shift_float
 from ..digital import digit_counts, global_tables, in_pixel, is_prime, net_value, sample_index, store_matrices
 from ..hashing import clamp_unit, dim_key
 from ..kernel import hashed_uniform
+from ..sobol_matrices import sobol_matrices
 
-__all__ = ["INFO", "build", "value", "sample_index", "load_matrices"]
+__all__ = ["INFO", "build", "value", "sample_index", "load_matrices", "default_matrices"]
 
 INFO = SamplerInfo(
     name="digital-net", family="digital-net", sid=21, kind="sequence",
@@ -69,7 +72,7 @@ INFO = SamplerInfo(
     default="owen", mappings=("per-pixel", "global"), max_dims=1 << 16, max_index=1 << 64,
     summary="digital net / (t, s)-sequence in a prime base b from generator matrices given as data: option "
             "matrices=FILE (Joe-Kuo direction numbers or MatBuilder/UTK matrix text, format=joe-kuo|matrix) "
-            "or an (s, k, k) digit array with base=b",
+            "or an (s, k, k) digit array with base=b; default: the built-in sobol's matrices",
     padding="dimensions >= s (the number of matrices given) come from hashed_uniform",
     label="Digital Net (Matrices File)",
     description="A digital net in a prime base from generator matrices read from a file "
@@ -97,6 +100,15 @@ def _base(cfg, base):
     return base
 
 
+def default_matrices() -> np.ndarray:
+    """The built-in ``sobol``'s matrices (Joe–Kuo direction numbers derived from scipy,
+    :func:`tracer.sampling.sobol_matrices.sobol_matrices`) as int64[1024, 32, 32]:
+    C[r, k] = bit 31 - r of the direction number v_k."""
+    v = sobol_matrices().astype(np.int64)                       # (dims, 32): v_k, bit 31 = digit 0
+    shifts = 31 - np.arange(32, dtype=np.int64)
+    return (v[:, None, :] >> shifts[None, :, None]) & 1
+
+
 def load_matrices(cfg):
     """(mats, b): the generator matrices (int64[s, rows, columns], digits < b)
     and the base from the options ``matrices``, ``format``, ``base`` (popped
@@ -107,8 +119,11 @@ def load_matrices(cfg):
     if base is not None:
         base = _base(cfg, base)
     if src is None:
-        _fail(cfg, "needs the option matrices: a file (Joe-Kuo direction numbers or matrix text) or, from "
-                   "Python, an integer array of shape (s, k, k)")
+        if base not in (None, 2) or fmt is not None:
+            _fail(cfg, f"option {'base' if fmt is None else 'format'} needs the option matrices: a file "
+                       "(Joe-Kuo direction numbers or matrix text) or, from Python, an integer array of shape "
+                       "(s, k, k) (without it the matrices are the built-in sobol's, base 2)")
+        return default_matrices(), 2
     if isinstance(src, (str, os.PathLike)):
         if fmt not in (None, "auto") + FORMATS:
             _fail(cfg, f"option format must be one of {', '.join(FORMATS)} or auto, got {fmt!r}")
