@@ -107,13 +107,15 @@ def digit(x, b, k):
 
 def _random_configs():
     """(sampler, randomization, mapping) for every random combination offered:
-    every randomization but 'none' and 'faure' (deterministic), and the
-    pseudo-random generators, whose only randomization is 'none'."""
+    every randomization but 'none' and 'faure' (deterministic) and 'lms' (a
+    linear scrambling alone keeps point 0 at the origin: it keeps the net, not
+    uniformity; 'lms-shift' is tested), and the pseudo-random generators, whose
+    only randomization is 'none'."""
     out = []
     for s in samplers():
         prng = s["randomizations"] == ["none"]
         for r in s["randomizations"]:
-            if prng or r not in ("none", "faure"):
+            if prng or r not in ("none", "faure", "lms"):
                 for m in s["mappings"]:
                     out.append((s["name"], r, m))
     return out
