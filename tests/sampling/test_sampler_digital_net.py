@@ -8,6 +8,7 @@ checked against the number of primitive polynomials of each degree); Faure's mat
 from the closed form P^j[r, k] = binom(k, r) j^(k-r) mod b with Python integers; digits
 of points and counts of points per elementary interval in exact integer arithmetic;
 closed-form irradiance of a small emitter for the render."""
+import itertools
 import math
 import re
 from fractions import Fraction
@@ -206,23 +207,35 @@ def test_general_base3_matrices_match_the_definition(tmp_path):
 NET_RANDOMIZATIONS = ("none", "digit-shift", "lms", "lms-shift", "owen")
 
 
-@pytest.mark.parametrize("b,m", [(3, 4), (5, 3)])
+@pytest.mark.parametrize("b,m", [(2, 7), (3, 4), (5, 3)])
 @pytest.mark.parametrize("rand", NET_RANDOMIZATIONS)
 def test_net_property_exact_interval_counts(b, m, rand):
-    # Faure's I, P, P^2 in base b >= 3 form a (0, 3)-sequence: every block of b^m points is a
-    # (0, m, 3)-net, so each elementary box b^-m0 x b^-m1 x b^-m2 (m0 + m1 + m2 = m) holds one point.
-    mats = _faure_matrices(b, 3, 10)
+    # Faure's I, P, .., P^(s-1) in base b >= s form a (0, s)-sequence (s = 3, or 2 in base 2): every
+    # block of b^m points is a (0, m, s)-net, so each elementary box b^-m0 x b^-m1 (x b^-m2) with
+    # m0 + m1 (+ m2) = m holds exactly one point.
+    s = min(3, b)
+    mats = _faure_matrices(b, s, 10)
     for seed in (0, 1, 2):
-        pts = tracer.points("digital-net", 2 * b ** m, 3, seed=seed, randomize=rand, matrices=mats, base=b)
+        pts = tracer.points("digital-net", 2 * b ** m, s, seed=seed, randomize=rand, matrices=mats, base=b)
         digits, k = _exact_digits(pts, b)
         for block in range(2):
             r = digits[block * b ** m:(block + 1) * b ** m]
-            for m0 in range(m + 1):
-                for m1 in range(m + 1 - m0):
-                    m2 = m - m0 - m1
-                    cells = {(int(x // b ** (k - m0)), int(y // b ** (k - m1)), int(z // b ** (k - m2)))
-                             for x, y, z in r}
-                    assert len(cells) == b ** m, (rand, seed, block, m0, m1, m2)
+            for split in itertools.product(range(m + 1), repeat=s):
+                if sum(split) != m:
+                    continue
+                cells = {tuple(int(x // b ** (k - e)) for x, e in zip(row, split)) for row in r}
+                assert len(cells) == b ** m, (rand, seed, block, split)
+
+
+def test_interval_counts_catch_a_broken_net():
+    # The counting above is not vacuous: a Cranley-Patterson shift (not digital) breaks the net.
+    b, m = 3, 4
+    pts = tracer.points("digital-net", b ** m, 2, seed=1, randomize="cranley-patterson",
+                        matrices=_faure_matrices(b, 2, 10), base=b)
+    digits, k = _exact_digits(pts, b)
+    counts = [len({(int(x // b ** (k - m0)), int(y // b ** (k - m + m0))) for x, y in digits})
+              for m0 in range(m + 1)]
+    assert min(counts) < b ** m
 
 
 def test_lms_changes_the_points_and_keeps_zero():
