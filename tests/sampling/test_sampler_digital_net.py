@@ -363,6 +363,12 @@ def test_catalogue_entry():
     assert info["mappings"] == ["per-pixel", "global"] and info["options"] == ["matrices", "format", "base"]
 
 
+def test_viewer_grid_base():
+    from tracer.experiments.common.sources import dimension_base
+    assert dimension_base("digital-net", 0) == 2
+    assert dimension_base("digital-net", 1, {"base": 5, "matrices": "m.txt"}) == 5
+
+
 def test_global_mapping_puts_each_sample_in_its_pixel(joe_kuo_file):
     from tracer.sampling import make_context, pixel_sample_index, sample_value
     w, h = 5, 3

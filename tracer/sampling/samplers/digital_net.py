@@ -64,7 +64,7 @@ from ..hashing import clamp_unit, dim_key
 from ..kernel import hashed_uniform
 from ..sobol_matrices import sobol_matrices
 
-__all__ = ["INFO", "build", "value", "sample_index", "load_matrices", "default_matrices"]
+__all__ = ["INFO", "build", "value", "sample_index", "load_matrices", "default_matrices", "digit_base"]
 
 INFO = SamplerInfo(
     name="digital-net", family="digital-net", sid=21, kind="sequence",
@@ -146,6 +146,16 @@ def load_matrices(cfg):
         _fail(cfg, f"option matrices: digit {int(arr[where])} at {list(where)} is not in [0, {base}) "
                    f"(base {base})")
     return arr.astype(np.int64), base
+
+
+def digit_base(dim, options=None):
+    """Base of dimension ``dim``'s digits (the viewer's elementary-interval grids): the
+    option ``base`` (every dimension shares it), else 2 (Joe–Kuo files and the default)."""
+    base = (options or {}).get("base")
+    if base is None:
+        return 2
+    from types import SimpleNamespace
+    return _base(SimpleNamespace(name=INFO.name), base)
 
 
 def build(cfg, tables):
