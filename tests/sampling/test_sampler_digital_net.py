@@ -154,6 +154,20 @@ def test_default_matrices_are_the_builtin_sobols():
     np.testing.assert_array_equal(got[i ^ (i >> 1)], want)
 
 
+def test_53_bit_joe_kuo_matrices_from_python(joe_kuo_file):
+    # More columns than a file gives by default: indices beyond 2^32, the first 2^32 unchanged.
+    from tracer.sampling.construction_files import read_joe_kuo, read_matrices
+    mats = read_joe_kuo(joe_kuo_file, bits=53)
+    a = tracer.points("digital-net", 256, 8, randomize="none", matrices=mats, start=(1 << 32) - 128)
+    b = tracer.points("digital-net", 128, 8, randomize="none", matrices=joe_kuo_file, start=(1 << 32) - 128)
+    np.testing.assert_array_equal(a[:128], b)
+    # index 2^40 + 1 in the van der Corput coordinate (C_0 = I): digits 0 and 40 set, 1/2 + 2^-41
+    x = tracer.points("digital-net", 1, 1, randomize="none", matrices=mats, start=(1 << 40) + 1)
+    assert x[0, 0] == 0.5 + 2.0 ** -41
+    first = read_matrices(joe_kuo_file)[0]
+    assert read_matrices(joe_kuo_file)[0] is first and not first.flags.writeable       # cached, read-only
+
+
 def test_index_limit_of_the_data(joe_kuo_file):
     with pytest.raises(ValueError, match=r"4294967296 samples per pixel at most"):
         tracer.points("digital-net", 2, 2, randomize="none", matrices=joe_kuo_file, start=(1 << 32) - 1)

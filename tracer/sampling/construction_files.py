@@ -102,11 +102,10 @@ def joe_kuo_matrix(s: int, a: int, m_init, bits: int = JOE_KUO_BITS) -> np.ndarr
             if (a >> (s - 1 - i)) & 1:
                 new ^= m[k - i - 1] << i
         m.append(new)
-    out = np.zeros((bits, bits), dtype=np.uint8)
-    for c in range(bits):                           # column c: v_(c+1) = m_(c+1) / 2^(c+1)
-        for r in range(c + 1):
-            out[r, c] = (m[c] >> (c - r)) & 1
-    return out
+    cols = np.array(m[:bits], dtype=np.uint64)     # m_(c+1) < 2^(c+1) <= 2^64
+    shift = np.arange(bits)[None, :] - np.arange(bits)[:, None]      # c - r
+    bit = (cols[None, :] >> np.maximum(shift, 0).astype(np.uint64)) & np.uint64(1)
+    return np.where(shift >= 0, bit, 0).astype(np.uint8)
 
 
 def read_joe_kuo(path, *, max_dims=None, bits: int = JOE_KUO_BITS) -> np.ndarray:
@@ -248,9 +247,31 @@ def read_matrices(path, format=None, base=None, *, max_dims=None):
     Returns
     -------
     mats : ndarray of int64, shape (s, rows, columns)
+        Read-only: the result is cached per file (path, modification time and size)
+        and arguments, so repeated configurations do not parse the file again.
     base : int
     """
     path = os.fspath(path)
+    try:
+        st = os.stat(path)
+        key = (os.path.abspath(path), st.st_mtime_ns, st.st_size, format, base, max_dims)
+    except OSError:
+        key = None                                  # the reader below names the problem
+    if key is not None and key in _CACHE:
+        return _CACHE[key]
+    out = _read_matrices(path, format, base, max_dims)
+    if key is not None:
+        out[0].flags.writeable = False
+        if len(_CACHE) >= 8:
+            _CACHE.pop(next(iter(_CACHE)))
+        _CACHE[key] = out
+    return out
+
+
+_CACHE: dict = {}          # (file, mtime, size, format, base, max_dims) -> (mats, base): make_context per render
+
+
+def _read_matrices(path, format, base, max_dims):
     if format in (None, "auto"):
         format = detect_format(path)
     if format not in FORMATS:
