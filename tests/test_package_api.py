@@ -16,3 +16,15 @@ def test_render_stays_the_function_after_importing_the_submodule():
             "import sys; assert isinstance(sys.modules['tracer.render'], types.ModuleType)\n")
     p = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
+
+
+def test_discrepancy_names_are_public():
+    # issue 30, item 2: the discrepancy functions are reachable from the package, lazily
+    code = ("import tracer\n"
+            "from tracer.base import discrepancies as m\n"
+            "for name in ('discrepancy', 'geometric_discrepancy', 'update_discrepancy'):\n"
+            "    assert name in tracer.__all__, name\n"
+            "    assert getattr(tracer, name) is getattr(m, name), name\n"
+            "assert tracer.geometric_discrepancy([[0.0, 0.0], [0.3, 0.4]]) == 0.5\n")
+    p = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr

@@ -10,6 +10,9 @@ points(sampler, n, dims, *, seed=0, randomize=None, start=0, **options) -> ndarr
     (``sampler`` may be a label ``name{key=value,...}:randomize``, e.g. "oa-bush{strength=3}:jitter")
 samplers() -> list of sampler descriptions
 discrepancy(points, method) -> float
+    (methods: L2-star, CD, WD, MD, SD, L2-unanchored, L2-periodic, star; see tracer.base.discrepancies)
+geometric_discrepancy(points, method="mindist"|"mst", metric="euclidean") -> float
+update_discrepancy(x_new, points, initial_disc) -> float   (CD^2 after adding a point, as scipy)
 """
 import sys as _sys
 
@@ -27,7 +30,8 @@ _LAZY = {
     "cornell_box": ".scene.scenes",
     "write_exr": ".base.imageio", "read_exr": ".base.imageio", "write_png": ".base.imageio",
     "points": ".sampling", "samplers": ".sampling", "register_sampler": ".sampling",
-    "discrepancy": ".base.discrepancies",
+    "discrepancy": ".base.discrepancies", "geometric_discrepancy": ".base.discrepancies",
+    "update_discrepancy": ".base.discrepancies",
 }
 
 

@@ -235,6 +235,27 @@ def test_cli_samples_and_discrepancy(tmp_path):
     assert abs(float(r.stdout.split()[0]) - discrepancy(np.load(npy), "CD")) < 1e-15 and "squared" in r.stdout
 
 
+def test_cli_discrepancy_new_methods_and_labels(tmp_path):
+    """Issue 30, item 2: every method prints the library's value and says what it is (root or
+    square; a star discrepancy above the exact range says "lower bound")."""
+    from scipy.stats import qmc
+    from tracer.base.discrepancies import discrepancy
+    x3 = np.random.default_rng(1).random((40, 3))
+    np.save(tmp_path / "p3.npy", x3)
+    np.save(tmp_path / "p5.npy", np.random.default_rng(1).random((40, 5)))
+    for method, word in (("SD", "squared"), ("L2-unanchored", "root"), ("L2-periodic", "diaphony"),
+                         ("star", "exact")):
+        r = _run("discrepancy", str(tmp_path / "p3.npy"), "--method", method)
+        assert r.returncode == 0, r.stderr
+        assert float(r.stdout.split()[0]) == discrepancy(x3, method) and word in r.stdout
+    for method in ("mindist", "mst"):
+        r = _run("discrepancy", str(tmp_path / "p3.npy"), "--method", method, "--metric", "cityblock")
+        assert r.returncode == 0, r.stderr
+        assert abs(float(r.stdout.split()[0]) - qmc.geometric_discrepancy(x3, method=method, metric="cityblock")) <= 1e-12
+    r = _run("discrepancy", str(tmp_path / "p5.npy"), "--method", "star")
+    assert r.returncode == 0 and "lower bound" in r.stdout
+
+
 @pytest.mark.parametrize("args,msg", [
     (("samples", "sobol", "-n", "4", "--randomize", "faure", "-o", "x.npy"), "not valid for sampler 'sobol'"),
     (("samples", "sobol", "-n", "4", "-o", "x.txt"), "must end in .npy or .csv"),

@@ -5,9 +5,12 @@
     writes the (N, D) float64 array of :func:`tracer.sampling.points`; CSV has a
     header ``d0,d1,...`` and 17 significant digits (round-trips float64).
 
-``discrepancy FILE [--method M]``
+``discrepancy FILE [--method M] [--metric METRIC]``
     reads a .npy or .csv point file and prints the discrepancy (see
-    :func:`tracer.base.discrepancies.discrepancy`; which methods are squared is printed).
+    :func:`tracer.base.discrepancies.discrepancy`; which methods are squared, and
+    whether a star discrepancy is exact or only a lower bound, is printed);
+    ``--method mindist|mst`` prints scipy's geometric discrepancy
+    (:func:`tracer.base.discrepancies.geometric_discrepancy`) in ``--metric``.
 """
 from __future__ import annotations
 
@@ -42,7 +45,11 @@ def register(sub):
     q = sub.add_parser("discrepancy", help="discrepancy of a point file",
                        description="Print the discrepancy of the points in a .npy or .csv file.")
     q.add_argument("file", help="point file (.npy, or .csv with an optional header)")
-    q.add_argument("--method", default="CD", help="L2-star, CD, WD, MD or star (default CD)")
+    q.add_argument("--method", default="CD",
+                   help="L2-star, CD, WD, MD, SD, L2-unanchored, L2-periodic, star, or the geometric "
+                        "mindist, mst (default CD)")
+    q.add_argument("--metric", default="euclidean",
+                   help="distance of --method mindist/mst: euclidean (default), cityblock, chebyshev")
     q.set_defaults(func=_discrepancy)
 
 
@@ -140,17 +147,31 @@ def _is_number(tok: str) -> bool:
         return False
 
 
+# What the printed number is, per method (roots and squares as tracer.base.discrepancies documents).
+_LABELS = {"L2-star": "L2-star discrepancy (root, as scipy)", "CD": "CD^2 (squared, as scipy)",
+           "WD": "WD^2 (squared, as scipy)", "MD": "MD^2 (squared, as scipy)",
+           "SD": "SD^2 symmetric L2 discrepancy (squared)",
+           "L2-unanchored": "unanchored L2 discrepancy T_ext (root)",
+           "L2-periodic": "periodic L2 discrepancy = diaphony F_N (root, not normalised)",
+           "mindist": "minimum distance (as scipy geometric_discrepancy)",
+           "mst": "mean minimum-spanning-tree edge length (as scipy geometric_discrepancy)"}
+
+
 def _discrepancy(args) -> int:
-    from ..base.discrepancies import discrepancy
+    from ..base.discrepancies import GEOMETRIC_METHODS, discrepancy, geometric_discrepancy
     x = load_points(args.file)
     try:
-        value = discrepancy(x, args.method)
+        if args.method in GEOMETRIC_METHODS:
+            value = geometric_discrepancy(x, args.method, args.metric)
+        else:
+            value = discrepancy(x, args.method)
     except ValueError as exc:
         raise ValueError(f"discrepancy: {args.file}: {exc}") from None
-    what = {"L2-star": "L2-star discrepancy (root, as scipy)", "CD": "CD^2 (squared, as scipy)",
-            "WD": "WD^2 (squared, as scipy)", "MD": "MD^2 (squared, as scipy)"}.get(args.method)
+    what = _LABELS.get(args.method)
+    if args.method in GEOMETRIC_METHODS:
+        what += f", {args.metric}"
     if args.method == "star":
-        what = ("star discrepancy D* >= (lower bound, d > 2)" if getattr(value, "is_lower_bound", False)
-                else "star discrepancy D* (exact)")
+        what = ("star discrepancy D* >= (lower bound only: exact for d <= 4 with at most 2^22 grid corners)"
+                if getattr(value, "is_lower_bound", False) else "star discrepancy D* (exact)")
     print(f"{float(value):.17g}\t{what}")
     return 0

@@ -137,6 +137,16 @@ def test_pairs_heat_exposes_correlated_halton_dimensions():
     assert projection.pair_heat(scrambled)[0][0, 1] < heat[2, 3] - 1.0
 
 
+@pytest.mark.parametrize("method", ["SD", "L2-unanchored", "L2-periodic", "star"])
+def test_pairs_heat_takes_the_new_discrepancies(method):
+    # issue 30, item 2: the heat map's --metric is any discrepancy() method; each cell is the pair's
+    # value relative to the median pair, and the correlated Halton pair (30, 31) is the worst
+    pts = tracer.points("halton", 300, 32, randomize="none")[:, [0, 1, 30, 31]]
+    heat, raw = projection.pair_heat(pts, method=method)
+    assert raw[2, 3] == discrepancy(pts[:, [2, 3]], method)
+    assert np.nanargmax(raw[2]) == 3 and heat[2, 3] > heat[0, 1]
+
+
 def test_cli_pairs_matrix(tmp_path):
     out = tmp_path / "pairs.png"
     rc, _, stderr = run_cli(["view", "halton:none", "--pairs", "0..3", "-n", "256", "--backend", "raster",
