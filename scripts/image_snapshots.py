@@ -100,14 +100,17 @@ def main(argv=None):
     print(f"{len(hashes)} cases ({errors} refused by the library), written to {args.out}")
     if args.compare:
         before = json.loads(pathlib.Path(args.compare).read_text())
-        missing = sorted(set(before) ^ set(hashes))
+        missing = sorted(set(before) - set(hashes))
+        new = sorted(set(hashes) - set(before))
         changed = sorted(k for k in set(before) & set(hashes) if before[k] != hashes[k])
         for k in missing:
-            print(f"only in one file: {k}")
+            print(f"missing now: {k}")
+        for k in new:
+            print(f"new (a sampler or case added since): {k}")
         for k in changed:
             print(f"changed: {k}")
         same = len(set(before) & set(hashes)) - len(changed)
-        print(f"{same} of {len(before)} cases identical")
+        print(f"{same} of {len(before)} cases identical, {len(new)} new")
         return 1 if missing or changed else 0
     return 0
 
