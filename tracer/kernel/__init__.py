@@ -7,6 +7,7 @@
 ``warps``, ``trig``, ``frame``  square-to-sphere maps, trigonometry, orthonormal frames
 ``layout``         which sample dimension each decision of a path takes
 ``scene_arrays``   the scene flattened into the kernel's arrays (BVH, lights, materials)
+``enclosed_lights``  delta lights only caustic paths reach (wrapped in smooth glass or mirrors), for a warning
 ``kernel_args``, ``borrow``  the kernel's argument structs; array views without reference counting
 
 May import: ``tracer.base``, ``tracer.geometry``, ``tracer.scene``, ``tracer.sampling``.
