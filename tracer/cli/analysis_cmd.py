@@ -1,4 +1,4 @@
-"""Analysis commands (issue 14): ``spectrum`` and ``dimensions``.
+"""Analysis commands (issue 14): ``spectrum`` and ``dimensions``; ``stats`` (issue 30).
 
 ``register(sub)`` adds the sub-parsers; user errors raise ValueError (one line,
 exit status 2 from tracer.cli).
@@ -80,6 +80,54 @@ def _add_spectrum(sub):
     p.set_defaults(func=_cmd_spectrum)
 
 
+# ----------------------------------------------------------------------- stats
+def _cmd_stats(args):
+    from ..experiments.analysis import spatial_stats
+    from ..experiments.common.store import write_json
+    spec = _spec(args.sampler, "SAMPLER")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    spatial_stats.check_arguments(args.n, args.realizations, kmax=args.kmax, sigma=args.sigma)
+    dims = parse_pair(args.dims, flag="--dims")
+    for flag, path in (("-o", args.output), ("--json", args.json)):
+        if path and os.path.isdir(path):
+            raise ValueError(f"{flag} {path}: is a folder; give a file name")
+    res = spatial_stats.spatial_statistics(spec, dims, args.n, args.realizations, args.seed, kmax=args.kmax,
+                                           sigma=args.sigma)
+    print(spatial_stats.format_table(res))
+    if res.realizations < args.realizations:
+        print(f"note: {spec.label} is deterministic; one realization instead of {args.realizations}")
+    if args.json:
+        write_json(args.json, res.to_json())
+        print(f"wrote {args.json}")
+    if args.output:
+        from ..experiments.analysis.analysis_plots import spatial_stats_plot
+        spatial_stats_plot(res, args.output)
+        print(f"wrote {args.output}")
+    return 0
+
+
+def _add_stats(sub):
+    p = sub.add_parser("stats", help="spatial statistics of a 2-D projection: PCF, minimum distances, "
+                                     "effective Nyquist frequency, oscillation, bond order",
+                       description="On the unit torus, over R randomizations: pair correlation (Oztireli & Gross "
+                                   "2012 Gaussian kernel), radial distribution, minimum and average "
+                                   "nearest-neighbour distance / d_max (hexagonal packing), effective Nyquist "
+                                   "frequency and oscillation of the radial power (Heck et al. 2013), psi_6.")
+    p.add_argument("sampler", metavar="SAMPLER",
+                   help="name[{key=value,...}][:randomize], e.g. sobol:owen or stratified:jitter")
+    p.add_argument("--dims", default="0,1", metavar="I,J", help="dimension pair (0,1)")
+    p.add_argument("-n", type=int, required=True, metavar="N", help="points per set")
+    p.add_argument("--realizations", type=int, default=10, metavar="R", help="independent randomizations (10)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the first realization")
+    p.add_argument("--kmax", type=int, default=None, help="frequency grid -K..K of the spectrum (default 5 sqrt(N))")
+    p.add_argument("--sigma", type=float, default=0.25, help="PCF kernel width in units of d_max (0.25)")
+    p.add_argument("-o", "--output", default=None, metavar="PNG", help="figure of the PCF and radial power")
+    p.add_argument("--json", default=None, metavar="JSON", help="every statistic, curve and band as JSON")
+    add_sampler_module_argument(p)
+    p.set_defaults(func=_cmd_stats)
+
+
 # ------------------------------------------------------------------ dimensions
 def _cmd_dimensions(args):
     from ..experiments.analysis import dimensions
@@ -126,6 +174,7 @@ def _add_dimensions(sub):
 
 
 def register(sub):
-    """Add ``spectrum`` and ``dimensions`` to the ``python -m tracer`` sub-parsers."""
+    """Add ``spectrum``, ``stats`` and ``dimensions`` to the ``python -m tracer`` sub-parsers."""
     _add_spectrum(sub)
+    _add_stats(sub)
     _add_dimensions(sub)

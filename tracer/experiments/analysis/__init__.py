@@ -1,6 +1,7 @@
 """Analysis: why a sampler's error comes out as it does.
 
 ``spectrum``         power spectra of point sets and of render errors
+``spatial_stats``    PCF, minimum distances, effective Nyquist, bond order (``python -m tracer stats``)
 ``error_estimates``  error estimates of a study (iid, replicates, half splits) and their spectra
 ``dimensions``       which sample dimensions matter (``python -m tracer dimensions``)
 ``pixel_forensics``  one pixel's samples and variance, sampler by sampler

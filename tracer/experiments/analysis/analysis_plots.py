@@ -58,6 +58,51 @@ def spectrum_plot(result, path):
     return fl.save(spectrum_figure(result), path)
 
 
+# ------------------------------------------------------------ spatial statistics
+def spatial_stats_figure(result):
+    """Two panels: the PCF over r / d_max with its band (mean +- 2 SE over realizations)
+    and the line of independent points; the radial power over |k| / sqrt(n) with its
+    band, the white-noise line 1, PSA's threshold 0.1 and the effective Nyquist frequency."""
+    fig = fl.figure(11.0, 4.6)
+    dm = result.d_max
+    x = result.r / dm
+    ax = fig.add_subplot(1, 2, 1)
+    g = result.pcf
+    ax.plot(x, g["mean"], lw=1.2, label="pair correlation (mean)")
+    if result.realizations > 1:
+        ax.fill_between(x, g["mean"] - 2 * g["se"], g["mean"] + 2 * g["se"], alpha=0.3, lw=0,
+                        label="band: mean +- 2 SE over realizations")
+    ax.axhline(1.0, color="0.4", ls="--", lw=1, label="independent random points", gid=fl.GUIDE)
+    ax.set_xlabel("r / d_max (d_max: hexagonal packing)")
+    ax.set_ylabel("g(r)")
+    ax.set_ylim(bottom=0)
+    ax.set_title(f"pair correlation (Gaussian kernel, sigma = {result.sigma / dm:g} d_max)",
+                 fontsize=fl.TITLE_FONTSIZE)
+    ax = fig.add_subplot(1, 2, 2)
+    p = result.radial_power
+    f = result.frequency / math.sqrt(result.n)
+    ax.plot(f, p["mean"], lw=1.2, color="tab:green", label="radial power (mean)")
+    if result.realizations > 1:
+        ax.fill_between(f, p["mean"] - 2 * p["se"], p["mean"] + 2 * p["se"], color="tab:green", alpha=0.3, lw=0,
+                        label="band: mean +- 2 SE (radial power)")
+    ax.axhline(0.1, color="tab:red", ls=":", lw=1, label="threshold 0.1 (PSA)", gid=fl.GUIDE)
+    nu = result.scalars["effective_nyquist"]["mean"]
+    ax.axvline(nu, color="tab:red", lw=1, label=f"effective Nyquist {nu:.3g}", gid=fl.GUIDE)
+    top = float(np.nanmax(p["mean"])) if len(f) else 1.0
+    ax.set_ylim(0, max(2.0, top * 1.05))
+    ax.set_xlabel("frequency |k| / sqrt(n)")
+    ax.set_ylabel("P_r")
+    ax.set_title("radially averaged power", fontsize=fl.TITLE_FONTSIZE)
+    fl.legend_below(fig, fontsize=8)
+    fl.suptitle(fig, result.title)
+    return fig
+
+
+def spatial_stats_plot(result, path):
+    """Write :func:`spatial_stats_figure` to ``path``."""
+    return fl.save(spatial_stats_figure(result), path)
+
+
 # ------------------------------------------------------------ error spectra
 def error_spectra_figure(entries, *, title, band_label="band: CI of the mean over seeds"):
     """Radial power of error images, one line per sampler, normalised by each
