@@ -13,6 +13,10 @@ discrepancy(points, method) -> float
     (methods: L2-star, CD, WD, MD, SD, L2-unanchored, L2-periodic, star; see tracer.base.discrepancies)
 geometric_discrepancy(points, method="mindist"|"mst", metric="euclidean") -> float
 update_discrepancy(x_new, points, initial_disc) -> float   (CD^2 after adding a point, as scipy)
+t_value(sampler, m, dims=2, *, projections=None, **options) -> TValues
+    (exact t of every 2-D projection, chosen higher ones and the whole set of a digital net's
+    first b^m points: sobol, digital-net, faure-sequence, larcher-pillichshammer, hammersley)
+p_alpha(sampler, n, dims, *, alpha=2, **options) -> float   (figure of merit of a rank-1 lattice)
 """
 import sys as _sys
 
@@ -32,6 +36,7 @@ _LAZY = {
     "points": ".sampling", "samplers": ".sampling", "register_sampler": ".sampling",
     "discrepancy": ".base.discrepancies", "geometric_discrepancy": ".base.discrepancies",
     "update_discrepancy": ".base.discrepancies",
+    "t_value": ".sampling", "p_alpha": ".sampling",
 }
 
 

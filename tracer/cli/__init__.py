@@ -10,7 +10,7 @@ Modules: this one (the parser, ``main``, the flags several commands share;
 it re-exports ``CLIError`` and the render limits of :mod:`tracer.render_limits`),
 ``render_cmd`` (render, bench), ``bench_cornell``, ``samples_cmd`` (samples,
 discrepancy), ``experiments_cmd`` (study, integrate, view) and ``analysis_cmd``
-(spectrum, dimensions).  The top layer of ``tracer/``: it may import every other
+(spectrum, dimensions, quality).  The top layer of ``tracer/``: it may import every other
 folder, and none imports it (docs/architecture.md).
 """
 from __future__ import annotations
@@ -29,7 +29,7 @@ COMMAND_MODULES = (
     ".render_cmd",               # render, bench
     ".samples_cmd",              # samples, discrepancy
     ".experiments_cmd",          # study, integrate, view
-    ".analysis_cmd",             # spectrum, dimensions (issue 14)
+    ".analysis_cmd",             # spectrum, dimensions (issue 14), quality (issue 28)
 )
 
 

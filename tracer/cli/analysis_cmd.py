@@ -1,4 +1,4 @@
-"""Analysis commands (issue 14): ``spectrum`` and ``dimensions``.
+"""Analysis commands (issue 14): ``spectrum`` and ``dimensions``; ``quality`` (issue 28, item 7).
 
 ``register(sub)`` adds the sub-parsers; user errors raise ValueError (one line,
 exit status 2 from tracer.cli).
@@ -125,7 +125,74 @@ def _add_dimensions(sub):
     p.set_defaults(func=_cmd_dimensions)
 
 
+# --------------------------------------------------------------------- quality
+MAX_QUALITY_DIMS = 64
+
+
+def _cmd_quality(args):
+    from ..experiments.analysis import t_value as tv
+    spec = _spec(args.sampler, "SAMPLER")
+    if args.dims is None:                   # 0..7, or every dimension of a smaller net
+        count = 8
+        if spec.sampler in tv.DIGITAL_NETS:
+            count = min(count, tv.generator_matrices(spec.sampler, 0, **spec.options_dict)[0].shape[0])
+        dims = list(range(count))
+    else:
+        dims = tv.parse_dims(args.dims)
+    if len(dims) > MAX_QUALITY_DIMS:
+        raise ValueError(f"--dims: at most {MAX_QUALITY_DIMS} dimensions, got {len(dims)}")
+    if spec.sampler in tv.LATTICES:
+        if args.n is None:
+            if not 0 <= args.m <= 31:
+                raise ValueError(f"--m must be in [0, 31] for a lattice (n = 2^m), got {args.m}")
+            n = 1 << args.m
+        else:
+            n = args.n
+        _, text = tv.lattice_report(spec.sampler, n, dims, alpha=args.alpha, **spec.options_dict)
+        print(text)
+        return 0
+    if spec.sampler not in tv.DIGITAL_NETS:
+        raise ValueError(f"quality: sampler {spec.sampler!r} is not a digital net or a lattice rule "
+                         f"(t-values for {', '.join(tv.DIGITAL_NETS)}; P_alpha for {', '.join(tv.LATTICES)})")
+    if args.n is not None:
+        raise ValueError("-n applies to lattices; a digital net has b^m points (--m)")
+    if len(dims) < 2:
+        raise ValueError("--dims: a pairs matrix needs at least 2 dimensions")
+    projections = tv.parse_projections(args.projections, dims)
+    if args.failing is not None and not 0 <= args.failing <= args.m:
+        raise ValueError(f"--failing must be in [0, {args.m}] (a t of the net of b^m points), got {args.failing}")
+    _, text = tv.t_report(spec.sampler, args.m, dims, projections=projections, failing=args.failing,
+                          **spec.options_dict)
+    print(text)
+    return 0
+
+
+def _add_quality(sub):
+    p = sub.add_parser("quality", help="exact t-value of every projection of a digital net; P_alpha of a lattice",
+                       description="The t of the (t, m, s)-net formed by the first b^m points, for every pair of "
+                                   "dimensions (a matrix), chosen higher projections and all dimensions together, "
+                                   "from the generator matrices' rank conditions over GF(b) (Niederreiter 1992, "
+                                   "Thm 4.28); with --failing T the elementary intervals that do not hold b^T "
+                                   "points.  Lattice rules: the figure of merit P_alpha.")
+    p.add_argument("sampler", metavar="SAMPLER",
+                   help="name[{key=value,...}]: sobol, digital-net{matrices=FILE}, faure-sequence{base=7}, "
+                        "larcher-pillichshammer, hammersley; lattice (P_alpha)")
+    p.add_argument("--m", type=int, default=10, metavar="M", help="b^m points (default 10; a lattice: n = 2^m)")
+    p.add_argument("--dims", default=None, metavar="0..D",
+                   help="dimensions: A..B, a list I,J,... or a count D (default 0..7, or fewer if the net has fewer)")
+    p.add_argument("--projections", default="2", metavar="2|k|I,J,K;...",
+                   help="2: the pairs (default); k: every k-dimensional projection as well; or a list")
+    p.add_argument("--failing", type=int, default=None, metavar="T",
+                   help="list the elementary intervals of volume b^(T-m) that do not hold b^T points, for each "
+                        "projection with t > T")
+    p.add_argument("-n", type=int, default=None, metavar="N", help="lattice: the number of points (default 2^m)")
+    p.add_argument("--alpha", type=int, default=2, help="lattice: the even smoothness alpha of P_alpha (2)")
+    add_sampler_module_argument(p)
+    p.set_defaults(func=_cmd_quality)
+
+
 def register(sub):
-    """Add ``spectrum`` and ``dimensions`` to the ``python -m tracer`` sub-parsers."""
+    """Add ``spectrum``, ``dimensions`` and ``quality`` to the ``python -m tracer`` sub-parsers."""
     _add_spectrum(sub)
     _add_dimensions(sub)
+    _add_quality(sub)

@@ -18,6 +18,7 @@ _LAZY = {
     "SamplerContext": ".registry", "make_context": ".registry", "check_sample_count": ".registry",
     "pixel_sample_index": ".kernel", "sample_value": ".kernel", "hashed_uniform": ".kernel",
     "points": ".points", "samplers": ".catalogue", "register_sampler": ".plugins",
+    "t_value": ".net_quality", "p_alpha": ".net_quality",
 }
 
 
