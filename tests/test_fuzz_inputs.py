@@ -119,6 +119,8 @@ COMMANDS = {
                     "--bounces", "0", "-q"],
                    ["--spp", "--seeds", "--bounces", "--index-spp", "--threads", "--level", "--resolution"]),
     "discrepancy": (["discrepancy", "{d}/p.npy"], []),
+    "quality": (["quality", "sobol", "--m", "4", "--dims", "0..3"], ["--m", "--failing", "-n", "--alpha"]),
+    "quality-lattice": (["quality", "lattice", "--m", "4", "--dims", "0..3"], ["--m", "-n", "--alpha"]),
 }
 
 
@@ -133,7 +135,7 @@ def _replace(argv, flag, value):
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 def test_every_numeric_argument_of_every_subcommand(tmp_path, command):
-    base, flags = COMMANDS[command]
+    base, flags = COMMANDS[command]             # a key's first word is the subcommand
     base = [a.replace("{d}", str(tmp_path)) for a in base]
     np.save(tmp_path / "p.npy", np.random.default_rng(0).random((8, 2)))
     rc, _, err = run_cli(base)

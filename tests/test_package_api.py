@@ -28,3 +28,16 @@ def test_discrepancy_names_are_public():
             "assert tracer.geometric_discrepancy([[0.0, 0.0], [0.3, 0.4]]) == 0.5\n")
     p = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
+
+
+def test_t_value_names_are_public():
+    # issue 28, item 7: tracer.t_value and tracer.p_alpha, lazily, from the sampling library
+    code = ("import sys, tracer\n"
+            "from tracer.sampling import net_quality as m\n"
+            "for name in ('t_value', 'p_alpha'):\n"
+            "    assert name in tracer.__all__, name\n"
+            "    assert getattr(tracer, name) is getattr(m, name), name\n"
+            "assert tracer.t_value('sobol', 4, [0, 1]).pairs == {(0, 1): 0}\n"
+            "assert not any(k.startswith('tracer.experiments') for k in sys.modules)\n")
+    p = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr

@@ -47,8 +47,9 @@ from itertools import combinations
 import numpy as np
 
 __all__ = ["gf_rank", "t_value_of_matrices", "strength", "failing_intervals", "net_digits",
-           "compositions", "bernoulli_polynomial", "p_alpha", "MAX_COUNT_POINTS"]
+           "compositions", "bernoulli_polynomial", "p_alpha", "MAX_COUNT_POINTS", "MAX_ALPHA"]
 
+MAX_ALPHA = 16                     # (2 pi)^alpha / alpha! B_alpha stays well inside float range
 MAX_COUNT_POINTS = 1 << 22         # failing_intervals forms every point's digits: b^m at most this
 
 
@@ -318,7 +319,7 @@ def p_alpha(z, n, alpha=2) -> float:
     n : int
         The number of points (1 <= n <= 2^31).
     alpha : int, default 2
-        An even integer >= 2.
+        An even integer in [2, MAX_ALPHA].
 
     Returns
     -------
@@ -326,8 +327,9 @@ def p_alpha(z, n, alpha=2) -> float:
         -1 + (1/n) sum_k prod_j (1 + c_alpha B_alpha({k z_j / n})): the sum over the nonzero
         dual-lattice vectors h of prod_j max(1, |h_j|)^-alpha.
     """
-    if isinstance(alpha, bool) or not isinstance(alpha, (int, np.integer)) or alpha < 2 or alpha % 2:
-        raise ValueError(f"alpha must be an even integer >= 2, got {alpha!r}")
+    if (isinstance(alpha, bool) or not isinstance(alpha, (int, np.integer)) or not 2 <= alpha <= MAX_ALPHA
+            or alpha % 2):
+        raise ValueError(f"alpha must be an even integer in [2, {MAX_ALPHA}], got {alpha!r}")
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= 1 << 31:
         raise ValueError(f"n must be an integer in [1, 2^31], got {n!r}")
     z = [int(v) for v in z]
