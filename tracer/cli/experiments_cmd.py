@@ -382,7 +382,7 @@ def _add_view(sub):
     p.add_argument("--grid", default=None, metavar="M|auto", help="elementary-interval grid with M digits")
     p.add_argument("--grid-split", type=int, default=None, metavar="K", help="digits of the grid on the x axis")
     p.add_argument("--pairs", default=None, metavar="0..D", help="matrix of all pairs of dimensions 0..D")
-    p.add_argument("--metric", default="L2-star", help="pair discrepancy of the matrix's heat map: any method of tracer.discrepancy (L2-star default, CD, WD, MD, SD, L2-unanchored, L2-periodic, star)")
+    p.add_argument("--metric", default="L2-star", help="pair discrepancy of the matrix's heat map: any method of tracer.discrepancy (L2-star default, CD, WD, MD, SD, L2-unanchored, L2-periodic, star), or t-value (the exact t of each pair of a digital net, -n = b^m)")
     p.add_argument("--scene", default=None,
                    help="scene whose consumed sample values are shown: a scene file (.json), a .blend "
                         "(needs bpy) or 'cornell', as study takes them")

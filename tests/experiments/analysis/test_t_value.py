@@ -283,3 +283,25 @@ def test_quality_failing_lists_match_counts():
         inside = ((np.floor(pts[:, 0] * 2 ** d1) == a1) & (np.floor(pts[:, 1] * 2 ** d2) == a2)).sum()
         assert inside == f["count"] != 2 ** (t - 1)
     assert math.isclose(len(res.failing_intervals((1, 7), t)), 0)
+
+
+# ------------------------------------------------------------------ the viewer's pairs matrix
+
+def test_view_pairs_metric_t_value(tmp_path):
+    from tracer.experiments.common.specs import parse_sampler_spec
+    from tracer.experiments.viewer import view
+    data = view.pairs_view(parse_sampler_spec("sobol:owen"), 4, 256, method="t-value")
+    t = tracer.t_value("sobol", 8, 5).matrix.astype(float)
+    off = t[~np.eye(5, dtype=bool)]
+    expected = t - np.median(off)
+    np.fill_diagonal(expected, np.nan)
+    np.testing.assert_array_equal(data.heat, expected)
+    assert "t-value per pair, m=8" in data.title
+    for backend in ("raster", "matplotlib"):
+        rc, out, err = run_cli(["view", "sobol", "--pairs", "0..4", "-n", "256", "--metric", "t-value",
+                                "--backend", backend, "-o", str(tmp_path / f"{backend}.png")])
+        assert rc == 0 and (tmp_path / f"{backend}.png").stat().st_size > 0, err
+    for argv, word in ((["view", "random", "--pairs", "0..3", "-n", "256", "--metric", "t-value"], "'random'"),
+                       (["view", "sobol", "--pairs", "0..3", "-n", "100", "--metric", "t-value"], "power")):
+        rc, _, err = run_cli(argv + ["-o", str(tmp_path / "x.png")])
+        assert rc == 2 and word in err and len(err.strip().splitlines()) == 1, err

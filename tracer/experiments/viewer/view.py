@@ -62,6 +62,16 @@ def single_view(spec, dims, n, *, seed=0, start=0, grid=None, split=None):
 def pairs_view(spec, upper, n, *, seed=0, start=0, method="L2-star"):
     if upper > 63:
         raise ValueError(f"--pairs 0..D: D must be <= 63, got {upper}")
+    if method == "t-value":
+        # the exact t of each pair of the net's first b^m points (issue 28, item 7); checked before the points
+        from ..analysis.t_value import pair_t_heat
+        heat, tmat, m = pair_t_heat(spec, upper, n)
+        pts = sources.points(spec, n, upper + 1, seed=seed, start=start)
+        off = tmat[~np.eye(tmat.shape[0], dtype=bool)]
+        title = (f"{spec.label}  dimensions 0..{upper}  n={n}  (t-value per pair, m={m}: "
+                 f"{int(off.min())}..{int(off.max())})")
+        return ViewData(pts, title=title, heat=heat, labels=[str(k) for k in range(upper + 1)], method=method,
+                        correlated=projection.correlated_pairs(pts))
     pts = sources.points(spec, n, upper + 1, seed=seed, start=start)
     heat, _ = projection.pair_heat(pts, method=method)
     labels = [str(k) for k in range(upper + 1)]

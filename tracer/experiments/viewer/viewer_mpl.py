@@ -113,8 +113,11 @@ def pairs_figure(pts, heat, *, labels, title, method, note=""):
     cax = fig.add_axes([0.9, 0.2, 0.02, 0.6])
     cb = fig.colorbar(ScalarMappable(Normalize(-projection.HEAT_RANGE_LOG2, projection.HEAT_RANGE_LOG2), cmap),
                       cax=cax)
-    ref = "random points" if method == "L2-star" else "median pair"
-    cb.set_label(f"log2({method} discrepancy / {ref})", fontsize=8)
+    if method == "t-value":
+        cb.set_label("t of the pair - median pair t", fontsize=8)
+    else:
+        ref = "random points" if method == "L2-star" else "median pair"
+        cb.set_label(f"log2({method} discrepancy / {ref})", fontsize=8)
     if note:
         fig.text(0.02, 0.015, wrap_title(note, 0.96 * (inch + 0.8), 7), fontsize=7, va="bottom",
                  color=projection.FLAG_COLOR[:3])
