@@ -68,7 +68,10 @@ def _lp_matrices(m):
         c0[r, m - 1 - r] = 1                          # i / N: digit r is index bit m - 1 - r
     c1 = np.triu(np.ones((m, m), dtype=np.int64))     # bit r = XOR of the index bits k >= r
     cols = gk_columns().astype(np.int64)
-    c2 = np.array([[(int(cols[k]) >> (31 - r)) & 1 for k in range(m)] for r in range(m)], dtype=np.int64)
+    c2 = np.zeros((m, m), dtype=np.int64)
+    for r in range(m):
+        for k in range(m):
+            c2[r, k] = (int(cols[k]) >> (31 - r)) & 1         # bit 31 - r of column k
     return np.stack([c0, c1, c2])
 
 

@@ -305,3 +305,12 @@ def test_view_pairs_metric_t_value(tmp_path):
                        (["view", "sobol", "--pairs", "0..3", "-n", "100", "--metric", "t-value"], "power")):
         rc, _, err = run_cli(argv + ["-o", str(tmp_path / "x.png")])
         assert rc == 2 and word in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_quality_default_dims_follow_the_net():
+    # default --dims: 0..7, or every dimension of a smaller net (LP: 3, faure base 5: 5)
+    for name, count in (("larcher-pillichshammer", 3), ("faure-sequence", 5), ("hammersley", 2)):
+        rc, out, err = run_cli(["quality", name, "--m", "6"])
+        assert rc == 0, err
+        dims = "0..2" if count == 3 else "0..4" if count == 5 else "0,1"
+        assert f"t of dimensions {dims} together: 0" in out, (name, out)
