@@ -29,12 +29,14 @@ Fibonacci vector for n a Fibonacci number).
 """
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 
 import numpy as np
 
 from ..base import t_values
+from . import catalogue
 from .sampler_text import read_sampler
 
 __all__ = ["DIGITAL_NETS", "LATTICES", "generator_matrices", "lattice_vector", "t_value", "p_alpha", "TValues"]
@@ -58,21 +60,6 @@ def _check_m(m, limit=MAX_M):
 def _no_other_options(name, options):
     if options:
         raise ValueError(f"sampler {name!r}: option {sorted(options)[0]!r} is not one of its own")
-
-
-def _lp_matrices(m):
-    """The three m x m matrices of larcher-pillichshammer for N = 2^m points."""
-    from .samplers.larcher_pillichshammer import gk_columns
-    c0 = np.zeros((m, m), dtype=np.int64)
-    for r in range(m):
-        c0[r, m - 1 - r] = 1                          # i / N: digit r is index bit m - 1 - r
-    c1 = np.triu(np.ones((m, m), dtype=np.int64))     # bit r = XOR of the index bits k >= r
-    cols = gk_columns().astype(np.int64)
-    c2 = np.zeros((m, m), dtype=np.int64)
-    for r in range(m):
-        for k in range(m):
-            c2[r, k] = (int(cols[k]) >> (31 - r)) & 1         # bit 31 - r of column k
-    return np.stack([c0, c1, c2])
 
 
 def generator_matrices(sampler, m, **options):
@@ -104,34 +91,12 @@ def generator_matrices(sampler, m, **options):
     if name not in DIGITAL_NETS:
         _refuse(name)
     cfg = SimpleNamespace(name=name, options=dict(opts))
-    if name == "sobol":
-        from .samplers.digital_net import default_matrices
-        _no_other_options(name, cfg.options)
-        return default_matrices()[:, :m, :m].copy(), 2
-    if name == "digital-net":
-        from .samplers.digital_net import load_matrices
-        mats, base = load_matrices(cfg)
-        _no_other_options(name, cfg.options)
-        if mats.shape[2] < m:
-            raise ValueError(f"m = {m}: the matrices have {mats.shape[2]} columns (at most b^{mats.shape[2]} "
-                             f"points)")
-        out = np.zeros((mats.shape[0], m, m), dtype=np.int64)
-        rows = min(m, mats.shape[1])
-        out[:, :rows] = mats[:, :rows, :m]
-        return out, base
-    if name == "faure-sequence":
-        from .samplers.faure_sequence import choose_base
-        from .samplers.faure_sequence import generator_matrices as faure_matrices
-        base = choose_base(cfg)
-        _no_other_options(name, cfg.options)
-        return faure_matrices(base, base, max(m, 1))[:, :m, :m].copy(), base
+    # Each digital net's module gives its own matrices (``net_matrices(cfg, m)``, popping the
+    # options it reads): no sampler is chosen by name here.
+    module = importlib.import_module(catalogue.get_entry(name).module)
+    mats, base = module.net_matrices(cfg, m)
     _no_other_options(name, cfg.options)
-    if name == "larcher-pillichshammer":
-        if m > 31:
-            raise ValueError(f"m = {m}: larcher-pillichshammer has at most 2^31 points")
-        return _lp_matrices(m), 2
-    # hammersley: (i / N, van der Corput in base 2)
-    return np.stack([np.eye(m, dtype=np.int64)[::-1], np.eye(m, dtype=np.int64)]), 2
+    return mats, base
 
 
 def _dims_list(dims, available, name):

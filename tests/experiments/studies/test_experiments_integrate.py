@@ -88,7 +88,9 @@ def _randomized_specs():
         valid = info.get("randomizations") or ()
         for rnd in valid:
             spec = SamplerSpec(name, rnd)
-            if sources.is_randomized(spec):
+            # 'lms' alone (Matousek's linear scrambling without a shift) keeps point 0 at the origin for
+            # every seed: a randomization, but not an unbiased one (its docstring says so); 'lms-shift' is.
+            if sources.is_randomized(spec) and rnd != "lms":
                 out.append(spec)
     return out
 

@@ -194,3 +194,15 @@ def value(ip, tu, tf, px, py, index, dim, key):
     if mode == RAND_CRANLEY_PATTERSON:
         return cp_shift_float(x, kd)
     return clamp_unit(x)
+
+
+def net_matrices(cfg, m):
+    """(the m x m leading blocks of the generator matrices given by the options, base), for
+    :func:`tracer.sampling.net_quality.generator_matrices`; rows the data does not give are 0."""
+    mats, base = load_matrices(cfg)
+    if mats.shape[2] < m:
+        raise ValueError(f"m = {m}: the matrices have {mats.shape[2]} columns (at most b^{mats.shape[2]} points)")
+    out = np.zeros((mats.shape[0], m, m), dtype=np.int64)
+    rows = min(m, mats.shape[1])
+    out[:, :rows] = mats[:, :rows, :m]
+    return out, base

@@ -198,3 +198,10 @@ def value(ip, tu, tf, px, py, index, dim, key):
     if mode == RAND_CRANLEY_PATTERSON:
         return cp_shift_float(x, kd)
     return clamp_unit(x)
+
+
+def net_matrices(cfg, m):
+    """(the m x m leading blocks of P^j mod b for the b coordinates, b), for
+    :func:`tracer.sampling.net_quality.generator_matrices`."""
+    base = choose_base(cfg)
+    return generator_matrices(base, base, max(m, 1))[:, :m, :m].copy(), base

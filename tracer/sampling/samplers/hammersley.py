@@ -54,3 +54,9 @@ def value(ip, tu, tf, px, py, index, dim, key):
         return finish_u32(v, r, dk)
     base = np.uint64(tu[ip[IP_TU_PRIMES] + dim - 1])
     return randomized_radical_inverse(base, index, r, dk)
+
+
+def net_matrices(cfg, m):
+    """(dimensions 0 and 1 as m x m matrices: i / N and van der Corput in base 2, base 2), for
+    :func:`tracer.sampling.net_quality.generator_matrices`."""
+    return np.stack([np.eye(m, dtype=np.int64)[::-1], np.eye(m, dtype=np.int64)]), 2

@@ -143,3 +143,21 @@ def block(ip, tu, tf, px, py, index, d0, count, key, out):
             g = d // 3
             i = triple_index(ip, index, g, key)      # once per triple
         out[k] = finish_u32(coordinate_u32(ip, tu, i, d - 3 * g), mode, dim_key(key, d))
+
+
+def net_matrices(cfg, m):
+    """(the three m x m matrices for N = 2^m points, base 2), for
+    :func:`tracer.sampling.net_quality.generator_matrices`: i / N (digit r is index bit
+    m - 1 - r), the XOR of the index bits k >= r, and the Gray-Kronecker columns."""
+    if m > 31:
+        raise ValueError(f"m = {m}: larcher-pillichshammer has at most 2^31 points")
+    c0 = np.zeros((m, m), dtype=np.int64)
+    for r in range(m):
+        c0[r, m - 1 - r] = 1
+    c1 = np.triu(np.ones((m, m), dtype=np.int64))
+    cols = gk_columns().astype(np.int64)
+    c2 = np.zeros((m, m), dtype=np.int64)
+    for r in range(m):
+        for k in range(m):
+            c2[r, k] = (int(cols[k]) >> (31 - r)) & 1         # bit 31 - r of column k
+    return np.stack([c0, c1, c2]), 2

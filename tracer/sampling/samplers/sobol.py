@@ -176,3 +176,11 @@ def fill_points(ctx, px, py, start, out, pixel_given):
     else:
         _sobol_rows(ctx.ip, ctx.tu, np.uint64(start), 0, out.shape[0], key, out)
     return True
+
+
+def net_matrices(cfg, m):
+    """(the m x m leading blocks of the generator matrices, base 2), for
+    :func:`tracer.sampling.net_quality.generator_matrices`: Joe-Kuo's, as ``digital-net``
+    holds them (Gray-code order only permutes the points inside each aligned block of 2^m)."""
+    from .digital_net import default_matrices
+    return default_matrices()[:, :m, :m].copy(), 2
