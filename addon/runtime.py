@@ -80,8 +80,9 @@ def configure_numba_cache() -> str | None:
     if "numba" in sys.modules:
         return None
     from ..tracer.base import jit_cache
-    if os.environ.get("NUMBA_CACHE_DIR") and os.environ.get(jit_cache.OWNER_VARIABLE) in (None, jit_cache.PACKAGE):
-        return os.environ["NUMBA_CACHE_DIR"]      # the user's cache, or ours already: keep it
+    kept = jit_cache.inherited()
+    if kept:
+        return kept             # the user's cache, or one for these sources already: keep it
     return jit_cache.claim(numba_cache_dir(cache_base()))
 
 

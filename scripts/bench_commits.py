@@ -33,7 +33,7 @@ print(json.dumps({"seconds": res.seconds, "samples_per_s": res.samples_per_secon
 
 
 def run(src, cache, args):
-    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_PACKAGE")}
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_SOURCES")}
     env.update(PYTHONPATH=src, SAMPLING_LAB_CACHE_DIR=cache)
     sampler, _, rnd = args.sampler.partition(":")
     p = subprocess.run([sys.executable, "-c", CHILD, str(args.size), str(args.spp), sampler, rnd, str(args.threads)],

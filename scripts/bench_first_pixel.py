@@ -60,7 +60,7 @@ class Clone:
         """An environment with a new empty kernel cache (and no NUMBA_CACHE_DIR of the caller's)."""
         self._caches += 1
         cache = self.root / f"cache{self._caches}"
-        env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_PACKAGE")}
+        env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_SOURCES")}
         env.update(SAMPLING_LAB_CACHE_DIR=str(cache / "numba"), XDG_CACHE_HOME=str(cache / "xdg"), **extra)
         return env
 

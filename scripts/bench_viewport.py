@@ -105,7 +105,9 @@ run.leave(0)
 
 
 def child(code: str, cache: str) -> dict:
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache, SAMPLING_LAB_NUMBA_PACKAGE="sampling_lab.tracer")
+    sys.path.insert(0, str(ROOT))
+    from tracer.base import jit_cache
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache, SAMPLING_LAB_NUMBA_SOURCES=jit_cache.source_fingerprint())
     env.pop("PYTHONPATH", None)
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=900)
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]

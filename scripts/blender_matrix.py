@@ -105,7 +105,7 @@ def blender_ext_of(venv_exe: pathlib.Path) -> pathlib.Path | None:
 def clean_env(user: pathlib.Path) -> dict:
     """The environment of a new user: no Numba cache, Python path or cache folder of ours."""
     env = {k: v for k, v in os.environ.items()
-           if k not in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_PACKAGE", "PYTHONPATH", "SAMPLING_LAB_CACHE_DIR",
+           if k not in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_SOURCES", "PYTHONPATH", "SAMPLING_LAB_CACHE_DIR",
                         "PYTHONHOME", "VIRTUAL_ENV")}
     env["BLENDER_USER_RESOURCES"] = str(user)
     return env

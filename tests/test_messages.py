@@ -19,7 +19,7 @@ from tracer_scenes import REPO
 
 def _clean_env(**extra):
     """This environment without a Numba cache of the session's (the tracer picks its keyed folder)."""
-    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_PACKAGE")}
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_SOURCES")}
     env.update(PYTHONPATH=str(REPO), **extra)
     return env
 

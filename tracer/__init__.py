@@ -22,9 +22,11 @@ import sys as _sys
 
 from .base.version import __version__
 
+from .base import jit_cache as _jit_cache
+
 if "bpy" not in _sys.modules:       # inside Blender the add-on chooses the cache folder
-    from .base import jit_cache as _jit_cache
     _jit_cache.configure()
+_jit_cache.file_kernels_by_package()      # a keyed folder serves these sources wherever they are
 
 _LAZY = {
     "load_scene": ".scene.scene_io", "save_scene": ".scene.scene_io", "SceneError": ".scene.scene_io",

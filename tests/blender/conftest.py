@@ -22,9 +22,7 @@ for _p in (HERE, ROOT / "scripts"):          # test helpers, scene_builders.py
     if str(_p) not in sys.path:
         sys.path.insert(0, str(_p))
 
-# A fixed folder, not a new temporary one per session: Numba's cache files are
-# filed under the kernels' source folder path, so a new path would recompile
-# every kernel in every test session (about a minute on 2 cores).
+# A fixed folder (kept between sessions; parallel sessions share it).
 _LINK_DIR = ROOT / ".pytest_cache" / "sampling_lab_pkg"
 _LINK_DIR.mkdir(parents=True, exist_ok=True)
 _link = _LINK_DIR / "sampling_lab"
@@ -35,16 +33,16 @@ if not (_link.is_symlink() and _link.resolve() == ROOT):
 sys.path.insert(0, str(_LINK_DIR))
 
 import sampling_lab  # noqa: E402
-from sampling_lab.addon import runtime  # noqa: E402  (imports bpy, not numba)
 
-# One Numba cache for this process and the add-on subprocesses of the tests
-# (module name ``sampling_lab`` in all of them), keyed by the tracer's sources
-# like the add-on's own cache: Numba does not notice changes in called modules,
-# so the cache next to the sources can be stale while the tracer is edited.
+# One Numba cache for this process and the add-on subprocesses of the tests: the keyed
+# folder that `python -m tracer` of this checkout uses (README command 1 fills it), since a
+# folder serves the same sources under every package name (kernels filed by package:
+# tracer/base/cache_locator.py).  Claimed before Numba compiles anything of the add-on,
+# and kept by the subprocesses (SAMPLING_LAB_NUMBA_SOURCES: the same sources).
 # The install test (test_install.py) checks the add-on's user-folder cache.
 from sampling_lab.tracer.base import jit_cache  # noqa: E402
 
-NUMBA_CACHE = jit_cache.claim(runtime.numba_cache_dir(str(ROOT / ".pytest_cache" / "numba_blender")))
+jit_cache.claim(jit_cache.configure())
 
 
 @pytest.fixture(scope="session")

@@ -84,9 +84,13 @@ def test_no_cache_file_in_the_source_tree(tmp_path):
     tmp = tmp_path / "tmp"
     tmp.mkdir()
     fallback = os.path.join(str(tmp), os.path.basename(jit_cache.fallback_dir()))
-    warm = os.environ.get("NUMBA_CACHE_DIR")
-    if warm and os.path.isdir(warm):               # start from this session's cache (same sources): no compiling
-        shutil.copytree(warm, os.path.join(fallback, os.path.basename(warm)),
+    # Start from the cache of this session's kernels (same sources; filed by package, so a
+    # copy elsewhere serves: tracer/base/cache_locator.py); before, the add-on tests' own
+    # folder was copied and held none of `tracer`'s kernels: a full compile, 170 s in CI.
+    from numba.core import config
+    warm = config.CACHE_DIR
+    if warm and os.path.isdir(warm):
+        shutil.copytree(warm, os.path.join(fallback, jit_cache.source_fingerprint()),
                         ignore=shutil.ignore_patterns(jit_cache.IN_USE))
     env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "SAMPLING_LAB_"))}
     env.update(PYTHONPATH=str(REPO), TMPDIR=str(tmp), SAMPLING_LAB_CACHE_DIR=str(tmp_path / "file" / "numba"))

@@ -37,7 +37,7 @@ def test_render_default_cornell_box(tmp_path):
 def _minimal_env():
     # No user settings, but this session's kernel cache (building the parser loads kernels).
     env = {"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"}
-    env.update({k: os.environ[k] for k in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_PACKAGE") if k in os.environ})
+    env.update({k: os.environ[k] for k in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_SOURCES") if k in os.environ})
     return env
 
 

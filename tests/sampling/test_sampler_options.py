@@ -256,7 +256,7 @@ def test_run_py_takes_the_label_and_exports_the_options(tmp_path):
     import sys
     from tracer_scenes import REPO
     out = tmp_path / "box.json"
-    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_PACKAGE")}
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_SOURCES")}
     p = subprocess.run([sys.executable, str(REPO / "addon" / "run.py"), str(REPO / "sample_scenes" / "cornell.blend"),
                         "--", "--sampler", "oa-bush{strength=3}:jitter", "--spp", "27", "--export", str(out),
                         "--no-render"], capture_output=True, text=True, timeout=600, env=env, cwd=tmp_path)

@@ -212,7 +212,7 @@ def test_first_compile_is_announced_then_loaded_from_the_cache(tmp_path):
     env = {"SAMPLING_LAB_CACHE_DIR": str(cache)}
     argv = [sys.executable, "-m", "tracer", "samples", "r2", "-n", "4", "--dims", "2",
             "--sampler-module", str(R2), "-o", str(tmp_path / "p.npy")]
-    full = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_PACKAGE")}
+    full = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "SAMPLING_LAB_NUMBA_SOURCES")}
     full.update(PYTHONPATH=str(REPO), **env)
     first = subprocess.run(argv, capture_output=True, text=True, env=full, cwd=tmp_path, timeout=600)
     second = subprocess.run(argv, capture_output=True, text=True, env=full, cwd=tmp_path, timeout=600)

@@ -8,13 +8,15 @@ sources: ``$SAMPLING_LAB_CACHE_DIR`` or ``$XDG_CACHE_HOME/sampling-lab/numba``
 (default ``~/.cache/sampling-lab/numba``) ``/<fingerprint>``.  A user's own
 ``NUMBA_CACHE_DIR`` is respected; inside Blender the add-on chooses the folder.
 
-The same sources imported under another package name (``sampling_lab.tracer``
-in Blender and its tests, ``tracer`` on the command line) must not share cache
-files: Numba locates them by the source path and would load kernels that refer
-to the other package.  The fingerprint therefore includes the package name, and
-whoever sets ``NUMBA_CACHE_DIR`` for a Sampling Lab package records that
-package in ``SAMPLING_LAB_NUMBA_PACKAGE``; a process of another package (e.g. a
-``python -m tracer`` subprocess of Blender) then uses its own folder.
+The kernels are filed inside that folder by package and module
+(:mod:`.cache_locator`: ``pkg-tracer.kernel``, ``pkg-sampling_lab.tracer.kernel``), not
+by their path on disk, so one folder serves the same sources wherever they lie and
+under whatever package name they are imported (``tracer`` on the command line,
+``sampling_lab.tracer`` in the tests and ``addon/run.py``, ``bl_ext.<repo>.sampling_lab.tracer``
+in Blender) without one package ever loading another's kernels.  Whoever sets
+``NUMBA_CACHE_DIR`` for these sources records their fingerprint in
+``SAMPLING_LAB_NUMBA_SOURCES``; a process of other sources (another version's
+``python -m tracer`` started from Blender) then uses its own folder.
 This module must not import Numba: it runs before Numba reads its config.
 """
 from __future__ import annotations
@@ -33,15 +35,14 @@ except ImportError:               # Windows: stamps and an O_EXCL lock file only
     fcntl = None
 
 _ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))     # the tracer package (this is base/)
-PACKAGE = (__package__ or "tracer.base").rpartition(".")[0]
-OWNER_VARIABLE = "SAMPLING_LAB_NUMBA_PACKAGE"
+OWNER_VARIABLE = "SAMPLING_LAB_NUMBA_SOURCES"      # the fingerprint of the sources NUMBA_CACHE_DIR was set for
 
 
-def source_fingerprint(root: str = _ROOT, package: str = PACKAGE) -> str:
-    """Short SHA-1 of the package name and of the names and contents of every
-    ``.py`` file under ``root`` (``package``: the name the sources are imported
-    under; a Dask worker imports them as ``tracer`` also when the client is Blender)."""
-    h = hashlib.sha1(package.encode())
+def source_fingerprint(root: str = _ROOT) -> str:
+    """Short SHA-1 of the names and contents of every ``.py`` file under ``root``
+    (the same for every package name the sources are imported under: a Dask worker's
+    ``tracer`` and a Blender client's ``bl_ext.user_default.sampling_lab.tracer``)."""
+    h = hashlib.sha1()
     for folder, dirs, files in sorted(os.walk(root)):
         dirs[:] = sorted(d for d in dirs if d != "__pycache__")
         for name in sorted(files):
@@ -68,7 +69,7 @@ def keyed_cache_dir(base: str, fingerprint: str | None = None, max_unused_days: 
     the lock on their ``in-use.lock``), one pruner at a time (a lock on the base
     folder): two versions running side by side never delete each other's cache.
     """
-    fp = fingerprint or source_fingerprint()
+    fp = fingerprint or _own_fingerprint()
     path = os.path.join(base, fp)
     os.makedirs(path, exist_ok=True)
     _mark_used(path)
@@ -187,10 +188,67 @@ def default_base() -> str:
 
 
 def claim(path: str) -> str:
-    """Use ``path`` as this process's Numba cache, recorded as this package's."""
+    """Use ``path`` as this process's Numba cache, recorded as these sources'."""
     os.environ["NUMBA_CACHE_DIR"] = path
-    os.environ[OWNER_VARIABLE] = PACKAGE
+    os.environ[OWNER_VARIABLE] = _own_fingerprint()
     return path
+
+
+_FINGERPRINT = None
+
+
+def _own_fingerprint():
+    global _FINGERPRINT
+    if _FINGERPRINT is None:
+        _FINGERPRINT = source_fingerprint()
+    return _FINGERPRINT
+
+
+def inherited() -> str | None:
+    """``NUMBA_CACHE_DIR`` when it serves these sources: the user's own (no record) or one
+    set for the same sources (e.g. by the Blender process that started this one); else None."""
+    path = os.environ.get("NUMBA_CACHE_DIR")
+    owner = os.environ.get(OWNER_VARIABLE)
+    return path if path and owner in (None, _own_fingerprint()) else None
+
+
+class _AfterNumbaCaching:
+    """A ``sys.meta_path`` finder that runs :func:`.cache_locator.install` right after
+    ``numba.core.caching`` is first executed, whoever imports Numba first."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "numba.core.caching" or getattr(self, "_busy", False):
+            return None
+        import importlib.util
+        self._busy = True              # the lookup below goes through sys.meta_path again
+        try:
+            spec = importlib.util.find_spec(name)
+        finally:
+            self._busy = False
+        if spec is None or spec.loader is None or not hasattr(spec.loader, "exec_module"):
+            return spec
+        run = spec.loader.exec_module
+
+        def exec_module(module, _run=run):
+            _run(module)
+            _install_locator()
+        spec.loader.exec_module = exec_module
+        return spec
+
+
+def _install_locator():
+    from .cache_locator import install
+    install()
+
+
+def file_kernels_by_package() -> None:
+    """Have Numba file this package's kernels by package, not by path on disk
+    (:mod:`.cache_locator`): at once if Numba's caching module is loaded, else the
+    moment it is (this module must not import Numba itself)."""
+    if "numba.core.caching" in sys.modules:
+        _install_locator()
+    elif not any(isinstance(f, _AfterNumbaCaching) for f in sys.meta_path):
+        sys.meta_path.insert(0, _AfterNumbaCaching())
 
 
 def configure() -> str | None:
@@ -202,10 +260,9 @@ def configure() -> str | None:
     would then write its cache next to the sources.  If Numba is already
     imported, its configuration is updated too (it reads the folder when the
     tracer's kernels are defined, which happens after this)."""
-    inherited = os.environ.get("NUMBA_CACHE_DIR")
-    owner = os.environ.get(OWNER_VARIABLE)
-    if inherited and (owner is None or owner == PACKAGE):
-        return inherited            # the user's choice, or ours already
+    kept = inherited()
+    if kept:
+        return kept                 # the user's choice, or one for these sources already
     path = None
     for base in (default_base(), fallback_dir()):
         try:

@@ -97,9 +97,10 @@ def _tracer_root():
 
 
 def client_fingerprint():
-    """Fingerprint of this process's tracer sources as a worker computes it (package ``tracer``)."""
+    """Fingerprint of this process's tracer sources, as a worker computes it (whatever the
+    package names the sources are imported under)."""
     from ...base.jit_cache import source_fingerprint
-    return source_fingerprint(_tracer_root(), package="tracer")
+    return source_fingerprint(_tracer_root())
 
 
 def open_client(address, timeout=None):

@@ -1,0 +1,71 @@
+"""Numba cache files filed by a kernel's place in the package, not by its path on disk.
+
+Numba files a cached kernel under ``NUMBA_CACHE_DIR/<folder>_<sha1 of the source
+folder's absolute path>`` (``numba.core.caching.UserProvidedCacheLocator``),
+so the same sources in another place -- a second clone, a worktree, the extension
+unpacked into Blender's user folder, the checkout as ``addon/run.py`` imports it and
+as the tests import it through a link -- compile every kernel again (about 2.5
+minutes on 2 cores) although the keyed folder (:mod:`.jit_cache`: one folder per
+fingerprint of all sources and the package name) already holds them.
+
+:class:`PackageRelativeLocator` files the kernels of this package by the name of
+their module's package (``pkg-tracer.kernel``, ``pkg-sampling_lab.tracer.sampling.samplers``,
+...) and the generated sampler entries (:mod:`tracer.sampling.entries`, written inside the cache
+folder) by their folder relative to the cache folder, so a keyed folder can be
+copied or shared wherever the same sources run.  Freshness stays Numba's own: the
+index records the defining file's stamp (Numba 0.68, installed here: a hash of its
+contents; older versions: its time and size, so an unpacked copy compiles once
+more), the Numba version and the CPU the code was made for; the keyed folder
+covers the other files.  Functions outside the package (a
+researcher's plug-in file) keep Numba's own locators.
+"""
+from __future__ import annotations
+
+import os
+
+from numba.core import caching, config
+
+_PACKAGE = (__package__ or "tracer.base").rpartition(".")[0]      # "tracer", "sampling_lab.tracer", ...
+
+
+def _relative_folder(py_func, py_file):
+    """``pkg-<module's package>`` (``pkg-tracer.kernel``) for a function of this package,
+    ``cache-<dotted folder>`` for one defined in a file inside the cache folder, else None.
+    The package name is part of it: ``tracer`` and ``sampling_lab.tracer`` in one process
+    (the tests) share ``NUMBA_CACHE_DIR`` but must not load each other's kernels."""
+    module = getattr(py_func, "__module__", None) or ""
+    if module.startswith(_PACKAGE + "."):
+        return "pkg-" + module.rpartition(".")[0]
+    if not config.CACHE_DIR:
+        return None
+    folder = os.path.realpath(os.path.dirname(os.path.abspath(py_file)))
+    try:
+        rel = os.path.relpath(folder, os.path.realpath(config.CACHE_DIR))
+    except ValueError:                       # another drive (Windows)
+        return None
+    if rel == os.pardir or rel.startswith(os.pardir + os.sep):
+        return None
+    return "cache-" + ("_" if rel == os.curdir else rel.replace(os.sep, "."))
+
+
+class PackageRelativeLocator(caching.UserProvidedCacheLocator):
+    """``NUMBA_CACHE_DIR/<the function's package or its folder in the cache>`` for this
+    package's kernels; None (Numba's own locators) for every other function."""
+
+    def __init__(self, py_func, py_file):
+        super().__init__(py_func, py_file)
+        self._cache_path = os.path.join(config.CACHE_DIR, _relative_folder(py_func, py_file))
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if not config.CACHE_DIR or not os.path.exists(py_file) or _relative_folder(py_func, py_file) is None:
+            return None
+        return super().from_function(py_func, py_file)
+
+
+def install():
+    """Put :class:`PackageRelativeLocator` first in Numba's locators (once)."""
+    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl      # public name since Numba 0.6x
+    classes = impl._locator_classes
+    if PackageRelativeLocator not in classes:
+        classes.insert(0, PackageRelativeLocator)
