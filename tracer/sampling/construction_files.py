@@ -66,6 +66,21 @@ Formats
     LDData's left matrix scramble: s lower-triangular invertible r x r
     matrices in the ``dnet`` encoding, applied as L_j C_j (the ``digital-net``
     option ``scramble``).
+``dshift`` (:func:`read_dshift`)
+    LDData's digital shift: ``# dshift``; b, s, r (one per line); then s
+    integers below b^r, one per line: the base-b digits of the integer
+    (most significant first) are added mod b to the first r digits of
+    coordinate j (base 2: an XOR of the r most significant bits); the
+    ``digital-net`` option ``dshift``.
+``nuscramble``
+    LDData's nested uniform scramble (README "Files that contain
+    randomizations"): not read.  The README stores s lines of n = b^k blocks
+    of r random digits "with the implementation proposed in Section 3 of
+    Friedel and Keller (2002) and used for b = 2 in class DigitalNetBase2 of
+    SSJ", but does not say which block scrambles which point or node of the
+    scrambling tree, and its header is b, s, r in the text but b, s, k, r in
+    its example: the stored digits cannot be applied faithfully
+    (:data:`NUSCRAMBLE_REFUSAL`).
 
 Errors are one line, ``FILE:LINE: what is wrong``, as :class:`ValueError`.
 """
@@ -112,6 +127,49 @@ def _first_keyword(lines):
             words = t[1:].split() if t.startswith("#") else []
             return words[0].lower() if words else None
     return None
+
+
+def _ldd_header(path, lines, keyword, description, names, short):
+    """The header of an LDData file (its README, "General ideas"): the first line must be
+    ``# keyword``; then, not counting comments (``#`` to the end of a line), one non-negative
+    integer per line for each of ``names``.
+
+    Returns
+    -------
+    vals : list of int
+        The header's integers, in the order of ``names``.
+    nos : list of int
+        Their line numbers.
+    rest : list of (int, list of str)
+        The non-comment lines after the header: (line number, tokens).
+
+    Raises
+    ------
+    ValueError
+        ``FILE:1: ...`` for another first line; ``FILE: ...`` for too few value lines
+        (``short`` names them, e.g. ``"b, s and r"``); ``FILE:LINE: ...`` for a header line
+        that is not one non-negative integer.
+    """
+    if _first_keyword(lines) != keyword:
+        raise ValueError(f"{path}:1: expected the first line '# {keyword}' ({description})")
+    data = [(no, t.split("#", 1)[0].split()) for no, t in lines if t.split("#", 1)[0].strip()]
+    if len(data) < len(names):
+        raise ValueError(f"{path}: expected {short} (one per line) after '# {keyword}', found {len(data)} "
+                         f"value line(s)")
+    vals = []
+    for (no, toks), what in zip(data, names):
+        if len(toks) != 1 or not toks[0].isdigit():
+            raise ValueError(f"{path}:{no}: expected one non-negative integer ({what}), got {' '.join(toks)!r}")
+        vals.append(int(toks[0]))
+    return vals, [no for no, _t in data[:len(names)]], data[len(names):]
+
+
+def _count_lines(path, rows, s, s_no, what):
+    """ValueError unless the file gives exactly s lines after its header (``what``: 'matrix')."""
+    if len(rows) != s:
+        no = rows[s][0] if len(rows) > s else (rows[-1][0] if rows else s_no)
+        raise ValueError(f"{path}:{no}: the header says s = {s} dimensions (line {s_no}), the file gives "
+                         f"{len(rows)} {what} line(s)")
 
 
 def detect_format(path) -> str:
@@ -306,32 +364,17 @@ def read_dnet(path) -> tuple:
     LDData, https://github.com/QMCSoftware/LDData (README, "Parameters for
     digital nets: dnet"); P. L'Ecuyer, SSJ, class ``DigitalNetBase2``.
     """
-    lines = _lines(path)
-    if _first_keyword(lines) != "dnet":
-        raise ValueError(f"{path}:1: expected the first line '# dnet' (LDData's digital-net format)")
-    data = [(no, t.split("#", 1)[0].split()) for no, t in lines if t.split("#", 1)[0].strip()]
     names = ("the base b", "the number of dimensions s", "the number of columns k", "the number of rows r")
-    if len(data) < 4:
-        raise ValueError(f"{path}: expected b, s, k and r (one per line) after '# dnet', found {len(data)} "
-                         f"value line(s)")
-    head = []
-    for (no, toks), what in zip(data[:4], names):
-        if len(toks) != 1 or not toks[0].isdigit():
-            raise ValueError(f"{path}:{no}: expected one non-negative integer ({what}), got {' '.join(toks)!r}")
-        head.append(int(toks[0]))
-    b, s, k, r = head
+    (b, s, k, r), nos, rows = _ldd_header(path, _lines(path), "dnet", "LDData's digital-net format", names,
+                                          "b, s, k and r")
     if not _is_prime(b):
-        raise ValueError(f"{path}:{data[0][0]}: the base b = {b} must be a prime (digital nets over Z_b)")
-    for v, what, (no, _t) in zip((s, k, r), names[1:], data[1:4]):
+        raise ValueError(f"{path}:{nos[0]}: the base b = {b} must be a prime (digital nets over Z_b)")
+    for v, what, no in zip((s, k, r), names[1:], nos[1:]):
         if v < 1:
             raise ValueError(f"{path}:{no}: {what} must be >= 1, got {v}")
     if b ** r >= 1 << 63:
-        raise ValueError(f"{path}:{data[3][0]}: b^r = {b}^{r} must be below 2^63 (63-bit column integers)")
-    rows = data[4:]
-    if len(rows) != s:
-        no = rows[s][0] if len(rows) > s else (rows[-1][0] if rows else data[3][0])
-        raise ValueError(f"{path}:{no}: the header says s = {s} dimensions (line {data[1][0]}), the file gives "
-                         f"{len(rows)} matrix line(s)")
+        raise ValueError(f"{path}:{nos[3]}: b^r = {b}^{r} must be below 2^63 (63-bit column integers)")
+    _count_lines(path, rows, s, nos[1], "matrix")
     top = b ** r
     cols = np.empty((s, k), dtype=np.int64)
     for j, (no, toks) in enumerate(rows):
@@ -394,21 +437,15 @@ def read_plattice(path) -> tuple:
     polynomial lattice rules: plattice"); Dick and Pillichshammer 2010, ch. 10.
     """
     lines = _lines(path, "the polynomial lattice file", "LDData plattice")
-    if _first_keyword(lines) != "plattice":
-        raise ValueError(f"{path}:1: expected the first line '# plattice' (LDData's polynomial lattice format)")
-    data = [(no, t.split("#", 1)[0].split()) for no, t in lines if t.split("#", 1)[0].strip()]
     names = ("the base b", "the number of dimensions s", "the degree k of the modulus", "the modulus Q")
-    if len(data) < 4:
-        raise ValueError(f"{path}: expected b, s, k and Q (one per line) after '# plattice', found {len(data)} "
-                         f"value line(s)")
-    vals = []
-    for no, toks in data:
+    (b, s, k, q), nos, rows = _ldd_header(path, lines, "plattice", "LDData's polynomial lattice format", names,
+                                          "b, s, k and Q")
+    polys = []
+    for no, toks in rows:
         if len(toks) != 1 or not toks[0].isdigit():
-            what = names[len(vals)] if len(vals) < 4 else f"the polynomial a_{len(vals) - 3}"
-            raise ValueError(f"{path}:{no}: expected one non-negative integer ({what}), got {' '.join(toks)!r}")
-        vals.append(int(toks[0]))
-    b, s, k, q = vals[:4]
-    nos = [no for no, _t in data]
+            raise ValueError(f"{path}:{no}: expected one non-negative integer (the polynomial a_{len(polys) + 1}), "
+                             f"got {' '.join(toks)!r}")
+        polys.append(int(toks[0]))
     if not _is_prime(b):
         raise ValueError(f"{path}:{nos[0]}: the base b = {b} must be a prime (polynomials over Z_b)")
     for v, what, no in ((s, names[1], nos[1]), (k, names[2], nos[2])):
@@ -419,14 +456,10 @@ def read_plattice(path) -> tuple:
     if not b ** k <= q < b ** (k + 1):
         raise ValueError(f"{path}:{nos[3]}: the modulus {q} is not a polynomial of degree k = {k} in base {b} "
                          f"(expected {b ** k} <= Q < {b ** (k + 1)})")
-    polys = vals[4:]
-    if len(polys) != s:
-        no = nos[4 + s] if len(polys) > s else nos[-1]
-        raise ValueError(f"{path}:{no}: the header says s = {s} dimensions (line {nos[1]}), the file gives "
-                         f"{len(polys)} polynomial line(s)")
+    _count_lines(path, rows, s, nos[1], "polynomial")
     for j, a in enumerate(polys):
         if a >= b ** k:
-            raise ValueError(f"{path}:{nos[4 + j]}: a_{j + 1} = {a} is not below b^k = {b ** k} (degree < k)")
+            raise ValueError(f"{path}:{rows[j][0]}: a_{j + 1} = {a} is not below b^k = {b ** k} (degree < k)")
     k_out = 0
     while b ** (k_out + 1) <= 1 << 53:
         k_out += 1
@@ -457,31 +490,17 @@ def read_lmscramble(path) -> tuple:
         ``FILE:LINE: ...`` as :func:`read_dnet`, and for a matrix that is not lower
         triangular or is singular (a zero on its diagonal).
     """
-    lines = _lines(path)
-    if _first_keyword(lines) != "lmscramble":
-        raise ValueError(f"{path}:1: expected the first line '# lmscramble' (LDData's left matrix scramble)")
-    data = [(no, t.split("#", 1)[0].split()) for no, t in lines if t.split("#", 1)[0].strip()]
-    if len(data) < 3:
-        raise ValueError(f"{path}: expected b, s and r (one per line) after '# lmscramble', found {len(data)} "
-                         f"value line(s)")
-    no_r = data[2][0]
-    head = []
-    for (no, toks), what in zip(data[:3], ("the base b", "the number of dimensions s", "the number of rows r")):
-        if len(toks) != 1 or not toks[0].isdigit():
-            raise ValueError(f"{path}:{no}: expected one non-negative integer ({what}), got {' '.join(toks)!r}")
-        head.append(int(toks[0]))
-    b, s, r = head
+    (b, s, r), nos, rows = _ldd_header(path, _lines(path), "lmscramble", "LDData's left matrix scramble",
+                                       ("the base b", "the number of dimensions s", "the number of rows r"),
+                                       "b, s and r")
+    no_r = nos[2]
     if not _is_prime(b):
-        raise ValueError(f"{path}:{data[0][0]}: the base b = {b} must be a prime (digital nets over Z_b)")
+        raise ValueError(f"{path}:{nos[0]}: the base b = {b} must be a prime (digital nets over Z_b)")
     if s < 1 or r < 1:
-        raise ValueError(f"{path}:{data[1][0] if s < 1 else no_r}: s and r must be >= 1, got s = {s}, r = {r}")
+        raise ValueError(f"{path}:{nos[1] if s < 1 else no_r}: s and r must be >= 1, got s = {s}, r = {r}")
     if b ** r >= 1 << 63:
         raise ValueError(f"{path}:{no_r}: b^r = {b}^{r} must be below 2^63 (63-bit column integers)")
-    rows = data[3:]
-    if len(rows) != s:
-        no = rows[s][0] if len(rows) > s else (rows[-1][0] if rows else no_r)
-        raise ValueError(f"{path}:{no}: the header says s = {s} dimensions (line {data[1][0]}), the file gives "
-                         f"{len(rows)} matrix line(s)")
+    _count_lines(path, rows, s, nos[1], "matrix")
     weights = [b ** (r - 1 - row) for row in range(r)]
     out = np.zeros((s, r, r), dtype=np.int64)
     for j, (no, toks) in enumerate(rows):
@@ -504,6 +523,56 @@ def read_lmscramble(path) -> tuple:
             raise ValueError(f"{path}:{no}: dimension {j + 1}: singular scrambling matrix (diagonal entry "
                              f"{int(np.argmin(diag != 0))} is 0)")
     return out, b
+
+
+def read_dshift(path) -> tuple:
+    """A digital shift from an LDData ``dshift`` file: ``# dshift``; b, s, r (one per line,
+    comments after ``#``); then s integers below b^r, one per line (dimension j = 1..s).
+
+    Returns
+    -------
+    digits : ndarray of int64, shape (s, r)
+        digits[j, t] is digit t + 1 (the digit of b^-(t+1)) of shift j: the base-b digits
+        of the file's integer, most significant first.  Coordinate j's digit y_(t+1) becomes
+        y_(t+1) + digits[j, t] mod b (LDData README, "Files that contain randomizations").
+    base : int
+
+    Raises
+    ------
+    ValueError
+        ``FILE:LINE: ...`` for a first line that is not ``# dshift``, a header value
+        that is not one non-negative integer, a base below 2, s or r < 1, a shift that is
+        not one non-negative integer or not below b^r, fewer or more shift lines than s;
+        an unreadable or empty file.
+    """
+    names = ("the base b", "the number of dimensions s", "the number of digits r")
+    (b, s, r), nos, rows = _ldd_header(path, _lines(path, "the digital shift file", "LDData dshift"), "dshift",
+                                       "LDData's digital shift", names, "b, s and r")
+    if b < 2:
+        raise ValueError(f"{path}:{nos[0]}: the base b must be >= 2, got {b}")
+    for v, what, no in zip((s, r), names[1:], nos[1:]):
+        if v < 1:
+            raise ValueError(f"{path}:{no}: {what} must be >= 1, got {v}")
+    _count_lines(path, rows, s, nos[1], "shift")
+    top = b ** r
+    out = np.empty((s, r), dtype=np.int64)
+    for j, (no, toks) in enumerate(rows):
+        if len(toks) != 1 or not toks[0].isdigit():
+            raise ValueError(f"{path}:{no}: expected one non-negative integer (the shift of dimension {j + 1}), "
+                             f"got {' '.join(toks)!r}")
+        v = int(toks[0])
+        if v >= top:
+            raise ValueError(f"{path}:{no}: dimension {j + 1}: the shift {v} is not below b^r = {b}^{r} = {top}")
+        for t in range(r - 1, -1, -1):              # least significant digit (t = r - 1) first
+            v, out[j, t] = divmod(v, b)
+    return out, b
+
+
+NUSCRAMBLE_REFUSAL = ("LDData's nuscramble format cannot be applied faithfully: it stores n = b^k blocks of r "
+                      "random digits per dimension for Friedel and Keller's (2002, section 3) implementation in "
+                      "SSJ, but does not say which block scrambles which point or node of the scrambling tree "
+                      "(and its header is b, s, r in the README's text, b, s, k, r in its example); use "
+                      "randomize=owen (nested uniform scrambling, hashed per tree node)")
 
 
 def read_matrices(path, format=None, base=None, *, max_dims=None):

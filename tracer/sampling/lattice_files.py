@@ -27,6 +27,13 @@ Formats
     in the file: it is the ``modulus`` argument (Kuo's extensible base-2
     vectors: the largest n of their range, 2^20 for that file).
 
+``shiftmod1`` (:func:`read_shiftmod1`)
+    LDData's stored shift modulo 1 (README "Files that contain
+    randomizations"): a first line ``# shiftmod1``; then, not counting
+    comments, the number of dimensions s and s real numbers in [0, 1), one per
+    line: the lattice's point x becomes frac(x + u) (Cranley and Patterson
+    1976, with a given shift; the ``lattice`` option ``shiftmod1``).
+
 Errors are one line, ``FILE:LINE: what is wrong``, as :class:`ValueError`.
 """
 from __future__ import annotations
@@ -36,6 +43,7 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
+from .construction_files import _ldd_header
 from .construction_files import _lines as _text_lines
 
 LDDATA_LATTICE, KUO = "lattice", "kuo"    # the format names (LDData's keyword, Kuo's files)
@@ -136,6 +144,45 @@ def read_lattice(path) -> GeneratingVector:
             raise ValueError(f"{path}:{no}: coefficient a_{j} = {a} is not below the modulus n = {n}")
         z.append(a)
     return GeneratingVector(np.array(z, dtype=np.uint64).astype(np.int64), n)
+
+
+def read_shiftmod1(path) -> np.ndarray:
+    """A shift modulo 1 from an LDData ``shiftmod1`` file: ``# shiftmod1``, s, then s reals in [0, 1).
+
+    Returns
+    -------
+    ndarray of float64, shape (s,)
+        u_1 .. u_s, each the float64 nearest to the file's decimal (Python's ``float``).
+
+    Raises
+    ------
+    ValueError
+        ``FILE:LINE: ...`` for a first line that is not ``# shiftmod1``, s that is not one
+        integer >= 1, a value that is not one real number or not in [0, 1), fewer or more
+        value lines than s; an unreadable or empty file.
+    """
+    lines = _text_lines(path, "the shift file", "LDData shiftmod1")
+    (s,), nos, rows = _ldd_header(path, lines, "shiftmod1", "LDData's shift modulo 1",
+                                  ("the number of dimensions s",), "s")
+    if s < 1:
+        raise ValueError(f"{path}:{nos[0]}: the number of dimensions s must be >= 1, got {s}")
+    if len(rows) != s:
+        no = rows[s][0] if len(rows) > s else (rows[-1][0] if rows else nos[0])
+        raise ValueError(f"{path}:{no}: the header says s = {s} dimensions (line {nos[0]}), the file gives "
+                         f"{len(rows)} shift line(s)")
+    out = np.empty(s, dtype=np.float64)
+    for j, (no, toks) in enumerate(rows):
+        try:
+            if len(toks) != 1 or "_" in toks[0]:
+                raise ValueError
+            u = float(toks[0])
+        except ValueError:
+            raise ValueError(f"{path}:{no}: expected one real number (the shift of dimension {j + 1}), got "
+                             f"{' '.join(toks)!r}") from None
+        if not 0.0 <= u < 1.0:                  # NaN fails too
+            raise ValueError(f"{path}:{no}: dimension {j + 1}: the shift {toks[0]} is not in [0, 1)")
+        out[j] = u
+    return out
 
 
 def read_kuo(path, modulus=None) -> GeneratingVector:

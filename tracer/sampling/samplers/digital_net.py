@@ -22,9 +22,21 @@ the digits y_r = sum_k C_j[r, k] a_k mod b and the value sum_r y_r b^-(r+1)
 * the option ``scramble=FILE``: an LDData ``lmscramble`` file (lower-triangular
   invertible L_j, stored randomizations for verification) turns C_j into
   L_j C_j mod b before the randomization below (``none`` to see the stored
-  scramble alone).  LDData's ``dshift`` and ``nuscramble`` files are not read
-  (a stored digital shift or nested scramble would need per-dimension digit
-  tables the kernel does not take);
+  scramble alone);
+* the option ``dshift=FILE``: an LDData ``dshift`` file (b, s, r, then s
+  integers below b^r) adds its digits mod b to the first r output digits of
+  each coordinate (base 2: an XOR of the r most significant bits; digits
+  beyond the K formed, below float64 resolution, are dropped).  It is added
+  last, after the digit randomization below (``owen``, ``lms``, ...) and
+  before ``cranley-patterson``'s shift modulo 1, so ``randomize=none`` gives
+  the published shift alone; a digital shift keeps every (t, m, s)-net
+  property.  The file needs a shift for each of the s matrices (it may give
+  more) and the matrices' base; the per-pixel mapping only (under the global
+  mapping the shift would move points between pixels);
+* the option ``nuscramble=FILE`` is refused with one line
+  (:data:`tracer.sampling.construction_files.NUSCRAMBLE_REFUSAL`): LDData's
+  format stores the random digits of Friedel and Keller's implementation
+  without saying which digits scramble which point or tree node;
 * from Python, an integer array of shape (s, k, k) (or (s, rows, columns)) of
   digits below the option ``base`` (default 2);
 * left out: the built-in ``sobol``'s matrices (1024 dimensions, 32 x 32, base
@@ -72,9 +84,13 @@ import numpy as np
 from numba import njit
 
 from ..catalogue import SamplerInfo
-from ..construction_files import FORMATS, read_lmscramble, read_matrices
-from ..context import IP_E, IP_F, IP_J, IP_J_LIMIT, IP_MAX_DIMS
-from ..digital import digit_counts, global_tables, is_prime, sample_index, sampler_value, store_matrices
+from ..base2 import cp_shift_float
+from ..construction_files import FORMATS, NUSCRAMBLE_REFUSAL, read_dshift, read_lmscramble, read_matrices
+from ..context import (IP_A, IP_B, IP_E, IP_F, IP_J, IP_J_LIMIT, IP_MAX_DIMS, IP_RANDOMIZE, IP_TF_AUX,
+                       RAND_CRANLEY_PATTERSON)
+from ..digital import (digit_counts, global_tables, is_prime, net_digits, sample_index, sampler_value,
+                       store_matrices)
+from ..hashing import clamp_unit, dim_key
 from ..sobol_matrices import sobol_matrices
 
 __all__ = ["INFO", "build", "value", "sample_index", "load_matrices", "default_matrices", "digit_base"]
@@ -86,14 +102,15 @@ INFO = SamplerInfo(
     summary="digital net / (t, s)-sequence in a prime base b from generator matrices given as data: option "
             "matrices=FILE (Joe-Kuo direction numbers, MatBuilder/UTK matrix text, LDData/LatNet Builder dnet, "
             "LDData plattice; format=joe-kuo|soboljk|matrix|dnet|plattice) or an (s, k, k) digit array with base=b; default: the "
-            "built-in sobol's matrices",
+            "built-in sobol's matrices; stored LDData randomizations: scramble=FILE (lmscramble), dshift=FILE "
+            "(digital shift)",
     padding="dimensions >= s (the number of matrices given) come from hashed_uniform",
     label="Digital Net (Matrices File)",
     description="A digital net in a prime base from generator matrices read from a file "
                 "(Joe-Kuo direction numbers, MatBuilder/UTK matrices, LDData dnet or plattice)",
     reference="Niederreiter 1992, Random Number Generation and Quasi-Monte Carlo Methods, §4.3; "
               "Joe and Kuo 2008, SIAM J. Sci. Comput. 30; Matousek 1998, J. Complexity 14",
-    options=("matrices", "format", "base", "scramble"),
+    options=("matrices", "format", "base", "scramble", "dshift", "nuscramble"),
 )
 
 MAX_BASE = 1021          # as faure-sequence: digits packed in <= 10 bits
@@ -154,6 +171,34 @@ def left_scrambled(cfg, mats, base, path):
     return out, base
 
 
+def _shift_file(cfg):
+    """The option ``dshift`` (popped; None if not given); the option ``nuscramble`` is refused."""
+    nus = cfg.options.pop("nuscramble", None)
+    if nus is not None:
+        where = os.fspath(nus) if isinstance(nus, (str, os.PathLike)) else repr(nus)[:60]
+        _fail(cfg, f"option nuscramble={where}: {NUSCRAMBLE_REFUSAL}")
+    path = cfg.options.pop("dshift", None)
+    if path is not None and not isinstance(path, (str, os.PathLike)):
+        _fail(cfg, f"option dshift must be an LDData dshift file, got {path!r:.60}")
+    return path
+
+
+def shift_table(cfg, path, base, s, k_out):
+    """float64[s + 1]: E_j = sum_(t < min(r, K)) e_(j,t) b^(K-1-t), the first K digits of the
+    shift of dimension j of the LDData ``dshift`` file ``path`` as an integer below b^K (exact in
+    float64: b^K <= 2^53), then b^K."""
+    digits, b = read_dshift(path)
+    where = os.fspath(path)
+    if b != base:
+        _fail(cfg, f"{where}: the digital shift is base {b}, the matrices base {base}")
+    if digits.shape[0] < s:
+        _fail(cfg, f"{where}: {digits.shape[0]} shift(s) for {s} dimensions (one per generator matrix)")
+    r = min(digits.shape[1], k_out)
+    weights = [base ** (k_out - 1 - t) for t in range(r)]
+    table = [float(sum(int(d) * w for d, w in zip(row[:r], weights))) for row in digits[:s]]
+    return np.array(table + [float(base ** k_out)], dtype=np.float64)
+
+
 def _given_matrices(cfg):
     src = cfg.options.pop("matrices", None)
     fmt = cfg.options.pop("format", None)
@@ -211,6 +256,7 @@ def build(cfg, tables):
     """The matrices (cut to K rows and to the index digits of 2^64) in the layout of
     :func:`tracer.sampling.digital.store_matrices`; ip[IP_J] = ip[IP_MAX_DIMS] = s."""
     mats, b = load_matrices(cfg)
+    shift = _shift_file(cfg)
     k_out, d_in = digit_counts(b)
     mats = np.ascontiguousarray(mats[:, :k_out, :d_in])
     s, _rows, cols = mats.shape
@@ -222,6 +268,11 @@ def build(cfg, tables):
     ip[IP_J] = s
     ip[IP_J_LIMIT] = b ** cols if b ** cols < 1 << 62 else 0        # indices below b^columns
     tables.custom_index = False
+    if shift is not None:
+        if cfg.mapping == "global":
+            _fail(cfg, "option dshift: the global mapping is not supported with a stored digital shift (it "
+                       "would move points between pixels); use mapping='per-pixel'")
+        ip[IP_TF_AUX] = tables.add_f64(shift_table(cfg, shift, b, s, k_out))
     if cfg.mapping == "global":
         if s < 2:
             _fail(cfg, "the global mapping needs at least 2 dimensions (matrices for coordinates 0 and 1)")
@@ -232,7 +283,39 @@ def build(cfg, tables):
 
 
 @njit(cache=True, nogil=True)
+def shifted_value(ip, tu, tf, index, dim, key):
+    """Coordinate ``dim`` (< s) of point ``index`` with the stored digital shift: the K digits of
+    the (randomized) net value plus the shift's digits mod b, then ``cranley-patterson``'s shift."""
+    mode = ip[IP_RANDOMIZE]
+    kd = dim_key(key, dim)
+    r_int, big_b = net_digits(ip, tu, index, dim, mode, kd)
+    top = np.uint64(tf[ip[IP_TF_AUX] + ip[IP_J]])              # b^K
+    e = np.uint64(tf[ip[IP_TF_AUX] + dim])                     # the shift's first K digits
+    y = np.uint64(r_int) * (top // np.uint64(big_b))           # the value's K digits
+    b = np.uint64(ip[IP_A])
+    if b == np.uint64(2):
+        z = y ^ e
+    else:
+        z = np.uint64(0)
+        w = np.uint64(1)
+        for _ in range(ip[IP_B]):                              # digit-wise sum mod b, no carry
+            d = y % b + e % b
+            if d >= b:
+                d -= b
+            z += d * w
+            w *= b
+            y //= b
+            e //= b
+    x = np.float64(z) / np.float64(top)
+    if mode == RAND_CRANLEY_PATTERSON:
+        return cp_shift_float(x, kd)
+    return clamp_unit(x)
+
+
+@njit(cache=True, nogil=True)
 def value(ip, tu, tf, px, py, index, dim, key):
+    if ip[IP_TF_AUX] != 0 and dim < ip[IP_J]:                 # option dshift (per-pixel mapping only)
+        return shifted_value(ip, tu, tf, index, dim, key)
     return sampler_value(ip, tu, px, py, index, dim, key, ip[IP_J])     # beyond the s matrices: hashed uniforms
 
 
@@ -240,6 +323,7 @@ def net_matrices(cfg, m):
     """(the m x m leading blocks of the generator matrices given by the options, base), for
     :func:`tracer.sampling.net_quality.generator_matrices`; rows the data does not give are 0."""
     mats, base = load_matrices(cfg)
+    _shift_file(cfg)                  # a digital shift keeps the matrices (and every net property)
     if mats.shape[2] < m:
         raise ValueError(f"m = {m}: the matrices have {mats.shape[2]} columns (at most b^{mats.shape[2]} points)")
     out = np.zeros((mats.shape[0], m, m), dtype=np.int64)

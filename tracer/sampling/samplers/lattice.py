@@ -29,6 +29,16 @@ or detected from the first line), or from Python an integer array
 * any other n: the rule's set of n points in natural order,
   x_{i,j} = (i · a_j mod n) / n in exact integers (n = the sample count).
 
+``shiftmod1=FILE`` (an LDData ``shiftmod1`` file: s, then s reals u_j in
+[0, 1), read by :func:`tracer.sampling.lattice_files.read_shiftmod1`): a
+stored shift modulo 1, x_j -> frac(x_j + u_j) rounded once (:func:`shift_mod1`;
+exact before the rounding: the extensible points are exact multiples of
+2^-32, a set's points the float64 nearest to (i a_j mod n) / n).  It comes
+before the randomization, so ``randomize=none`` gives the published shift
+alone (the default ``cranley-patterson`` adds a random shift on top).  The
+file needs a shift for each of the lattice's dimensions (s for a vector given
+as data, 1024 for the built-in vectors; it may give more).
+
 Randomizations: ``cranley-patterson`` (default: the random shift modulo 1
 that makes lattice rules unbiased), ``none``.
 """
@@ -39,9 +49,10 @@ from numba import njit
 
 from ..base2 import cp_shift_float
 from ..catalogue import SamplerInfo
-from ..context import IP_A, IP_J_LIMIT, IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_TU_AUX, RAND_CRANLEY_PATTERSON
+from ..context import (IP_A, IP_J_LIMIT, IP_MAX_DIMS, IP_N, IP_RANDOMIZE, IP_TF_AUX, IP_TU_AUX,
+                       RAND_CRANLEY_PATTERSON)
 from ..hashing import M32, clamp_unit, dim_key, reverse_bits32
-from ..lattice_files import MAX_MODULUS, VECTOR_FORMATS, read_vector
+from ..lattice_files import MAX_MODULUS, VECTOR_FORMATS, read_shiftmod1, read_vector
 
 INFO = SamplerInfo(
     name="lattice", family="lattice", sid=9, kind="sequence", randomizations=("cranley-patterson", "none"),
@@ -49,11 +60,11 @@ INFO = SamplerInfo(
     summary="rank-1 lattice: extensible Korobov (a = 233) in radical-inverse order, Fibonacci set "
             "(option vector='fibonacci', n a Fibonacci number), or a generating vector as data: vector=FILE "
             "(LDData/LatNet Builder 'lattice', Kuo's 'j z_j'; format=lattice|kuo) or an integer array "
-            "(modulus=n, default 2^32)",
+            "(modulus=n, default 2^32); shiftmod1=FILE: a stored LDData shift modulo 1",
     padding="native: generating vector of 1024 components (vector=FILE: s components, then hashed_uniform)",
     label="Rank-1 Lattice", description="Rank-1 lattice rule with a Korobov-type generating vector",
     reference="Korobov 1959; Hickernell, Hong, L'Ecuyer, Lemieux 2000 (extensible lattices)",
-    options=("vector", "format", "modulus"),
+    options=("vector", "format", "modulus", "shiftmod1"),
 )
 
 KOROBOV_A = 233
@@ -83,6 +94,20 @@ def lattice_point(i, z, n):
     return np.float64(mulmod(i, z, n)) / np.float64(n)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def shift_mod1(x, u):
+    """frac(x + u) rounded once to float64, for float64 x and u in [0, 1).  Without a wrap
+    x + u rounds the exact sum; with one, (a - 1) + c (a = max(x, u) >= 1/2, c = the other)
+    rounds the exact frac, a - 1 being exact (Sterbenz's lemma), and its sign (rounding keeps
+    the sign and zero) says whether the exact sum reached 1."""
+    if x < 0.5 and u < 0.5:
+        return x + u                      # exact sum <= 1 - 2^-53
+    d = (max(x, u) - 1.0) + min(x, u)
+    if d >= 0.0:
+        return d
+    return x + u
+
+
 @njit(cache=True, nogil=True)
 def value(ip, tu, tf, px, py, index, dim, key):
     z = np.uint64(tu[ip[IP_TU_AUX] + dim])
@@ -90,6 +115,8 @@ def value(ip, tu, tf, px, py, index, dim, key):
         x = lattice_point(index, z, np.uint64(ip[IP_N]))
     else:
         x = np.float64((reverse_bits32(index) * z) & M32) * (1.0 / 4294967296.0)
+    if ip[IP_TF_AUX] != 0:                # option shiftmod1
+        x = shift_mod1(x, tf[ip[IP_TF_AUX] + dim])
     if ip[IP_RANDOMIZE] == RAND_CRANLEY_PATTERSON:
         return cp_shift_float(x, dim_key(key, np.uint64(dim)))
     return clamp_unit(x)
@@ -165,6 +192,7 @@ def build(cfg, tables):
     vector = cfg.options.pop("vector", "korobov")
     cfg.options.pop("format", None)
     cfg.options.pop("modulus", None)
+    shift = cfg.options.pop("shiftmod1", None)
     if given is not None:
         _build_given(cfg, tables, *given)
     elif vector == "korobov":
@@ -180,6 +208,19 @@ def build(cfg, tables):
         g = fk[1]
         tables.ip[IP_TU_AUX] = tables.add_u32(np.array([1] + [pow(g, j, n) for j in range(1, LATTICE_MAX_DIMS)],
                                                        dtype=np.uint64).astype(np.uint32))
+    if shift is not None:
+        tables.ip[IP_TF_AUX] = tables.add_f64(stored_shift(shift, int(tables.ip[IP_MAX_DIMS])))
+
+
+def stored_shift(path, dims):
+    """float64[dims]: the first ``dims`` shifts of the LDData ``shiftmod1`` file ``path``."""
+    if not isinstance(path, (str, os.PathLike)):
+        _fail(f"option shiftmod1 must be an LDData shiftmod1 file, got {path!r:.60}")
+    u = read_shiftmod1(path)
+    if u.size < dims:
+        _fail(f"{os.fspath(path)}: {u.size} shift(s) for the lattice's {dims} dimensions (one per dimension; "
+              f"the built-in vectors have {LATTICE_MAX_DIMS})")
+    return u[:dims]
 
 
 def _build_given(cfg, tables, z, n):
