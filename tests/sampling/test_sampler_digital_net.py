@@ -589,7 +589,8 @@ def test_catalogue_entry():
     info = next(s for s in tracer.samplers() if s["name"] == "digital-net")
     assert info["default_randomization"] == "owen"
     assert set(info["randomizations"]) == {"none", "cranley-patterson", "digit-shift", "lms", "lms-shift", "owen"}
-    assert info["mappings"] == ["per-pixel", "global"] and info["options"] == ["matrices", "format", "base", "scramble"]
+    assert info["mappings"] == ["per-pixel", "global"] and info["options"] == ["matrices", "format", "base", "scramble", "dshift",
+                                                                         "nuscramble"]
 
 
 def test_viewer_grid_base():
