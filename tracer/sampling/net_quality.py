@@ -233,6 +233,7 @@ def lattice_vector(sampler, n, **options):
     vector = opts.pop("vector", "korobov")
     opts.pop("format", None)
     opts.pop("modulus", None)
+    opts.pop("shiftmod1", None)            # P_alpha is the rule's (the mean over shifts): a stored shift keeps it
     _no_other_options(name, opts)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= 1 << 31:
         raise ValueError(f"n must be an integer in [1, 2^31], got {n!r}")
