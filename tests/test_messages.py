@@ -24,28 +24,59 @@ def _clean_env(**extra):
     return env
 
 
+def _cache_without_the_render_kernel(base):
+    """``base/<fingerprint>``: a copy of this session's kernels (filed by package, so a copy
+    serves: tracer/base/cache_locator.py) without the render kernel's files, so that a run
+    compiles the render kernel alone (seconds) and its callees load."""
+    import shutil
+
+    from numba.core import config
+
+    from tracer.base import jit_cache
+    from tracer.kernel.integrator import render_rows
+    keyed = base / jit_cache.source_fingerprint()
+    warm = config.CACHE_DIR
+    if warm and os.path.isdir(warm):
+        shutil.copytree(warm, keyed, ignore=shutil.ignore_patterns(jit_cache.IN_USE, "compile-seconds.json"))
+    folder = keyed / os.path.relpath(render_rows._cache._cache_path, warm)
+    for f in folder.glob(render_rows._cache._impl.filename_base + ".*"):
+        f.unlink()
+    return keyed
+
+
 def test_first_run_in_a_new_cache_announces_the_compile_at_once(tmp_path, monkeypatch):
-    # The one cold-compile test (minutes on 2 cores): everything else about it is cheap.
-    cache = tmp_path / "cache"
     argv = [sys.executable, "-m", "tracer", "render", "--resolution", "8", "--spp", "1", "-q",
             "-o", str(tmp_path / "x.exr")]
+    notice = (r"compiling the renderer's kernels \(first run with this version; about (\d+)-(\d+) "
+              r"(s|minutes) on this machine, once\)\n")
+    # An empty cache: the line comes at once, before any kernel compiles (then stop the compile,
+    # minutes on 2 cores, which the next run does with a cache lacking only the render kernel).
+    p = subprocess.Popen(argv, cwd=tmp_path, env=_clean_env(SAMPLING_LAB_CACHE_DIR=str(tmp_path / "empty")),
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = p.stderr.readline()          # read while the compile runs: the line comes before it, not after
+    alive = p.poll() is None
+    p.kill()
+    p.communicate(timeout=60)
+    assert alive, "the process had ended before the first stderr line was read"
+    m = re.fullmatch(notice, first)
+    assert m and int(m.group(1)) < int(m.group(2)), first
+    # The render kernel not cached: announced, compiled, said how long, recorded
+    cache = tmp_path / "cache"
+    keyed = _cache_without_the_render_kernel(cache)
     env = _clean_env(SAMPLING_LAB_CACHE_DIR=str(cache))
     p = subprocess.Popen(argv, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    first = p.stderr.readline()          # read while the compile runs: the line comes before it, not after
+    first = p.stderr.readline()
     alive = p.poll() is None
     stdout, rest = p.communicate(timeout=1500)
     assert p.returncode == 0, first + rest
     assert alive, "the process had ended before the first stderr line was read"
-    m = re.fullmatch(r"compiling the renderer's kernels \(first run with this version; about (\d+)-(\d+) "
-                     r"(s|minutes) on this machine, once\)\n", first)
-    assert m and int(m.group(1)) < int(m.group(2)), first
+    assert re.fullmatch(notice, first), first
     done = re.search(r"^compiled the renderer's kernels in (\d+(\.\d)?) (s|minutes) \(later runs load them "
                      r"from the cache\)$", rest, re.M)
     assert done, rest
     # the compile's own time is recorded next to the keyed folder and is the next estimate
-    (keyed,) = [d for d in cache.iterdir() if d.is_dir() and len(d.name) == 12]
     recorded = json.loads((cache / "compile-seconds.json").read_text())["seconds"]
-    assert recorded > 1.0
+    assert recorded > 0.05
     from tracer.base import compile_notice
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(keyed))
     assert compile_notice.estimate().endswith("on this machine, as its last compile took")
