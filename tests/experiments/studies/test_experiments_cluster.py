@@ -68,9 +68,10 @@ class DaskProcesses:
         self._start(["scheduler", "--host", HOST, "--port", str(self.port)], _env(), self.scratch)
         return self
 
-    def worker(self, name, pythonpath=ROOT):
+    def worker(self, name, pythonpath=ROOT, env=None):
         p = self._start(["worker", self.address, "--name", name, "--nthreads", "1", "--no-nanny", "--host", HOST,
-                         "--death-timeout", "60", "--local-directory", self.scratch], _env(pythonpath), self.scratch)
+                         "--death-timeout", "60", "--local-directory", self.scratch], env or _env(pythonpath),
+                        self.scratch)
         self.workers[name] = p
         return p
 
@@ -270,6 +271,29 @@ def test_workers_of_another_version_or_without_tracer_are_refused(scene, tmp_pat
     assert "runs other tracer sources" in msg and str(other / "tracer") in msg
     assert "cannot import the tracer: ImportError: a broken install" in msg
     assert not out.exists()                                  # no row, no run.json
+
+
+def test_a_worker_with_an_empty_cache_loads_the_clients_kernels(scene, tmp_path):
+    # before: a worker with an empty cache compiled the renderer and each sampler (minutes)
+    tracer.render(scene, sampler="sobol", randomize="owen", spp=1)     # the client holds the kernels
+    empty = tmp_path / "worker-cache"
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "SAMPLING_LAB_"))}
+    env.update(PYTHONPATH=ROOT, SAMPLING_LAB_CACHE_DIR=str(empty))
+    (tmp_path / "scratch").mkdir()
+    procs = DaskProcesses(tmp_path / "scratch")
+    try:
+        procs.scheduler()
+        procs.worker("fresh", env=env)
+        with procs.client(1) as client:
+            summary = st.study(scene, parse_sampler_specs("sobol:owen"), [1, 2], 1, str(tmp_path / "out"),
+                               reference="auto", reference_spp=8, plots=False, client=client)
+    finally:
+        procs.close()
+    (warm,) = summary["run"]["cluster"]["warm_up"]
+    assert warm["kernel_files_received"] > 0 and warm["render_kernel_compiled"] is False, warm
+    (keyed,) = [d for d in empty.iterdir() if d.is_dir()]
+    assert (keyed / "pkg-tracer.kernel").is_dir()
+    assert summary["run"]["complete"] is True
 
 
 def test_cluster_argument_errors(tmp_path, monkeypatch):

@@ -21,7 +21,10 @@ asks every worker for the fingerprint of its tracer sources
 (:func:`tracer.base.jit_cache.source_fingerprint`) and refuses the cluster when a
 worker cannot import the tracer or runs other sources; every task checks it
 again (a worker that joined later).  Each worker warms its Numba cache once
-(one tiny render per sampler, reported by the progress bar) and renders one
+(one tiny render per sampler, reported by the progress bar), first writing
+into its cache the compiled kernels the client has (:mod:`tracer.base.kernel_bundle`;
+files it has are kept), so that a worker with an empty cache on the same kind of
+CPU loads them instead of compiling for minutes, and renders one
 task at a time with as many Numba threads as it has Dask threads.
 
 Faults are Dask's: a task whose worker dies is rescheduled on another one
@@ -291,10 +294,19 @@ class _ClusterBase:
             self.fingerprint = client_fingerprint()
             self.addresses = check_workers(client, self.fingerprint)
             share_plugins(client)
+            self.kernels = self._share_kernels()
         except BaseException:
             self.close()
             raise
         self.workers = len(self.addresses)
+
+    def _share_kernels(self):
+        """The client's compiled kernels of the ``tracer`` package (what the workers import) as
+        a shared task result, or None when it has none: a worker with an empty cache then loads
+        instead of compiling (:mod:`tracer.base.kernel_bundle`)."""
+        from ...base import jit_cache, kernel_bundle
+        data = kernel_bundle.pack(jit_cache.configure(), package="tracer")
+        return None if data is None else self._share(data)
 
     def _share(self, value):
         # A task that returns the value, not a scatter: Dask recomputes a lost task result
@@ -334,7 +346,7 @@ class StudyCluster(_ClusterBase):
     def reference_splits(self, series, per, splits):
         fn = _remote("task_reference")
         futures = {self.client.submit(fn, self.fingerprint, self._scene, series.task, per, k,
-                                      self.opts, key=self._key("reference", k)): k for k in splits}
+                                      self.opts, self.kernels, key=self._key("reference", k)): k for k in splits}
         yield from self.tasks.run(futures)
 
     def warm(self, series, spp, progress=None):
@@ -345,11 +357,13 @@ class StudyCluster(_ClusterBase):
         if progress:
             progress(0, n, f"warming the Numba cache on {n} workers")
         # allow_other_workers: a worker that dies meanwhile must not leave its task waiting forever
-        futures = {self.client.submit(fn, self.fingerprint, self._scene, pairs, spp, self.opts, workers=[addr],
-                                      allow_other_workers=True, key=self._key("warm", i)): addr
+        futures = {self.client.submit(fn, self.fingerprint, self._scene, pairs, spp, self.opts, self.kernels,
+                                      workers=[addr], allow_other_workers=True, key=self._key("warm", i)): addr
                    for i, addr in enumerate(self.addresses)}
         for k, (_, info) in enumerate(self.tasks.run(futures)):
-            self.warm_up.append({"worker": info["worker"], "seconds": round(float(info["seconds"]), 3)})
+            self.warm_up.append({"worker": info["worker"], "seconds": round(float(info["seconds"]), 3),
+                                 "kernel_files_received": info["kernel_files_received"],
+                                 "render_kernel_compiled": info["render_kernel_compiled"]})
             if progress:
                 progress(k + 1, n, f"Numba cache warm on {info['worker']} ({info['seconds']:.1f} s)")
 
@@ -361,7 +375,7 @@ class StudyCluster(_ClusterBase):
         futures = {}
         for series, spp, seed in items:
             f = self.client.submit(fn, self.fingerprint, self._scene, series.task, spp, seed,
-                                   self.opts, self._ref, crop_for(series, spp, seed),
+                                   self.opts, self._ref, crop_for(series, spp, seed), self.kernels,
                                    key=self._key("render", series.file_stem, spp, seed))
             futures[f] = (series, spp, seed)
         yield from self.tasks.run(futures)
@@ -376,7 +390,7 @@ class IntegrateCluster(_ClusterBase):
         for spec, n, reps in items:
             for r in range(reps):
                 f = self.client.submit(fn, self.fingerprint, integrand_args, _fields(spec), n, seed + r, seed,
-                                       key=self._key("replicate", spec.file_stem, n, r))
+                                       self.kernels, key=self._key("replicate", spec.file_stem, n, r))
                 futures[f] = (spec, n, r)
         for (spec, n, r), out in self.tasks.run(futures):
             yield (spec, n), r, out

@@ -20,6 +20,7 @@ from .cluster import _tracer_root
 # --------------------------------------------------------------- worker side
 _WORKER = {"scenes": {}, "warm": set(), "integrands": {}, "fingerprint": None}
 _RENDER_LOCK = threading.Lock()      # one render at a time per worker process
+_KERNELS_LOCK = threading.Lock()     # the client's kernels are written once per worker process
 
 
 def _check_version(expected):
@@ -84,36 +85,61 @@ def _warm(scene, series, spp, opts):
         _WORKER["warm"].add(key)
 
 
-def task_warm(expected, payload, pairs, spp, opts):
+def _receive_kernels(bundle):
+    """Write the client's compiled kernels into this worker's cache (once per process,
+    before its first render); returns how many files were new here."""
+    if bundle is None:
+        return 0
+    with _KERNELS_LOCK:
+        if _WORKER.get("kernels_received"):
+            return 0
+        from ...base import jit_cache, kernel_bundle
+        written = kernel_bundle.unpack(bundle, jit_cache.configure())
+        _WORKER["kernels_received"] = True
+        return written
+
+
+def _render_kernel_compiles():
+    from ...kernel.integrator import render_rows
+    return int(sum(render_rows.stats.cache_misses.values()))
+
+
+def task_warm(expected, payload, pairs, spp, opts, kernels=None):
     _check_version(expected)
     t0 = time.perf_counter()
-    scene, opts = _scene(payload), _opts(opts)
     with _RENDER_LOCK:
+        received = _receive_kernels(kernels)
+        scene, opts = _scene(payload), _opts(opts)
         for pair in pairs:
             _warm(scene, _spec(pair), spp, opts)
-    return {"worker": socket.gethostname(), "seconds": time.perf_counter() - t0}
+        compiled = _render_kernel_compiles()
+    return {"worker": socket.gethostname(), "seconds": time.perf_counter() - t0,
+            "kernel_files_received": received, "render_kernel_compiled": compiled > 0}
 
 
-def task_reference(expected, payload, pair, per, k, opts):
+def task_reference(expected, payload, pair, per, k, opts, kernels=None):
     from . import study
     _check_version(expected)
     scene, opts = _scene(payload), _opts(opts)
     with _RENDER_LOCK:
+        _receive_kernels(kernels)
         return study.reference_split(scene, _spec(pair), per, k, opts)
 
 
-def task_render(expected, payload, pair, spp, seed, opts, ref_image, crop_box):
+def task_render(expected, payload, pair, spp, seed, opts, ref_image, crop_box, kernels=None):
     from . import study
     _check_version(expected)
     scene, opts, spec = _scene(payload), _opts(opts), _spec(pair)
     with _RENDER_LOCK:
-        _warm(scene, spec, spp, opts)      # a worker that joined (or restarted) after the warm-up
+        _receive_kernels(kernels)          # a worker that joined (or restarted) after the warm-up
+        _warm(scene, spec, spp, opts)
         return study.render_row(scene, spec, spp, seed, opts, ref_image, crop_box)
 
 
-def task_replicate(expected, integrand_args, pair, n, seed, construction_seed=None):
+def task_replicate(expected, integrand_args, pair, n, seed, construction_seed=None, kernels=None):
     from . import integrate
     _check_version(expected)
+    _receive_kernels(kernels)
     f = _WORKER["integrands"].get(integrand_args)
     if f is None:
         from .integrands import integrand
