@@ -47,7 +47,7 @@ from tracer.kernel.kernel_args import (S_NONFINITE, S_RAYS, O_LIGHT_ROOT, O_MAX_
                                        O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH, F_RR_THRESHOLD, FilmArgs,
                                        make_settings, sampler_args, scene_args)
 from tracer.kernel.layout import LY_BLOCK, LY_CAMERA, LY_CHOICE, LY_LIGHT
-from tracer.kernel.lights import sample_light, select_light
+from tracer.kernel.lights import L_PMF, choose_light, sample_light, select_light
 from tracer.render import OUTLINE_SAMPLES, RR_CAP_DEPTH, RR_THRESHOLD, SAFETY_DEPTH
 from tracer.sampling import make_context
 from tracer.sampling.block import sample_block_inline
@@ -68,11 +68,17 @@ def cycles(typingctx):
 
 
 @njit(nogil=True, inline="always")
-def _next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp, w_total, L, beta,
-                tri_v, tri_ng, tri_eps, node_bounds, node_info, comp, lights, light_cdf, stack, prof, y):
+def _next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, front, transmits, first, n_comp,
+                w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds, node_info, comp, lights, light_cdf, stack,
+                prof, y):
     """integrator.next_event with the shadow ray timed apart."""
     uc = ubuf[layout[LY_CHOICE]] if layout[LY_CHOICE] >= 0 else 0.0
-    l, pmf_l, sel_total = select_light(lights, light_cdf, tri_v, tri_ng, p, ngo, uc)
+    if transmits:
+        l = choose_light(light_cdf, uc)
+        pmf_l = lights[l, L_PMF]
+        sel_total = -1.0
+    else:
+        l, pmf_l, sel_total = select_light(lights, light_cdf, tri_v, tri_ng, p, ngo, uc)
     u0 = 0.5
     u1 = 0.5
     if layout[LY_LIGHT] >= 0:
@@ -81,9 +87,13 @@ def _next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, fir
     if l < 0:
         l = 0
     wi, dist, li, pdf_l, delta_l, ok = sample_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf_l)
-    if not (ok and pdf_l > 0.0 and (wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]) > 0.0):
+    side = wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]
+    if not (ok and pdf_l > 0.0 and (side > 0.0 or (transmits and side < 0.0))):
         return L, 0, sel_total
-    fr, fg, fb, pdf_b = K._eval_material(comp, first, n_comp, w_total, wo, to_local(wi, fs, ft, ns))
+    wl = to_local(wi, fs, ft, ns)
+    if transmits and (wl[2] > 0.0) != (side > 0.0):
+        return L, 0, sel_total
+    fr, fg, fb, pdf_b = K._eval_material(comp, first, n_comp, w_total, wo, wl, front)
     if not fr + fg + fb > 0.0:
         return L, 0, sel_total
     q = K._offset(p, ngo, eps, wi)
@@ -170,7 +180,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
             prof[y, P_SHADING] += cycles() - c0
             break
         eps = tri_eps[tri]
-        w_total, n_smooth = K._lobe_totals(comp, first, n_comp)
+        w_total, n_smooth, transmits = K._lobe_totals(comp, first, n_comp)
         base = K._bounce_base(layout, k)
         count = layout[LY_BLOCK] + (1 if K._roulette_at(layout, k) else 0)
         c1 = cycles()
@@ -187,7 +197,8 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
         sel_total = -1.0
         if nee and n_lights > 0 and n_smooth > 0:
             s0 = prof[y, P_SHADOW]
-            L, shadow_rays, sel_total = _next_event(layout, power, root, ub, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp,
+            L, shadow_rays, sel_total = _next_event(layout, power, root, ub, tri, p, ngo, eps, fs, ft, ns, wo, front,
+                                         transmits, first, n_comp,
                                          w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds, node_info, comp,
                                          lights, light_cdf, stack, prof, y)
             rays += shadow_rays

@@ -272,7 +272,7 @@ def _sample_materials(comp, n_comp, wo, u, front):
 def _eval_pdfs(comp, k, wo, wi):
     out = np.zeros(wi.shape[0])
     for i in range(wi.shape[0]):
-        _f, p = eval_lobe(comp, k, (wo[0], wo[1], wo[2]), (wi[i, 0], wi[i, 1], wi[i, 2]))
+        _f, p = eval_lobe(comp, k, (wo[0], wo[1], wo[2]), (wi[i, 0], wi[i, 1], wi[i, 2]), True)
         out[i] = p
     return out
 
@@ -401,7 +401,7 @@ def test_ggx_pdf_and_value_match_the_closed_forms(alpha, theta):
     w /= np.linalg.norm(w, axis=1)[:, None]
     w[:, 2] = np.abs(w[:, 2])
     np.testing.assert_allclose(_eval_pdfs(comp, 0, wo, w), ggx_vndf_pdf(wo, w, alpha), rtol=1e-9, atol=1e-300)
-    f = np.array([eval_lobe(comp, 0, tuple(wo), tuple(x))[0][0] for x in w[:200]])
+    f = np.array([eval_lobe(comp, 0, tuple(wo), tuple(x), True)[0][0] for x in w[:200]])
     np.testing.assert_allclose(f, ggx_f_cos(wo, w[:200], alpha), rtol=1e-9, atol=1e-300)
 
 

@@ -204,11 +204,11 @@ def test_ggx_sampling_is_finite_and_consistent(alpha, cos_o):
     rng = np.random.default_rng(1)
     us = np.vstack([rng.random((200, 2)), np.array(EXTREME_U)])
     for u0, u1 in us:
-        wi, wgt, pdf, delta, ok = sample_lobe(comp, 0, wo, u0, u1, 1.0)
+        wi, wgt, pdf, delta, ok = sample_lobe(comp, 0, wo, u0, u1, 1.0, 0.0)
         assert np.all(np.isfinite(wi)) and np.all(np.isfinite(wgt)) and math.isfinite(pdf)
         if ok:
             assert pdf > 0 and wi[2] > 0
-            f, pdf2 = eval_lobe(comp, 0, wo, wi)
+            f, pdf2 = eval_lobe(comp, 0, wo, wi, True)
             # weight == f cos / pdf and pdf == pdf(wo, wi)
             np.testing.assert_allclose(pdf2, pdf, rtol=1e-6)
             np.testing.assert_allclose(np.array(f) / pdf, wgt, rtol=1e-6)
@@ -225,7 +225,7 @@ def test_ggx_importance_sampling_is_unbiased(alpha, cos_o):
     n = 20000
     a = np.zeros(n)
     for i, (u0, u1) in enumerate(rng.random((n, 2))):
-        _wi, wgt, _pdf, _d, ok = sample_lobe(comp, 0, wo, u0, u1, 1.0)
+        _wi, wgt, _pdf, _d, ok = sample_lobe(comp, 0, wo, u0, u1, 1.0, 0.0)
         a[i] = wgt[0] if ok else 0.0
     rho = ggx_albedo(cos_o, alpha)
     se = a.std(ddof=1) / math.sqrt(n)

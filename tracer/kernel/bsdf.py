@@ -10,6 +10,14 @@ Lobe codes (``comp[k, C_TYPE]``):
              (pbrt-v4 "effectively smooth").
   DIELECTRIC smooth glass: Fresnel-weighted choice of reflection or refraction
              with the first number (delta lobe).
+  ROUGH_DIELECTRIC  rough glass: GGX microfacet reflection and refraction
+             (Walter et al., "Microfacet Models for Refraction through Rough
+             Surfaces", EGSR 2007), the microfacet normal drawn from the visible
+             normals (2 numbers), reflection or refraction chosen by that
+             normal's Fresnel reflectance (a third number, the material's
+             component number), as Cycles' ``microfacet_ggx_glass``.
+Like the smooth one it leaves out the 1/eta^2 by which radiance changes across
+the interface (Cycles' convention, docs/scene-format.md "Refraction and radiance").
 Grazing angles and vanishing pdfs return an invalid sample (pdf 0), never NaN.
 """
 import math
@@ -23,6 +31,7 @@ DIFFUSE = 0
 GGX = 1
 MIRROR = 2
 DIELECTRIC = 3
+ROUGH_DIELECTRIC = 4
 
 # Columns of the component table (C, 9) float64.
 C_TYPE, C_R, C_G, C_B, C_WEIGHT, C_ALPHA, C_IOR, C_SCHLICK = 0, 1, 2, 3, 4, 5, 6, 7
@@ -120,11 +129,123 @@ def sample_ggx_visible_normal(wo, alpha, u0, u1):
     return (mx * inv, my * inv, mz * inv)
 
 
+# ---------------------------------------------------------------- rough dielectric
+# Local frame: z = the normal on wo's side, wo.z > 0; eta = n(wi's side when
+# refracted) / n(wo's side).  Reflection: half vector h = (wo + wi) / |.|, Jacobian
+# dh/dwi = 1 / (4 wo.h).  Refraction: generalized half vector h ~ -(wo + eta wi)
+# turned to z > 0 (Walter et al. 2007, eq. 16), Jacobian
+# dh/dwi = eta^2 |wi.h| / (wo.h + eta wi.h)^2 (eq. 17).  With G2 = 1 / (1 + Lo + Li)
+# (height-correlated Smith, as Cycles' bsdf_G for both) and the visible-normal
+# density D_wo(h) = G1(wo) (wo.h) D(h) / wo.z (Heitz 2018, eq. 3):
+#   reflection  f cos = F D G2 / (4 wo.z),                 pdf = F D_wo(h) / (4 wo.h)
+#   refraction  f cos = (1 - F) D G2 (wo.h) J / wo.z,      pdf = (1 - F) D_wo(h) J
+# (J = dh/dwi, F = Fresnel of the microfacet at wo.h): the sample's weight
+# f cos / pdf is G2 / G1(wo) either way, tending to the smooth lobe's tint as alpha -> 0.
+
 @njit(**_JIT)
-def eval_lobe(comp, k, wo, wi):
+def _refraction_half_vector(wo, wi, eta):
+    """Walter's h_t = (wo + eta wi) / |.| turned to the z > 0 side; (0, 0, 0) when it vanishes."""
+    hx = wo[0] + eta * wi[0]
+    hy = wo[1] + eta * wi[1]
+    hz = wo[2] + eta * wi[2]
+    hl = math.sqrt(hx * hx + hy * hy + hz * hz)
+    if not hl > 0.0:
+        return (0.0, 0.0, 0.0)
+    if hz < 0.0:
+        hl = -hl
+    return (hx / hl, hy / hl, hz / hl)
+
+
+@njit(**_JIT)
+def eval_rough_dielectric(comp, k, wo, wi, eta):
+    """f cos and the sampling pdf of the rough dielectric lobe k for (wo, wi)."""
+    zero = (0.0, 0.0, 0.0)
+    alpha = comp[k, C_ALPHA]
+    if wi[2] == 0.0:
+        return zero, 0.0
+    reflect = wi[2] > 0.0
+    if reflect:
+        hx = wo[0] + wi[0]
+        hy = wo[1] + wi[1]
+        hz = wo[2] + wi[2]
+        hl = math.sqrt(hx * hx + hy * hy + hz * hz)
+        if not hl > 0.0:
+            return zero, 0.0
+        m = (hx / hl, hy / hl, hz / hl)
+    else:
+        m = _refraction_half_vector(wo, wi, eta)
+    cos_o = wo[0] * m[0] + wo[1] * m[1] + wo[2] * m[2]
+    cos_i = wi[0] * m[0] + wi[1] * m[1] + wi[2] * m[2]
+    # Both directions on the front of the microfacet for a reflection, wi behind it for a refraction.
+    if not cos_o > 0.0 or not m[2] > 0.0 or (cos_i > 0.0) != reflect or cos_i == 0.0:
+        return zero, 0.0
+    f, _cos_t = fresnel_dielectric(cos_o, eta)
+    d = _ggx_d(m, alpha)
+    lo = _ggx_lambda(wo, alpha)
+    li = _ggx_lambda(wi, alpha)
+    g2 = 1.0 / (1.0 + lo + li)
+    g1 = 1.0 / (1.0 + lo)
+    if reflect:
+        s = f * d * g2 / (4.0 * wo[2])
+        pdf = f * g1 * d / (4.0 * wo[2])
+    else:
+        t = 1.0 - f
+        den = cos_o + eta * cos_i
+        jac = eta * eta * -cos_i / (den * den)
+        s = t * d * g2 * cos_o * jac / wo[2]
+        pdf = t * g1 * d * cos_o * jac / wo[2]
+    if not pdf > 0.0:
+        return zero, 0.0
+    return (comp[k, C_R] * s, comp[k, C_G] * s, comp[k, C_B] * s), pdf
+
+
+@njit(**_JIT)
+def sample_rough_dielectric(comp, k, wo, u0, u1, eta, uc):
+    """wi for the rough dielectric lobe k: microfacet normal m ~ D_wo (u0, u1), then
+    reflection about m with probability F(wo.m), else refraction through m (uc).
+    Returns (wi, weight, pdf, delta = False, valid)."""
+    zero = (0.0, 0.0, 0.0)
+    alpha = comp[k, C_ALPHA]
+    m = sample_ggx_visible_normal(wo, alpha, u0, u1)
+    cos_o = wo[0] * m[0] + wo[1] * m[1] + wo[2] * m[2]
+    if not cos_o > 0.0:
+        return zero, zero, 0.0, False, False
+    f, cos_t = fresnel_dielectric(cos_o, eta)
+    reflect = uc < f
+    if reflect:
+        wi = (2.0 * cos_o * m[0] - wo[0], 2.0 * cos_o * m[1] - wo[1], 2.0 * cos_o * m[2] - wo[2])
+        if not wi[2] > 0.0:
+            return wi, zero, 0.0, False, False
+    else:
+        # Snell through m: wi = -wo / eta + (cos_o / eta - cos_t) m  (pbrt-v4 Refract).
+        inv_eta = 1.0 / eta
+        c = cos_o * inv_eta - cos_t
+        wi = (c * m[0] - wo[0] * inv_eta, c * m[1] - wo[1] * inv_eta, c * m[2] - wo[2] * inv_eta)
+        if not wi[2] < 0.0:
+            return wi, zero, 0.0, False, False
+    d = _ggx_d(m, alpha)
+    lo = _ggx_lambda(wo, alpha)
+    li = _ggx_lambda(wi, alpha)
+    ratio = (1.0 + lo) / (1.0 + lo + li)        # G2 / G1(wo)
+    if reflect:
+        pdf = f * d / (4.0 * wo[2] * (1.0 + lo))
+    else:
+        cos_i = wi[0] * m[0] + wi[1] * m[1] + wi[2] * m[2]
+        den = cos_o + eta * cos_i
+        pdf = (1.0 - f) * d * cos_o * eta * eta * -cos_i / (den * den * wo[2] * (1.0 + lo))
+    if not pdf > 0.0:
+        return wi, zero, 0.0, False, False
+    return wi, (comp[k, C_R] * ratio, comp[k, C_G] * ratio, comp[k, C_B] * ratio), pdf, False, True
+
+
+@njit(**_JIT)
+def eval_lobe(comp, k, wo, wi, front):
     """f(wo, wi) * cos(theta_i) and the pdf of sampling wi with this lobe, for
-    the non-delta lobes (delta lobes return zeros).  wo.z > 0 is assumed."""
+    the non-delta lobes (delta lobes return zeros).  wo.z > 0 is assumed;
+    ``front``: wo is on the front side (the dielectric's outside)."""
     ctype = comp[k, C_TYPE]
+    if ctype == ROUGH_DIELECTRIC:
+        return eval_rough_dielectric(comp, k, wo, wi, dielectric_eta(comp, k, front))
     if wi[2] <= 0.0:
         return (0.0, 0.0, 0.0), 0.0
     if ctype == DIFFUSE:
@@ -153,9 +274,10 @@ def eval_lobe(comp, k, wo, wi):
 
 
 @njit(**_JIT)
-def sample_lobe(comp, k, wo, u0, u1, eta):
+def sample_lobe(comp, k, wo, u0, u1, eta, uc):
     """Sample wi for lobe k.  ``eta`` is the relative index across the surface in
-    the direction of transmission (used by DIELECTRIC only).
+    the direction of transmission (used by the dielectrics only); ``uc`` chooses
+    reflection or refraction of ROUGH_DIELECTRIC.
 
     Returns (wi, weight = f cos / pdf, pdf, delta, valid)."""
     ctype = comp[k, C_TYPE]
@@ -181,6 +303,8 @@ def sample_lobe(comp, k, wo, u0, u1, eta):
         if not pdf > 0.0:
             return wi, zero, 0.0, False, False
         return wi, (fr[0] * ratio, fr[1] * ratio, fr[2] * ratio), pdf, False, True
+    if ctype == ROUGH_DIELECTRIC:
+        return sample_rough_dielectric(comp, k, wo, u0, u1, eta, uc)
     if ctype == MIRROR:
         wi = (-wo[0], -wo[1], wo[2])
         fr = _ggx_fresnel(comp, k, wo[2])
@@ -193,6 +317,24 @@ def sample_lobe(comp, k, wo, u0, u1, eta):
     inv_eta = 1.0 / eta
     wi = (-wo[0] * inv_eta, -wo[1] * inv_eta, -cos_t)
     return wi, tint, 1.0 - f, True, True
+
+
+@njit(**_JIT)
+def dielectric_eta(comp, k, front):
+    """Relative index (transmitted side / wo's side) of dielectric lobe k."""
+    return comp[k, C_IOR] if front else 1.0 / comp[k, C_IOR]
+
+
+@njit(**_JIT)
+def choice_remainder(comp, first, c, w_total, u):
+    """The number u that chose lobe c (``choose_component``) rescaled to [0, 1)
+    within c's interval: uniform and independent of the choice, for a second
+    decision of the chosen lobe."""
+    acc = 0.0
+    for cc in range(first, c):
+        acc += comp[cc, C_WEIGHT]
+    r = (u * w_total - acc) / comp[c, C_WEIGHT]
+    return min(max(r, 0.0), 0.9999999999999999)
 
 
 @njit(**_JIT)
@@ -225,9 +367,14 @@ def sample_material(comp, first, n_comp, w_total, wo, uc, u0, u1, front):
     one lobe: that lobe's pdf, which the sum equals exactly, w / w = 1)."""
     c = choose_component(comp, first, n_comp, w_total, uc) if n_comp > 1 else first
     eta = 1.0
-    if comp[c, C_TYPE] == DIELECTRIC:
+    ctype = comp[c, C_TYPE]
+    if ctype == DIELECTRIC:
         eta = comp[c, C_IOR] if front else 1.0 / comp[c, C_IOR]
-    wi, wgt, pdf, delta, ok = sample_lobe(comp, c, wo, u0, u1, eta)
+    elif ctype == ROUGH_DIELECTRIC:
+        eta = dielectric_eta(comp, c, front)
+        if n_comp > 1:
+            uc = choice_remainder(comp, first, c, w_total, uc)
+    wi, wgt, pdf, delta, ok = sample_lobe(comp, c, wo, u0, u1, eta, uc)
     if not ok:
         return wi, wgt, 0.0, delta, False
     if not delta and n_comp > 1:
@@ -238,7 +385,7 @@ def sample_material(comp, first, n_comp, w_total, wo, uc, u0, u1, front):
             if cc == c:
                 pmix += comp[cc, C_WEIGHT] / w_total * pdf
             else:
-                _f, pc = eval_lobe(comp, cc, wo, wi)
+                _f, pc = eval_lobe(comp, cc, wo, wi, front)
                 pmix += comp[cc, C_WEIGHT] / w_total * pc
         pdf = pmix
     return wi, (wgt[0] * w_total, wgt[1] * w_total, wgt[2] * w_total), pdf, delta, True

@@ -40,7 +40,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .bsdf import C_TYPE, C_WEIGHT, eval_lobe, is_delta, sample_material
+from .bsdf import C_TYPE, C_WEIGHT, ROUGH_DIELECTRIC, eval_lobe, is_delta, sample_material
 from .borrow import borrowed
 from ..geometry.bvh import intersect_bvh, ray_meets_tree
 from .frame import orthonormal_basis, to_local, to_world
@@ -49,8 +49,8 @@ from .kernel_args import (A_SUM, A_SUM_SQ, F_RR_THRESHOLD, N_ACCUM_MOMENTS, O_LI
                           S_DIMS, S_NONFINITE, S_OVERFLOW, S_RAYS, S_TRUNCATED)
 from .layout import (DIM_PIXEL_X, DIM_PIXEL_Y, LY_BASE, LY_BLOCK, LY_BSDF, LY_CAMERA, LY_CHOICE, LY_COMP, LY_LENS,
                      LY_LIGHT, LY_RR_START, LY_SPAN, LY_SPAN_RR)
-from .lights import (L_CAMERA_VISIBLE, L_RGB, L_TRI, L_TYPE, LIGHT_RECT, LIGHT_TRIANGLE, area_light_pdf,
-                     hittable_light_emission, sample_light, select_light, selection_pmf)
+from .lights import (L_CAMERA_VISIBLE, L_PMF, L_RGB, L_TRI, L_TYPE, LIGHT_RECT, LIGHT_TRIANGLE, area_light_pdf,
+                     choose_light, hittable_light_emission, sample_light, select_light, selection_pmf)
 from ..sampling.context import IP_MAX_DIMS
 from ..sampling.block import sample_block_inline
 from ..sampling.kernel import pixel_sample_index, randomization_key
@@ -312,20 +312,25 @@ def shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i):
 
 @njit(**_STEP)
 def _lobe_totals(comp, first, n_comp):
-    """Summed weight of a material's lobes and the number of non-delta ones."""
+    """Summed weight of a material's lobes, the number of non-delta ones, and
+    whether one of those transmits (a rough dielectric: NEE samples lights on
+    both sides of the surface)."""
     w_total = 0.0
     n_smooth = 0
+    transmits = False
     for c in range(first, first + n_comp):
         w_total += comp[c, C_WEIGHT]
-        if not is_delta(comp[c, C_TYPE]):
+        ctype = comp[c, C_TYPE]
+        if not is_delta(ctype):
             n_smooth += 1
-    return w_total, n_smooth
+            transmits |= ctype == ROUGH_DIELECTRIC
+    return w_total, n_smooth, transmits
 
 
 @njit(**_STEP)
-def _eval_material(comp, first, n_comp, w_total, wo, wi):
-    """f cos (RGB) of the material's non-delta lobes for (wo, wi), local frame,
-    and the BSDF strategy's pdf of wi (for MIS)."""
+def _eval_material(comp, first, n_comp, w_total, wo, wi, front):
+    """f cos (RGB) of the material's non-delta lobes for (wo, wi), local frame
+    (``front``: wo on the front side), and the BSDF strategy's pdf of wi (for MIS)."""
     fr = 0.0
     fg = 0.0
     fb = 0.0
@@ -333,7 +338,7 @@ def _eval_material(comp, first, n_comp, w_total, wo, wi):
     for c in range(first, first + n_comp):
         if is_delta(comp[c, C_TYPE]):
             continue
-        fc, pc = eval_lobe(comp, c, wo, wi)
+        fc, pc = eval_lobe(comp, c, wo, wi, front)
         wc = comp[c, C_WEIGHT]
         fr += wc * fc[0]
         fg += wc * fc[1]
@@ -369,15 +374,22 @@ def _shadow_ray(l, p, q, wi, dist, lights, tri_ng, tri_eps):
 
 
 @njit(**_STEP)
-def next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, first, n_comp, w_total, L, beta,
-               tri_v, tri_ng, tri_eps, node_bounds, node_info, comp, lights, light_cdf, stack):
+def next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, front, transmits, first, n_comp,
+               w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds, node_info, comp, lights, light_cdf, stack):
     """Next-event estimation at p on ``tri``: sample a light (choice and
     position from the bounce's light slots), trace the shadow ray, add the
     MIS-weighted contribution to L.  The light is chosen in proportion to its
-    estimated contribution at p (:func:`tracer.kernel.lights.select_light`).  Returns
-    (L, shadow rays traced, the importance total of the choice)."""
+    estimated contribution at p (:func:`tracer.kernel.lights.select_light`), or,
+    where the material ``transmits`` (lights on both sides of the surface count,
+    and that estimate sees one side only), with the power pmf.  Returns
+    (L, shadow rays traced, the importance total of the choice: -1 for the power pmf)."""
     uc = ubuf[layout[LY_CHOICE]] if layout[LY_CHOICE] >= 0 else 0.0
-    l, pmf_l, sel_total = select_light(lights, light_cdf, tri_v, tri_ng, p, ngo, uc)
+    if transmits:
+        l = choose_light(light_cdf, uc)
+        pmf_l = lights[l, L_PMF]
+        sel_total = -1.0
+    else:
+        l, pmf_l, sel_total = select_light(lights, light_cdf, tri_v, tri_ng, p, ngo, uc)
     u0 = 0.5
     u1 = 0.5
     if layout[LY_LIGHT] >= 0:
@@ -386,9 +398,13 @@ def next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, firs
     if l < 0:
         l = 0                   # no light reaches p (pmf_l = 0: nothing is added)
     wi, dist, li, pdf_l, delta_l, ok = sample_light(lights, l, tri_v, tri_ng, p, u0, u1, pmf_l)
-    if not (ok and pdf_l > 0.0 and (wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]) > 0.0):
+    side = wi[0] * ngo[0] + wi[1] * ngo[1] + wi[2] * ngo[2]
+    if not (ok and pdf_l > 0.0 and (side > 0.0 or (transmits and side < 0.0))):
         return L, 0, sel_total
-    fr, fg, fb, pdf_b = _eval_material(comp, first, n_comp, w_total, wo, to_local(wi, fs, ft, ns))
+    wl = to_local(wi, fs, ft, ns)
+    if transmits and (wl[2] > 0.0) != (side > 0.0):
+        return L, 0, sel_total          # the shading normal puts wi on the other side of the geometry
+    fr, fg, fb, pdf_b = _eval_material(comp, first, n_comp, w_total, wo, wl, front)
     if not fr + fg + fb > 0.0:
         return L, 0, sel_total
     q = _offset(p, ngo, eps, wi)
@@ -453,14 +469,15 @@ def outline_direct_light(L0, with_nee, scene, film, layout, opts, ubuf, x, y, st
             n_comp = int(mat[m, M_COUNT])
             if n_comp > 0:
                 first = int(mat[m, M_FIRST])
-                p, ngo, ns, _front = shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i)
+                p, ngo, ns, front = shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i)
                 fs, ft = orthonormal_basis(ns)
                 wo = to_local((-d[0], -d[1], -d[2]), fs, ft, ns)
-                w_total, n_smooth = _lobe_totals(comp, first, n_comp)
+                w_total, n_smooth, transmits = _lobe_totals(comp, first, n_comp)
                 if wo[2] > 0.0 and n_smooth > 0:
                     e, shadow_rays, _sel = next_event(layout, power, root, ub, tri, p, ngo, tri_eps[tri], fs, ft, ns,
-                                                      wo, first, n_comp, w_total, e, (1.0, 1.0, 1.0), tri_v, tri_ng,
-                                                      tri_eps, node_bounds, node_info, comp, lights, light_cdf, stack)
+                                                      wo, front, transmits, first, n_comp, w_total, e,
+                                                      (1.0, 1.0, 1.0), tri_v, tri_ng, tri_eps, node_bounds, node_info,
+                                                      comp, lights, light_cdf, stack)
                     rays += shadow_rays
         er += e[0]
         eg += e[1]
@@ -578,7 +595,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         if wo[2] <= 0.0:
             break
         eps = tri_eps[tri]
-        w_total, n_smooth = _lobe_totals(comp, first, n_comp)
+        w_total, n_smooth, transmits = _lobe_totals(comp, first, n_comp)
         base = _bounce_base(layout, k)
         count = layout[LY_BLOCK] + (1 if _roulette_at(layout, k) else 0)
         if k <= PREFETCH_BOUNCES:
@@ -590,9 +607,9 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         top = base + count
         sel_total = -1.0
         if nee and n_lights > 0 and n_smooth > 0:
-            L, shadow_rays, sel_total = next_event(layout, power, root, ub, tri, p, ngo, eps, fs, ft, ns, wo, first,
-                                                   n_comp, w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds,
-                                                   node_info, comp, lights, light_cdf, stack)
+            L, shadow_rays, sel_total = next_event(layout, power, root, ub, tri, p, ngo, eps, fs, ft, ns, wo, front,
+                                                   transmits, first, n_comp, w_total, L, beta, tri_v, tri_ng, tri_eps,
+                                                   node_bounds, node_info, comp, lights, light_cdf, stack)
             rays += shadow_rays
         if outline:
             L, extra = outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)

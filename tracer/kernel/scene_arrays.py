@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bsdf import (C_ALPHA, C_B, C_IOR, C_R, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX, MIRROR,
-                   N_COMP_COLS, SMOOTH_ALPHA)
+                   N_COMP_COLS, ROUGH_DIELECTRIC, SMOOTH_ALPHA)
 from ..geometry.bvh import WIDE_INFO, build_bvh, offset_tree
 from .emitter_edges import emitter_edge_pixels, outline_edges
 from ..geometry.slab4 import ROW
@@ -150,6 +150,7 @@ class SceneArrays:
     width: int
     height: int
     has_mixtures: bool
+    has_rough_dielectric: bool  # a rough dielectric lobe (it takes the component number for its reflect/refract choice)
     has_lens: bool
     has_shutter: bool
     has_area_lights: bool
@@ -169,7 +170,8 @@ class SceneArrays:
         return DimensionLayout(lens=self.has_lens, time=self.has_shutter,
                                light_choice=nee and n_lights > 1,
                                light_uv=nee and self.has_area_lights,
-                               component=self.has_mixtures, rr_start=rr_start)
+                               component=self.has_mixtures or self.has_rough_dielectric,
+                               rr_start=rr_start)
 
 
 def _build_trees(tri_v, is_light):
@@ -291,6 +293,7 @@ def flatten_scene(scene) -> SceneArrays:
     mat = np.zeros((len(scene.materials), N_MAT_COLS))
     comps = []
     has_mixtures = False
+    has_rough_dielectric = False
     for i, m in enumerate(scene.materials):
         mat[i, M_EMIT:M_EMIT + 3] = m.emission
         mat[i, M_TWO_SIDED] = 1.0 if m.emission_two_sided else 0.0
@@ -306,6 +309,11 @@ def flatten_scene(scene) -> SceneArrays:
             alpha = c.roughness ** 2
             if code == GGX and alpha < SMOOTH_ALPHA:
                 code = MIRROR
+            # A rough dielectric of index 1 refracts every microfacet straight through: a delta
+            # transmission, the smooth lobe's (whose Fresnel there is 0 as well).
+            if code == DIELECTRIC and alpha >= SMOOTH_ALPHA and c.ior != 1.0:
+                code = ROUGH_DIELECTRIC
+                has_rough_dielectric = True
             row[C_TYPE] = code
             row[C_R:C_B + 1] = c.color
             row[C_WEIGHT] = c.weight
@@ -434,5 +442,6 @@ def flatten_scene(scene) -> SceneArrays:
                        hittable=np.array(hittable, dtype=np.int64),
                        background=np.array(scene.background, dtype=np.float64),
                        cam=cam, emitter_px=emitter_px, width=c.width, height=c.height, has_mixtures=has_mixtures,
+                       has_rough_dielectric=has_rough_dielectric,
                        has_lens=c.aperture_radius > 0.0, has_shutter=c.shutter is not None,
                        has_area_lights=has_area, scene_radius=radius)

@@ -47,17 +47,31 @@ class Component:
                        ``color`` = reflectance at normal incidence; with
                        ``fresnel`` "schlick" it tends to white at grazing angles,
                        with "none" it is constant (Blender's Glossy BSDF).
-    type "dielectric": ideal smooth glass with index ``ior`` (Fresnel-weighted
-                       reflection / refraction), ``color`` tints both.
+    type "dielectric": glass with index ``ior`` (Fresnel-weighted reflection /
+                       refraction), ``color`` tints both; ``roughness`` 0 (the
+                       default) is ideal smooth glass, above it GGX microfacet
+                       reflection and refraction (alpha = roughness**2, Cycles'
+                       Glass BSDF; alpha < 1e-3 is smooth).
     ``weight`` is the lobe's mixing weight (weights of a material sum to <= 1).
+    ``roughness`` left out (None) is the type's default, :func:`default_roughness`.
     """
 
     type: str
     color: tuple = (0.8, 0.8, 0.8)
     weight: float = 1.0
-    roughness: float = 0.5
+    roughness: Optional[float] = None
     ior: float = 1.5
     fresnel: str = "none"
+
+    def __post_init__(self):
+        if self.roughness is None:
+            self.roughness = default_roughness(self.type)
+
+
+def default_roughness(component_type) -> float:
+    """Roughness of a component that does not give one: 0.5 for a conductor (Blender's
+    Glossy BSDF), 0 (smooth) for a dielectric (and a diffuse lobe, which has none)."""
+    return 0.5 if component_type == "conductor" else 0.0
 
 
 @dataclass

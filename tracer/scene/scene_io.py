@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .model import (COMPONENT_TYPES, LIGHT_TYPES, SCENE_FORMAT, SCENE_VERSION, Camera, Component, Light, Material,
-                    Mesh, Scene)
+                    Mesh, Scene, default_roughness)
 
 
 # Largest radiance-like input (emission, background, light intensity and irradiance, and the
@@ -452,10 +452,11 @@ def load_scene(path) -> Scene:
         for j, cd in enumerate(comps):
             cf = f"{f}.components[{j}]"
             _no_unknown(c, cd, cf, {"type", "color", "weight", "roughness", "ior", "fresnel"})
+            ctype = c.get(cd, "type", cf)
             components.append(Component(
-                type=c.get(cd, "type", cf), color=c.get(cd, "color", cf, (0.8, 0.8, 0.8), required=False),
+                type=ctype, color=c.get(cd, "color", cf, (0.8, 0.8, 0.8), required=False),
                 weight=c.get(cd, "weight", cf, 1.0, required=False),
-                roughness=c.get(cd, "roughness", cf, 0.5, required=False),
+                roughness=c.get(cd, "roughness", cf, default_roughness(ctype), required=False),
                 ior=c.get(cd, "ior", cf, 1.5, required=False),
                 fresnel=c.get(cd, "fresnel", cf, "none", required=False)))
         _no_unknown(c, m, f, {"name", "components", "emission", "emission_two_sided", "light_object",
