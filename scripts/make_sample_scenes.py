@@ -140,6 +140,34 @@ def build_glossy(resolution=(320, 240), glass=True, dof=True, floor=20.0):
     return scene
 
 
+def build_rough_glass(resolution=(320, 240), roughness=0.3, floor=3.0):
+    """Rough glass (GGX microfacet, as Cycles' Glass BSDF and Principled transmission) on a
+    coloured floor before a wall: a Glass BSDF sphere of roughness ``roughness`` and a
+    Principled transmission cube twice as rough, lit by an area light and a dim world."""
+    scene = bpy.context.scene
+    f = floor
+    ground = sb.new_material("Floor", "diffuse", (0.7, 0.5, 0.3))
+    wall = sb.new_material("Wall", "diffuse", (0.3, 0.5, 0.7))
+    sb.add_quad("Floor", [(-f, -f, 0), (f, -f, 0), (f, 2, 0), (-f, 2, 0)], ground)
+    sb.add_quad("Wall", [(-f, 2, 0), (f, 2, 0), (f, 2, f), (-f, 2, f)], wall)
+    frosted = sb.new_material("Frosted", "glass", (1, 1, 1), IOR=1.5, Roughness=roughness)
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=0.6, location=(-0.8, 0.3, 0.6), segments=32, ring_count=16)
+    ob = bpy.context.active_object
+    ob.name = "FrostedSphere"
+    ob.data.materials.append(frosted)
+    bpy.ops.object.shade_smooth()
+    satin = sb.new_material("Satin", "principled", (0.9, 1.0, 0.9), IOR=1.45, Roughness=min(1.0, 2 * roughness),
+                            **{"Transmission Weight": 1.0, "distribution": "GGX"})
+    sb.add_box("SatinCube", (0.4, -0.2, 0.0), (1.3, 0.7, 0.9), satin)
+    sb.add_light("Key", "AREA", 300.0, (-1.0, -2.5, 3.0), rotation=(math.radians(40), math.radians(-15), 0),
+                 shape="SQUARE", size=1.5)
+    sb.add_camera(location=(0.0, -5.0, 1.5), rotation=(math.radians(80), 0, 0), lens=40.0)
+    sb.set_resolution(*resolution)
+    sb.set_world((0.8, 0.85, 1.0), 0.2)
+    _settings(scene, integrator="nee", spp=64)
+    return scene
+
+
 def build_extremes(resolution=(320, 240)):
     """A 100 km ground, a 10 km sphere 40 km away, millimetre objects near the lens, grazing sun."""
     scene = bpy.context.scene

@@ -8,12 +8,14 @@ Node              Tracer material
 ================  ==========================================================
 Diffuse BSDF      ``diffuse`` (Lambert; Oren-Nayar roughness is ignored)
 Glossy BSDF       ``conductor`` GGX, ``fresnel="none"`` (colour constant)
-Glass BSDF        ``dielectric`` (smooth; roughness is ignored)
+Glass BSDF        ``dielectric`` with Roughness (0: smooth glass; above: GGX
+                  microfacet glass, Cycles' ``microfacet_ggx_glass``)
 Emission          emitted radiance = Color x Strength (two-sided, as Cycles)
 Mix Shader        weights (1 - Fac) and Fac, recursively
 Add Shader        both inputs, weight 1 each (renormalised if the sum > 1)
 Principled BSDF   metallic: ``conductor`` with Schlick Fresnel, F0 = Base Color;
-                  transmission: ``dielectric`` with IOR, tinted by Base Color;
+                  transmission: ``dielectric`` with IOR and Roughness, tinted by
+                  Base Color;
                   dielectric base: ``diffuse`` plus a GGX specular lobe with
                   F0 = ((IOR-1)/(IOR+1))^2 * 2 * Specular IOR Level, given a
                   constant weight equal to its hemispherical average
@@ -106,6 +108,14 @@ def _follow(socket):
     return None
 
 
+def _single_scattering(node, rd: _NodeReader, what: str):
+    """Report a rough glass lobe whose node asks for another distribution than GGX: the
+    tracer's is single-scattering GGX (Multiscatter GGX adds the energy it loses)."""
+    dist = getattr(node, "distribution", "GGX")
+    if dist != "GGX":
+        rd.report.add(rd.owner, f"{what} of '{node.name}' uses {dist}: rendered as single-scattering GGX")
+
+
 def _principled(node, rd: _NodeReader) -> _Closure:
     base = np.clip(rd.color(node, "Base Color"), 0.0, 1.0)
     metallic = float(np.clip(rd.scalar(node, "Metallic", 0.0), 0.0, 1.0))
@@ -130,8 +140,8 @@ def _principled(node, rd: _NodeReader) -> _Closure:
     dielectric = 1.0 - metallic
     if dielectric > 0.0 and trans > 0.0:
         if rough > 0.0:
-            rd.report.add(rd.owner, f"rough transmission of '{node.name}' rendered as smooth glass")
-        out.lobes.append(_Lobe("dielectric", base, dielectric * trans, 0.0, ior))
+            _single_scattering(node, rd, "rough transmission")
+        out.lobes.append(_Lobe("dielectric", base, dielectric * trans, rough, ior))
     opaque = dielectric * (1.0 - trans)
     if opaque > 0.0:
         f0 = ((ior - 1.0) / (ior + 1.0)) ** 2 * 2.0 * level * tint
@@ -169,10 +179,11 @@ def _convert(node, rd: _NodeReader, depth: int = 0) -> _Closure:
         rough = float(np.clip(rd.scalar(node, "Roughness", 0.5), 0.0, 1.0))
         return _Closure([_Lobe("conductor", np.clip(rd.color(node, "Color"), 0, 1), 1.0, rough, 1.5, "none")])
     if t == "BSDF_GLASS":
-        if rd.scalar(node, "Roughness", 0.0) > 0.0:
-            rd.report.add(rd.owner, f"roughness of glass '{node.name}' ignored: smooth glass")
+        rough = float(np.clip(rd.scalar(node, "Roughness", 0.0), 0.0, 1.0))
+        if rough > 0.0:
+            _single_scattering(node, rd, "rough glass")
         ior = max(rd.scalar(node, "IOR", 1.45), 1.0 + 1e-4)
-        return _Closure([_Lobe("dielectric", np.clip(rd.color(node, "Color", (1, 1, 1)), 0, 1), 1.0, 0.0, ior)])
+        return _Closure([_Lobe("dielectric", np.clip(rd.color(node, "Color", (1, 1, 1)), 0, 1), 1.0, rough, ior)])
     if t == "EMISSION":
         return _Closure([], rd.color(node, "Color", (1, 1, 1)) * max(rd.scalar(node, "Strength", 1.0), 0.0))
     if t == "BSDF_PRINCIPLED":

@@ -70,8 +70,9 @@ def describe_component(c) -> str:
         fresnel = ", Schlick Fresnel" if c.fresnel == "schlick" else ""
         what = f"{kind} {_rgb(c.color)}{fresnel}"
     else:
-        what = f"smooth glass IOR {c.ior:.4g}" + (f" tint {_rgb(c.color)}" if tuple(c.color) != (1.0, 1.0, 1.0)
-                                                   else "")
+        smooth = c.roughness ** 2 < 1e-3 or c.ior == 1.0          # as the tracer decides (scene_arrays)
+        kind = "smooth glass" if smooth else f"GGX glass roughness {c.roughness:.3g}"
+        what = f"{kind} IOR {c.ior:.4g}" + (f" tint {_rgb(c.color)}" if tuple(c.color) != (1.0, 1.0, 1.0) else "")
     return what if c.weight >= 1.0 else f"{c.weight:.3g} x {what}"
 
 

@@ -2,8 +2,8 @@
 
 For the three scenes of issue 4 -- the diffuse Cornell box with a mesh light;
 sun + point + area lights with a coloured world; glossy and metal -- and
-variants that stress one convention each (glass, a large receiver, a light
-close to a wall, an area light in the frame), both engines render four seeds
+variants that stress one convention each (glass, rough glass, a large receiver,
+a light close to a wall, an area light in the frame), both engines render four seeds
 at the same bounce limit (Cycles CPU, box filter
 1 px, no clamping, no denoising, Standard view).  Requirements:
 
@@ -50,6 +50,9 @@ CASES = {
     # Cycles scales a refracted path by the Fresnel transmittance only (no 1/eta^2), so the floor gets
     # about n^2 T = 2.16 times the light it gets without the glass; pbrt's convention would give 0.96.
     "light-in-glass": (lambda: _light_in_glass(), 256, 256, 4),
+    # Rough glass (issue 29, item 3): GGX microfacet reflection and refraction, a Glass BSDF sphere
+    # (roughness 0.3) and a Principled transmission cube (roughness 0.6), NEE through the surfaces.
+    "rough-glass": (lambda: samples.build_rough_glass(resolution=(64, 48)), 128, 128, 6),
 }
 
 

@@ -143,6 +143,9 @@ def test_node_materials(cam_scene):
         "Glass": sb.new_material("Glass", "glass", (1, 1, 1), IOR=1.33),
         "Emit": sb.new_material("Emit", "emission", (1.0, 0.5, 0.25), Strength=4.0),
         "Metal": sb.new_material("Metal", "principled", (0.9, 0.6, 0.3), Metallic=1.0, Roughness=0.2),
+        "Frost": sb.new_material("Frost", "glass", (0.9, 1, 1), IOR=1.5, Roughness=0.4),
+        "PGlass": sb.new_material("PGlass", "principled", (1, 1, 1), IOR=1.45, Roughness=0.25,
+                                  **{"Transmission Weight": 1.0, "distribution": "GGX"}),
     }
     for i, mat in enumerate(mats.values()):
         sb.add_box(f"Ob{i}", (i, 0, 0), (i + 0.5, 0.5, 0.5), mat)
@@ -152,7 +155,12 @@ def test_node_materials(cam_scene):
     (g,) = _material_of(r, "Gloss").components
     assert (g.type, g.fresnel, g.roughness) == ("conductor", "none", pytest.approx(0.3))
     (gl,) = _material_of(r, "Glass").components
-    assert (gl.type, gl.ior) == ("dielectric", pytest.approx(1.33))
+    assert (gl.type, gl.ior, gl.roughness) == ("dielectric", pytest.approx(1.33), 0.0)
+    (fr,) = _material_of(r, "Frost").components          # Glass BSDF roughness -> rough dielectric
+    assert (fr.type, fr.ior, fr.roughness, fr.color) == ("dielectric", pytest.approx(1.5), pytest.approx(0.4),
+                                                         pytest.approx((0.9, 1, 1)))
+    (pg,) = _material_of(r, "PGlass").components         # Principled transmission roughness likewise
+    assert (pg.type, pg.ior, pg.roughness) == ("dielectric", pytest.approx(1.45), pytest.approx(0.25))
     e = _material_of(r, "Emit")
     assert e.components == [] and e.emission == pytest.approx((4.0, 2.0, 1.0)) and e.emission_two_sided
     (mt,) = _material_of(r, "Metal").components
@@ -332,9 +340,10 @@ def test_world_background(cam_scene):
 
 def test_export_report_says_what_each_part_became_and_marks_the_approximated(cam_scene):
     """Issue 29, item 6: one line per object, light, material and the world; the parts the
-    exporter approximated (rough glass rendered smooth) are marked with their warning count."""
+    exporter approximated (Multiscatter GGX glass rendered with single-scattering GGX) are marked
+    with their warning count."""
     red = sb.new_material("Red", color=(0.8, 0.1, 0.1))
-    glass = sb.new_material("Frosted", "glass", (1, 1, 1), IOR=1.45, Roughness=0.3)
+    glass = sb.new_material("Frosted", "glass", (1, 1, 1), IOR=1.45, Roughness=0.3, distribution="MULTI_GGX")
     sb.add_box("Floor", (-5, -5, -1), (5, 5, -0.9), red)
     sb.add_box("Cube", (-0.5, -0.5, -0.5), (0.5, 0.5, 0.5), glass)
     sb.add_light("Lamp", "POINT", 4 * math.pi * 10.0, (0, 0, 3)).data.shadow_soft_size = 0.0
@@ -351,10 +360,10 @@ def test_export_report_says_what_each_part_became_and_marks_the_approximated(cam
         f"({50 / (math.pi * 1.0):.3g}, {50 / (math.pi * 1.0):.3g}, {50 / (math.pi * 1.0):.3g}), transparent, "
         "hidden from the camera",
         "material 'Red': diffuse (0.8, 0.1, 0.1)",
-        "material 'Frosted': smooth glass IOR 1.45 -- approximated (1 warning)",
+        "material 'Frosted': GGX glass roughness 0.3 IOR 1.45 -- approximated (1 warning)",
         "world 'World': constant background (0.5, 1, 2)",
     ]
-    assert any(w.startswith("material 'Frosted': ") and "smooth glass" in w for w in result.warnings)
+    assert any(w.startswith("material 'Frosted': ") and "single-scattering GGX" in w for w in result.warnings)
 
 
 # ----------------------------------------------------------------------------- camera
