@@ -158,7 +158,9 @@ def build_rough_glass(resolution=(320, 240), roughness=0.3, floor=3.0):
     bpy.ops.object.shade_smooth()
     satin = sb.new_material("Satin", "principled", (0.9, 1.0, 0.9), IOR=1.45, Roughness=min(1.0, 2 * roughness),
                             **{"Transmission Weight": 1.0, "distribution": "GGX"})
-    sb.add_box("SatinCube", (0.4, -0.2, 0.0), (1.3, 0.7, 0.9), satin)
+    # 2 cm above the floor: a bottom face in the floor's plane makes which surface a ray
+    # meets there a tie that each renderer breaks its own way.
+    sb.add_box("SatinCube", (0.4, -0.2, 0.02), (1.3, 0.7, 0.92), satin)
     sb.add_light("Key", "AREA", 300.0, (-1.0, -2.5, 3.0), rotation=(math.radians(40), math.radians(-15), 0),
                  shape="SQUARE", size=1.5)
     sb.add_camera(location=(0.0, -5.0, 1.5), rotation=(math.radians(80), 0, 0), lens=40.0)

@@ -14,8 +14,9 @@ Emission          emitted radiance = Color x Strength (two-sided, as Cycles)
 Mix Shader        weights (1 - Fac) and Fac, recursively
 Add Shader        both inputs, weight 1 each (renormalised if the sum > 1)
 Principled BSDF   metallic: ``conductor`` with Schlick Fresnel, F0 = Base Color;
-                  transmission: ``dielectric`` with IOR and Roughness, tinted by
-                  Base Color;
+                  transmission: ``dielectric`` with IOR and Roughness, its
+                  refraction tinted by sqrt(Base Color), its reflection untinted
+                  (Cycles' Principled v2);
                   dielectric base: ``diffuse`` plus a GGX specular lobe with
                   F0 = ((IOR-1)/(IOR+1))^2 * 2 * Specular IOR Level, given a
                   constant weight equal to its hemispherical average
@@ -29,7 +30,8 @@ reported once per material.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Optional
 
 import numpy as np
 
@@ -46,6 +48,7 @@ class _Lobe:
     roughness: float = 0.5
     ior: float = 1.5
     fresnel: str = "none"
+    reflection: Optional[np.ndarray] = None     # a dielectric's reflection tint; None: ``color``
 
 
 @dataclass
@@ -54,8 +57,7 @@ class _Closure:
     emission: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     def scaled(self, w: float) -> "_Closure":
-        return _Closure([_Lobe(lb.type, lb.color, lb.weight * w, lb.roughness, lb.ior, lb.fresnel)
-                         for lb in self.lobes], self.emission * w)
+        return _Closure([replace(lb, weight=lb.weight * w) for lb in self.lobes], self.emission * w)
 
     def add(self, other: "_Closure") -> "_Closure":
         return _Closure(self.lobes + other.lobes, self.emission + other.emission)
@@ -141,7 +143,14 @@ def _principled(node, rd: _NodeReader) -> _Closure:
     if dielectric > 0.0 and trans > 0.0:
         if rough > 0.0:
             _single_scattering(node, rd, "rough transmission")
-        out.lobes.append(_Lobe("dielectric", base, dielectric * trans, rough, ior))
+        # Cycles' Principled v2 (svm/closure.h): a GGX glass closure whose generalized-Schlick
+        # Fresnel is the real dielectric one (Specular Tint white), reflection untinted and
+        # refraction tinted by sqrt(Base Color) (so a ray through two interfaces gets Base Color).
+        if np.any(tint < 1.0):
+            rd.report.add(rd.owner, f"specular tint of the transmission of '{node.name}' ignored: "
+                                    "its reflection is untinted")
+        out.lobes.append(_Lobe("dielectric", np.sqrt(base), dielectric * trans, rough, ior,
+                               reflection=np.ones(3)))
     opaque = dielectric * (1.0 - trans)
     if opaque > 0.0:
         f0 = ((ior - 1.0) / (ior + 1.0)) ** 2 * 2.0 * level * tint
@@ -224,17 +233,20 @@ def _to_material(name: str, closure: _Closure, report: ExportReport, owner: str)
     if total > 1.0 + 1e-9:
         report.add(owner, f"shader weights sum to {total:.3g} > 1 (Add Shader): scaled down to 1 "
                           "to conserve energy")
-        lobes = [_Lobe(lb.type, lb.color, lb.weight / total, lb.roughness, lb.ior, lb.fresnel) for lb in lobes]
+        lobes = [replace(lb, weight=lb.weight / total) for lb in lobes]
     comps = []
     for lb in lobes:
         color = tuple(float(c) for c in np.clip(lb.color, 0.0, 1.0))
+        refl = None if lb.reflection is None else tuple(float(c) for c in np.clip(lb.reflection, 0.0, 1.0))
+        key = (lb.type, color, lb.roughness, lb.ior, lb.fresnel, refl)
         for c in comps:
-            if (c.type, c.color, c.roughness, c.ior, c.fresnel) == (lb.type, color, lb.roughness, lb.ior, lb.fresnel):
+            if (c.type, c.color, c.roughness, c.ior, c.fresnel, c.reflection_color) == key:
                 c.weight = min(1.0, c.weight + lb.weight)
                 break
         else:
             comps.append(Component(type=lb.type, color=color, weight=float(min(lb.weight, 1.0)),
-                                   roughness=float(lb.roughness), ior=float(lb.ior), fresnel=lb.fresnel))
+                                   roughness=float(lb.roughness), ior=float(lb.ior), fresnel=lb.fresnel,
+                                   reflection_color=refl))
     emission = tuple(float(e) for e in np.clip(closure.emission, 0.0, None))
     return Material(name=name, components=comps, emission=emission, emission_two_sided=True)
 

@@ -28,8 +28,8 @@ from scipy import stats
 
 import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numba is imported)
 from numba import njit  # noqa: E402
-from tracer.kernel.bsdf import (C_ALPHA, C_IOR, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX, MIRROR,
-                                N_COMP_COLS, eval_lobe, sample_material)
+from tracer.kernel.bsdf import (C_ALPHA, C_IOR, C_RB, C_RR, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX,
+                                MIRROR, N_COMP_COLS, eval_lobe, sample_material)
 from tracer.kernel.lights import (L_PMF, L_SA_MIN, L_SOLID_ANGLE, SOLID_ANGLE_MAX, SOLID_ANGLE_MIN, choose_light,
                                   hittable_light_emission, sample_light, area_light_pdf)
 from tracer.scene.model import Camera, Light, Material, Mesh, Scene
@@ -307,6 +307,7 @@ def _lobe(ctype, weight=1.0, alpha=0.5, ior=1.5, schlick=False):
     row = np.zeros(N_COMP_COLS)
     row[C_TYPE] = ctype
     row[1:4] = 1.0
+    row[C_RR:C_RB + 1] = 1.0                  # a dielectric's reflection tint
     row[C_WEIGHT] = weight
     row[C_ALPHA] = alpha
     row[C_IOR] = ior

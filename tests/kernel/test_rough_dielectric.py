@@ -29,8 +29,8 @@ import pytest
 
 import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numba is imported)
 from numba import njit  # noqa: E402
-from tracer.kernel.bsdf import (C_ALPHA, C_IOR, C_TYPE, C_WEIGHT, DIFFUSE, N_COMP_COLS, ROUGH_DIELECTRIC,  # noqa: E402
-                                eval_lobe, sample_material)
+from tracer.kernel.bsdf import (C_ALPHA, C_IOR, C_RB, C_RR, C_TYPE, C_WEIGHT, DIFFUSE, N_COMP_COLS,  # noqa: E402
+                                ROUGH_DIELECTRIC, eval_lobe, sample_material)
 
 from test_bsdf_chi2 import (cell_integrals, chi2_pvalue, directions, fresnel_dielectric, frame, ggx_d, ggx_lambda,
                             histogram)
@@ -160,6 +160,7 @@ def _row(ctype, weight=1.0, alpha=0.3, ior=1.5):
     row = np.zeros(N_COMP_COLS)
     row[C_TYPE] = ctype
     row[1:4] = 1.0
+    row[C_RR:C_RB + 1] = 1.0                  # a dielectric's reflection tint
     row[C_WEIGHT] = weight
     row[C_ALPHA] = alpha
     row[C_IOR] = ior

@@ -33,9 +33,10 @@ MIRROR = 2
 DIELECTRIC = 3
 ROUGH_DIELECTRIC = 4
 
-# Columns of the component table (C, 9) float64.
-C_TYPE, C_R, C_G, C_B, C_WEIGHT, C_ALPHA, C_IOR, C_SCHLICK = 0, 1, 2, 3, 4, 5, 6, 7
-N_COMP_COLS = 8
+# Columns of the component table (C, N_COMP_COLS) float64; C_RR..C_RB: a dielectric's
+# reflection tint (C_R..C_B tint its refraction).
+C_TYPE, C_R, C_G, C_B, C_WEIGHT, C_ALPHA, C_IOR, C_SCHLICK, C_RR, C_RG, C_RB = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10
+N_COMP_COLS = 11
 
 SMOOTH_ALPHA = 1e-3
 _JIT = dict(cache=True, nogil=True, inline="always")
@@ -196,7 +197,8 @@ def eval_rough_dielectric(comp, k, wo, wi, eta):
         pdf = t * g1 * d * cos_o * jac / wo[2]
     if not pdf > 0.0:
         return zero, 0.0
-    return (comp[k, C_R] * s, comp[k, C_G] * s, comp[k, C_B] * s), pdf
+    t0 = C_RR if reflect else C_R
+    return (comp[k, t0] * s, comp[k, t0 + 1] * s, comp[k, t0 + 2] * s), pdf
 
 
 @njit(**_JIT)
@@ -235,7 +237,8 @@ def sample_rough_dielectric(comp, k, wo, u0, u1, eta, uc):
         pdf = (1.0 - f) * d * cos_o * eta * eta * -cos_i / (den * den * wo[2] * (1.0 + lo))
     if not pdf > 0.0:
         return wi, zero, 0.0, False, False
-    return wi, (comp[k, C_R] * ratio, comp[k, C_G] * ratio, comp[k, C_B] * ratio), pdf, False, True
+    t0 = C_RR if reflect else C_R
+    return wi, (comp[k, t0] * ratio, comp[k, t0 + 1] * ratio, comp[k, t0 + 2] * ratio), pdf, False, True
 
 
 @njit(**_JIT)
@@ -311,12 +314,11 @@ def sample_lobe(comp, k, wo, u0, u1, eta, uc):
         return wi, fr, 1.0, True, True
     # DIELECTRIC
     f, cos_t = fresnel_dielectric(wo[2], eta)
-    tint = (comp[k, C_R], comp[k, C_G], comp[k, C_B])
     if u0 < f:
-        return (-wo[0], -wo[1], wo[2]), tint, f, True, True
+        return (-wo[0], -wo[1], wo[2]), (comp[k, C_RR], comp[k, C_RG], comp[k, C_RB]), f, True, True
     inv_eta = 1.0 / eta
     wi = (-wo[0] * inv_eta, -wo[1] * inv_eta, -cos_t)
-    return wi, tint, 1.0 - f, True, True
+    return wi, (comp[k, C_R], comp[k, C_G], comp[k, C_B]), 1.0 - f, True, True
 
 
 @njit(**_JIT)

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bsdf import (C_ALPHA, C_B, C_IOR, C_R, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX, MIRROR,
-                   N_COMP_COLS, ROUGH_DIELECTRIC, SMOOTH_ALPHA)
+from .bsdf import (C_ALPHA, C_B, C_IOR, C_R, C_RB, C_RR, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX,
+                   MIRROR, N_COMP_COLS, ROUGH_DIELECTRIC, SMOOTH_ALPHA)
 from ..geometry.bvh import WIDE_INFO, build_bvh, offset_tree
 from .emitter_edges import emitter_edge_pixels, outline_edges
 from ..geometry.slab4 import ROW
@@ -316,6 +316,7 @@ def flatten_scene(scene) -> SceneArrays:
                 has_rough_dielectric = True
             row[C_TYPE] = code
             row[C_R:C_B + 1] = c.color
+            row[C_RR:C_RB + 1] = c.color if c.reflection_color is None else c.reflection_color
             row[C_WEIGHT] = c.weight
             row[C_ALPHA] = alpha
             row[C_IOR] = c.ior

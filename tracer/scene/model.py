@@ -48,7 +48,10 @@ class Component:
                        ``fresnel`` "schlick" it tends to white at grazing angles,
                        with "none" it is constant (Blender's Glossy BSDF).
     type "dielectric": glass with index ``ior`` (Fresnel-weighted reflection /
-                       refraction), ``color`` tints both; ``roughness`` 0 (the
+                       refraction), ``color`` tints the refraction and, unless
+                       ``reflection_color`` is given, the reflection too (Cycles'
+                       Glass BSDF tints both, Principled transmission neither
+                       reflection); ``roughness`` 0 (the
                        default) is ideal smooth glass, above it GGX microfacet
                        reflection and refraction (alpha = roughness**2, Cycles'
                        Glass BSDF; alpha < 1e-3 is smooth).
@@ -62,6 +65,7 @@ class Component:
     roughness: Optional[float] = None
     ior: float = 1.5
     fresnel: str = "none"
+    reflection_color: Optional[tuple] = None   # dielectric only; None: ``color``
 
     def __post_init__(self):
         if self.roughness is None:

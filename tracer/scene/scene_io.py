@@ -277,6 +277,10 @@ def _validate_material(c, m, field):
         comp.weight = c.number(comp.weight, f"{f}.weight", lo=0.0, hi=1.0)
         comp.roughness = c.number(comp.roughness, f"{f}.roughness", lo=0.0, hi=1.0)
         comp.ior = c.number(comp.ior, f"{f}.ior", lo=1e-3, hi=100.0)
+        if comp.reflection_color is not None:
+            if comp.type != "dielectric":
+                c.fail(f"{f}.reflection_color", f"only a dielectric has a reflection_color, not a {comp.type}")
+            comp.reflection_color = c.vector(comp.reflection_color, f"{f}.reflection_color", lo=0.0, hi=1.0)
         if comp.fresnel not in ("none", "schlick"):
             c.fail(f"{f}.fresnel", f"unknown fresnel {comp.fresnel!r}; valid: none, schlick")
         total += comp.weight
@@ -451,14 +455,15 @@ def load_scene(path) -> Scene:
         components = []
         for j, cd in enumerate(comps):
             cf = f"{f}.components[{j}]"
-            _no_unknown(c, cd, cf, {"type", "color", "weight", "roughness", "ior", "fresnel"})
+            _no_unknown(c, cd, cf, {"type", "color", "weight", "roughness", "ior", "fresnel", "reflection_color"})
             ctype = c.get(cd, "type", cf)
             components.append(Component(
                 type=ctype, color=c.get(cd, "color", cf, (0.8, 0.8, 0.8), required=False),
                 weight=c.get(cd, "weight", cf, 1.0, required=False),
                 roughness=c.get(cd, "roughness", cf, default_roughness(ctype), required=False),
                 ior=c.get(cd, "ior", cf, 1.5, required=False),
-                fresnel=c.get(cd, "fresnel", cf, "none", required=False)))
+                fresnel=c.get(cd, "fresnel", cf, "none", required=False),
+                reflection_color=c.get(cd, "reflection_color", cf, None, required=False)))
         _no_unknown(c, m, f, {"name", "components", "emission", "emission_two_sided", "light_object",
                               "camera_visible"})
         materials.append(Material(name=c.get(m, "name", f, f"material{i}", required=False),
@@ -642,9 +647,7 @@ def save_scene(scene: Scene, path) -> Path:
                    "shutter": list(cam.shutter) if cam.shutter is not None else None},
         "materials": [{"name": m.name, "emission": list(m.emission), "emission_two_sided": m.emission_two_sided,
                        "light_object": m.light_object, "camera_visible": m.camera_visible,
-                       "components": [{"type": k.type, "color": list(k.color), "weight": k.weight,
-                                       "roughness": k.roughness, "ior": k.ior, "fresnel": k.fresnel}
-                                      for k in m.components]} for m in scene.materials],
+                       "components": [_component_doc(k) for k in m.components]} for m in scene.materials],
         "lights": [_light_doc(light) for light in scene.lights],
         "background": list(scene.background), "render": scene.render, "meta": scene.meta, "meshes": [],
     }
@@ -665,6 +668,14 @@ def save_scene(scene: Scene, path) -> Path:
     tmp.write_text(json.dumps(doc, indent=1), encoding="utf-8")
     os.replace(tmp, path)
     return path
+
+
+def _component_doc(k):
+    doc = {"type": k.type, "color": list(k.color), "weight": k.weight, "roughness": k.roughness, "ior": k.ior,
+           "fresnel": k.fresnel}
+    if k.reflection_color is not None:
+        doc["reflection_color"] = list(k.reflection_color)
+    return doc
 
 
 def _light_doc(light):
