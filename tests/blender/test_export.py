@@ -144,7 +144,7 @@ def test_node_materials(cam_scene):
         "Emit": sb.new_material("Emit", "emission", (1.0, 0.5, 0.25), Strength=4.0),
         "Metal": sb.new_material("Metal", "principled", (0.9, 0.6, 0.3), Metallic=1.0, Roughness=0.2),
         "Frost": sb.new_material("Frost", "glass", (0.9, 1, 1), IOR=1.5, Roughness=0.4),
-        "PGlass": sb.new_material("PGlass", "principled", (1, 1, 1), IOR=1.45, Roughness=0.25,
+        "PGlass": sb.new_material("PGlass", "principled", (0.81, 1, 0.64), IOR=1.45, Roughness=0.25,
                                   **{"Transmission Weight": 1.0, "distribution": "GGX"}),
     }
     for i, mat in enumerate(mats.values()):
@@ -159,8 +159,12 @@ def test_node_materials(cam_scene):
     (fr,) = _material_of(r, "Frost").components          # Glass BSDF roughness -> rough dielectric
     assert (fr.type, fr.ior, fr.roughness, fr.color) == ("dielectric", pytest.approx(1.5), pytest.approx(0.4),
                                                          pytest.approx((0.9, 1, 1)))
+    assert fr.reflection_color is None                   # Glass BSDF: Color tints reflection and refraction
     (pg,) = _material_of(r, "PGlass").components         # Principled transmission roughness likewise
     assert (pg.type, pg.ior, pg.roughness) == ("dielectric", pytest.approx(1.45), pytest.approx(0.25))
+    # Cycles' Principled v2: refraction tinted by sqrt(Base Color) (Base Color after two interfaces),
+    # reflection untinted.
+    assert pg.color == pytest.approx((0.9, 1.0, 0.8)) and pg.reflection_color == (1.0, 1.0, 1.0)
     e = _material_of(r, "Emit")
     assert e.components == [] and e.emission == pytest.approx((4.0, 2.0, 1.0)) and e.emission_two_sided
     (mt,) = _material_of(r, "Metal").components

@@ -30,7 +30,7 @@ import pytest
 import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numba is imported)
 from numba import njit  # noqa: E402
 from tracer.kernel.bsdf import (C_ALPHA, C_IOR, C_RB, C_RR, C_TYPE, C_WEIGHT, DIFFUSE, N_COMP_COLS,  # noqa: E402
-                                ROUGH_DIELECTRIC, eval_lobe, sample_material)
+                                DIELECTRIC, ROUGH_DIELECTRIC, eval_lobe, sample_material)
 
 from test_bsdf_chi2 import (cell_integrals, chi2_pvalue, directions, fresnel_dielectric, frame, ggx_d, ggx_lambda,
                             histogram)
@@ -289,3 +289,54 @@ def test_rough_dielectric_tends_to_the_smooth_fresnel_split(theta, ior, front):
     for est, ref in ((np.where(ok & (wi[:, 2] > 0), wgt, 0.0), F), (np.where(ok & (wi[:, 2] < 0), wgt, 0.0), 1 - F)):
         se = est.std(ddof=1) / math.sqrt(n)
         assert abs(est.mean() - ref) < 0.02 + 4 * se, (est.mean(), ref, se)
+
+
+@njit(cache=True)
+def _eval_rgb(comp, wo, wi, front):
+    out = np.zeros((wi.shape[0], 3))
+    for i in range(wi.shape[0]):
+        fc, _p = eval_lobe(comp, 0, (wo[0], wo[1], wo[2]), (wi[i, 0], wi[i, 1], wi[i, 2]), front)
+        out[i, 0], out[i, 1], out[i, 2] = fc[0], fc[1], fc[2]
+    return out
+
+
+@njit(cache=True)
+def _sample_rgb(comp, wo, u, front):
+    wi = np.zeros((u.shape[0], 3))
+    wgt = np.zeros((u.shape[0], 3))
+    ok = np.zeros(u.shape[0], dtype=np.bool_)
+    for i in range(u.shape[0]):
+        w, g, _p, _d, good = sample_material(comp, 0, 1, comp[0, C_WEIGHT], (wo[0], wo[1], wo[2]), u[i, 0],
+                                             u[i, 1], u[i, 2], front)
+        wi[i, 0], wi[i, 1], wi[i, 2] = w[0], w[1], w[2]
+        wgt[i, 0], wgt[i, 1], wgt[i, 2] = g[0], g[1], g[2]
+        ok[i] = good
+    return wi, wgt, ok
+
+
+@pytest.mark.parametrize("alpha,front", [(0.3, True), (0.3, False), (0.0, True), (0.0, False)])
+def test_reflection_and_refraction_take_their_own_tints(alpha, front):
+    """Principled transmission (Cycles): the refraction tinted by C_R..C_B, the reflection by
+    C_RR..C_RB; each channel is the untinted closed form (or weight) times its tint."""
+    refract, reflect = np.array([0.5, 0.7, 0.9]), np.array([0.2, 0.4, 1.0])
+    row = _row(ROUGH_DIELECTRIC if alpha > 0 else DIELECTRIC, alpha=alpha, ior=1.5)
+    row[1:4], row[C_RR:C_RB + 1] = refract, reflect
+    comp = np.array([row])
+    wo = _wo(40.0)
+    rng = np.random.default_rng(4)
+    wi, wgt, ok = _sample_rgb(comp, wo, rng.random((3000, 3)), front)
+    up = wi[ok, 2] > 0
+    assert 50 < up.sum() < ok.sum() - 50                       # both kinds of event sampled
+    tint = np.where(up[:, None], reflect, refract)
+    if alpha > 0:
+        eta = 1.5 if front else 1 / 1.5
+        sp, sf = rough_dielectric(wo, wi[ok], alpha, eta)
+        np.testing.assert_allclose(wgt[ok], (sf / sp)[:, None] * tint, rtol=1e-7)
+        w = rng.normal(size=(3000, 3))
+        w /= np.linalg.norm(w, axis=1)[:, None]
+        _rp, rf = rough_dielectric(wo, w, alpha, eta)
+        f = _eval_rgb(comp, wo, w, front)
+        np.testing.assert_allclose(f, rf[:, None] * np.where(w[:, 2:] > 0, reflect, refract), rtol=1e-8,
+                                   atol=1e-300)
+    else:
+        np.testing.assert_array_equal(wgt[ok], tint)           # a delta lobe's weight is its tint

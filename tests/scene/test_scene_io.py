@@ -56,6 +56,8 @@ CASES = [
      r"components\[0\].type: unknown component type 'velvet'; valid: diffuse, conductor, dielectric"),
     (lambda d: d["materials"][0]["components"][0].__setitem__("weight", "1"),
      r"components\[0\].weight: expected a number, got '1'"),
+    (lambda d: d["materials"][0]["components"][0].__setitem__("reflection_color", [1, 1, 1]),
+     r"components\[0\].reflection_color: only a dielectric has a reflection_color, not a diffuse"),
     (lambda d: d["materials"][0].__setitem__("shininess", 3), r"materials\[0\].shininess: unknown field"),
     (lambda d: d["materials"][0].__setitem__("light_object", True),
      r"materials\[0\].components: a light object does not scatter light: expected no components, got 1"),
@@ -306,3 +308,14 @@ def test_a_file_name_that_is_not_utf8_renders_and_writes(tmp_path):
     rc, _, err = run_cli(["render", name, "-o", out, "--spp", "1", "-q"])
     assert rc == 0, err
     assert tracer.read_exr(out)[1]["scene"].endswith("box\ufffd.json")
+
+
+def test_a_dielectric_reflection_color_survives_a_round_trip(tmp_path):
+    from tracer.scene.model import Component
+    scene = tracer.cornell_box(8, 8)
+    scene.materials[0].components = [Component("dielectric", (0.9, 1.0, 0.8), reflection_color=(1.0, 0.5, 0.25))]
+    back = load_scene(save_scene(scene, tmp_path / "glass.json"))
+    (c,) = back.materials[0].components
+    assert c.color == pytest.approx((0.9, 1.0, 0.8)) and c.reflection_color == pytest.approx((1.0, 0.5, 0.25))
+    scene.materials[0].components = [Component("dielectric", (0.9, 1.0, 0.8))]
+    assert load_scene(save_scene(scene, tmp_path / "plain.json")).materials[0].components[0].reflection_color is None
