@@ -8,12 +8,15 @@ Node              Tracer material
 ================  ==========================================================
 Diffuse BSDF      ``diffuse`` (Lambert; Oren-Nayar roughness is ignored)
 Glossy BSDF       ``conductor`` GGX, ``fresnel="none"`` (colour constant)
-Glass BSDF        ``dielectric`` (smooth; roughness is ignored)
+Glass BSDF        ``dielectric`` with Roughness (0: smooth glass; above: GGX
+                  microfacet glass, Cycles' ``microfacet_ggx_glass``)
 Emission          emitted radiance = Color x Strength (two-sided, as Cycles)
 Mix Shader        weights (1 - Fac) and Fac, recursively
 Add Shader        both inputs, weight 1 each (renormalised if the sum > 1)
 Principled BSDF   metallic: ``conductor`` with Schlick Fresnel, F0 = Base Color;
-                  transmission: ``dielectric`` with IOR, tinted by Base Color;
+                  transmission: ``dielectric`` with IOR and Roughness, its
+                  refraction tinted by sqrt(Base Color), its reflection untinted
+                  (Cycles' Principled v2);
                   dielectric base: ``diffuse`` plus a GGX specular lobe with
                   F0 = ((IOR-1)/(IOR+1))^2 * 2 * Specular IOR Level, given a
                   constant weight equal to its hemispherical average
@@ -27,7 +30,8 @@ reported once per material.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Optional
 
 import numpy as np
 
@@ -44,6 +48,7 @@ class _Lobe:
     roughness: float = 0.5
     ior: float = 1.5
     fresnel: str = "none"
+    reflection: Optional[np.ndarray] = None     # a dielectric's reflection tint; None: ``color``
 
 
 @dataclass
@@ -52,8 +57,7 @@ class _Closure:
     emission: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     def scaled(self, w: float) -> "_Closure":
-        return _Closure([_Lobe(lb.type, lb.color, lb.weight * w, lb.roughness, lb.ior, lb.fresnel)
-                         for lb in self.lobes], self.emission * w)
+        return _Closure([replace(lb, weight=lb.weight * w) for lb in self.lobes], self.emission * w)
 
     def add(self, other: "_Closure") -> "_Closure":
         return _Closure(self.lobes + other.lobes, self.emission + other.emission)
@@ -106,6 +110,14 @@ def _follow(socket):
     return None
 
 
+def _single_scattering(node, rd: _NodeReader, what: str):
+    """Report a rough glass lobe whose node asks for another distribution than GGX: the
+    tracer's is single-scattering GGX (Multiscatter GGX adds the energy it loses)."""
+    dist = getattr(node, "distribution", "GGX")
+    if dist != "GGX":
+        rd.report.add(rd.owner, f"{what} of '{node.name}' uses {dist}: rendered as single-scattering GGX")
+
+
 def _principled(node, rd: _NodeReader) -> _Closure:
     base = np.clip(rd.color(node, "Base Color"), 0.0, 1.0)
     metallic = float(np.clip(rd.scalar(node, "Metallic", 0.0), 0.0, 1.0))
@@ -130,8 +142,15 @@ def _principled(node, rd: _NodeReader) -> _Closure:
     dielectric = 1.0 - metallic
     if dielectric > 0.0 and trans > 0.0:
         if rough > 0.0:
-            rd.report.add(rd.owner, f"rough transmission of '{node.name}' rendered as smooth glass")
-        out.lobes.append(_Lobe("dielectric", base, dielectric * trans, 0.0, ior))
+            _single_scattering(node, rd, "rough transmission")
+        # Cycles' Principled v2 (svm/closure.h): a GGX glass closure whose generalized-Schlick
+        # Fresnel is the real dielectric one (Specular Tint white), reflection untinted and
+        # refraction tinted by sqrt(Base Color) (so a ray through two interfaces gets Base Color).
+        if np.any(tint < 1.0):
+            rd.report.add(rd.owner, f"specular tint of the transmission of '{node.name}' ignored: "
+                                    "its reflection is untinted")
+        out.lobes.append(_Lobe("dielectric", np.sqrt(base), dielectric * trans, rough, ior,
+                               reflection=np.ones(3)))
     opaque = dielectric * (1.0 - trans)
     if opaque > 0.0:
         f0 = ((ior - 1.0) / (ior + 1.0)) ** 2 * 2.0 * level * tint
@@ -169,10 +188,11 @@ def _convert(node, rd: _NodeReader, depth: int = 0) -> _Closure:
         rough = float(np.clip(rd.scalar(node, "Roughness", 0.5), 0.0, 1.0))
         return _Closure([_Lobe("conductor", np.clip(rd.color(node, "Color"), 0, 1), 1.0, rough, 1.5, "none")])
     if t == "BSDF_GLASS":
-        if rd.scalar(node, "Roughness", 0.0) > 0.0:
-            rd.report.add(rd.owner, f"roughness of glass '{node.name}' ignored: smooth glass")
+        rough = float(np.clip(rd.scalar(node, "Roughness", 0.0), 0.0, 1.0))
+        if rough > 0.0:
+            _single_scattering(node, rd, "rough glass")
         ior = max(rd.scalar(node, "IOR", 1.45), 1.0 + 1e-4)
-        return _Closure([_Lobe("dielectric", np.clip(rd.color(node, "Color", (1, 1, 1)), 0, 1), 1.0, 0.0, ior)])
+        return _Closure([_Lobe("dielectric", np.clip(rd.color(node, "Color", (1, 1, 1)), 0, 1), 1.0, rough, ior)])
     if t == "EMISSION":
         return _Closure([], rd.color(node, "Color", (1, 1, 1)) * max(rd.scalar(node, "Strength", 1.0), 0.0))
     if t == "BSDF_PRINCIPLED":
@@ -213,17 +233,20 @@ def _to_material(name: str, closure: _Closure, report: ExportReport, owner: str)
     if total > 1.0 + 1e-9:
         report.add(owner, f"shader weights sum to {total:.3g} > 1 (Add Shader): scaled down to 1 "
                           "to conserve energy")
-        lobes = [_Lobe(lb.type, lb.color, lb.weight / total, lb.roughness, lb.ior, lb.fresnel) for lb in lobes]
+        lobes = [replace(lb, weight=lb.weight / total) for lb in lobes]
     comps = []
     for lb in lobes:
         color = tuple(float(c) for c in np.clip(lb.color, 0.0, 1.0))
+        refl = None if lb.reflection is None else tuple(float(c) for c in np.clip(lb.reflection, 0.0, 1.0))
+        key = (lb.type, color, lb.roughness, lb.ior, lb.fresnel, refl)
         for c in comps:
-            if (c.type, c.color, c.roughness, c.ior, c.fresnel) == (lb.type, color, lb.roughness, lb.ior, lb.fresnel):
+            if (c.type, c.color, c.roughness, c.ior, c.fresnel, c.reflection_color) == key:
                 c.weight = min(1.0, c.weight + lb.weight)
                 break
         else:
             comps.append(Component(type=lb.type, color=color, weight=float(min(lb.weight, 1.0)),
-                                   roughness=float(lb.roughness), ior=float(lb.ior), fresnel=lb.fresnel))
+                                   roughness=float(lb.roughness), ior=float(lb.ior), fresnel=lb.fresnel,
+                                   reflection_color=refl))
     emission = tuple(float(e) for e in np.clip(closure.emission, 0.0, None))
     return Material(name=name, components=comps, emission=emission, emission_two_sided=True)
 

@@ -28,8 +28,8 @@ from scipy import stats
 
 import tracer  # noqa: F401  (first: it chooses Numba's cache folder before Numba is imported)
 from numba import njit  # noqa: E402
-from tracer.kernel.bsdf import (C_ALPHA, C_IOR, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX, MIRROR,
-                                N_COMP_COLS, eval_lobe, sample_material)
+from tracer.kernel.bsdf import (C_ALPHA, C_IOR, C_RB, C_RR, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX,
+                                MIRROR, N_COMP_COLS, eval_lobe, sample_material)
 from tracer.kernel.lights import (L_PMF, L_SA_MIN, L_SOLID_ANGLE, SOLID_ANGLE_MAX, SOLID_ANGLE_MIN, choose_light,
                                   hittable_light_emission, sample_light, area_light_pdf)
 from tracer.scene.model import Camera, Light, Material, Mesh, Scene
@@ -272,7 +272,7 @@ def _sample_materials(comp, n_comp, wo, u, front):
 def _eval_pdfs(comp, k, wo, wi):
     out = np.zeros(wi.shape[0])
     for i in range(wi.shape[0]):
-        _f, p = eval_lobe(comp, k, (wo[0], wo[1], wo[2]), (wi[i, 0], wi[i, 1], wi[i, 2]))
+        _f, p = eval_lobe(comp, k, (wo[0], wo[1], wo[2]), (wi[i, 0], wi[i, 1], wi[i, 2]), True)
         out[i] = p
     return out
 
@@ -307,6 +307,7 @@ def _lobe(ctype, weight=1.0, alpha=0.5, ior=1.5, schlick=False):
     row = np.zeros(N_COMP_COLS)
     row[C_TYPE] = ctype
     row[1:4] = 1.0
+    row[C_RR:C_RB + 1] = 1.0                  # a dielectric's reflection tint
     row[C_WEIGHT] = weight
     row[C_ALPHA] = alpha
     row[C_IOR] = ior
@@ -401,7 +402,7 @@ def test_ggx_pdf_and_value_match_the_closed_forms(alpha, theta):
     w /= np.linalg.norm(w, axis=1)[:, None]
     w[:, 2] = np.abs(w[:, 2])
     np.testing.assert_allclose(_eval_pdfs(comp, 0, wo, w), ggx_vndf_pdf(wo, w, alpha), rtol=1e-9, atol=1e-300)
-    f = np.array([eval_lobe(comp, 0, tuple(wo), tuple(x))[0][0] for x in w[:200]])
+    f = np.array([eval_lobe(comp, 0, tuple(wo), tuple(x), True)[0][0] for x in w[:200]])
     np.testing.assert_allclose(f, ggx_f_cos(wo, w[:200], alpha), rtol=1e-9, atol=1e-300)
 
 
