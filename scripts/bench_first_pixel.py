@@ -8,8 +8,9 @@ Measures, on this machine, what a newcomer meets:
 3. the first F12: ``python addon/run.py sample_scenes/cornell.blend -E SAMPLING_LAB -f 1`` (the
    bpy module, as ``blender -b`` would run it) with an empty Blender user folder, then again;
 4. the first row of a ``study`` of two bundled samplers, with an empty cache;
-5. a ``study --cluster`` on fresh ``dask worker`` processes with empty caches: each worker's
-   seconds before its first task (its warm-up task, ``summary.json`` ``run.cluster.warm_up``);
+5. a ``study --cluster`` on fresh ``dask worker`` processes with empty caches, from a client
+   that has rendered once: each worker's warm-up seconds and whether it compiled the render
+   kernel or loaded the client's (``summary.json`` ``run.cluster.warm_up``);
 6. the README's test command, with per-file times (``--junitxml``), the slowest files first.
 
 Each step runs with its own empty ``SAMPLING_LAB_CACHE_DIR`` (and ``XDG_CACHE_HOME``), never
@@ -144,12 +145,19 @@ def cluster(clone, workers=2):
         for k in range(workers):
             start(["worker", address, "--name", f"w{k}", "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1"],
                   clone.env(PYTHONPATH=str(clone.dir)))
+        # The client has rendered before (its own cache holds the kernels, which it sends to
+        # the workers); each worker has an empty cache of its own.
+        client_env = clone.env()
+        clone.run([clone.python, "-m", "tracer", "render", "--resolution", "16", "--spp", "1", "-q",
+                   "-o", str(clone.root / "client-warm.exr")], client_env)
         time.sleep(5)
         before = _load()
         out = clone.root / "cluster"
-        secs, _ = clone.run(_study_args(clone, out, "--cluster", address), clone.env())
+        secs, _ = clone.run(_study_args(clone, out, "--cluster", address), client_env)
         warm = json.loads((out / "summary.json").read_text())["run"]["cluster"]["warm_up"]
-        per_worker = ", ".join(f"{w['seconds']:.1f} s" for w in warm) or "no warm-up tasks"
+        per_worker = ", ".join(f"{w['seconds']:.1f} s ({w.get('kernel_files_received', 0)} kernel files received, "
+                               f"render kernel {'compiled' if w.get('render_kernel_compiled') else 'loaded'})"
+                               for w in warm) or "no warm-up tasks"
         _report("cluster workers", max((w["seconds"] for w in warm), default=secs),
                 f"{before} -> {_load()} | warm-up per worker: {per_worker} | study {secs:.1f} s")
     finally:
@@ -160,7 +168,8 @@ def cluster(clone, workers=2):
 def suite(clone):
     xml = clone.root / "suite.xml"
     before = _load()
-    secs, p = clone.run([clone.python, "-m", "pytest", "-q", f"--junitxml={xml}"], clone.env(CI="true"),
+    secs, p = clone.run([clone.python, "-m", "pytest", "-q", "-n", "2", "--dist", "loadfile", f"--junitxml={xml}"],
+                        clone.env(CI="true"),
                         timeout=3 * 3600)
     per_file = defaultdict(float)
     for case in ET.parse(xml).getroot().iter("testcase"):

@@ -86,17 +86,14 @@ def _warm(scene, series, spp, opts):
 
 
 def _receive_kernels(bundle):
-    """Write the client's compiled kernels into this worker's cache (once per process,
-    before its first render); returns how many files were new here."""
-    if bundle is None:
-        return 0
+    """Write the client's compiled kernels into this worker's cache, once per process, in
+    its first task (a reference split or the warm-up); returns how many files were new here
+    then (the same number on later calls)."""
     with _KERNELS_LOCK:
-        if _WORKER.get("kernels_received"):
-            return 0
-        from ...base import jit_cache, kernel_bundle
-        written = kernel_bundle.unpack(bundle, jit_cache.configure())
-        _WORKER["kernels_received"] = True
-        return written
+        if bundle is not None and "kernel_files_received" not in _WORKER:
+            from ...base import jit_cache, kernel_bundle
+            _WORKER["kernel_files_received"] = kernel_bundle.unpack(bundle, jit_cache.configure())
+        return _WORKER.get("kernel_files_received", 0)
 
 
 def _render_kernel_compiles():
