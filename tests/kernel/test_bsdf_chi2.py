@@ -249,9 +249,12 @@ def chi2_pvalue(observed, expected):
 # ---------------------------------------------------------------- the tracer's samplers in bulk
 
 @njit(cache=True)
-def _sample_materials(comp, n_comp, wo, u, front):
+def sample_materials(comp, n_comp, wo, u, front):
+    """sample_material for each row of u: (wi, the weight's first channel, pdf, delta, ok)
+    (also used by test_rough_dielectric.py)."""
     n = u.shape[0]
     wi = np.zeros((n, 3))
+    wgt = np.zeros(n)
     pdf = np.zeros(n)
     delta = np.zeros(n, dtype=np.bool_)
     ok = np.zeros(n, dtype=np.bool_)
@@ -259,13 +262,14 @@ def _sample_materials(comp, n_comp, wo, u, front):
     for c in range(n_comp):
         w_total += comp[c, C_WEIGHT]
     for i in range(n):
-        w, _wgt, p, d, good = sample_material(comp, 0, n_comp, w_total, (wo[0], wo[1], wo[2]),
-                                              u[i, 0], u[i, 1], u[i, 2], front)
+        w, g, p, d, good = sample_material(comp, 0, n_comp, w_total, (wo[0], wo[1], wo[2]),
+                                           u[i, 0], u[i, 1], u[i, 2], front)
         wi[i, 0], wi[i, 1], wi[i, 2] = w[0], w[1], w[2]
+        wgt[i] = g[0]
         pdf[i] = p
         delta[i] = d
         ok[i] = good
-    return wi, pdf, delta, ok
+    return wi, wgt, pdf, delta, ok
 
 
 @njit(cache=True)
@@ -336,7 +340,7 @@ def _check_material(lobes, theta_deg, n=N_SAMPLES, seed=0):
     comp = np.array(lobes)
     wo = _wo(theta_deg)
     rng = np.random.default_rng(seed)
-    wi, pdf, delta, ok = _sample_materials(comp, len(lobes), wo, rng.random((n, 3)), True)
+    wi, _wgt, pdf, delta, ok = sample_materials(comp, len(lobes), wo, rng.random((n, 3)), True)
     fr = frame([0.0, 0.0, 1.0])
     cont = ok & ~delta
     h, below = histogram(wi[cont], fr, BSDF_V_EDGES, BSDF_PHI_EDGES)
@@ -414,7 +418,7 @@ def test_smooth_dielectric_chooses_reflection_with_the_fresnel_probability(eta, 
     wo = _wo(theta)
     n = 100_000
     rng = np.random.default_rng(11)
-    wi, pdf, delta, ok = _sample_materials(comp, 1, wo, rng.random((n, 3)), True)
+    wi, _wgt, pdf, delta, ok = sample_materials(comp, 1, wo, rng.random((n, 3)), True)
     assert ok.all() and delta.all()
     refl = wi[:, 2] > 0
     F = fresnel_dielectric(wo[2], eta)

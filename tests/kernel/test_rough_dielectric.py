@@ -32,8 +32,8 @@ from numba import njit  # noqa: E402
 from tracer.kernel.bsdf import (C_ALPHA, C_IOR, C_RB, C_RR, C_TYPE, C_WEIGHT, DIFFUSE, N_COMP_COLS,  # noqa: E402
                                 DIELECTRIC, ROUGH_DIELECTRIC, eval_lobe, sample_material)
 
-from test_bsdf_chi2 import (cell_integrals, chi2_pvalue, directions, fresnel_dielectric, frame, ggx_d, ggx_lambda,
-                            histogram)
+from test_bsdf_chi2 import (cell_integrals, chi2_pvalue, directions, fresnel_dielectric, frame, ggx_d,  # noqa: E402
+                            ggx_lambda, histogram, sample_materials)
 
 N_SAMPLES = 200_000
 ALPHA = 0.01
@@ -123,28 +123,6 @@ def albedo_by_quadrature(cos_o, alpha, eta):
 # ---------------------------------------------------------------- the tracer in bulk
 
 @njit(cache=True)
-def _sample(comp, n_comp, wo, u, front):
-    n = u.shape[0]
-    wi = np.zeros((n, 3))
-    wgt = np.zeros(n)
-    pdf = np.zeros(n)
-    ok = np.zeros(n, dtype=np.bool_)
-    delta = np.zeros(n, dtype=np.bool_)
-    w_total = 0.0
-    for c in range(n_comp):
-        w_total += comp[c, C_WEIGHT]
-    for i in range(n):
-        w, g, p, d, good = sample_material(comp, 0, n_comp, w_total, (wo[0], wo[1], wo[2]), u[i, 0], u[i, 1],
-                                           u[i, 2], front)
-        wi[i, 0], wi[i, 1], wi[i, 2] = w[0], w[1], w[2]
-        wgt[i] = g[0]
-        pdf[i] = p
-        ok[i] = good
-        delta[i] = d
-    return wi, wgt, pdf, delta, ok
-
-
-@njit(cache=True)
 def _eval(comp, k, wo, wi, front):
     n = wi.shape[0]
     f = np.zeros(n)
@@ -189,7 +167,7 @@ def _check(lobes, theta, front, seed, n=N_SAMPLES):
     comp = np.array(lobes)
     wo = _wo(theta)
     rng = np.random.default_rng(seed)
-    wi, _wgt, pdf, delta, ok = _sample(comp, len(lobes), wo, rng.random((n, 3)), front)
+    wi, _wgt, pdf, delta, ok = sample_materials(comp, len(lobes), wo, rng.random((n, 3)), front)
     assert not delta.any()
     fr = frame([0.0, 0.0, 1.0])
     h, outside = histogram(wi[ok], fr, V_EDGES, PHI_EDGES)
@@ -240,7 +218,7 @@ def test_rough_dielectric_pdf_value_and_weight_match_the_closed_forms(alpha, the
     np.testing.assert_allclose(pdf, ref_pdf, rtol=1e-9, atol=1e-300)
     np.testing.assert_allclose(f, ref_f, rtol=1e-9, atol=1e-300)
     # The sample's weight is f cos / pdf at the sampled direction.
-    wi, wgt, spdf, _d, ok = _sample(comp, 1, wo, rng.random((4000, 3)), front)
+    wi, wgt, spdf, _d, ok = sample_materials(comp, 1, wo, rng.random((4000, 3)), front)
     sp, sf = rough_dielectric(wo, wi[ok], alpha, eta)
     np.testing.assert_allclose(spdf[ok], sp, rtol=1e-7)
     np.testing.assert_allclose(wgt[ok], sf / sp, rtol=1e-7)
@@ -259,7 +237,7 @@ def test_rough_dielectric_albedo_is_at_most_one_and_sampled_without_bias(alpha, 
     comp = np.array([_row(ROUGH_DIELECTRIC, alpha=alpha, ior=ior)])
     wo = np.array([math.sqrt(1 - cos_o * cos_o), 0.0, cos_o])
     n = 400_000
-    wi, wgt, _pdf, _d, ok = _sample(comp, 1, wo, np.random.default_rng(4).random((n, 3)), front)
+    wi, wgt, _pdf, _d, ok = sample_materials(comp, 1, wo, np.random.default_rng(4).random((n, 3)), front)
     for est, ref in ((np.where(ok & (wi[:, 2] > 0), wgt, 0.0), R), (np.where(ok & (wi[:, 2] < 0), wgt, 0.0), T)):
         se = est.std(ddof=1) / math.sqrt(n)
         assert abs(est.mean() - ref) < 4 * se + 1e-9, (est.mean(), ref, se)
@@ -285,7 +263,7 @@ def test_rough_dielectric_tends_to_the_smooth_fresnel_split(theta, ior, front):
     comp = np.array([_row(ROUGH_DIELECTRIC, alpha=0.01, ior=ior)])
     wo = np.array([math.sqrt(1 - cos_o * cos_o), 0.0, cos_o])
     n = 200_000
-    wi, wgt, _pdf, _d, ok = _sample(comp, 1, wo, np.random.default_rng(6).random((n, 3)), front)
+    wi, wgt, _pdf, _d, ok = sample_materials(comp, 1, wo, np.random.default_rng(6).random((n, 3)), front)
     for est, ref in ((np.where(ok & (wi[:, 2] > 0), wgt, 0.0), F), (np.where(ok & (wi[:, 2] < 0), wgt, 0.0), 1 - F)):
         se = est.std(ddof=1) / math.sqrt(n)
         assert abs(est.mean() - ref) < 0.02 + 4 * se, (est.mean(), ref, se)
