@@ -31,10 +31,10 @@ def _copy_package(dest):
             os.utime(os.path.join(folder, name), (1e9, 1e9))
 
 
-def _probe(where, cache):
+def _probe(where, **cache_env):
     import json
     env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "SAMPLING_LAB_"))}
-    env.update(PYTHONPATH=str(where), NUMBA_CACHE_DIR=str(cache))
+    env.update(PYTHONPATH=str(where), **{k: str(v) for k, v in cache_env.items()})
     p = subprocess.run([sys.executable, "-c", _PROBE], cwd=where, env=env, capture_output=True, text=True,
                        timeout=600)
     assert p.returncode == 0, p.stderr
@@ -44,24 +44,39 @@ def _probe(where, cache):
 
 
 def test_a_copy_elsewhere_with_new_file_times_loads_the_first_copys_kernels(tmp_path):
-    cache = tmp_path / "cache"
+    from tracer.base import jit_cache
+    base = tmp_path / "cache"
     first, second = tmp_path / "a", tmp_path / "elsewhere" / "b"
     _copy_package(first)
     _copy_package(second)
-    assert _probe(first, cache) == {"file": str(first / "tracer" / "__init__.py"), "hits": 0, "misses": 1}
-    assert _probe(second, cache) == {"file": str(second / "tracer" / "__init__.py"), "hits": 1, "misses": 0}
-    assert sorted(p.name for p in cache.iterdir()) == ["pkg-tracer.kernel"]
-    # an edited copy of the defining file compiles (Numba's stamp of the file's contents)
-    trig = second / "tracer" / "kernel" / "trig.py"
-    trig.write_text(trig.read_text() + "\n# edited\n")
-    assert _probe(second, cache)["misses"] == 1
+    assert _probe(first, SAMPLING_LAB_CACHE_DIR=base) == {"file": str(first / "tracer" / "__init__.py"),
+                                                         "hits": 0, "misses": 1}
+    assert _probe(second, SAMPLING_LAB_CACHE_DIR=base) == {"file": str(second / "tracer" / "__init__.py"),
+                                                          "hits": 1, "misses": 0}
+    keyed = base / jit_cache.source_fingerprint(str(second / "tracer"))
+    assert sorted(p.name for p in keyed.iterdir() if p.is_dir()) == ["pkg-tracer.kernel"]
+
+
+def test_a_users_own_cache_folder_keeps_numbas_filing_by_path(tmp_path):
+    # one folder of the user's own may serve checkouts of different versions: filing by package
+    # there would load a kernel with another version's callees compiled in
+    cache = tmp_path / "mine"
+    first, second = tmp_path / "a", tmp_path / "elsewhere" / "b"
+    _copy_package(first)
+    _copy_package(second)
+    assert _probe(first, NUMBA_CACHE_DIR=cache)["misses"] == 1
+    assert _probe(second, NUMBA_CACHE_DIR=cache)["misses"] == 1
+    names = sorted(p.name for p in cache.iterdir())
+    assert len(names) == 2 and all(n.startswith("kernel_") for n in names), names
 
 
 def test_folders_name_the_package_and_leave_other_functions_to_numba(tmp_path, monkeypatch):
     from numba.core import config
 
-    from tracer.base import cache_locator
+    from tracer.base import cache_locator, jit_cache
     from tracer.kernel import trig
+    tmp_path = tmp_path / jit_cache.source_fingerprint()
+    tmp_path.mkdir()
     monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
     assert cache_locator._relative_folder(trig.sin_cos_2pi.py_func, trig.__file__) == "pkg-tracer.kernel"
     # a function in a file inside the cache folder (the generated sampler entries)
@@ -75,3 +90,6 @@ def test_folders_name_the_package_and_leave_other_functions_to_numba(tmp_path, m
     outside = tmp_path.parent / "plugin_file.py"
     assert cache_locator._relative_folder(namespace["f"], str(outside)) is None
     assert cache_locator.PackageRelativeLocator.from_function(namespace["f"], str(outside)) is None
+    # a folder not keyed by these sources: Numba's own locators for the package's kernels too
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path.parent / "mine"))
+    assert cache_locator.PackageRelativeLocator.from_function(trig.sin_cos_2pi.py_func, trig.__file__) is None

@@ -12,7 +12,9 @@ fingerprint of all sources and the package name) already holds them.
 their module's package (``pkg-tracer.kernel``, ``pkg-sampling_lab.tracer.sampling.samplers``,
 ...) and the generated sampler entries (:mod:`tracer.sampling.entries`, written inside the cache
 folder) by their folder relative to the cache folder, so a keyed folder can be
-copied or shared wherever the same sources run.  Freshness stays Numba's own: the
+copied or shared wherever the same sources run.  It does so only in a keyed folder
+(named by the fingerprint of exactly these sources); a ``NUMBA_CACHE_DIR`` of the
+user's own keeps Numba's path-based filing.  Freshness stays Numba's own: the
 index records the defining file's stamp (Numba 0.68, installed here: a hash of its
 contents; older versions: its time and size, so an unpacked copy compiles once
 more), the Numba version and the CPU the code was made for; the keyed folder
@@ -48,9 +50,20 @@ def _relative_folder(py_func, py_file):
     return "cache-" + ("_" if rel == os.curdir else rel.replace(os.sep, "."))
 
 
+def _keyed_for_these_sources():
+    """True when ``NUMBA_CACHE_DIR`` is a keyed folder of exactly these sources (its name is
+    their fingerprint, :mod:`.jit_cache`).  Only there is filing by package safe: in a folder
+    of the user's own, shared by checkouts of different versions, a kernel whose own file is
+    unchanged would load with another version's callees compiled in, so Numba's own
+    path-based filing stays."""
+    from .jit_cache import _own_fingerprint
+    return os.path.basename(os.path.normpath(config.CACHE_DIR)) == _own_fingerprint()
+
+
 class PackageRelativeLocator(caching.UserProvidedCacheLocator):
     """``NUMBA_CACHE_DIR/<the function's package or its folder in the cache>`` for this
-    package's kernels; None (Numba's own locators) for every other function."""
+    package's kernels in a keyed folder of these sources; None (Numba's own locators) for
+    every other function and every other folder."""
 
     def __init__(self, py_func, py_file):
         super().__init__(py_func, py_file)
@@ -58,7 +71,8 @@ class PackageRelativeLocator(caching.UserProvidedCacheLocator):
 
     @classmethod
     def from_function(cls, py_func, py_file):
-        if not config.CACHE_DIR or not os.path.exists(py_file) or _relative_folder(py_func, py_file) is None:
+        if (not config.CACHE_DIR or not os.path.exists(py_file) or _relative_folder(py_func, py_file) is None
+                or not _keyed_for_these_sources()):
             return None
         return super().from_function(py_func, py_file)
 
