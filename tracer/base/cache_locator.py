@@ -28,6 +28,7 @@ import os
 from numba.core import caching, config
 
 _PACKAGE = (__package__ or "tracer.base").rpartition(".")[0]      # "tracer", "sampling_lab.tracer", ...
+_SOURCES = None           # the fingerprint of these sources (given by jit_cache to install())
 
 
 def _relative_folder(py_func, py_file):
@@ -56,8 +57,7 @@ def _keyed_for_these_sources():
     of the user's own, shared by checkouts of different versions, a kernel whose own file is
     unchanged would load with another version's callees compiled in, so Numba's own
     path-based filing stays."""
-    from .jit_cache import _own_fingerprint
-    return os.path.basename(os.path.normpath(config.CACHE_DIR)) == _own_fingerprint()
+    return _SOURCES is not None and os.path.basename(os.path.normpath(config.CACHE_DIR)) == _SOURCES
 
 
 class PackageRelativeLocator(caching.UserProvidedCacheLocator):
@@ -77,8 +77,11 @@ class PackageRelativeLocator(caching.UserProvidedCacheLocator):
         return super().from_function(py_func, py_file)
 
 
-def install():
-    """Put :class:`PackageRelativeLocator` first in Numba's locators (once)."""
+def install(fingerprint: str):
+    """Put :class:`PackageRelativeLocator` first in Numba's locators (once); ``fingerprint``:
+    :func:`.jit_cache.source_fingerprint` of these sources, the name of their keyed folders."""
+    global _SOURCES
+    _SOURCES = fingerprint
     impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl      # public name since Numba 0.6x
     classes = impl._locator_classes
     if PackageRelativeLocator not in classes:

@@ -238,7 +238,7 @@ class _AfterNumbaCaching:
 
 def _install_locator():
     from .cache_locator import install
-    install()
+    install(_own_fingerprint())
 
 
 def file_kernels_by_package() -> None:
