@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import pathlib
 import re
 import shlex
 import subprocess
@@ -14,6 +15,7 @@ import sys
 import numpy as np
 
 from cli_runner import run_cli
+from session_kernels import seed_keyed_folder
 from tracer_scenes import REPO
 
 
@@ -28,17 +30,11 @@ def _cache_without_the_render_kernel(base):
     """``base/<fingerprint>``: a copy of this session's kernels (filed by package, so a copy
     serves: tracer/base/cache_locator.py) without the render kernel's files, so that a run
     compiles the render kernel alone (seconds) and its callees load."""
-    import shutil
-
     from numba.core import config
 
-    from tracer.base import jit_cache
     from tracer.kernel.integrator import render_rows
-    keyed = base / jit_cache.source_fingerprint()
-    warm = config.CACHE_DIR
-    if warm and os.path.isdir(warm):
-        shutil.copytree(warm, keyed, ignore=shutil.ignore_patterns(jit_cache.IN_USE, "compile-seconds.json"))
-    folder = keyed / os.path.relpath(render_rows._cache._cache_path, warm)
+    keyed = pathlib.Path(seed_keyed_folder(base))
+    folder = keyed / os.path.relpath(render_rows._cache._cache_path, config.CACHE_DIR)
     for f in folder.glob(render_rows._cache._impl.filename_base + ".*"):
         f.unlink()
     return keyed

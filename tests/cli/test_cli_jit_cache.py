@@ -11,6 +11,7 @@ import time
 import pytest
 
 from tracer.base import jit_cache
+from session_kernels import seed_keyed_folder
 from tracer_scenes import REPO
 
 DAY = 86400.0
@@ -84,14 +85,10 @@ def test_no_cache_file_in_the_source_tree(tmp_path):
     tmp = tmp_path / "tmp"
     tmp.mkdir()
     fallback = os.path.join(str(tmp), os.path.basename(jit_cache.fallback_dir()))
-    # Start from the cache of this session's kernels (same sources; filed by package, so a
-    # copy elsewhere serves: tracer/base/cache_locator.py); before, the add-on tests' own
-    # folder was copied and held none of `tracer`'s kernels: a full compile, 170 s in CI.
-    from numba.core import config
-    warm = config.CACHE_DIR
-    if warm and os.path.isdir(warm):
-        shutil.copytree(warm, os.path.join(fallback, jit_cache.source_fingerprint()),
-                        ignore=shutil.ignore_patterns(jit_cache.IN_USE))
+    # Start from this session's kernels (same sources; filed by package, so a copy elsewhere
+    # serves: tracer/base/cache_locator.py); before, the add-on tests' own folder was copied
+    # and held none of `tracer`'s kernels: a full compile, 170 s in CI.
+    seed_keyed_folder(fallback)
     env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "SAMPLING_LAB_"))}
     env.update(PYTHONPATH=str(REPO), TMPDIR=str(tmp), SAMPLING_LAB_CACHE_DIR=str(tmp_path / "file" / "numba"))
     p = subprocess.run([sys.executable, "-c", _RENDER], cwd=REPO, env=env, capture_output=True, text=True,
