@@ -78,7 +78,8 @@ class SamplingLabRenderEngine(bpy.types.RenderEngine):
         scene = depsgraph.scene
         self._stats("exporting scene")
         try:
-            prepared = prepare_render(depsgraph, scene, resolution=(self.resolution_x, self.resolution_y))
+            prepared = prepare_render(depsgraph, scene, resolution=(self.resolution_x, self.resolution_y),
+                                      frame_set=self.frame_set)
         except PrepareError as exc:
             return self._fail(f"{PREFIX}{exc}")
         report_warnings(self.report, prepared.warnings)

@@ -142,7 +142,7 @@ def check(scene, *, render=True, sampler=True) -> dict:
 
 
 def prepare_render(depsgraph, scene=None, *, render=True, sampler=True, camera=None,
-                   resolution=None) -> PreparedRender:
+                   resolution=None, frame_set=None) -> PreparedRender:
     """Check, resolve the settings and export: everything a render needs (PrepareError otherwise).
 
     Parameters
@@ -160,13 +160,16 @@ def prepare_render(depsgraph, scene=None, *, render=True, sampler=True, camera=N
         Instead of the scene camera (the Rendered viewport's view).
     resolution : (width, height), optional
         The size Blender asks the engine for, when it differs from the camera's.
+    frame_set : callable, optional
+        How to evaluate the scene at the shutter's open and close (motion blur):
+        the RenderEngine's ``frame_set``; default ``scene.frame_set``.
     """
     from .export import ExportError, export_depsgraph
     from .scene_check import store_warnings
     scene = scene or depsgraph.scene
     kwargs = check(scene, render=render, sampler=sampler)
     try:
-        exported = export_depsgraph(depsgraph, scene=scene, settings=kwargs, camera=camera)
+        exported = export_depsgraph(depsgraph, scene=scene, settings=kwargs, camera=camera, frame_set=frame_set)
     except ExportError as exc:
         raise PrepareError(str(exc)) from None
     store_warnings(scene.name, exported.warnings, exported.report)

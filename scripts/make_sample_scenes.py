@@ -15,7 +15,8 @@ Writes ``sample_scenes/<name>.blend`` and ``sample_scenes/<name>.json/.npz``
 (the exported scene the CLI reads: ``python -m tracer render sample_scenes/outdoor.json``)
 for: ``cornell`` (the measured Cornell box, mesh light), ``outdoor`` (sun, point
 and area lights, coloured world), ``glossy`` (glossy, metal and glass with depth
-of field) and ``extremes`` (very large and very small objects, grazing light).
+of field), ``extremes`` (very large and very small objects, grazing light) and
+``motion`` (the outdoor scene with moving objects and camera, motion blur on).
 The builders are also used by tests/blender/test_cycles.py.
 """
 from __future__ import annotations
@@ -170,6 +171,27 @@ def build_rough_glass(resolution=(320, 240), roughness=0.3, floor=3.0):
     return scene
 
 
+def build_motion(resolution=(320, 240), shutter=0.5, position="CENTER"):
+    """Motion blur (Render > Motion Blur): the outdoor scene at frame 5 with the sphere
+    moving along +x and the block rising, both at constant velocity over frames 0 to 10,
+    and the camera panning along +x; the shutter lasts ``shutter`` frames."""
+    scene = build_outdoor(resolution=resolution, ground=4.0)
+    sb.animate_linear(bpy.data.objects["Sphere"], "location", {0: (-1.0, 0.2, 0.7), 10: (3.0, 0.2, 0.7)})
+    sb.animate_linear(bpy.data.objects["Block"], "location", {0: (0.0, 0.0, -1.0), 10: (0.0, 0.0, 1.0)})
+    cam = scene.camera
+    sb.animate_linear(cam, "location", {0: (0.0, -7.5, 2.2), 10: (0.6, -7.5, 2.2)})
+    scene.frame_start, scene.frame_end = 0, 10
+    scene.frame_set(5)
+    r = scene.render
+    r.use_motion_blur = True
+    r.motion_blur_shutter = shutter
+    if hasattr(r, "motion_blur_position"):
+        r.motion_blur_position = position
+    else:                                       # Blender 4.0 and before: with Cycles' settings
+        scene.cycles.motion_blur_position = position
+    return scene
+
+
 def build_extremes(resolution=(320, 240)):
     """A 100 km ground, a 10 km sphere 40 km away, millimetre objects near the lens, grazing sun."""
     scene = bpy.context.scene
@@ -194,7 +216,8 @@ def build_extremes(resolution=(320, 240)):
 
 OLDEST_BLENDER = (4, 2, 0)        # blender_manifest.toml's blender_version_min
 
-SCENES = {"cornell": build_cornell, "outdoor": build_outdoor, "glossy": build_glossy, "extremes": build_extremes}
+SCENES = {"cornell": build_cornell, "outdoor": build_outdoor, "glossy": build_glossy, "extremes": build_extremes,
+          "motion": build_motion}
 
 
 def main(argv=None):

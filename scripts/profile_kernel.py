@@ -138,7 +138,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
     c1 = cycles()
     prof[y, P_SAMPLER] += c1 - c0
     top = n_camera
-    o, d = K.camera_ray(scene.cam, layout, ubuf, x, y, film.width, film.height)
+    o, d = K.camera_ray(scene.cam, None, 0.0, layout, ubuf, x, y, film.width, film.height)
     prof[y, P_CAMERA] += cycles() - c1
     L = (0.0, 0.0, 0.0)
     beta = (1.0, 1.0, 1.0)
@@ -173,7 +173,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
             break
         first = int(mat[m, M_FIRST])
         k = depth + 1
-        p, ngo, ns, front = K.shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i)
+        p, ngo, ns, front = K.shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i, None, 0.0)
         fs, ft = orthonormal_basis(ns)
         wo = to_local((-d[0], -d[1], -d[2]), fs, ft, ns)
         if wo[2] <= 0.0:
@@ -206,7 +206,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
             prof[y, P_NEE] += c1 - c0 - (prof[y, P_SHADOW] - s0)
             c0 = c1
         if outline:
-            L, extra = K.outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
+            L, extra = K.outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack, 0.0)
             rays += extra
             outline = False
             c1 = cycles()
@@ -237,7 +237,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
         prof[y, P_SHADING] += cycles() - c0
     if outline:
         c0 = cycles()
-        L, extra = K.outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
+        L, extra = K.outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack, 0.0)
         rays += extra
         if outline_nee:
             b1 = K._bounce_base(layout, 1)

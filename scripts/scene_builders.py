@@ -78,6 +78,21 @@ def add_camera(name="Camera", location=(0, -5, 1), rotation=(math.pi / 2, 0, 0),
     return ob
 
 
+def animate_linear(ob, path, keys):
+    """Keyframe ``ob.<path>`` at {frame: value} with linear interpolation (motion at
+    constant velocity between the keys, constant outside them)."""
+    prefs = bpy.context.preferences.edit
+    before = prefs.keyframe_new_interpolation_type
+    prefs.keyframe_new_interpolation_type = "LINEAR"
+    try:
+        for frame, value in sorted(keys.items()):
+            setattr(ob, path, value)
+            ob.keyframe_insert(path, frame=frame)
+    finally:
+        prefs.keyframe_new_interpolation_type = before
+    return ob
+
+
 def add_light(name, kind, energy, location, rotation=(0, 0, 0), **kw):
     ld = bpy.data.lights.new(name, kind)
     ld.energy = energy

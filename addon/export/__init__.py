@@ -97,7 +97,8 @@ def _check_object(ob, report):
                 report.add(owner, "hair particles are not modelled and are not rendered")
 
 
-def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, camera=None) -> ExportResult:
+def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, camera=None,
+                     frame_set=None) -> ExportResult:
     """Export the evaluated scene of ``depsgraph``.
 
     Parameters
@@ -114,7 +115,12 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, cam
         Stored as ``Scene.render`` (sampler, spp, ...) so the CLI renders the
         file with the same settings.
     camera : tracer Camera, optional
-        Used instead of the scene's camera (the Rendered viewport's view).
+        Used instead of the scene's camera (the Rendered viewport's view; no
+        motion blur then).
+    frame_set : callable, optional
+        ``frame_set(frame, subframe=...)`` to evaluate the scene at the shutter's
+        open and close when Render > Motion Blur is on (:mod:`.motion`);
+        defaults to ``scene.frame_set`` (a RenderEngine passes its own).
 
     Raises
     ------
@@ -130,8 +136,12 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, cam
     t0 = time.perf_counter()
     scene = scene or depsgraph.scene
     report = ExportReport()
+    motion = None
     if camera is None:
         camera = export_camera(scene, scene.camera, report, depsgraph)
+        motion = _shutter(scene, depsgraph, camera, report, frame_set) if geometry else None
+    elif scene.render.use_motion_blur:
+        report.add(f"scene '{scene.name}'", "motion blur ignored in the viewport: objects at the current frame")
     table = _MaterialTable(report)
     meshes, lights = [], []
     local_cache = {}
@@ -142,6 +152,9 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, cam
     for ob, matrix, is_instance in _instances(depsgraph):
         if ob.type == "LIGHT":
             ls, emitters = export_light(ob, matrix, report)
+            if motion is not None and not is_instance and _moves(motion, ob):
+                report.add(f"light '{ob.name}'", "moves during the shutter: rendered at the current frame "
+                                                 "(lights do not move)")
             lights += ls
             _note_light(report, ob, ls, emitters)
             for name, v, t, radiance, camera_visible in emitters:
@@ -161,7 +174,7 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, cam
             _check_object(ob, report)
         slot_mat = _slot_materials(ob, table)
         n_objects += 1
-        shapes.setdefault(f"object '{ob.name}'", [0, 0, [table.materials[i].name for i in slot_mat]])[0] += 1
+        shapes.setdefault(f"object '{ob.name}'", [0, 0, [table.materials[i].name for i in slot_mat], False])[0] += 1
         if not geometry:
             continue
         key = ob.name_full if not is_instance else ("instance", ob.name_full)
@@ -180,10 +193,23 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, cam
             local_cache[key] = local
         if len(local.triangles) == 0:
             continue
-        v, t, normals, smooth = to_world(local, matrix)
         mids = slot_mat[np.clip(local.slot_ids, 0, len(slot_mat) - 1)]
+        close = None
+        if motion is not None and not is_instance and _moves(motion, ob):
+            if any(any(e > 0.0 for e in table.materials[m].emission) for m in np.unique(mids)):
+                report.add(f"object '{ob.name}'", "moves during the shutter but emits light: rendered at the "
+                                                  "current frame (lights do not move)")
+            else:
+                matrix, close = motion[1][ob.name], motion[2][ob.name]
+                shapes[f"object '{ob.name}'"][3] = True
+        v, t, normals, smooth = to_world(local, matrix)
+        v1 = n1 = None
+        if close is not None:
+            v1, _t, n1, _smooth = to_world(local, close)
+            if normals is None or n1 is None:
+                n1 = None
         meshes.append(Mesh(name=ob.name, vertices=v, triangles=t, material_ids=mids,
-                           normals=normals, smooth=smooth))
+                           normals=normals, smooth=smooth, vertices_close=v1, normals_close=n1))
         n_tris += len(t)
         shapes[f"object '{ob.name}'"][1] += len(t)
     if geometry and n_tris == 0:
@@ -234,11 +260,44 @@ def _note_light(report, ob, lights, emitters):
 
 
 def _note_objects(report, shapes, geometry):
-    for owner, (count, tris, names) in shapes.items():
+    for owner, (count, tris, names, moving) in shapes.items():
         copies = f"{count} instances, " if count > 1 else ""
         size = f"{tris} triangles" if geometry else "mesh"
         mats = ", ".join(f"'{n}'" for n in dict.fromkeys(names))
-        report.became(owner, f"{copies}{size}, material{'s' if len(set(names)) > 1 else ''} {mats}")
+        moves = ", moves during the shutter (motion blur)" if moving else ""
+        report.became(owner, f"{copies}{size}, material{'s' if len(set(names)) > 1 else ''} {mats}{moves}")
+
+
+def _shutter(scene, depsgraph, camera, report, frame_set):
+    """Motion blur (Render > Motion Blur): the camera's shutter and matrices at
+    open and close; returns (frames, matrices at open, at close) for the
+    objects, or None when motion blur is off (:mod:`.motion`)."""
+    from .camera import rigid
+    from .motion import moved, motion_position, shutter_matrices
+    names = [ob.name for ob in scene.objects if ob.type in GEOMETRY_TYPES or ob.type in ("LIGHT", "CAMERA")]
+    motion = shutter_matrices(scene, depsgraph, names, frame_set)
+    if motion is None:
+        return None
+    frames, at_open, at_close = motion
+    cam_ob = scene.camera
+    camera.shutter = frames
+    what = f"shutter [{frames[0]:g}, {frames[1]:g}] frames ({motion_position(scene).lower()} on frame)"
+    if cam_ob.name in at_open:
+        m0, m1 = rigid(at_open[cam_ob.name]), rigid(at_close[cam_ob.name])
+        camera.to_world = m0
+        if moved(m0, m1):
+            camera.to_world_close = m1
+            what += ", moves during the shutter"
+    report.became(f"camera '{cam_ob.name}'", what)
+    return motion
+
+
+def _moves(motion, ob) -> bool:
+    """Whether ``ob`` moves during the shutter (and its Object > Motion Blur is on)."""
+    from .motion import moved, object_moves
+    _frames, at_open, at_close = motion
+    return (ob.name in at_open and ob.name in at_close and object_moves(ob)
+            and moved(at_open[ob.name], at_close[ob.name]))
 
 
 def scan_depsgraph(depsgraph, scene=None) -> list:

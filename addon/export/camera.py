@@ -84,8 +84,6 @@ def export_camera(scene, camera_object, report: ExportReport, depsgraph=None):
     to_world = rigid(camera_object.matrix_world)
     if r.use_border:
         report.add(f"scene '{scene.name}'", "render region (border) ignored: the full frame is rendered")
-    if r.use_motion_blur:
-        report.add(f"scene '{scene.name}'", "motion blur ignored: objects are rendered at the current frame")
     if cam.stereo and scene.render.use_multiview:
         report.add(owner, "stereoscopy ignored: one view is rendered")
 

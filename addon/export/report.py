@@ -53,7 +53,7 @@ class ExportReport:
         return len(self.warnings)
 
 
-_KIND_ORDER = {"object": 0, "light": 1, "material": 2, "objects": 3, "world": 4}
+_KIND_ORDER = {"camera": 0, "object": 1, "light": 2, "material": 3, "objects": 4, "world": 5}
 
 
 def _rgb(c) -> str:

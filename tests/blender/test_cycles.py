@@ -3,7 +3,7 @@
 For the three scenes of issue 4 -- the diffuse Cornell box with a mesh light;
 sun + point + area lights with a coloured world; glossy and metal -- and
 variants that stress one convention each (glass, rough glass, a large receiver,
-a light close to a wall, an area light in the frame), both engines render four seeds
+a light close to a wall, an area light in the frame, motion blur), both engines render four seeds
 at the same bounce limit (Cycles CPU, box filter
 1 px, no clamping, no denoising, Standard view).  Requirements:
 
@@ -53,6 +53,10 @@ CASES = {
     # Rough glass (issue 29, item 3): GGX microfacet reflection and refraction, a Glass BSDF sphere
     # (roughness 0.3) and a Principled transmission cube (roughness 0.6), NEE through the surfaces.
     "rough-glass": (lambda: samples.build_rough_glass(resolution=(64, 48)), 128, 128, 6),
+    # Motion blur (issue 29, item 5): the sphere and the block move at constant velocity during
+    # the shutter (half a frame, centred on frame 5) and the camera pans: both engines blur them
+    # over the same interval (Cycles' 3 motion steps and our linear blend agree for such motion).
+    "outdoor-motion": (lambda: samples.build_motion(resolution=(64, 48)), 128, 128, 3),
 }
 
 

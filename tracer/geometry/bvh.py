@@ -22,7 +22,8 @@ from numba import njit, types
 from numba.extending import intrinsic
 
 from .slab4 import HI, LANES, LO, ROW, SLAB_INFLATE, slab4
-from .triangle import intersect_triangle, prepare_ray
+from .motion import triangle_hit
+from .triangle import prepare_ray
 
 N_BINS = 12
 MAX_LEAF = 2
@@ -31,7 +32,10 @@ WIDE_INFO = 2 * LANES        # columns of a wide node's node_info row: first x 4
 
 @njit(cache=True, nogil=True)
 def build_binary_bvh(tri_v):
-    """Build a binary BVH over triangles ``tri_v`` (T, 9).
+    """Build a binary BVH over triangles ``tri_v`` (T, 9), or (T, 18): moving
+    triangles, their corners at shutter open and at close, each bounded by the
+    box of all six points (it holds the triangle at every time between, whose
+    corners are blends of the two).
 
     Returns (order, node_bounds, node_info): the leaf order of the triangles and
     the flattened nodes -- ``node_bounds[k] = (min xyz, max xyz)``,
@@ -41,10 +45,14 @@ def build_binary_bvh(tri_v):
     bmin = np.empty((n, 3))
     bmax = np.empty((n, 3))
     cen = np.empty((n, 3))
+    n_corners = tri_v.shape[1] // 3
     for i in range(n):
         for a in range(3):
             lo = min(tri_v[i, a], min(tri_v[i, 3 + a], tri_v[i, 6 + a]))
             hi = max(tri_v[i, a], max(tri_v[i, 3 + a], tri_v[i, 6 + a]))
+            for c in range(3, n_corners):
+                lo = min(lo, tri_v[i, 3 * c + a])
+                hi = max(hi, tri_v[i, 3 * c + a])
             bmin[i, a] = lo
             bmax[i, a] = hi
             cen[i, a] = 0.5 * (lo + hi)
@@ -242,7 +250,8 @@ def collapse_to_wide(nb, ni):
 
 
 def build_bvh(tri_v):
-    """Build the 4-wide BVH over triangles ``tri_v`` (T, 9).
+    """Build the 4-wide BVH over triangles ``tri_v`` (T, 9), or moving ones
+    (T, 18): corners at shutter open, then at close (:func:`build_binary_bvh`).
 
     Returns (order, node_bounds, node_info, stack_size): the leaf order of the
     triangles, the wide nodes (see the module; root node 0) and the number of
@@ -293,11 +302,11 @@ def ray_meets_tree(o, d, t_max, node_bounds, node):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _leaf_hit(tri_v, first, count, skip, ray, t_min, t_max, any_hit):
+def _leaf_hit(tri_v, motion, s, first, count, skip, ray, t_min, t_max, any_hit):
     """The closest hit (with ``any_hit``, the first found) among the triangles
     first .. first+count-1 but ``skip``, t_min < t < t_max, of the prepared
-    ``ray`` (triangle.prepare_ray): (triangle, t, b0, b1, b2), triangle = -1
-    (and t = t_max) where none is hit."""
+    ``ray`` (triangle.prepare_ray) at time ``s`` (:mod:`tracer.geometry.motion`):
+    (triangle, t, b0, b1, b2), triangle = -1 (and t = t_max) where none is hit."""
     kx, ky, kz, sx, sy, sz, ox, oy, oz = ray
     best = -1
     bt = t_max
@@ -307,7 +316,7 @@ def _leaf_hit(tri_v, first, count, skip, ray, t_min, t_max, any_hit):
     for i in range(first, first + count):
         if i == skip:
             continue
-        t, b0, b1, b2 = intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, ox, oy, oz, bt)
+        t, b0, b1, b2 = triangle_hit(tri_v, motion, s, i, kx, ky, kz, sx, sy, sz, ox, oy, oz, bt)
         if t > t_min:
             best = i
             bt = t
@@ -335,10 +344,17 @@ def _float(typingctx, i):
     return types.float64(i), lambda context, builder, sig, args: builder.bitcast(args[0], ir.DoubleType())
 
 
+@njit(cache=True, nogil=True, _nrt=False, inline="always")
+def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, node_info, stack):
+    """:func:`intersect_bvh_at` in a scene that does not move."""
+    return intersect_bvh_at(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, node_info, stack, None,
+                            0.0)
+
+
 # Without reference counting (it allocates nothing): no atomic increment and decrement
 # of its arrays per ray.
 @njit(cache=True, nogil=True, _nrt=False)
-def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, node_info, stack):
+def intersect_bvh_at(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, node_info, stack, motion, s):
     """Closest (or, with ``any_hit``, any) intersection of the ray o + t d,
     t_min < t < t_max (t_min >= 0), ignoring triangle ``skip`` (the one the ray
     leaves), in the wide tree whose root node is ``root`` (-1: an empty tree).
@@ -354,7 +370,13 @@ def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, n
     distances, nearest on top, so that leaves are tested in the order the ray
     reaches them; an entry beyond the closest hit found since it was pushed is
     skipped.  An any-hit query tests a leaf's triangles as soon as its box is
-    met."""
+    met.
+
+    ``motion`` None: the triangles ``tri_v`` do not move (``s`` is not read); a
+    moving scene's struct (``MovingSceneArgs``, :mod:`tracer.kernel.kernel_args`):
+    they are met at the fraction
+    ``s`` of the shutter (:mod:`tracer.geometry.motion`; the tree bounds them over
+    the whole shutter).  Numba compiles one version for each."""
     if root < 0:
         return -1, t_max, 0.0, 0.0, 0.0
     ray = prepare_ray(o, d)
@@ -376,7 +398,7 @@ def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, n
         if node < 0:
             # A leaf lane pushed by a closest-hit visit: -1 - (LANES node + lane).
             code = -1 - node
-            hit, t, b0, b1, b2 = _leaf_hit(tri_v, node_info[code // LANES, code % LANES],
+            hit, t, b0, b1, b2 = _leaf_hit(tri_v, motion, s, node_info[code // LANES, code % LANES],
                                            node_info[code // LANES, LANES + code % LANES], skip, ray, tmin, bt,
                                            False)
             if hit >= 0:
@@ -397,7 +419,7 @@ def intersect_bvh(o, d, t_min, t_max, skip, any_hit, root, tri_v, node_bounds, n
                 count = node_info[node, LANES + lane]
                 if count > 0 and any_hit:
                     # Any hit will do: a leaf's triangles are tested at once.
-                    hit, t, b0, b1, b2 = _leaf_hit(tri_v, first, count, skip, ray, tmin, bt, True)
+                    hit, t, b0, b1, b2 = _leaf_hit(tri_v, motion, s, first, count, skip, ray, tmin, bt, True)
                     if hit >= 0:
                         return hit, t, b0, b1, b2
                     continue

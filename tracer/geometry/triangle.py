@@ -37,15 +37,34 @@ def intersect_triangle(tri_v, i, kx, ky, kz, sx, sy, sz, ox, oy, oz, t_max):
 
     Returns (t, b0, b1, b2) with t > 0 and t < t_max, or t = -1.0 for a miss.
     b are the barycentric weights of vertices 0, 1, 2."""
-    a0 = tri_v[i, kx] - ox
-    a1 = tri_v[i, ky] - oy
-    a2 = tri_v[i, kz] - oz
-    b0_ = tri_v[i, 3 + kx] - ox
-    b1_ = tri_v[i, 3 + ky] - oy
-    b2_ = tri_v[i, 3 + kz] - oz
-    c0 = tri_v[i, 6 + kx] - ox
-    c1 = tri_v[i, 6 + ky] - oy
-    c2 = tri_v[i, 6 + kz] - oz
+    return _woop(tri_v[i, kx] - ox, tri_v[i, ky] - oy, tri_v[i, kz] - oz,
+                 tri_v[i, 3 + kx] - ox, tri_v[i, 3 + ky] - oy, tri_v[i, 3 + kz] - oz,
+                 tri_v[i, 6 + kx] - ox, tri_v[i, 6 + ky] - oy, tri_v[i, 6 + kz] - oz, sx, sy, sz, t_max)
+
+
+@njit(**_JIT)
+def _lerp(a, b, s):
+    """a + s (b - a): exactly a at s = 0 and exactly a where b == a."""
+    return a + s * (b - a)
+
+
+@njit(**_JIT)
+def intersect_moving_triangle(tri_v, tri_v1, s, i, kx, ky, kz, sx, sy, sz, ox, oy, oz, t_max):
+    """As :func:`intersect_triangle` for triangle ``i`` at the fraction ``s`` of
+    the shutter: its corners linearly interpolated between ``tri_v`` (open) and
+    ``tri_v1`` (close), as Cycles interpolates deformation motion."""
+    return _woop(_lerp(tri_v[i, kx], tri_v1[i, kx], s) - ox, _lerp(tri_v[i, ky], tri_v1[i, ky], s) - oy,
+                 _lerp(tri_v[i, kz], tri_v1[i, kz], s) - oz,
+                 _lerp(tri_v[i, 3 + kx], tri_v1[i, 3 + kx], s) - ox, _lerp(tri_v[i, 3 + ky], tri_v1[i, 3 + ky], s) - oy,
+                 _lerp(tri_v[i, 3 + kz], tri_v1[i, 3 + kz], s) - oz,
+                 _lerp(tri_v[i, 6 + kx], tri_v1[i, 6 + kx], s) - ox, _lerp(tri_v[i, 6 + ky], tri_v1[i, 6 + ky], s) - oy,
+                 _lerp(tri_v[i, 6 + kz], tri_v1[i, 6 + kz], s) - oz, sx, sy, sz, t_max)
+
+
+@njit(**_JIT)
+def _woop(a0, a1, a2, b0_, b1_, b2_, c0, c1, c2, sx, sy, sz, t_max):
+    """The watertight test of the triangle with corners a, b, c relative to the
+    ray origin, in the ray's permuted axes: (t, b0, b1, b2) or t = -1.0."""
     ax = a0 - sx * a2
     ay = a1 - sy * a2
     bx = b0_ - sx * b2_

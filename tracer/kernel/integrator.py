@@ -31,6 +31,13 @@ one path; each step of it is a function of its own: :func:`camera_ray`,
 :func:`collect_emission` (light objects and hittable lights passed, the
 background or the emitter hit), :func:`shading_point`, :func:`next_event`
 (light sampling, MIS-weighted), :func:`sample_bsdf` and :func:`russian_roulette`.
+A path sample sees the scene at its time s, the fraction of the shutter its
+``time`` dimension draws: the camera, the triangles its rays meet (shadow rays
+included) and their normals are taken at s (motion blur: :mod:`tracer.geometry.motion`,
+:mod:`tracer.kernel.camera_motion`).  Lights do not move.  A scene without motion
+passes a ``SceneArgs`` (a moving one a ``MovingSceneArgs``, see
+:mod:`tracer.kernel.kernel_args`), and Numba compiles the kernel for each apart: the
+static one has exactly the reads it had before motion existed.
 Radiance ``L`` and throughput ``beta`` are RGB tuples; every step adds to ``L``
 in the same order, with the same operations, as the single loop before it, so
 images are bit-identical.
@@ -42,7 +49,9 @@ from numba import njit, prange
 
 from .bsdf import C_TYPE, C_WEIGHT, ROUGH_DIELECTRIC, eval_lobe, is_delta, sample_material
 from .borrow import borrowed
-from ..geometry.bvh import intersect_bvh, ray_meets_tree
+from ..geometry.bvh import intersect_bvh, intersect_bvh_at, ray_meets_tree
+from ..geometry.motion import face_normal, interpolated, motion_of
+from .camera_motion import camera_to_world, path_time
 from .frame import orthonormal_basis, to_local, to_world
 from .kernel_args import (A_SUM, A_SUM_SQ, F_RR_THRESHOLD, N_ACCUM_MOMENTS, O_LIGHT_ROOT, O_MAX_DEPTH, O_NEE,
                           O_OUTLINE_LATTICE, O_OUTLINE_SAMPLES, O_POWER, O_ROOT, O_RR_CAP_DEPTH, O_SAFETY_DEPTH,
@@ -54,9 +63,8 @@ from .lights import (L_CAMERA_VISIBLE, L_PMF, L_RGB, L_TRI, L_TYPE, LIGHT_RECT, 
 from ..sampling.context import IP_MAX_DIMS
 from ..sampling.block import sample_block_inline
 from ..sampling.kernel import pixel_sample_index, randomization_key
-from .scene_arrays import (CAM_APERTURE, CAM_FILM_X0, CAM_FILM_X1, CAM_FILM_Y0, CAM_FILM_Y1, CAM_FOCUS, CAM_M00,
-                           CAM_M01, CAM_M02, CAM_M03, CAM_M10, CAM_M11, CAM_M12, CAM_M13, CAM_M20, CAM_M21, CAM_M22,
-                           CAM_M23, M_CAMERA_VISIBLE, M_COUNT, M_EMIT, M_FIRST, M_TWO_SIDED, TI_LIGHT, TI_MATERIAL,
+from .scene_arrays import (CAM_APERTURE, CAM_FILM_X0, CAM_FILM_X1, CAM_FILM_Y0, CAM_FILM_Y1, CAM_FOCUS,
+                           M_CAMERA_VISIBLE, M_COUNT, M_EMIT, M_FIRST, M_TWO_SIDED, TI_LIGHT, TI_MATERIAL,
                            TI_SMOOTH)
 from .warps import sample_uniform_disk_concentric
 
@@ -146,15 +154,6 @@ def _offset(p, ng, eps, w):
 
 
 @njit(**_STEP)
-def _interpolate(a, tri, b0, b1, b2):
-    """Barycentric interpolation of the three corners (columns 0-2, 3-5, 6-8)
-    of row ``tri`` of a (T, 9) corner table."""
-    return (b0 * a[tri, 0] + b1 * a[tri, 3] + b2 * a[tri, 6],
-            b0 * a[tri, 1] + b1 * a[tri, 4] + b2 * a[tri, 7],
-            b0 * a[tri, 2] + b1 * a[tri, 5] + b2 * a[tri, 8])
-
-
-@njit(**_STEP)
 def _add_scaled(L, beta, e):
     """L + beta * e, per channel."""
     return (L[0] + beta[0] * e[0], L[1] + beta[1] * e[1], L[2] + beta[2] * e[2])
@@ -163,17 +162,18 @@ def _add_scaled(L, beta, e):
 # ---------------------------------------------------------------- camera
 
 @njit(**_STEP)
-def camera_ray(cam, layout, ubuf, x, y, width, height):
+def camera_ray(cam, motion, s, layout, ubuf, x, y, width, height):
     """The camera ray through pixel (x, y) at the position in the pixel that
     the camera block ``ubuf`` holds (and the lens position, when the layout has
-    a lens): (origin, unit direction)."""
-    return camera_ray_at(cam, layout, ubuf, ubuf[DIM_PIXEL_X], ubuf[DIM_PIXEL_Y], x, y, width, height)
+    a lens), from the camera at time ``s``: (origin, unit direction)."""
+    return camera_ray_at(cam, motion, s, layout, ubuf, ubuf[DIM_PIXEL_X], ubuf[DIM_PIXEL_Y], x, y, width, height)
 
 
 @njit(**_STEP)
-def camera_ray_at(cam, layout, ubuf, ux, uy, x, y, width, height):
+def camera_ray_at(cam, motion, s, layout, ubuf, ux, uy, x, y, width, height):
     """The camera ray through the point (x + ux, y + uy) of the film (pixel
-    units), at the lens position the camera block ``ubuf`` holds."""
+    units), at the lens position the camera block ``ubuf`` holds, from the
+    camera at time ``s`` (``motion``: None, or a moving scene's struct)."""
     fx = cam[CAM_FILM_X0] + (x + ux) / width * (cam[CAM_FILM_X1] - cam[CAM_FILM_X0])
     fy = cam[CAM_FILM_Y1] - (y + uy) / height * (cam[CAM_FILM_Y1] - cam[CAM_FILM_Y0])
     ox = 0.0
@@ -190,12 +190,7 @@ def camera_ray_at(cam, layout, ubuf, ux, uy, x, y, width, height):
         dx = fx * f - ox
         dy = fy * f - oy
         dz = -f
-    # A shutter adds the time dimension (drawn and recorded), but nothing in a scene moves yet.
-    o = (cam[CAM_M00] * ox + cam[CAM_M01] * oy + cam[CAM_M03], cam[CAM_M10] * ox + cam[CAM_M11] * oy + cam[CAM_M13],
-         cam[CAM_M20] * ox + cam[CAM_M21] * oy + cam[CAM_M23])
-    d = (cam[CAM_M00] * dx + cam[CAM_M01] * dy + cam[CAM_M02] * dz,
-         cam[CAM_M10] * dx + cam[CAM_M11] * dy + cam[CAM_M12] * dz,
-         cam[CAM_M20] * dx + cam[CAM_M21] * dy + cam[CAM_M22] * dz)
+    o, d = camera_to_world(cam, motion, s, ox, oy, dx, dy, dz)
     inv = 1.0 / math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
     return o, (d[0] * inv, d[1] * inv, d[2] * inv)
 
@@ -289,19 +284,20 @@ def collect_emission(o, d, tri, t, camera_ray, nee, prev_delta, prev_pdf, prev_s
 # ---------------------------------------------------------------- the surface hit
 
 @njit(**_STEP)
-def shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i):
+def shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i, motion, s):
     """The hit point p on ``tri`` (barycentrics b0, b1, b2) of the ray with
-    direction d; the geometric normal ngo and the shading normal ns on the
-    side of wo = -d; whether wo is on the front side."""
-    ng = (tri_ng[tri, 0], tri_ng[tri, 1], tri_ng[tri, 2])
+    direction d, the triangle taken at time ``s`` (``motion``: None, or a
+    moving scene's struct); the geometric normal ngo and the shading normal ns on the side of
+    wo = -d; whether wo is on the front side."""
+    ng = face_normal(tri_ng, tri_v, motion, s, tri)
     cos_o = -(d[0] * ng[0] + d[1] * ng[1] + d[2] * ng[2])   # > 0: arriving on the front side
-    p = _interpolate(tri_v, tri, b0, b1, b2)
+    p = interpolated(tri_v, 0, motion, s, tri, b0, b1, b2)
     front = cos_o > 0.0
     sg = 1.0 if front else -1.0
     ngo = (ng[0] * sg, ng[1] * sg, ng[2] * sg)
     ns = ngo
     if tri_i[tri, TI_SMOOTH] != 0:
-        nx, ny, nz = _interpolate(tri_n, tri, b0, b1, b2)
+        nx, ny, nz = interpolated(tri_n, 1, motion, s, tri, b0, b1, b2)
         nl = math.sqrt(nx * nx + ny * ny + nz * nz)
         if nl > 0.0:
             cand = (nx / nl * sg, ny / nl * sg, nz / nl * sg)
@@ -375,14 +371,16 @@ def _shadow_ray(l, p, q, wi, dist, lights, tri_ng, tri_eps):
 
 @njit(**_STEP)
 def next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, front, transmits, first, n_comp,
-               w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds, node_info, comp, lights, light_cdf, stack):
+               w_total, L, beta, tri_v, tri_ng, tri_eps, node_bounds, node_info, comp, lights, light_cdf, stack, motion,
+               s):
     """Next-event estimation at p on ``tri``: sample a light (choice and
     position from the bounce's light slots), trace the shadow ray, add the
     MIS-weighted contribution to L.  The light is chosen in proportion to its
     estimated contribution at p (:func:`tracer.kernel.lights.select_light`), or,
     where the material ``transmits`` (lights on both sides of the surface count,
     and that estimate sees one side only), with the power pmf.  Returns
-    (L, shadow rays traced, the importance total of the choice: -1 for the power pmf)."""
+    (L, shadow rays traced, the importance total of the choice: -1 for the power pmf).  The shadow
+    ray meets the geometry at the path's time ``s`` (lights do not move)."""
     uc = ubuf[layout[LY_CHOICE]] if layout[LY_CHOICE] >= 0 else 0.0
     if transmits:
         l = choose_light(light_cdf, uc)
@@ -409,8 +407,8 @@ def next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, fron
         return L, 0, sel_total
     q = _offset(p, ngo, eps, wi)
     sdir, t_shadow = _shadow_ray(l, p, q, wi, dist, lights, tri_ng, tri_eps)
-    blocker, _t, _b0, _b1, _b2 = intersect_bvh(q, sdir, 0.0, t_shadow, tri, True, root, tri_v, node_bounds,
-                                               node_info, stack)
+    blocker, _t, _b0, _b1, _b2 = intersect_bvh_at(q, sdir, 0.0, t_shadow, tri, True, root, tri_v, node_bounds,
+                                                  node_info, stack, motion, s)
     if blocker >= 0:
         return L, 1, sel_total
     w = 1.0 if delta_l else _mis(pdf_l, pdf_b, power)
@@ -422,7 +420,7 @@ def next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, fron
 # ---------------------------------------------------------------- pixels on an emitter's outline
 
 @njit(cache=True, nogil=True, _nrt=False)
-def outline_direct_light(L0, with_nee, scene, film, layout, opts, ubuf, x, y, stack):
+def outline_direct_light(L0, with_nee, scene, film, layout, opts, ubuf, x, y, stack, s):
     """The mean over n positions in pixel (x, y) of the light a path finds
     before its first bounce: the emission its camera ray sees and (``with_nee``)
     the light sampled at its first vertex (next-event estimation, MIS-weighted).
@@ -431,7 +429,8 @@ def outline_direct_light(L0, with_nee, scene, film, layout, opts, ubuf, x, y, st
     modulo 1, and take the path's lens and first-bounce light values.  Each
     position is uniform in the pixel when the path's is, so the mean estimates
     the same integral: unbiased, with the BSDF-sampled half of the MIS pair and
-    every later bounce left to the path itself.  For the pixels an emitter's
+    every later bounce left to the path itself.  All positions see the scene at
+    the path's time ``s``.  For the pixels an emitter's
     outline crosses (:mod:`tracer.kernel.emitter_edges`), where that light is a step
     across the pixel.  n and the lattice's generator g are the settings'
     ``O_OUTLINE_SAMPLES`` and ``O_OUTLINE_LATTICE``.  Returns (mean RGB, rays
@@ -441,7 +440,7 @@ def outline_direct_light(L0, with_nee, scene, film, layout, opts, ubuf, x, y, st
     power = opts[O_POWER] != 0
     root = opts[O_ROOT]
     light_root = opts[O_LIGHT_ROOT]
-    cam, width, height = scene.cam, film.width, film.height
+    cam, width, height, motion = scene.cam, film.width, film.height, motion_of(scene)
     tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info = (scene.tri_v, scene.tri_n, scene.tri_ng,
                                                                      scene.tri_i, scene.tri_eps, scene.node_bounds,
                                                                      scene.node_info)
@@ -456,10 +455,10 @@ def outline_direct_light(L0, with_nee, scene, film, layout, opts, ubuf, x, y, st
     for k in range(1, n):
         ux = ux0 + k / n
         uy = uy0 + (k * g % n) / n
-        o, d = camera_ray_at(cam, layout, ubuf, ux - 1.0 if ux >= 1.0 else ux, uy - 1.0 if uy >= 1.0 else uy, x, y,
-                             width, height)
-        tri, t, b0, b1, b2 = intersect_bvh(o, d, 0.0, math.inf, -1, False, root, tri_v, node_bounds, node_info,
-                                           stack)
+        o, d = camera_ray_at(cam, motion, s, layout, ubuf, ux - 1.0 if ux >= 1.0 else ux,
+                             uy - 1.0 if uy >= 1.0 else uy, x, y, width, height)
+        tri, t, b0, b1, b2 = intersect_bvh_at(o, d, 0.0, math.inf, -1, False, root, tri_v, node_bounds, node_info,
+                                              stack, motion, s)
         rays += 1
         e = collect_emission(o, d, tri, t, True, with_nee, True, 0.0, prev_sel, power, light_root, (0.0, 0.0, 0.0),
                              (1.0, 1.0, 1.0), tri_v, tri_i, tri_ng, tri_eps, node_bounds, node_info, mat, lights,
@@ -469,7 +468,7 @@ def outline_direct_light(L0, with_nee, scene, film, layout, opts, ubuf, x, y, st
             n_comp = int(mat[m, M_COUNT])
             if n_comp > 0:
                 first = int(mat[m, M_FIRST])
-                p, ngo, ns, front = shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i)
+                p, ngo, ns, front = shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i, motion, s)
                 fs, ft = orthonormal_basis(ns)
                 wo = to_local((-d[0], -d[1], -d[2]), fs, ft, ns)
                 w_total, n_smooth, transmits = _lobe_totals(comp, first, n_comp)
@@ -477,7 +476,7 @@ def outline_direct_light(L0, with_nee, scene, film, layout, opts, ubuf, x, y, st
                     e, shadow_rays, _sel = next_event(layout, power, root, ub, tri, p, ngo, tri_eps[tri], fs, ft, ns,
                                                       wo, front, transmits, first, n_comp, w_total, e,
                                                       (1.0, 1.0, 1.0), tri_v, tri_ng, tri_eps, node_bounds, node_info,
-                                                      comp, lights, light_cdf, stack)
+                                                      comp, lights, light_cdf, stack, motion, s)
                     rays += shadow_rays
         er += e[0]
         eg += e[1]
@@ -557,10 +556,12 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
     outline = opts[O_OUTLINE_SAMPLES] > 1 and scene.emitter_px[y, x] != 0
     outline_nee = nee and n_lights > 0 and max_depth != 0
     n_camera = layout[LY_CAMERA]
+    motion = motion_of(scene)               # None where nothing moves (the static kernel)
     sample_block_inline(ip, tu, tf, x, y, idx, 0, _prefetch_count(layout), key, ubuf)
     _record(ubuf, 0, n_camera, rec, rec_row)
     top = n_camera
-    o, d = camera_ray(scene.cam, layout, ubuf, x, y, film.width, film.height)
+    s = path_time(motion, layout, ubuf)     # the path's time in the shutter (0 where nothing moves)
+    o, d = camera_ray(scene.cam, motion, s, layout, ubuf, x, y, film.width, film.height)
     L = (0.0, 0.0, 0.0)
     beta = (1.0, 1.0, 1.0)
     prev_delta = True
@@ -572,8 +573,8 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
     truncated = 0
     while True:
         rays += 1
-        tri, t, b0, b1, b2 = intersect_bvh(o, d, 0.0, math.inf, skip, False, root, tri_v, node_bounds, node_info,
-                                           stack)
+        tri, t, b0, b1, b2 = intersect_bvh_at(o, d, 0.0, math.inf, skip, False, root, tri_v, node_bounds,
+                                              node_info, stack, motion, s)
         L = collect_emission(o, d, tri, t, depth == 0, nee, prev_delta, prev_pdf, prev_sel, power, light_root, L,
                              beta,
                              tri_v, tri_i, tri_ng, tri_eps, node_bounds, node_info, mat, lights, hittable,
@@ -589,7 +590,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
             break
         first = int(mat[m, M_FIRST])
         k = depth + 1
-        p, ngo, ns, front = shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i)
+        p, ngo, ns, front = shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i, motion, s)
         fs, ft = orthonormal_basis(ns)
         wo = to_local((-d[0], -d[1], -d[2]), fs, ft, ns)
         if wo[2] <= 0.0:
@@ -609,10 +610,11 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         if nee and n_lights > 0 and n_smooth > 0:
             L, shadow_rays, sel_total = next_event(layout, power, root, ub, tri, p, ngo, eps, fs, ft, ns, wo, front,
                                                    transmits, first, n_comp, w_total, L, beta, tri_v, tri_ng, tri_eps,
-                                                   node_bounds, node_info, comp, lights, light_cdf, stack)
+                                                   node_bounds, node_info, comp, lights, light_cdf, stack, motion,
+                                                   s)
             rays += shadow_rays
         if outline:
-            L, extra = outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
+            L, extra = outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack, s)
             rays += extra
             outline = False
         ok, wi, wgt, pdf, delta = sample_bsdf(comp, layout, ub, first, n_comp, w_total, wo, front, fs, ft, ns, ngo)
@@ -636,7 +638,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
     if outline:
         # The path ended at its camera ray (L: what that ray saw); the prefetched camera
         # and first-bounce values are still in ubuf.
-        L, extra = outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
+        L, extra = outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack, s)
         rays += extra
         if outline_nee:
             b1 = _bounce_base(layout, 1)

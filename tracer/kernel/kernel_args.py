@@ -5,7 +5,9 @@ Four named tuples, built once per render in Python (:mod:`tracer.render`) and
 passed to the Numba kernels as single arguments (Numba types a named tuple of
 arrays and scalars by its fields, and caches kernels that take one):
 
-``SceneArgs``    the flattened scene (:class:`tracer.kernel.scene_arrays.SceneArrays`)
+``SceneArgs``    the flattened scene (:class:`tracer.kernel.scene_arrays.SceneArrays`);
+                 or, for a scene with motion, ``MovingSceneArgs`` (its fields and
+                 ``MotionArgs``'), which Numba compiles a kernel of its own for
 ``FilmArgs``     image size, the accumulator, per-row statistics, the recorded pixel
 ``SamplerArgs``  the sampler context's tables (``ip``, ``tu``, ``tf``)
 ``Settings``     the dimension layout (``LY_*`` slots), the integer options
@@ -16,6 +18,7 @@ This module does not import Numba.
 """
 from __future__ import annotations
 
+from collections import namedtuple
 from typing import NamedTuple
 
 import numpy as np
@@ -71,6 +74,22 @@ class SceneArgs(NamedTuple):
     emitter_px: np.ndarray   # (H, W) uint8: pixels that may see an emitter's outline (tracer.kernel.emitter_edges)
 
 
+class MotionArgs(NamedTuple):
+    """What moves in a scene with motion blur (:mod:`tracer.geometry.motion`,
+    :mod:`tracer.kernel.camera_motion`); a path sample sees the scene at its time s."""
+
+    tri_v1: np.ndarray       # (T, 9) corners at shutter close, BVH order; (0, 9): no mesh moves
+    tri_n1: np.ndarray       # (T, 9) shading normals at shutter close; (0, 9) with tri_v1
+    tri_moves: np.ndarray    # (T,) uint8: 1 where the triangle moves
+    cam_motion: np.ndarray   # (N_CM,) CM_* slots of tracer.kernel.motion_arrays
+
+
+# The kernel's scene struct of a scene with motion: SceneArgs' fields, then MotionArgs'.  A
+# struct of its own type (not a field holding MotionArgs: the parallel loop takes flat structs
+# only), so that Numba compiles the kernel for it apart and a static scene's kernel stays as it was.
+MovingSceneArgs = namedtuple("MovingSceneArgs", SceneArgs._fields + MotionArgs._fields)
+
+
 class FilmArgs(NamedTuple):
     """Where the samples go."""
 
@@ -100,9 +119,13 @@ class Settings(NamedTuple):
     stack_size: int          # BVH traversal stack entries
 
 
-def scene_args(arrays) -> SceneArgs:
-    """The kernel view of a :class:`tracer.kernel.scene_arrays.SceneArrays`."""
-    return SceneArgs(*(getattr(arrays, name) for name in SceneArgs._fields))
+def scene_args(arrays):
+    """The kernel view of a :class:`tracer.kernel.scene_arrays.SceneArrays`: a SceneArgs,
+    or a MovingSceneArgs where something moves (``arrays.motion``)."""
+    base = [getattr(arrays, name) for name in SceneArgs._fields]
+    if arrays.motion is None:
+        return SceneArgs(*base)
+    return MovingSceneArgs(*base, *arrays.motion)
 
 
 def sampler_args(ctx) -> SamplerArgs:

@@ -13,7 +13,9 @@ from .bsdf import (C_ALPHA, C_B, C_IOR, C_R, C_RB, C_RR, C_SCHLICK, C_TYPE, C_WE
 from ..geometry.bvh import WIDE_INFO, build_bvh, offset_tree
 from .emitter_edges import emitter_edge_pixels, outline_edges
 from ..geometry.slab4 import ROW
+from .kernel_args import MotionArgs
 from .layout import DimensionLayout
+from .motion_arrays import camera_motion_array
 from ..scene.scene_io import MAX_RADIANCE
 from .warps import cone_one_minus_cos
 from .lights import (L_AREA, L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_EDGE_Y, L_LEN, L_LOCAL_SEL, L_PMF, L_POS, L_RADIUS,
@@ -155,6 +157,7 @@ class SceneArrays:
     has_shutter: bool
     has_area_lights: bool
     scene_radius: float
+    motion: object = None    # None: nothing moves; a MotionArgs (tracer.kernel.kernel_args) for motion blur
 
     @property
     def n_delta_lights(self) -> int:
@@ -177,7 +180,9 @@ class SceneArrays:
 def _build_trees(tri_v, is_light):
     """Two BVHs in one node table: the solid triangles (first in the returned
     order) and the light objects' triangles (last), which only camera and bounce
-    rays test, for their emission, and which nothing else sees.
+    rays test, for their emission, and which nothing else sees.  ``tri_v`` (T, 9),
+    or (T, 18) with the corners at shutter close: each triangle is bounded over
+    the shutter (:func:`tracer.geometry.bvh.build_bvh`).
 
     Returns (order, node_bounds, node_info, stack size, root, light_root)."""
     order, bounds, info, stack_size, roots = [], [], [], 1, []
@@ -222,12 +227,12 @@ def sun_cone(angle, irradiance):
     return 0.0, e
 
 
-def _emitter_pixels(camera, cam, tri_v, tri_ng, tri_mat, emissive, mat, lights, hittable, radius):
+def _emitter_pixels(camera, to_world, tri_v, tri_ng, tri_mat, emissive, mat, lights, hittable, radius):
     """The pixels where the outline of a camera-visible emitter may be seen
     (tracer.kernel.emitter_edges): the outline edges of the camera-visible emissive
     triangles, the bounding boxes of the camera-visible hittable lights (a
     sun's disk as a sphere far along its direction)."""
-    m = np.asarray(camera.to_world, dtype=np.float64)
+    m = np.asarray(to_world, dtype=np.float64)
     eye = m[:3, 3]
     visible = [t for t in emissive if mat[tri_mat[t], M_CAMERA_VISIBLE] != 0.0]
     edges = outline_edges(tri_v, tri_ng, tri_mat, visible, None if camera.aperture_radius > 0.0 else eye)
@@ -251,17 +256,24 @@ def flatten_scene(scene) -> SceneArrays:
     """Build the kernel arrays for a validated scene."""
     # ---- triangles
     vs, ns, mids, smooth_flags = [], [], [], []
+    vs1, ns1, moving = [], [], []          # motion blur: corners and normals at shutter close
     for mesh in scene.meshes:
         if len(mesh.triangles) == 0:
             continue
         v = np.asarray(mesh.vertices, dtype=np.float64)
         t = np.asarray(mesh.triangles, dtype=np.int64)
         vs.append(v[t].reshape(-1, 9))
+        v1 = v if mesh.vertices_close is None else np.asarray(mesh.vertices_close, dtype=np.float64)
+        vs1.append(v1[t].reshape(-1, 9))
+        moving.append(np.full(len(t), mesh.vertices_close is not None))
         if mesh.normals is not None:
             ns.append(np.asarray(mesh.normals, dtype=np.float64)[t].reshape(-1, 9))
+            n1 = mesh.normals if mesh.normals_close is None else mesh.normals_close
+            ns1.append(np.asarray(n1, dtype=np.float64)[t].reshape(-1, 9))
             sm = np.ones(len(t), dtype=bool) if mesh.smooth is None else np.asarray(mesh.smooth, dtype=bool)
         else:
             ns.append(np.zeros((len(t), 9)))
+            ns1.append(ns[-1])
             sm = np.zeros(len(t), dtype=bool)
         smooth_flags.append(sm)
         mids.append(np.asarray(mesh.material_ids, dtype=np.int64))
@@ -275,9 +287,16 @@ def flatten_scene(scene) -> SceneArrays:
         tri_n = np.zeros((0, 9))
         tri_mat = np.zeros(0, dtype=np.int64)
         tri_smooth = np.zeros(0, dtype=bool)
+    meshes_move = any(m.vertices_close is not None for m in scene.meshes)
+    tri_v1 = np.concatenate(vs1) if meshes_move else None
     light_object = np.array([m.light_object for m in scene.materials], dtype=bool)
     is_light = light_object[tri_mat] if len(tri_mat) else np.zeros(0, dtype=bool)
-    order, node_bounds, node_info, stack_size, root, light_root = _build_trees(tri_v, is_light)
+    order, node_bounds, node_info, stack_size, root, light_root = _build_trees(
+        tri_v if tri_v1 is None else np.hstack([tri_v, tri_v1]), is_light)
+    if tri_v1 is not None:
+        tri_v1 = np.ascontiguousarray(tri_v1[order])
+        tri_n1 = np.ascontiguousarray(np.concatenate(ns1)[order])
+        tri_moves = np.concatenate(moving)[order].astype(np.uint8)
     tri_v = np.ascontiguousarray(tri_v[order])
     tri_n = np.ascontiguousarray(tri_n[order])
     tri_mat = tri_mat[order]
@@ -288,6 +307,8 @@ def flatten_scene(scene) -> SceneArrays:
     tri_ng = cross / np.where(area2 > 0, area2, 1.0)[:, None]
     tri_area = 0.5 * area2
     tri_eps = RAY_OFFSET * np.abs(tri_v).max(axis=1) if len(tri_v) else np.zeros(0)
+    if tri_v1 is not None and len(tri_v):
+        tri_eps = np.maximum(tri_eps, RAY_OFFSET * np.abs(tri_v1).max(axis=1))   # the larger over the shutter
 
     # ---- materials and lobes
     mat = np.zeros((len(scene.materials), N_MAT_COLS))
@@ -435,7 +456,18 @@ def flatten_scene(scene) -> SceneArrays:
     cam[CAM_FOCUS] = c.focus_distance
     if c.shutter is not None:
         cam[CAM_SHUTTER_OPEN], cam[CAM_SHUTTER_CLOSE] = c.shutter
-    emitter_px = _emitter_pixels(scene.camera, cam, tri_v, tri_ng, tri_mat, emissive, mat, lights, hittable, radius)
+    emitter_px = _emitter_pixels(scene.camera, c.to_world, tri_v, tri_ng, tri_mat, emissive, mat, lights, hittable,
+                                 radius)
+    if c.to_world_close is not None:
+        # Outline pixels only choose where to average (unbiased either way): those at open and at close.
+        emitter_px |= _emitter_pixels(scene.camera, c.to_world_close, tri_v, tri_ng, tri_mat, emissive, mat, lights,
+                                      hittable, radius)
+    motion = None
+    if meshes_move or c.to_world_close is not None:
+        empty = np.zeros((0, 9))
+        motion = MotionArgs(tri_v1=tri_v1 if meshes_move else empty, tri_n1=tri_n1 if meshes_move else empty,
+                            tri_moves=tri_moves if meshes_move else np.zeros(len(tri_v), np.uint8),
+                            cam_motion=camera_motion_array(c.to_world, c.to_world_close))
     return SceneArrays(tri_v=tri_v, tri_n=tri_n, tri_ng=np.ascontiguousarray(tri_ng), tri_i=tri_i,
                        tri_eps=tri_eps, tri_area=tri_area, node_bounds=node_bounds, node_info=node_info,
                        root=root, light_root=light_root,
@@ -445,4 +477,4 @@ def flatten_scene(scene) -> SceneArrays:
                        cam=cam, emitter_px=emitter_px, width=c.width, height=c.height, has_mixtures=has_mixtures,
                        has_rough_dielectric=has_rough_dielectric,
                        has_lens=c.aperture_radius > 0.0, has_shutter=c.shutter is not None,
-                       has_area_lights=has_area, scene_radius=radius)
+                       has_area_lights=has_area, scene_radius=radius, motion=motion)

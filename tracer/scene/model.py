@@ -26,6 +26,12 @@ class Camera:
     convention).  ``film_rect`` = (x_min, x_max, y_min, y_max) is the image
     rectangle on the plane z = -1 in camera space, so lens, sensor fit and
     shift are already resolved.  Pixel (0, 0) is the top-left one.
+
+    Motion blur: ``shutter`` (open, close) adds the ``time`` dimension; a path
+    sample at the fraction s of it sees the camera at ``to_world`` blended
+    towards ``to_world_close`` (decomposed: translation and scale linearly, the
+    rotation by slerp, as Cycles) and every mesh with ``vertices_close`` at
+    its vertices blended linearly.  Lights do not move.
     """
 
     to_world: np.ndarray                 # (4, 4) camera-to-world matrix
@@ -35,6 +41,7 @@ class Camera:
     aperture_radius: float = 0.0         # thin-lens radius in scene units; 0 = pinhole
     focus_distance: float = 1.0          # distance of the plane in focus, along -Z
     shutter: Optional[tuple] = None      # (open, close) or None: no time dimension
+    to_world_close: Optional[np.ndarray] = None   # (4, 4) at shutter close; None: the camera does not move
 
 
 @dataclass
@@ -95,7 +102,10 @@ class Material:
 class Mesh:
     """Triangles in world space.  ``normals`` (V, 3) are per-vertex shading
     normals; ``smooth`` (T,) says which triangles use them (default all when
-    normals are given).  ``material_ids`` (T,) index the scene's materials."""
+    normals are given).  ``material_ids`` (T,) index the scene's materials.
+    ``vertices_close`` (V, 3): the positions at shutter close of a moving mesh
+    (motion blur; those at open are ``vertices``), ``normals_close`` its normals
+    then (default: ``normals``)."""
 
     name: str
     vertices: np.ndarray                 # (V, 3) float
@@ -103,6 +113,8 @@ class Mesh:
     material_ids: np.ndarray             # (T,) int
     normals: Optional[np.ndarray] = None
     smooth: Optional[np.ndarray] = None
+    vertices_close: Optional[np.ndarray] = None
+    normals_close: Optional[np.ndarray] = None
 
 
 @dataclass

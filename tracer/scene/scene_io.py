@@ -56,7 +56,9 @@ def printable(path):
 # Fields of each object of a scene file (docs/scene-format.md); anything else is refused.
 TOP_FIELDS = {"format", "version", "arrays", "camera", "materials", "lights", "background", "render", "meta",
               "meshes"}
-CAMERA_FIELDS = {"to_world", "resolution", "film_rect", "aperture_radius", "focus_distance", "shutter"}
+MESH_ARRAYS = ("vertices", "triangles", "material_ids", "normals", "smooth", "vertices_close", "normals_close")
+CAMERA_FIELDS = {"to_world", "resolution", "film_rect", "aperture_radius", "focus_distance", "shutter",
+                 "to_world_close"}
 RENDER_FIELDS = {"sampler", "randomize", "mapping", "spp", "seed", "integrator", "max_depth", "rr_start_depth",
                  "rr_threshold", "mis", "outline_samples", "threads", "sampler_module", "sampler_options"}
 # What each light type needs; the others of LIGHT_FIELDS are optional.
@@ -149,6 +151,7 @@ def validate_scene(scene: Scene) -> Scene:
     ac = _Checker(scene.arrays_source or scene.source)
     for i, mesh in enumerate(scene.meshes):
         _validate_mesh(ac, mesh, f"meshes[{i}]", len(scene.materials), scene.warnings)
+        _validate_mesh_motion(c, mesh, f"meshes[{i}]", scene)
     for i, light in enumerate(scene.lights):
         _validate_light(c, light, f"lights[{i}]")
     scene.background = _radiance(c, scene.background, "background")
@@ -215,20 +218,7 @@ def _check_magnitude(c, arr, field):
 def _validate_camera(c, cam):
     if not isinstance(cam, Camera):
         c.fail("camera", "missing or not a camera")
-    m = c.array(np.asarray(cam.to_world, dtype=float) if not isinstance(cam.to_world, np.ndarray)
-                else cam.to_world, "camera.to_world", (4, 4), "f")
-    _check_magnitude(c, m, "camera.to_world")
-    r = m[:3, :3]
-    big = float(np.abs(r).max())
-    unit = np.linalg.norm(r / big, axis=0) if big > 0.0 else np.zeros(3)     # no under/overflow
-    lengths = unit * big
-    # Singular (or nearly so) relative to the scale of its columns.
-    if not np.all(unit > 0.0) or abs(np.linalg.det(r / big / unit)) < 1e-12:
-        c.fail("camera.to_world", "degenerate (singular) rotation/scale part")
-    if lengths.min() < 1.0 / MAX_COORDINATE:
-        c.fail("camera.to_world", f"scale {lengths.min():.3g} of the rotation/scale part is too small: at least "
-                                  f"{1.0 / MAX_COORDINATE:g} (ray directions would underflow)")
-    cam.to_world = m
+    cam.to_world = _camera_matrix(c, cam.to_world, "camera.to_world")
     cam.width = c.number(cam.width, "camera.resolution[0]", lo=1, hi=65536, integer=True)
     cam.height = c.number(cam.height, "camera.resolution[1]", lo=1, hi=65536, integer=True)
     fr = _coordinates(c, cam.film_rect, "camera.film_rect", n=4)
@@ -246,6 +236,28 @@ def _validate_camera(c, cam):
         if s[1] < s[0]:
             c.fail("camera.shutter", f"close must not precede open, got {list(s)}")
         cam.shutter = s
+    if cam.to_world_close is not None:
+        if cam.shutter is None:
+            c.fail("camera.to_world_close", "a camera that moves needs camera.shutter [open, close]")
+        cam.to_world_close = _camera_matrix(c, cam.to_world_close, "camera.to_world_close")
+
+
+def _camera_matrix(c, value, field):
+    """A camera-to-world matrix: (4, 4), finite, within range, non-singular."""
+    m = c.array(np.asarray(value, dtype=float) if not isinstance(value, np.ndarray)
+                else value, field, (4, 4), "f")
+    _check_magnitude(c, m, field)
+    r = m[:3, :3]
+    big = float(np.abs(r).max())
+    unit = np.linalg.norm(r / big, axis=0) if big > 0.0 else np.zeros(3)     # no under/overflow
+    lengths = unit * big
+    # Singular (or nearly so) relative to the scale of its columns.
+    if not np.all(unit > 0.0) or abs(np.linalg.det(r / big / unit)) < 1e-12:
+        c.fail(field, "degenerate (singular) rotation/scale part")
+    if lengths.min() < 1.0 / MAX_COORDINATE:
+        c.fail(field, f"scale {lengths.min():.3g} of the rotation/scale part is too small: at least "
+                      f"{1.0 / MAX_COORDINATE:g} (ray directions would underflow)")
+    return m
 
 
 def _validate_material(c, m, field):
@@ -316,6 +328,21 @@ def _validate_mesh(c, mesh, field, n_materials, warnings):
             c.fail(f"{field}.normals", f"normal {int(np.argmax(big == 0.0))} has zero length")
         n = n / big[:, None]
         n = n / np.linalg.norm(n, axis=1)[:, None]
+    v1 = n1 = None
+    if getattr(mesh, "vertices_close", None) is not None:
+        v1 = c.array(np.asarray(mesh.vertices_close), f"{field}.vertices_close", (len(v), 3), "f")
+        _check_magnitude(c, v1, f"{field}.vertices_close")
+    if getattr(mesh, "normals_close", None) is not None:
+        if v1 is None:
+            c.fail(f"{field}.normals_close", "normals at shutter close need vertices_close (a moving mesh)")
+        if n is None:
+            c.fail(f"{field}.normals_close", "a mesh without normals has no normals at shutter close")
+        n1 = c.array(np.asarray(mesh.normals_close), f"{field}.normals_close", (len(v), 3), "f")
+        big = np.abs(n1).max(axis=1) if len(n1) else np.zeros(0)
+        if np.any(big == 0.0):
+            c.fail(f"{field}.normals_close", f"normal {int(np.argmax(big == 0.0))} has zero length")
+        n1 = n1 / big[:, None]
+        n1 = n1 / np.linalg.norm(n1, axis=1)[:, None]
     smooth = None
     if mesh.smooth is not None:
         smooth = np.asarray(mesh.smooth)
@@ -325,6 +352,8 @@ def _validate_mesh(c, mesh, field, n_materials, warnings):
     # Drop zero-area / degenerate triangles (they cannot be hit and would give infinite light pdfs).
     if len(t):
         keep = ~degenerate_triangles(v[t[:, 0]], v[t[:, 1]], v[t[:, 2]])
+        if v1 is not None:          # a moving triangle must be one at shutter close too
+            keep &= ~degenerate_triangles(v1[t[:, 0]], v1[t[:, 1]], v1[t[:, 2]])
         dropped = int((~keep).sum())
         if dropped:
             warnings.append(f"{c.source}: {field} ({mesh.name}): dropped {dropped} degenerate "
@@ -334,6 +363,20 @@ def _validate_mesh(c, mesh, field, n_materials, warnings):
                 smooth = smooth[keep]
     mesh.vertices, mesh.triangles, mesh.material_ids = v, t, mid
     mesh.normals, mesh.smooth = n, smooth
+    mesh.vertices_close, mesh.normals_close = v1, n1
+
+
+def _validate_mesh_motion(c, mesh, field, scene):
+    """A moving mesh needs the camera's shutter, and does not emit: lights do not move."""
+    if mesh.vertices_close is None:
+        return
+    if scene.camera.shutter is None:
+        c.fail(f"{field}.vertices_close", f"mesh {mesh.name!r} moves, which needs camera.shutter [open, close]")
+    for m in np.unique(mesh.material_ids):
+        mat = scene.materials[int(m)]
+        if mat.light_object or any(e > 0.0 for e in mat.emission):
+            c.fail(f"{field}.vertices_close", f"mesh {mesh.name!r} moves but its material {mat.name!r} emits: "
+                                              f"lights do not move (give it no vertices_close)")
 
 
 def degenerate_triangles(p0, p1, p2):
@@ -441,6 +484,8 @@ def load_scene(path) -> Scene:
         aperture_radius=c.get(cam, "aperture_radius", "camera", 0.0, required=False),
         focus_distance=c.get(cam, "focus_distance", "camera", 1.0, required=False),
         shutter=c.get(cam, "shutter", "camera", None, required=False),
+        to_world_close=(None if cam.get("to_world_close") is None
+                        else _json_array(c, cam["to_world_close"], "camera.to_world_close")),
     )
 
     materials = []
@@ -590,7 +635,7 @@ def _load_arrays(c, path, doc):
         c.fail("arrays", "missing: the .npz file holding the mesh arrays")
     npz_path = path.parent / arrays_name
     for i, md in enumerate(mesh_docs):
-        for key in ("vertices", "triangles", "material_ids", "normals", "smooth"):
+        for key in MESH_ARRAYS:
             name = md.get(key) if isinstance(md, dict) else None
             if name is not None and not isinstance(name, str):
                 c.fail(f"meshes[{i}].{key}", f"expected the name of an array in {arrays_name}, got {quoted(name)}")
@@ -609,7 +654,8 @@ def _load_arrays(c, path, doc):
     meshes = []
     for i, md in enumerate(mesh_docs):
         f = f"meshes[{i}]"
-        _no_unknown(c, md, f, {"name", "vertices", "triangles", "material_ids", "normals", "smooth"})
+        _no_unknown(c, md, f, {"name", "vertices", "triangles", "material_ids", "normals", "smooth", "vertices_close",
+                               "normals_close"})
 
         def arr(key, required=True):
             name = c.get(md, key, f, None, required=required)
@@ -621,7 +667,8 @@ def _load_arrays(c, path, doc):
 
         meshes.append(Mesh(name=md.get("name", f"mesh{i}"), vertices=arr("vertices"), triangles=arr("triangles"),
                            material_ids=arr("material_ids"), normals=arr("normals", False),
-                           smooth=arr("smooth", False)))
+                           smooth=arr("smooth", False), vertices_close=arr("vertices_close", False),
+                           normals_close=arr("normals_close", False)))
     return meshes, str(npz_path)
 
 
@@ -651,10 +698,12 @@ def save_scene(scene: Scene, path) -> Path:
         "lights": [_light_doc(light) for light in scene.lights],
         "background": list(scene.background), "render": scene.render, "meta": scene.meta, "meshes": [],
     }
+    if cam.to_world_close is not None:
+        doc["camera"]["to_world_close"] = np.asarray(cam.to_world_close).tolist()
     arrays = {}
     for i, mesh in enumerate(scene.meshes):
         md = {"name": mesh.name}
-        for key in ("vertices", "triangles", "material_ids", "normals", "smooth"):
+        for key in MESH_ARRAYS:
             value = getattr(mesh, key)
             if value is not None:
                 arrays[f"mesh{i}_{key}"] = np.asarray(value)
