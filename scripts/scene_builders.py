@@ -81,16 +81,25 @@ def add_camera(name="Camera", location=(0, -5, 1), rotation=(math.pi / 2, 0, 0),
 def animate_linear(ob, path, keys):
     """Keyframe ``ob.<path>`` at {frame: value} with linear interpolation (motion at
     constant velocity between the keys, constant outside them)."""
-    prefs = bpy.context.preferences.edit
-    before = prefs.keyframe_new_interpolation_type
-    prefs.keyframe_new_interpolation_type = "LINEAR"
-    try:
-        for frame, value in sorted(keys.items()):
-            setattr(ob, path, value)
-            ob.keyframe_insert(path, frame=frame)
-    finally:
-        prefs.keyframe_new_interpolation_type = before
+    for frame, value in sorted(keys.items()):
+        setattr(ob, path, value)
+        ob.keyframe_insert(path, frame=frame)
+    for fc in _fcurves(ob.animation_data.action):
+        if fc.data_path == path:
+            for kp in fc.keyframe_points:
+                kp.interpolation = "LINEAR"
+            fc.update()
     return ob
+
+
+def _fcurves(action):
+    """The F-curves of ``action``: Blender 4.4+ keeps them in the channel bags of its layered
+    action's strips (5.0 has no ``Action.fcurves``), older versions in ``action.fcurves``."""
+    legacy = getattr(action, "fcurves", None)
+    if legacy is not None and len(legacy):
+        return list(legacy)
+    return [fc for layer in getattr(action, "layers", ()) for strip in layer.strips
+            for bag in getattr(strip, "channelbags", ()) for fc in bag.fcurves]
 
 
 def add_light(name, kind, energy, location, rotation=(0, 0, 0), **kw):

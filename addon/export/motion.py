@@ -45,7 +45,7 @@ def shutter_frames(scene):
 
 def object_moves(ob) -> bool:
     """Whether Object > Motion Blur is on for ``ob`` (Cycles' per-object switch; on by default)."""
-    settings = getattr(ob, "cycles", None)
+    settings = getattr(getattr(ob, "original", ob), "cycles", None)     # the evaluated copy may lag
     return bool(getattr(settings, "use_motion_blur", True))
 
 
