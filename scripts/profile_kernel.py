@@ -111,7 +111,7 @@ def _next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, fro
 
 
 @njit(nogil=True, _nrt=False)          # as integrator.trace_path
-def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, ubuf, prof):
+def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, ubuf, lobes, prof):
     """integrator.trace_path with the parts timed into prof[y]."""
     tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info = (scene.tri_v, scene.tri_n, scene.tri_ng,
                                                                      scene.tri_i, scene.tri_eps, scene.node_bounds,
@@ -171,7 +171,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
         n_comp = int(mat[m, M_COUNT])
         if n_comp == 0:
             break
-        first = int(mat[m, M_FIRST])
+        comp, first = K.material_lobes(scene, m, tri, b0, b1, b2, lobes)
         k = depth + 1
         p, ngo, ns, front = K.shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i)
         fs, ft = orthonormal_basis(ns)
@@ -206,9 +206,10 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
             prof[y, P_NEE] += c1 - c0 - (prof[y, P_SHADOW] - s0)
             c0 = c1
         if outline:
-            L, extra = K.outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
+            L, extra = K.outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack, lobes)
             rays += extra
             outline = False
+            comp, first = K.material_lobes(scene, m, tri, b0, b1, b2, lobes)
             c1 = cycles()
             prof[y, P_OUTLINE] += c1 - c0
             c0 = c1
@@ -237,7 +238,7 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
         prof[y, P_SHADING] += cycles() - c0
     if outline:
         c0 = cycles()
-        L, extra = K.outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
+        L, extra = K.outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack, lobes)
         rays += extra
         if outline_nee:
             b1 = K._bounce_base(layout, 1)
@@ -248,7 +249,8 @@ def trace_path_profiled(x, y, idx, key, rec_row, scene, film, sampler, settings,
 
 
 @njit(nogil=True, parallel=True)
-def _rows_profiled(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs, _stacks_owner, _ubufs_owner, prof):
+def _rows_profiled(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs, lobes, _stacks_owner, _ubufs_owner,
+                   _lobes_owner, prof):
     accum = film.accum
     stats = film.stats
     ip, tu, tf = sampler.ip, sampler.tu, sampler.tf
@@ -256,6 +258,7 @@ def _rows_profiled(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs
     for y in prange(y0, y1):
         stack = stacks[y - y0]
         ubuf = ubufs[y - y0]
+        lobe_tab = lobes[y - y0]
         for x in range(width):
             c0 = cycles()
             key = randomization_key(ip, x, y)
@@ -267,7 +270,7 @@ def _rows_profiled(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs
                 idx = pixel_sample_index(ip, tu, tf, x, y, j)
                 prof[y, P_SAMPLER] += cycles() - t0
                 r, g, b, top, trunc, rays = trace_path_profiled(x, y, idx, key, -1, scene, film, sampler, settings,
-                                                                stack, ubuf, prof)
+                                                                stack, ubuf, lobe_tab, prof)
                 c0 = cycles()
                 stats[y, S_RAYS] += rays
                 stats[y, S_NONFINITE] += K._add_sample(accum, y, x, r, g, b)
@@ -282,8 +285,9 @@ def rows_profiled(y0, y1, j0, j1, scene, film, sampler, settings, prof):
     n_rows = max(0, y1 - y0)
     stacks = np.empty((n_rows, settings.stack_size), dtype=np.int64)
     ubufs = np.empty((n_rows, K.ubuf_size(settings.layout)), dtype=np.float64)
+    lobes = np.empty((n_rows, scene.comp.shape[0], scene.comp.shape[1]), dtype=np.float64)
     _rows_profiled(y0, y1, j0, j1, borrowed(scene), borrowed(film), borrowed(sampler), borrowed(settings),
-                   borrowed(stacks), borrowed(ubufs), stacks, ubufs, prof)
+                   borrowed(stacks), borrowed(ubufs), borrowed(lobes), stacks, ubufs, lobes, prof)
 
 
 def cycles_per_second():

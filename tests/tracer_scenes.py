@@ -108,3 +108,26 @@ def uv_sphere(radius, center, n_theta=12, n_phi=24, material=0, smooth=False, na
     verts = np.array(verts)
     normals = (verts - c) / radius if smooth else None
     return Mesh(name, verts, np.array(tris), np.full(len(tris), material, dtype=np.int64), normals=normals)
+
+
+def textured_quad_scene(texture, sky=1.0, size=32, component="diffuse", uv_scale=1.0, roughness_texture=None):
+    """The square [-1, 1]^2 of the plane z = 0, UVs (x + 1) / 2, (y + 1) / 2 times
+    ``uv_scale``, facing a pinhole camera at (0, 0, 2) whose frame it fills exactly,
+    under a uniform sky: the film is parallel to the quad, so a uniform point of
+    the film is a uniform (u, v) in [0, uv_scale]^2, and a diffuse quad of albedo
+    rho(u, v) shows rho(u, v) * sky there.  ``texture`` (a tracer Texture) gives the
+    component's colour."""
+    from tracer.scene.model import Texture  # noqa: F401  (the caller's type)
+    quad = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
+    mesh = quads_to_mesh("quad", [quad], 0)
+    corners = (np.asarray(quad, dtype=float)[:, :2] + 1.0) / 2.0 * uv_scale
+    mesh.uvs = corners[np.asarray(mesh.triangles)]
+    comp = Component(component, (0.5, 0.5, 0.5), color_texture=0 if texture is not None else None,
+                     roughness_texture=roughness_texture)
+    cam = Camera(to_world=look_at([0, 0, 2], [0, 0, 0], [0, 1, 0]), width=size, height=size,
+                 film_rect=(-0.5, 0.5, -0.5, 0.5))
+    textures = [] if texture is None else [texture]
+    if roughness_texture is not None and texture is None:
+        textures = []
+    return Scene(camera=cam, materials=[Material("quad", [comp])], meshes=[mesh], textures=textures,
+                 background=(sky,) * 3, source="<textured_quad>")

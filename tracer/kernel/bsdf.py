@@ -36,7 +36,13 @@ ROUGH_DIELECTRIC = 4
 # Columns of the component table (C, N_COMP_COLS) float64; C_RR..C_RB: a dielectric's
 # reflection tint (C_R..C_B tint its refraction).
 C_TYPE, C_R, C_G, C_B, C_WEIGHT, C_ALPHA, C_IOR, C_SCHLICK, C_RR, C_RG, C_RB = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10
-N_COMP_COLS = 11
+# Read by tracer.kernel.textures only (a material with textures): the texture driving the
+# lobe's colour and its roughness (-1: none), the lobe's kind before the smooth/rough
+# decision (KIND_*; a textured roughness decides it per hit), and 1 where a dielectric's
+# reflection tint follows its colour (no reflection_color).
+C_TEX_COLOR, C_TEX_ROUGH, C_KIND, C_REFL_FOLLOWS = 11, 12, 13, 14
+N_COMP_COLS = 15
+KIND_DIFFUSE, KIND_CONDUCTOR, KIND_DIELECTRIC = 0, 1, 2
 
 SMOOTH_ALPHA = 1e-3
 _JIT = dict(cache=True, nogil=True, inline="always")

@@ -56,8 +56,9 @@ from ..sampling.block import sample_block_inline
 from ..sampling.kernel import pixel_sample_index, randomization_key
 from .scene_arrays import (CAM_APERTURE, CAM_FILM_X0, CAM_FILM_X1, CAM_FILM_Y0, CAM_FILM_Y1, CAM_FOCUS, CAM_M00,
                            CAM_M01, CAM_M02, CAM_M03, CAM_M10, CAM_M11, CAM_M12, CAM_M13, CAM_M20, CAM_M21, CAM_M22,
-                           CAM_M23, M_CAMERA_VISIBLE, M_COUNT, M_EMIT, M_FIRST, M_TWO_SIDED, TI_LIGHT, TI_MATERIAL,
-                           TI_SMOOTH)
+                           CAM_M23, M_CAMERA_VISIBLE, M_COUNT, M_EMIT, M_FIRST, M_TEXTURED, M_TWO_SIDED, TI_LIGHT,
+                           TI_MATERIAL, TI_SMOOTH)
+from .textures import textured_lobes
 from .warps import sample_uniform_disk_concentric
 
 FLOAT32_MAX = float(np.finfo(np.float32).max)
@@ -311,6 +312,25 @@ def shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i):
 
 
 @njit(**_STEP)
+def material_lobes(scene, m, tri, b0, b1, b2, lobes):
+    """The lobe table and first row of material m at the hit (tri, b0, b1, b2):
+    the scene's table itself, or -- for a textured material (M_TEXTURED) -- the
+    thread's scratch table ``lobes`` holding the material's lobes with their
+    colours / roughnesses looked up at the hit's UV (tracer.kernel.textures)."""
+    first = int(scene.mat[m, M_FIRST])
+    if scene.mat[m, M_TEXTURED] == 0.0:
+        return scene.comp, first
+    u, v = _interpolate_uv(scene.tri_uv, tri, b0, b1, b2)
+    return textured_lobes(scene.comp, first, int(scene.mat[m, M_COUNT]), scene.tex, scene.texels, u, v, lobes), 0
+
+
+@njit(**_STEP)
+def _interpolate_uv(a, tri, b0, b1, b2):
+    """Barycentric interpolation of the corners' texture coordinates (T, 6) of ``tri``."""
+    return (b0 * a[tri, 0] + b1 * a[tri, 2] + b2 * a[tri, 4], b0 * a[tri, 1] + b1 * a[tri, 3] + b2 * a[tri, 5])
+
+
+@njit(**_STEP)
 def _lobe_totals(comp, first, n_comp):
     """Summed weight of a material's lobes, the number of non-delta ones, and
     whether one of those transmits (a rough dielectric: NEE samples lights on
@@ -422,7 +442,7 @@ def next_event(layout, power, root, ubuf, tri, p, ngo, eps, fs, ft, ns, wo, fron
 # ---------------------------------------------------------------- pixels on an emitter's outline
 
 @njit(cache=True, nogil=True, _nrt=False)
-def outline_direct_light(L0, with_nee, scene, film, layout, opts, ubuf, x, y, stack):
+def outline_direct_light(L0, with_nee, scene, film, layout, opts, ubuf, x, y, stack, lobes):
     """The mean over n positions in pixel (x, y) of the light a path finds
     before its first bounce: the emission its camera ray sees and (``with_nee``)
     the light sampled at its first vertex (next-event estimation, MIS-weighted).
@@ -435,7 +455,7 @@ def outline_direct_light(L0, with_nee, scene, film, layout, opts, ubuf, x, y, st
     outline crosses (:mod:`tracer.kernel.emitter_edges`), where that light is a step
     across the pixel.  n and the lattice's generator g are the settings'
     ``O_OUTLINE_SAMPLES`` and ``O_OUTLINE_LATTICE``.  Returns (mean RGB, rays
-    traced)."""
+    traced).  ``lobes``: the thread's scratch lobe table (material_lobes)."""
     n = opts[O_OUTLINE_SAMPLES]
     g = opts[O_OUTLINE_LATTICE]
     power = opts[O_POWER] != 0
@@ -468,16 +488,16 @@ def outline_direct_light(L0, with_nee, scene, film, layout, opts, ubuf, x, y, st
             m = tri_i[tri, TI_MATERIAL]
             n_comp = int(mat[m, M_COUNT])
             if n_comp > 0:
-                first = int(mat[m, M_FIRST])
+                tab, first = material_lobes(scene, m, tri, b0, b1, b2, lobes)
                 p, ngo, ns, front = shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i)
                 fs, ft = orthonormal_basis(ns)
                 wo = to_local((-d[0], -d[1], -d[2]), fs, ft, ns)
-                w_total, n_smooth, transmits = _lobe_totals(comp, first, n_comp)
+                w_total, n_smooth, transmits = _lobe_totals(tab, first, n_comp)
                 if wo[2] > 0.0 and n_smooth > 0:
                     e, shadow_rays, _sel = next_event(layout, power, root, ub, tri, p, ngo, tri_eps[tri], fs, ft, ns,
                                                       wo, front, transmits, first, n_comp, w_total, e,
                                                       (1.0, 1.0, 1.0), tri_v, tri_ng, tri_eps, node_bounds, node_info,
-                                                      comp, lights, light_cdf, stack)
+                                                      tab, lights, light_cdf, stack)
                     rays += shadow_rays
         er += e[0]
         eg += e[1]
@@ -530,10 +550,12 @@ def russian_roulette(beta, u, k, cap_depth, threshold):
 # nothing, and the increments and decrements of every array handed to an inlined step
 # (atomics, and barriers to the optimizer) made the loop 1.4-1.6x slower.
 @njit(cache=True, nogil=True, _nrt=False)
-def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, ubuf):
+def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, ubuf, lobes):
     """Radiance of one camera path.  ``key`` is the pixel's randomization key
     (computed once per pixel); ``rec_row`` >= 0: record the values drawn in
-    that row of ``film.rec``.  Returns (r, g, b, dims_used, truncated, rays)."""
+    that row of ``film.rec``; ``lobes``: the thread's scratch lobe table (for
+    textured materials, :func:`material_lobes`).  Returns (r, g, b, dims_used,
+    truncated, rays)."""
     # The structs are unpacked once per path; the inlined steps take the arrays they read.
     tri_v, tri_n, tri_ng, tri_i, tri_eps, node_bounds, node_info = (scene.tri_v, scene.tri_n, scene.tri_ng,
                                                                      scene.tri_i, scene.tri_eps, scene.node_bounds,
@@ -587,7 +609,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         n_comp = int(mat[m, M_COUNT])
         if n_comp == 0:
             break
-        first = int(mat[m, M_FIRST])
+        tab, first = material_lobes(scene, m, tri, b0, b1, b2, lobes)
         k = depth + 1
         p, ngo, ns, front = shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i)
         fs, ft = orthonormal_basis(ns)
@@ -595,7 +617,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         if wo[2] <= 0.0:
             break
         eps = tri_eps[tri]
-        w_total, n_smooth, transmits = _lobe_totals(comp, first, n_comp)
+        w_total, n_smooth, transmits = _lobe_totals(tab, first, n_comp)
         base = _bounce_base(layout, k)
         count = layout[LY_BLOCK] + (1 if _roulette_at(layout, k) else 0)
         if k <= PREFETCH_BOUNCES:
@@ -609,13 +631,14 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
         if nee and n_lights > 0 and n_smooth > 0:
             L, shadow_rays, sel_total = next_event(layout, power, root, ub, tri, p, ngo, eps, fs, ft, ns, wo, front,
                                                    transmits, first, n_comp, w_total, L, beta, tri_v, tri_ng, tri_eps,
-                                                   node_bounds, node_info, comp, lights, light_cdf, stack)
+                                                   node_bounds, node_info, tab, lights, light_cdf, stack)
             rays += shadow_rays
         if outline:
-            L, extra = outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
+            L, extra = outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack, lobes)
             rays += extra
             outline = False
-        ok, wi, wgt, pdf, delta = sample_bsdf(comp, layout, ub, first, n_comp, w_total, wo, front, fs, ft, ns, ngo)
+            tab, first = material_lobes(scene, m, tri, b0, b1, b2, lobes)     # the scratch table was reused
+        ok, wi, wgt, pdf, delta = sample_bsdf(tab, layout, ub, first, n_comp, w_total, wo, front, fs, ft, ns, ngo)
         if not ok:
             break
         if not delta:
@@ -636,7 +659,7 @@ def trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings, stack, u
     if outline:
         # The path ended at its camera ray (L: what that ray saw); the prefetched camera
         # and first-bounce values are still in ubuf.
-        L, extra = outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack)
+        L, extra = outline_direct_light(L, outline_nee, scene, film, layout, opts, ubuf, x, y, stack, lobes)
         rays += extra
         if outline_nee:
             b1 = _bounce_base(layout, 1)
@@ -676,9 +699,11 @@ def render_rows(y0, y1, j0, j1, scene, film, sampler, settings, workers):
     stacks = np.empty((n_workers, _padded(settings.stack_size)), dtype=np.int64)
     # A buffer holds the prefetched sample values or a later bounce's block.
     ubufs = np.empty((n_workers, _padded(ubuf_size(settings.layout))), dtype=np.float64)
-    # stacks and ubufs are passed as well so that they live until the call returns.
+    # A scratch lobe table per worker: a textured material's lobes at the hit (material_lobes).
+    lobes = np.empty((n_workers, scene.comp.shape[0], scene.comp.shape[1]), dtype=np.float64)
+    # stacks, ubufs and lobes are passed as well so that they live until the call returns.
     _render_rows(y0, y1, j0, j1, borrowed(scene), borrowed(film), borrowed(sampler), borrowed(settings),
-                 borrowed(stacks), borrowed(ubufs), n_workers, stacks, ubufs)
+                 borrowed(stacks), borrowed(ubufs), borrowed(lobes), n_workers, stacks, ubufs, lobes)
 
 
 @njit(cache=True, nogil=True)
@@ -688,8 +713,8 @@ def _padded(n):
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def _render_rows(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs, n_workers, _stacks_owner,
-                 _ubufs_owner):
+def _render_rows(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs, lobes, n_workers, _stacks_owner,
+                 _ubufs_owner, _lobes_owner):
     """Add samples j0..j1-1 of every pixel in rows y0..y1-1 to ``film.accum``
     (H, W, N_ACCUM), or (H, W, N_ACCUM_MOMENTS) to add the squared values to the
     A_SUM_SQ channels as well.
@@ -719,6 +744,7 @@ def _render_rows(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs, 
         for y in range(y0 + w, y1, n_workers):
             stack = stacks[w]
             ubuf = ubufs[w]
+            lobe_tab = lobes[w]
             # The row's counters are summed here and written once: rows next to each other
             # are on different threads, and their stats rows share a cache line.
             rays_sum = 0
@@ -733,7 +759,7 @@ def _render_rows(y0, y1, j0, j1, scene, film, sampler, settings, stacks, ubufs, 
                     idx = pixel_sample_index(ip, tu, tf, x, y, j)
                     rec_row = j if recording and j < n_rec else -1
                     r, g, b, top, trunc, rays = trace_path(x, y, idx, key, rec_row, scene, film, sampler, settings,
-                                                           stack, ubuf)
+                                                           stack, ubuf, lobe_tab)
                     rays_sum += rays
                     truncated += trunc
                     dims = max(dims, top)

@@ -63,6 +63,9 @@ class SceneArgs(NamedTuple):
     node_info: np.ndarray
     mat: np.ndarray          # (M, N_MAT_COLS) M_* columns
     comp: np.ndarray         # (C, N_COMP_COLS) C_* columns
+    tri_uv: np.ndarray       # (T, 6) texture coordinates per corner (read for textured materials only)
+    tex: np.ndarray          # (K, N_TEX_COLS) T_* columns (tracer.kernel.textures)
+    texels: np.ndarray       # (N, 3) float32 linear RGB texels
     lights: np.ndarray       # (L, N_LIGHT_COLS) L_* columns
     light_cdf: np.ndarray    # (L + 1,)
     hittable: np.ndarray     # (S,) int64: lights rays can hit

@@ -8,8 +8,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bsdf import (C_ALPHA, C_B, C_IOR, C_R, C_RB, C_RR, C_SCHLICK, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX,
-                   MIRROR, N_COMP_COLS, ROUGH_DIELECTRIC, SMOOTH_ALPHA)
+from .bsdf import (C_ALPHA, C_B, C_IOR, C_KIND, C_R, C_RB, C_REFL_FOLLOWS, C_RR, C_SCHLICK, C_TEX_COLOR,
+                   C_TEX_ROUGH, C_TYPE, C_WEIGHT, DIELECTRIC, DIFFUSE, GGX, KIND_CONDUCTOR, KIND_DIELECTRIC,
+                   KIND_DIFFUSE, MIRROR, N_COMP_COLS, ROUGH_DIELECTRIC, SMOOTH_ALPHA)
+from .textures import (EXTENSIONS, INTERPOLATIONS, N_TEX_COLS, T_COLOR1, T_COLOR2, T_EXT, T_HEIGHT, T_INTERP,
+                       T_OFFSET, T_SCALE, T_TYPE, T_WIDTH, TEX_CHECKER, TEX_IMAGE)
 from ..geometry.bvh import WIDE_INFO, build_bvh, offset_tree
 from .emitter_edges import emitter_edge_pixels, outline_edges
 from ..geometry.slab4 import ROW
@@ -21,9 +24,10 @@ from .lights import (L_AREA, L_CAMERA_VISIBLE, L_COS_MAX, L_DIR, L_EDGE_Y, L_LEN
                      L_TWO_SIDED, L_TYPE, LIGHT_POINT, LIGHT_RECT, LIGHT_SPOT, LIGHT_SUN, LIGHT_TRIANGLE,
                      N_LIGHT_COLS)
 
-# Columns of the material table (M, 8).
-M_EMIT, M_TWO_SIDED, M_FIRST, M_COUNT, M_LIGHT_OBJECT, M_CAMERA_VISIBLE = 0, 3, 4, 5, 6, 7
-N_MAT_COLS = 8
+# Columns of the material table (M, 9); M_TEXTURED: 1 where a lobe reads a texture
+# (the kernel then looks its colour / roughness up at the hit, tracer.kernel.textures).
+M_EMIT, M_TWO_SIDED, M_FIRST, M_COUNT, M_LIGHT_OBJECT, M_CAMERA_VISIBLE, M_TEXTURED = 0, 3, 4, 5, 6, 7, 8
+N_MAT_COLS = 9
 
 # Columns of the triangle integer table tri_i (T, 3).
 TI_MATERIAL, TI_SMOOTH, TI_LIGHT = 0, 1, 2      # material index, 1: interpolate tri_n, light index (-1)
@@ -124,6 +128,7 @@ def _rectangle_pairs(tri_v, tri_ng, tri_mat, emissive):
 
 
 _LOBE_CODE = {"diffuse": DIFFUSE, "conductor": GGX, "dielectric": DIELECTRIC}
+_LOBE_KIND = {"diffuse": KIND_DIFFUSE, "conductor": KIND_CONDUCTOR, "dielectric": KIND_DIELECTRIC}
 
 
 @dataclass
@@ -141,6 +146,10 @@ class SceneArrays:
     light_root: int          # root node of the light objects' tree (-1: none)
     mat: np.ndarray          # (M, N_MAT_COLS) M_* columns
     comp: np.ndarray         # (C, N_COMP_COLS) C_* columns
+    tri_uv: np.ndarray       # (T, 6) texture coordinates per corner (u0 v0 u1 v1 u2 v2); (1, 6) without textures
+    tex: np.ndarray          # (K, N_TEX_COLS) T_* columns (tracer.kernel.textures); (1, N_TEX_COLS) without
+    texels: np.ndarray       # (N, 3) float32 texels of all image textures, rows from T_OFFSET
+    max_lobes: int           # most lobes of a textured material (the per-thread lobe table's rows; 0: none)
     lights: np.ndarray       # (L, N_LIGHT_COLS)
     light_cdf: np.ndarray    # (L + 1,)
     hittable: np.ndarray     # (S,) int64: lights rays can hit (suns with an angle, point/spot with a radius)
@@ -250,13 +259,16 @@ def _emitter_pixels(camera, cam, tri_v, tri_ng, tri_mat, emissive, mat, lights, 
 def flatten_scene(scene) -> SceneArrays:
     """Build the kernel arrays for a validated scene."""
     # ---- triangles
-    vs, ns, mids, smooth_flags = [], [], [], []
+    vs, ns, mids, smooth_flags, uvs = [], [], [], [], []
+    textured = [any(k.weight > 0 and (k.color_texture is not None or k.roughness_texture is not None)
+                    for k in m.components) for m in scene.materials]
     for mesh in scene.meshes:
         if len(mesh.triangles) == 0:
             continue
         v = np.asarray(mesh.vertices, dtype=np.float64)
         t = np.asarray(mesh.triangles, dtype=np.int64)
         vs.append(v[t].reshape(-1, 9))
+        uvs.append(np.zeros((len(t), 6)) if mesh.uvs is None else np.asarray(mesh.uvs, np.float64).reshape(-1, 6))
         if mesh.normals is not None:
             ns.append(np.asarray(mesh.normals, dtype=np.float64)[t].reshape(-1, 9))
             sm = np.ones(len(t), dtype=bool) if mesh.smooth is None else np.asarray(mesh.smooth, dtype=bool)
@@ -282,6 +294,7 @@ def flatten_scene(scene) -> SceneArrays:
     tri_n = np.ascontiguousarray(tri_n[order])
     tri_mat = tri_mat[order]
     tri_smooth = tri_smooth[order]
+    tri_uv = np.ascontiguousarray(np.concatenate(uvs)[order]) if any(textured) and uvs else np.zeros((1, 6))
     p0, p1, p2 = tri_v[:, 0:3], tri_v[:, 3:6], tri_v[:, 6:9]
     cross = np.cross(p1 - p0, p2 - p0)
     area2 = np.linalg.norm(cross, axis=1)
@@ -299,6 +312,7 @@ def flatten_scene(scene) -> SceneArrays:
         mat[i, M_TWO_SIDED] = 1.0 if m.emission_two_sided else 0.0
         mat[i, M_LIGHT_OBJECT] = 1.0 if m.light_object else 0.0
         mat[i, M_CAMERA_VISIBLE] = 1.0 if m.camera_visible else 0.0
+        mat[i, M_TEXTURED] = 1.0 if textured[i] else 0.0
         mat[i, M_FIRST] = len(comps)
         active = [c for c in m.components if c.weight > 0]
         mat[i, M_COUNT] = len(active)
@@ -321,8 +335,18 @@ def flatten_scene(scene) -> SceneArrays:
             row[C_ALPHA] = alpha
             row[C_IOR] = c.ior
             row[C_SCHLICK] = 1.0 if c.fresnel == "schlick" else 0.0
+            row[C_TEX_COLOR] = -1 if c.color_texture is None else c.color_texture
+            row[C_TEX_ROUGH] = -1 if c.roughness_texture is None else c.roughness_texture
+            row[C_KIND] = _LOBE_KIND[c.type]
+            row[C_REFL_FOLLOWS] = 1.0 if c.reflection_color is None else 0.0
+            # A textured roughness may be rough anywhere: a dielectric's lobe then draws the
+            # component number for its reflect/refract choice.
+            if c.type == "dielectric" and c.roughness_texture is not None and c.ior != 1.0:
+                has_rough_dielectric = True
             comps.append(row)
     comp = np.array(comps) if comps else np.zeros((1, N_COMP_COLS))
+    max_lobes = max([int(mat[i, M_COUNT]) for i in range(len(mat)) if textured[i]], default=0)
+    tex, texels = texture_table(scene.textures)
 
     # ---- scene extent (for the sun's selection weight)
     if len(tri_v):
@@ -439,10 +463,35 @@ def flatten_scene(scene) -> SceneArrays:
     return SceneArrays(tri_v=tri_v, tri_n=tri_n, tri_ng=np.ascontiguousarray(tri_ng), tri_i=tri_i,
                        tri_eps=tri_eps, tri_area=tri_area, node_bounds=node_bounds, node_info=node_info,
                        root=root, light_root=light_root,
-                       bvh_stack_size=int(stack_size), mat=mat, comp=comp, lights=lights, light_cdf=cdf,
+                       bvh_stack_size=int(stack_size), mat=mat, comp=comp, tri_uv=tri_uv, tex=tex, texels=texels,
+                       max_lobes=max_lobes, lights=lights, light_cdf=cdf,
                        hittable=np.array(hittable, dtype=np.int64),
                        background=np.array(scene.background, dtype=np.float64),
                        cam=cam, emitter_px=emitter_px, width=c.width, height=c.height, has_mixtures=has_mixtures,
                        has_rough_dielectric=has_rough_dielectric,
                        has_lens=c.aperture_radius > 0.0, has_shutter=c.shutter is not None,
                        has_area_lights=has_area, scene_radius=radius)
+
+
+def texture_table(textures):
+    """The texture table (K, N_TEX_COLS) and the texels of all image textures, one
+    (N, 3) float32 array (each image's rows follow at its T_OFFSET); one row of
+    zeros and one texel where the scene has no textures (the kernel reads neither)."""
+    tex = np.zeros((max(1, len(textures)), N_TEX_COLS))
+    blocks, offset = [], 0
+    for k, t in enumerate(textures):
+        if t.type == "checker":
+            tex[k, T_TYPE] = TEX_CHECKER
+            tex[k, T_COLOR1:T_COLOR1 + 3] = t.color1
+            tex[k, T_COLOR2:T_COLOR2 + 3] = t.color2
+            tex[k, T_SCALE] = t.scale
+            continue
+        h, w = t.texels.shape[:2]
+        tex[k, T_TYPE] = TEX_IMAGE
+        tex[k, T_WIDTH], tex[k, T_HEIGHT], tex[k, T_OFFSET] = w, h, offset
+        tex[k, T_INTERP] = INTERPOLATIONS[t.interpolation]
+        tex[k, T_EXT] = EXTENSIONS[t.extension]
+        blocks.append(np.asarray(t.texels, dtype=np.float32).reshape(-1, 3))
+        offset += h * w
+    texels = np.ascontiguousarray(np.concatenate(blocks)) if blocks else np.zeros((1, 3), np.float32)
+    return tex, texels

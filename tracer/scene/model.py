@@ -15,6 +15,9 @@ SCENE_FORMAT = "sampling-lab-scene"
 SCENE_VERSION = 1
 
 COMPONENT_TYPES = ("diffuse", "conductor", "dielectric")
+TEXTURE_TYPES = ("image", "checker")
+INTERPOLATIONS = ("closest", "linear", "cubic")
+EXTENSIONS = ("repeat", "extend", "clip", "mirror")
 LIGHT_TYPES = ("point", "spot", "directional")
 
 
@@ -57,6 +60,10 @@ class Component:
                        Glass BSDF; alpha < 1e-3 is smooth).
     ``weight`` is the lobe's mixing weight (weights of a material sum to <= 1).
     ``roughness`` left out (None) is the type's default, :func:`default_roughness`.
+    ``color_texture`` / ``roughness_texture``: index of a scene texture that gives
+    the colour (and a dielectric's reflection tint, unless ``reflection_color`` is
+    given) or the roughness (the texture's Rec. 709 luminance) at each hit, looked
+    up at the mesh's UVs and clamped to [0, 1]; None: the constant.
     """
 
     type: str
@@ -66,6 +73,8 @@ class Component:
     ior: float = 1.5
     fresnel: str = "none"
     reflection_color: Optional[tuple] = None   # dielectric only; None: ``color``
+    color_texture: Optional[int] = None        # index into Scene.textures
+    roughness_texture: Optional[int] = None
 
     def __post_init__(self):
         if self.roughness is None:
@@ -76,6 +85,30 @@ def default_roughness(component_type) -> float:
     """Roughness of a component that does not give one: 0.5 for a conductor (Blender's
     Glossy BSDF), 0 (smooth) for a dielectric (and a diffuse lobe, which has none)."""
     return 0.5 if component_type == "conductor" else 0.0
+
+
+@dataclass
+class Texture:
+    """A texture a component's colour or roughness can be bound to.
+
+    type "image":   ``texels`` (H, W, 3) linear RGB (colour space already
+                    applied), row 0 the bottom row (Blender's order); (u, v) maps
+                    to the pixel-space point (u W, v H).  ``interpolation``
+                    closest / linear / cubic (uniform cubic B-spline), ``extension``
+                    repeat / extend / clip (transparent black outside) / mirror,
+                    as Cycles' Image Texture node.
+    type "checker": Cycles' Checker Texture at (u, v, 0) times ``scale``:
+                    ``color1`` where the cells' parities of u and v differ.
+    """
+
+    type: str
+    name: str = ""
+    texels: Optional[np.ndarray] = None
+    interpolation: str = "linear"
+    extension: str = "repeat"
+    color1: tuple = (0.8, 0.8, 0.8)
+    color2: tuple = (0.2, 0.2, 0.2)
+    scale: float = 5.0
 
 
 @dataclass
@@ -95,7 +128,9 @@ class Material:
 class Mesh:
     """Triangles in world space.  ``normals`` (V, 3) are per-vertex shading
     normals; ``smooth`` (T,) says which triangles use them (default all when
-    normals are given).  ``material_ids`` (T,) index the scene's materials."""
+    normals are given).  ``material_ids`` (T,) index the scene's materials.
+    ``uvs`` (T, 3, 2): the texture coordinates of each triangle's corners (a
+    mesh whose materials use textures needs them)."""
 
     name: str
     vertices: np.ndarray                 # (V, 3) float
@@ -103,6 +138,7 @@ class Mesh:
     material_ids: np.ndarray             # (T,) int
     normals: Optional[np.ndarray] = None
     smooth: Optional[np.ndarray] = None
+    uvs: Optional[np.ndarray] = None     # (T, 3, 2) texture coordinates per triangle corner
 
 
 @dataclass
@@ -143,6 +179,7 @@ class Scene:
     materials: list = field(default_factory=list)    # list[Material]
     meshes: list = field(default_factory=list)       # list[Mesh]
     lights: list = field(default_factory=list)       # list[Light]
+    textures: list = field(default_factory=list)     # list[Texture]
     background: tuple = (0.0, 0.0, 0.0)              # constant radiance of the environment
     render: dict = field(default_factory=dict)       # default render settings (spp, sampler, ...)
     meta: dict = field(default_factory=dict)         # free-form: source, exporter warnings, ...

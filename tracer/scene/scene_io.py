@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .model import (COMPONENT_TYPES, LIGHT_TYPES, SCENE_FORMAT, SCENE_VERSION, Camera, Component, Light, Material,
-                    Mesh, Scene, default_roughness)
+from .model import (COMPONENT_TYPES, EXTENSIONS, INTERPOLATIONS, LIGHT_TYPES, SCENE_FORMAT, SCENE_VERSION,
+                    TEXTURE_TYPES, Camera, Component, Light, Material, Mesh, Scene, Texture, default_roughness)
 
 
 # Largest radiance-like input (emission, background, light intensity and irradiance, and the
@@ -55,7 +55,14 @@ def printable(path):
 
 # Fields of each object of a scene file (docs/scene-format.md); anything else is refused.
 TOP_FIELDS = {"format", "version", "arrays", "camera", "materials", "lights", "background", "render", "meta",
-              "meshes"}
+              "meshes", "textures"}
+COMPONENT_FIELDS = {"type", "color", "weight", "roughness", "ior", "fresnel", "reflection_color", "color_texture",
+                    "roughness_texture"}
+MESH_FIELDS = {"name", "vertices", "triangles", "material_ids", "normals", "smooth", "uvs"}
+TEXTURE_FIELDS = {"image": {"type", "name", "texels", "interpolation", "extension"},
+                  "checker": {"type", "name", "color1", "color2", "scale"}}
+# Largest image texture side (texels): Blender's own limit is 65536 as well.
+MAX_TEXTURE_SIDE = 65536
 CAMERA_FIELDS = {"to_world", "resolution", "film_rect", "aperture_radius", "focus_distance", "shutter"}
 RENDER_FIELDS = {"sampler", "randomize", "mapping", "spp", "seed", "integrator", "max_depth", "rr_start_depth",
                  "rr_threshold", "mis", "outline_samples", "threads", "sampler_module", "sampler_options"}
@@ -142,13 +149,18 @@ def validate_scene(scene: Scene) -> Scene:
     _validate_camera(c, scene.camera)
     if not scene.materials:
         c.fail("materials", "at least one material is required")
+    if not isinstance(scene.textures, (list, tuple)):
+        c.fail("textures", "expected a list")
+    ac = _Checker(scene.arrays_source or scene.source)
+    for i, tex in enumerate(scene.textures):
+        _validate_texture(c, ac, tex, f"textures[{i}]")
     names = set()
     for i, m in enumerate(scene.materials):
-        _validate_material(c, m, f"materials[{i}]")
+        _validate_material(c, m, f"materials[{i}]", len(scene.textures))
         names.add(m.name)
-    ac = _Checker(scene.arrays_source or scene.source)
+    textured = [uses_textures(m) for m in scene.materials]
     for i, mesh in enumerate(scene.meshes):
-        _validate_mesh(ac, mesh, f"meshes[{i}]", len(scene.materials), scene.warnings)
+        _validate_mesh(ac, mesh, f"meshes[{i}]", scene.materials, textured, scene.warnings)
     for i, light in enumerate(scene.lights):
         _validate_light(c, light, f"lights[{i}]")
     scene.background = _radiance(c, scene.background, "background")
@@ -248,7 +260,69 @@ def _validate_camera(c, cam):
         cam.shutter = s
 
 
-def _validate_material(c, m, field):
+def uses_textures(material) -> bool:
+    """Whether one of the material's components is bound to a texture."""
+    return any(k.color_texture is not None or k.roughness_texture is not None for k in material.components)
+
+
+def _validate_texture(c, ac, tex, field):
+    """A :class:`Texture`: its type and fields; an image's texels (ac: the arrays'
+    checker) become a C-contiguous float32 (H, W, 3) array."""
+    if not isinstance(tex, Texture):
+        c.fail(field, "not a texture")
+    if tex.type not in TEXTURE_TYPES:
+        c.fail(f"{field}.type", f"unknown texture type {quoted(tex.type)}; valid: {', '.join(TEXTURE_TYPES)}")
+    if not isinstance(tex.name, str):
+        c.fail(f"{field}.name", f"expected a string, got {quoted(tex.name)}")
+    if tex.type == "checker":
+        tex.color1 = c.vector(tex.color1, f"{field}.color1", lo=0.0, hi=1.0)
+        tex.color2 = c.vector(tex.color2, f"{field}.color2", lo=0.0, hi=1.0)
+        tex.scale = c.number(tex.scale, f"{field}.scale", lo=-1e6, hi=1e6)
+        return
+    if tex.interpolation not in INTERPOLATIONS:
+        c.fail(f"{field}.interpolation", f"unknown interpolation {quoted(tex.interpolation)}; valid: "
+                                         f"{', '.join(INTERPOLATIONS)}")
+    if tex.extension not in EXTENSIONS:
+        c.fail(f"{field}.extension", f"unknown extension {quoted(tex.extension)}; valid: {', '.join(EXTENSIONS)}")
+    if tex.texels is None:
+        c.fail(f"{field}.texels", "missing: an image texture needs its texels (H, W, 3)")
+    t = ac.array(np.asarray(tex.texels), f"{field}.texels", (-1, -1, 3), "f")
+    if not (1 <= t.shape[0] <= MAX_TEXTURE_SIDE and 1 <= t.shape[1] <= MAX_TEXTURE_SIDE):
+        ac.fail(f"{field}.texels", f"image of {t.shape[1]} x {t.shape[0]} texels: each side must be 1 to "
+                                   f"{MAX_TEXTURE_SIDE}")
+    if np.abs(t).max() > MAX_RADIANCE:
+        ac.fail(f"{field}.texels", f"a value beyond +-{MAX_RADIANCE:g}")
+    tex.texels = np.ascontiguousarray(t, dtype=np.float32)
+
+
+def _texture_index(c, value, field, n_textures):
+    """A component's texture binding: None or an index into the scene's textures."""
+    if value is None:
+        return None
+    if n_textures == 0:
+        c.fail(field, f"refers to texture {quoted(value)}, but the scene has no textures")
+    return c.number(value, field, lo=0, hi=n_textures - 1, integer=True)
+
+
+def _validate_uvs(c, mesh, field, textured, materials):
+    """The mesh's per-corner UVs (T, 3, 2): finite; required where a triangle's
+    material uses a texture."""
+    t = len(mesh.triangles)
+    if mesh.uvs is None:
+        used = [i for i in np.unique(mesh.material_ids) if textured[int(i)]] if t else []
+        if used:
+            c.fail(f"{field}.uvs", f"missing: material {materials[int(used[0])].name!r} uses a texture, so "
+                                   f"the mesh needs texture coordinates (T, 3, 2)")
+        return None
+    uv = c.array(np.asarray(mesh.uvs), f"{field}.uvs", (-1, 3, 2), "f")
+    if len(uv) != t:
+        c.fail(f"{field}.uvs", f"expected {t} triangles' corners (T, 3, 2), got shape {uv.shape}")
+    if uv.size and np.abs(uv).max() > MAX_COORDINATE:
+        c.fail(f"{field}.uvs", f"a value beyond +-{MAX_COORDINATE:g}")
+    return uv
+
+
+def _validate_material(c, m, field, n_textures=0):
     if not isinstance(m, Material):
         c.fail(field, "not a material")
     if not isinstance(m.name, str):
@@ -283,12 +357,17 @@ def _validate_material(c, m, field):
             comp.reflection_color = c.vector(comp.reflection_color, f"{f}.reflection_color", lo=0.0, hi=1.0)
         if comp.fresnel not in ("none", "schlick"):
             c.fail(f"{f}.fresnel", f"unknown fresnel {comp.fresnel!r}; valid: none, schlick")
+        comp.color_texture = _texture_index(c, comp.color_texture, f"{f}.color_texture", n_textures)
+        comp.roughness_texture = _texture_index(c, comp.roughness_texture, f"{f}.roughness_texture", n_textures)
+        if comp.roughness_texture is not None and comp.type == "diffuse":
+            c.fail(f"{f}.roughness_texture", "a diffuse component has no roughness")
         total += comp.weight
     if total > 1.0 + 1e-6:
         c.fail(f"{field}.components", f"weights sum to {total:g} > 1 (energy would be created)")
 
 
-def _validate_mesh(c, mesh, field, n_materials, warnings):
+def _validate_mesh(c, mesh, field, materials, textured, warnings):
+    n_materials = len(materials)
     if not isinstance(mesh, Mesh):
         c.fail(field, "not a mesh")
     v = c.array(np.asarray(mesh.vertices), f"{field}.vertices", (-1, 3), "f")
@@ -322,6 +401,8 @@ def _validate_mesh(c, mesh, field, n_materials, warnings):
         if smooth.shape != (len(t),) or smooth.dtype.kind not in "bui":
             c.fail(f"{field}.smooth", f"expected {len(t)} booleans, got shape {smooth.shape}")
         smooth = smooth.astype(bool)
+    mesh.triangles, mesh.material_ids = t, mid
+    uvs = _validate_uvs(c, mesh, field, textured, materials)
     # Drop zero-area / degenerate triangles (they cannot be hit and would give infinite light pdfs).
     if len(t):
         keep = ~degenerate_triangles(v[t[:, 0]], v[t[:, 1]], v[t[:, 2]])
@@ -332,8 +413,10 @@ def _validate_mesh(c, mesh, field, n_materials, warnings):
             t, mid = t[keep], mid[keep]
             if smooth is not None:
                 smooth = smooth[keep]
+            if uvs is not None:
+                uvs = uvs[keep]
     mesh.vertices, mesh.triangles, mesh.material_ids = v, t, mid
-    mesh.normals, mesh.smooth = n, smooth
+    mesh.normals, mesh.smooth, mesh.uvs = n, smooth, uvs
 
 
 def degenerate_triangles(p0, p1, p2):
@@ -455,7 +538,7 @@ def load_scene(path) -> Scene:
         components = []
         for j, cd in enumerate(comps):
             cf = f"{f}.components[{j}]"
-            _no_unknown(c, cd, cf, {"type", "color", "weight", "roughness", "ior", "fresnel", "reflection_color"})
+            _no_unknown(c, cd, cf, COMPONENT_FIELDS)
             ctype = c.get(cd, "type", cf)
             components.append(Component(
                 type=ctype, color=c.get(cd, "color", cf, (0.8, 0.8, 0.8), required=False),
@@ -463,7 +546,9 @@ def load_scene(path) -> Scene:
                 roughness=c.get(cd, "roughness", cf, default_roughness(ctype), required=False),
                 ior=c.get(cd, "ior", cf, 1.5, required=False),
                 fresnel=c.get(cd, "fresnel", cf, "none", required=False),
-                reflection_color=c.get(cd, "reflection_color", cf, None, required=False)))
+                reflection_color=c.get(cd, "reflection_color", cf, None, required=False),
+                color_texture=c.get(cd, "color_texture", cf, None, required=False),
+                roughness_texture=c.get(cd, "roughness_texture", cf, None, required=False)))
         _no_unknown(c, m, f, {"name", "components", "emission", "emission_two_sided", "light_object",
                               "camera_visible"})
         materials.append(Material(name=c.get(m, "name", f, f"material{i}", required=False),
@@ -493,8 +578,9 @@ def load_scene(path) -> Scene:
         kw = {k: ld[k] for k in ld if k != "type"}
         lights.append(Light(type=kind, **kw))
 
-    meshes, arrays_source = _load_arrays(c, path, doc)
+    meshes, textures, arrays_source = _load_arrays(c, path, doc)
     scene = Scene(arrays_source=arrays_source, camera=camera, materials=materials, meshes=meshes, lights=lights,
+                  textures=textures,
                   background=c.get(doc, "background", "", (0.0, 0.0, 0.0), required=False),
                   render=c.get(doc, "render", "", {}, required=False) or {},
                   meta=c.get(doc, "meta", "", {}, required=False) or {}, source=source)
@@ -577,23 +663,45 @@ def _not_a_zip(path):
         return True
 
 
+def _texture_docs(c, doc):
+    """The ``textures`` list of a scene file, each entry's fields checked against its type."""
+    docs = c.get(doc, "textures", "", [], required=False)
+    if docs is None:
+        docs = []
+    if not isinstance(docs, list):
+        c.fail("textures", f"expected a list, got {quoted(docs)}")
+    for i, td in enumerate(docs):
+        kind = c.get(td, "type", f"textures[{i}]")
+        if kind not in TEXTURE_FIELDS:
+            c.fail(f"textures[{i}].type", f"unknown texture type {quoted(kind)}; valid: {', '.join(TEXTURE_TYPES)}")
+        _no_unknown(c, td, f"textures[{i}]", TEXTURE_FIELDS[kind])
+    return docs
+
+
 def _load_arrays(c, path, doc):
+    """The meshes and the textures of a scene file, with their arrays from its .npz."""
     arrays_name = c.get(doc, "arrays", "", None, required=False)
     mesh_docs = c.get(doc, "meshes", "", [], required=False)
     if mesh_docs is None:
         mesh_docs = []
     if not isinstance(mesh_docs, list):
         c.fail("meshes", f"expected a list, got {quoted(mesh_docs)}")
-    if not mesh_docs:
-        return [], ""
+    tex_docs = _texture_docs(c, doc)
+    images = [i for i, td in enumerate(tex_docs) if td["type"] == "image"]
+    if not mesh_docs and not images:
+        return [], [Texture(**td) for td in tex_docs], ""
     if not isinstance(arrays_name, str):
-        c.fail("arrays", "missing: the .npz file holding the mesh arrays")
+        c.fail("arrays", "missing: the .npz file holding the mesh and texture arrays")
     npz_path = path.parent / arrays_name
     for i, md in enumerate(mesh_docs):
-        for key in ("vertices", "triangles", "material_ids", "normals", "smooth"):
+        for key in sorted(MESH_FIELDS - {"name"}):
             name = md.get(key) if isinstance(md, dict) else None
             if name is not None and not isinstance(name, str):
                 c.fail(f"meshes[{i}].{key}", f"expected the name of an array in {arrays_name}, got {quoted(name)}")
+    for i in images:
+        name = c.get(tex_docs[i], "texels", f"textures[{i}]")
+        if not isinstance(name, str):
+            c.fail(f"textures[{i}].texels", f"expected the name of an array in {arrays_name}, got {quoted(name)}")
     try:
         _check_member_sizes(npz_path)
         with np.load(npz_path, allow_pickle=False) as npz:
@@ -609,7 +717,7 @@ def _load_arrays(c, path, doc):
     meshes = []
     for i, md in enumerate(mesh_docs):
         f = f"meshes[{i}]"
-        _no_unknown(c, md, f, {"name", "vertices", "triangles", "material_ids", "normals", "smooth"})
+        _no_unknown(c, md, f, MESH_FIELDS)
 
         def arr(key, required=True):
             name = c.get(md, key, f, None, required=required)
@@ -621,8 +729,16 @@ def _load_arrays(c, path, doc):
 
         meshes.append(Mesh(name=md.get("name", f"mesh{i}"), vertices=arr("vertices"), triangles=arr("triangles"),
                            material_ids=arr("material_ids"), normals=arr("normals", False),
-                           smooth=arr("smooth", False)))
-    return meshes, str(npz_path)
+                           smooth=arr("smooth", False), uvs=arr("uvs", False)))
+    textures = []
+    for i, td in enumerate(tex_docs):
+        kw = dict(td)
+        if td["type"] == "image":
+            if td["texels"] not in data:
+                ac.fail(td["texels"], f"array missing (needed by textures[{i}].texels)")
+            kw["texels"] = data[td["texels"]]
+        textures.append(Texture(**kw))
+    return meshes, textures, str(npz_path)
 
 
 # --------------------------------------------------------------------------- writing
@@ -652,9 +768,19 @@ def save_scene(scene: Scene, path) -> Path:
         "background": list(scene.background), "render": scene.render, "meta": scene.meta, "meshes": [],
     }
     arrays = {}
+    if scene.textures:
+        doc["textures"] = []
+    for i, tex in enumerate(scene.textures):
+        if tex.type == "checker":
+            doc["textures"].append({"type": "checker", "name": tex.name, "color1": list(tex.color1),
+                                    "color2": list(tex.color2), "scale": tex.scale})
+        else:
+            arrays[f"texture{i}_texels"] = tex.texels
+            doc["textures"].append({"type": "image", "name": tex.name, "texels": f"texture{i}_texels",
+                                    "interpolation": tex.interpolation, "extension": tex.extension})
     for i, mesh in enumerate(scene.meshes):
         md = {"name": mesh.name}
-        for key in ("vertices", "triangles", "material_ids", "normals", "smooth"):
+        for key in ("vertices", "triangles", "material_ids", "normals", "smooth", "uvs"):
             value = getattr(mesh, key)
             if value is not None:
                 arrays[f"mesh{i}_{key}"] = np.asarray(value)
@@ -675,6 +801,9 @@ def _component_doc(k):
            "fresnel": k.fresnel}
     if k.reflection_color is not None:
         doc["reflection_color"] = list(k.reflection_color)
+    for key in ("color_texture", "roughness_texture"):
+        if getattr(k, key) is not None:
+            doc[key] = getattr(k, key)
     return doc
 
 
