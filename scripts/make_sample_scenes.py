@@ -15,7 +15,8 @@ Writes ``sample_scenes/<name>.blend`` and ``sample_scenes/<name>.json/.npz``
 (the exported scene the CLI reads: ``python -m tracer render sample_scenes/outdoor.json``)
 for: ``cornell`` (the measured Cornell box, mesh light), ``outdoor`` (sun, point
 and area lights, coloured world), ``glossy`` (glossy, metal and glass with depth
-of field) and ``extremes`` (very large and very small objects, grazing light).
+of field) ``extremes`` (very large and very small objects, grazing light) and ``textured``
+(checker and image textures on colour and roughness, packed images).
 The builders are also used by tests/blender/test_cycles.py.
 """
 from __future__ import annotations
@@ -192,9 +193,55 @@ def build_extremes(resolution=(320, 240)):
     return scene
 
 
+def _pattern(h, w, seed, lo=0.05, hi=0.95):
+    """(h, w, 4) RGBA pixels, opaque, of uniform random colours (reproducible)."""
+    px = np.random.default_rng(seed).uniform(lo, hi, (h, w, 4))
+    px[:, :, 3] = 1.0
+    return px
+
+
+def build_textured(resolution=(320, 240), floor=3.0):
+    """Textures (issue 29, item 1): a checker floor (Checker Texture on a Diffuse BSDF's
+    Color, UV coordinates), a wall with a Non-Color image (linear interpolation) on its
+    Diffuse Color, a cube with a packed sRGB image (closest) on a Principled Base Color,
+    and a glossy sphere whose Roughness is a Non-Color image (cubic); an area light and a
+    dim world."""
+    scene = bpy.context.scene
+    f = floor
+    checker = sb.texture_material("Checker", "diffuse", {"color1": (0.8, 0.8, 0.8), "color2": (0.15, 0.2, 0.3),
+                                                          "scale": 6.0})
+    ob = sb.add_quad("Floor", [(-f, -f, 0), (f, -f, 0), (f, 2, 0), (-f, 2, 0)], checker)
+    sb.set_uvs(ob, [(0, 0), (1, 0), (1, 1), (0, 1)])
+    wall_img = sb.new_image("WallPattern", _pattern(8, 12, 1), colorspace="Non-Color")
+    wall = sb.texture_material("Wall", "diffuse", wall_img, interpolation="Linear")
+    ob = sb.add_quad("Wall", [(-f, 2, 0), (f, 2, 0), (f, 2, f), (-f, 2, f)], wall)
+    sb.set_uvs(ob, [(0, 0), (1, 0), (1, 1), (0, 1)])
+    cube_img = sb.new_image("CubeColours", _pattern(4, 4, 2), colorspace="sRGB")
+    cube = sb.texture_material("Painted", "principled", cube_img, interpolation="Closest", Roughness=0.5)
+    bpy.ops.mesh.primitive_cube_add(size=0.9, location=(0.8, 0.2, 0.45), rotation=(0, 0, math.radians(25)))
+    bpy.context.active_object.name = "PaintedCube"
+    bpy.context.active_object.data.materials.append(cube)
+    rough_img = sb.new_image("RoughnessMap", _pattern(6, 6, 3, 0.1, 0.8), colorspace="Non-Color")
+    metal = sb.texture_material("Brushed", "glossy", rough_img, socket="Roughness", interpolation="Cubic",
+                                color=(0.9, 0.7, 0.5))
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=0.5, location=(-0.8, 0.4, 0.5), segments=32, ring_count=16)
+    ob = bpy.context.active_object
+    ob.name = "BrushedSphere"
+    ob.data.materials.append(metal)
+    bpy.ops.object.shade_smooth()
+    sb.add_light("Key", "AREA", 300.0, (-1.0, -2.5, 3.0), rotation=(math.radians(40), math.radians(-15), 0),
+                 shape="SQUARE", size=1.5)
+    sb.add_camera(location=(0.0, -5.0, 1.5), rotation=(math.radians(80), 0, 0), lens=40.0)
+    sb.set_resolution(*resolution)
+    sb.set_world((0.8, 0.85, 1.0), 0.3)
+    _settings(scene, integrator="nee", spp=64)
+    return scene
+
+
 OLDEST_BLENDER = (4, 2, 0)        # blender_manifest.toml's blender_version_min
 
-SCENES = {"cornell": build_cornell, "outdoor": build_outdoor, "glossy": build_glossy, "extremes": build_extremes}
+SCENES = {"cornell": build_cornell, "outdoor": build_outdoor, "glossy": build_glossy, "extremes": build_extremes,
+          "textured": build_textured}
 
 
 def main(argv=None):

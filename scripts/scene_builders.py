@@ -110,3 +110,56 @@ def set_world(color, strength=1.0):
 def set_resolution(width, height, percentage=100):
     r = bpy.context.scene.render
     r.resolution_x, r.resolution_y, r.resolution_percentage = width, height, percentage
+
+
+def set_uvs(ob, uvs):
+    """Give ``ob``'s mesh a UV map "UVMap" with ``uvs`` (one (u, v) per face corner, in
+    loop order; the active and render-active map)."""
+    me = ob.data
+    layer = me.uv_layers.new(name="UVMap")
+    flat = [c for uv in uvs for c in uv]
+    layer.data.foreach_set("uv", flat)
+    me.uv_layers.active = layer
+    layer.active_render = True
+    return layer
+
+
+def new_image(name, pixels, colorspace="sRGB", float_buffer=False, pack=True):
+    """A generated image of ``pixels`` (H, W, 4) floats, row 0 at the bottom (Blender's
+    order), in ``colorspace``; ``pack``: packed into the .blend (as PNG, or EXR for float)."""
+    import numpy as np
+    px = np.asarray(pixels, dtype=np.float32)
+    h, w = px.shape[:2]
+    img = bpy.data.images.new(name, w, h, alpha=True, float_buffer=float_buffer)
+    img.colorspace_settings.name = colorspace
+    img.pixels.foreach_set(px.reshape(-1))
+    if pack:
+        img.pack()
+    return img
+
+
+def texture_material(name, kind, texture, socket=None, interpolation="Linear", extension="REPEAT", uv_link=True,
+                     **params):
+    """A material of ``kind`` (new_material) whose input ``socket`` (default: its colour)
+    is driven by ``texture``: a bpy image (an Image Texture node) or a dict
+    {"color1", "color2", "scale"} (a Checker Texture node); ``uv_link``: its Vector from a
+    Texture Coordinate node's UV output (else unlinked)."""
+    mat = new_material(name, kind, **params)
+    nt = mat.node_tree
+    bsdf = next(n for n in nt.nodes if n.type != "OUTPUT_MATERIAL")
+    socket = socket or ("Base Color" if kind == "principled" else "Color")
+    if isinstance(texture, dict):
+        node = nt.nodes.new("ShaderNodeTexChecker")
+        node.inputs["Color1"].default_value = (*texture["color1"], 1.0)
+        node.inputs["Color2"].default_value = (*texture["color2"], 1.0)
+        node.inputs["Scale"].default_value = texture["scale"]
+    else:
+        node = nt.nodes.new("ShaderNodeTexImage")
+        node.image = texture
+        node.interpolation = interpolation
+        node.extension = extension
+    if uv_link:
+        coords = nt.nodes.new("ShaderNodeTexCoord")
+        nt.links.new(coords.outputs["UV"], node.inputs["Vector"])
+    nt.links.new(node.outputs["Color"], bsdf.inputs[socket])
+    return mat

@@ -52,20 +52,27 @@ class _MaterialTable:
     """Blender material -> index in the scene's material list (converted once)."""
 
     def __init__(self, report):
+        from .materials import TextureTable
         self.report = report
         self.materials = []
         self.index = {}
+        self.textures = TextureTable()
 
     def get(self, mat) -> int:
         from .materials import export_material
         key = None if mat is None else mat.name_full
         if key not in self.index:
             self.index[key] = len(self.materials)
-            converted = export_material(mat, self.report)
+            converted = export_material(mat, self.report, self.textures)
             self.materials.append(converted)
             owner = "objects without a material" if mat is None else f"material '{mat.name}'"
-            self.report.became(owner, describe_material(converted))
+            self.report.became(owner, describe_material(converted, self.textures.described))
         return self.index[key]
+
+    def textured(self, index) -> bool:
+        """Whether material ``index`` reads a texture (its meshes then need UVs)."""
+        return any(c.color_texture is not None or c.roughness_texture is not None
+                   for c in self.materials[index].components)
 
     def emitter(self, name, radiance, camera_visible) -> int:
         """A light object's material: one-sided emission, transparent to every ray."""
@@ -180,10 +187,15 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, cam
             local_cache[key] = local
         if len(local.triangles) == 0:
             continue
-        v, t, normals, smooth = to_world(local, matrix)
+        v, t, normals, smooth, uvs = to_world(local, matrix)
         mids = slot_mat[np.clip(local.slot_ids, 0, len(slot_mat) - 1)]
+        if not any(table.textured(int(i)) for i in np.unique(mids)):
+            uvs = None                  # only textured materials read UVs: files of other scenes unchanged
+        elif uvs is None:
+            report.add(f"object '{ob.name}'", "has no UV map but a textured material: UV (0, 0) everywhere")
+            uvs = np.zeros((len(t), 3, 2))
         meshes.append(Mesh(name=ob.name, vertices=v, triangles=t, material_ids=mids,
-                           normals=normals, smooth=smooth))
+                           normals=normals, smooth=smooth, uvs=uvs))
         n_tris += len(t)
         shapes[f"object '{ob.name}'"][1] += len(t)
     if geometry and n_tris == 0:
@@ -209,6 +221,7 @@ def export_depsgraph(depsgraph, *, scene=None, geometry=True, settings=None, cam
         "tracer_version": tracer_version,
     }
     result_scene = Scene(camera=camera, materials=materials, meshes=meshes, lights=lights,
+                         textures=list(table.textures.textures),
                          background=background, render=dict(settings or {}), meta=meta,
                          source=f"blender scene '{scene.name}'")
     return ExportResult(scene=result_scene, warnings=list(report.warnings), seconds=time.perf_counter() - t0,

@@ -60,8 +60,9 @@ def _rgb(c) -> str:
     return "(" + ", ".join(f"{float(x):.3g}" for x in c) + ")"
 
 
-def describe_component(c) -> str:
-    """A tracer :class:`Component` in a few words."""
+def describe_component(c, textures=()) -> str:
+    """A tracer :class:`Component` in a few words; ``textures``: what each scene texture
+    is (materials.TextureTable.described), named where the component uses one."""
     if c.type == "diffuse":
         what = f"diffuse {_rgb(c.color)}"
     elif c.type == "conductor":
@@ -73,12 +74,16 @@ def describe_component(c) -> str:
         smooth = c.roughness ** 2 < 1e-3 or c.ior == 1.0          # as the tracer decides (scene_arrays)
         kind = "smooth glass" if smooth else f"GGX glass roughness {c.roughness:.3g}"
         what = f"{kind} IOR {c.ior:.4g}" + (f" tint {_rgb(c.color)}" if tuple(c.color) != (1.0, 1.0, 1.0) else "")
+    for key, label in (("color_texture", "colour"), ("roughness_texture", "roughness")):
+        k = getattr(c, key, None)
+        if k is not None:
+            what += f", {label}: {textures[k] if k < len(textures) else f'texture {k}'}"
     return what if c.weight >= 1.0 else f"{c.weight:.3g} x {what}"
 
 
-def describe_material(m) -> str:
-    """A tracer :class:`Material` in a few words: its lobes and its emission."""
-    parts = [describe_component(c) for c in m.components]
+def describe_material(m, textures=()) -> str:
+    """A tracer :class:`Material` in a few words: its lobes (with their textures) and its emission."""
+    parts = [describe_component(c, textures) for c in m.components]
     if any(e > 0.0 for e in m.emission):
         parts.append(f"emission {_rgb(m.emission)}" + (", two-sided" if m.emission_two_sided else ""))
     return " + ".join(parts) if parts else "black (no lobe, no emission)"

@@ -53,6 +53,9 @@ CASES = {
     # Rough glass (issue 29, item 3): GGX microfacet reflection and refraction, a Glass BSDF sphere
     # (roughness 0.3) and a Principled transmission cube (roughness 0.6), NEE through the surfaces.
     "rough-glass": (lambda: samples.build_rough_glass(resolution=(64, 48)), 128, 128, 6),
+    # Textures (issue 29, item 1): a Checker Texture floor, Non-Color (linear) and sRGB (closest) images on
+    # Diffuse and Principled colours, a Non-Color image (cubic) on a Glossy roughness.
+    "textured": (lambda: samples.build_textured(resolution=(64, 48)), 128, 128, 3),
 }
 
 

@@ -223,7 +223,7 @@ def test_unsupported_nodes_fall_back_with_one_warning_each(cam_scene):
     r = export()
     assert r.warnings == [
         "material 'Tex': input 'Base Color' of 'Principled BSDF' is driven by 'Noise Texture': "
-        "its constant value is used (textures are not modelled)",
+        "its constant value is used (of textures, only Image and Checker Texture are modelled)",
         "material 'Toon': node 'Toon BSDF' (Toon BSDF) is not supported: replaced by a grey diffuse (albedo 0.8)",
     ]
     (c,) = [c for c in _material_of(r, "Toon").components]
@@ -447,3 +447,84 @@ def test_orthographic_and_degenerate_cameras_are_clear_errors(empty_scene):
     bpy.context.view_layer.update()
     with pytest.raises(ExportError, match=r"zero-length axis"):
         export()
+
+
+# ----------------------------------------------------------------------------- textures
+
+def _textured_quad(image_or_checker, **kw):
+    mat = sb.texture_material("TexMat", "diffuse", image_or_checker, **kw)
+    ob = sb.add_quad("TexQuad", [(-1, 0, -1), (1, 0, -1), (1, 0, 1), (-1, 0, 1)], mat)
+    sb.set_uvs(ob, [(0, 0), (1, 0), (1, 1), (0, 1)])
+    return ob
+
+
+@pytest.mark.parametrize("colorspace", ["sRGB", "Non-Color"])
+@pytest.mark.parametrize("packed", [True, False])
+def test_image_texture_texels_are_blenders_pixels_in_linear(cam_scene, tmp_path, colorspace, packed):
+    """The exported texels are Blender's own pixel values, linearised as Blender does
+    (mathutils' OCIO sRGB -> scene linear for sRGB, untouched for Non-Color), row 0 at
+    the bottom; packed and external (a PNG on disk) images alike."""
+    from mathutils import Color
+    rng = np.random.default_rng(4)
+    px = np.ones((3, 5, 4), np.float32)
+    px[:, :, :3] = rng.integers(0, 256, (3, 5, 3)) / 255.0        # exact bytes
+    px[0, 0, :3] = (1.0, 0.0, 0.5)                                  # bottom-left texel
+    img = sb.new_image("Pic", px, colorspace=colorspace, pack=packed)
+    if not packed:
+        path = tmp_path / "pic.png"
+        img.filepath_raw = str(path)
+        img.file_format = "PNG"
+        img.save()
+        bpy.data.images.remove(img)
+        img = bpy.data.images.load(str(path))
+        img.colorspace_settings.name = colorspace
+    _textured_quad(img, interpolation="Cubic", extension="EXTEND")
+    r = export()
+    (tex,) = r.scene.textures
+    assert (tex.type, tex.interpolation, tex.extension) == ("image", "cubic", "extend")
+    stored = np.empty(5 * 3 * 4, np.float32)
+    img.pixels.foreach_get(stored)
+    stored = stored.reshape(3, 5, 4)[:, :, :3]
+    np.testing.assert_allclose(stored, px[:, :, :3], atol=0.5 / 255)      # the bytes written
+    if colorspace == "sRGB":
+        want = np.array([[tuple(Color(tuple(map(float, c))).from_srgb_to_scene_linear()) for c in row]
+                         for row in stored])
+    else:
+        want = stored
+    np.testing.assert_allclose(tex.texels, want, atol=2e-4)
+    np.testing.assert_allclose(tex.texels[0, 0], np.array(want[0, 0]), atol=2e-4)   # bottom row first
+    (comp,) = [c for c in _material_of(r, "TexMat").components]
+    assert comp.color_texture == 0
+    quad = mesh_named(r, "TexQuad")
+    # Each corner's UV is its position on the quad: u = (x + 1) / 2, v = (z + 1) / 2.
+    corners = np.asarray(quad.vertices)[np.asarray(quad.triangles)]
+    np.testing.assert_allclose(quad.uvs[..., 0], (corners[..., 0] + 1) / 2, atol=1e-6)
+    np.testing.assert_allclose(quad.uvs[..., 1], (corners[..., 2] + 1) / 2, atol=1e-6)
+    kind = "packed" if packed else "external"
+    assert f"material 'TexMat': diffuse (0.8, 0.8, 0.8), colour: image {img.name} (Cubic, Extend, {colorspace}, " \
+           f"{kind})" in r.report
+    assert r.warnings == []
+
+
+def test_checker_and_roughness_textures_and_warned_fallbacks(cam_scene):
+    _textured_quad({"color1": (0.9, 0.1, 0.1), "color2": (0.1, 0.1, 0.9), "scale": 3.0}, uv_link=False)
+    rough = sb.new_image("Rough", np.full((2, 2, 4), 0.5, np.float32), colorspace="Non-Color")
+    metal = sb.texture_material("Metal", "glossy", rough, socket="Roughness", interpolation="Closest")
+    sb.add_box("Box", (2, 0, 0), (3, 1, 1), metal)               # add_box: no UV map
+    emit = sb.texture_material("Glow", "emission", rough)
+    sb.add_box("Lamp", (-3, 0, 0), (-2, 1, 1), emit)
+    r = export()
+    chk, img = r.scene.textures
+    assert (chk.type, chk.color1, chk.color2, chk.scale) == ("checker", (0.9, 0.1, 0.1), (0.1, 0.1, 0.9), 3.0)
+    np.testing.assert_array_equal(img.texels, np.full((2, 2, 3), 0.5, np.float32))
+    (c,) = _material_of(r, "Metal").components
+    assert (c.type, c.roughness_texture, c.color_texture) == ("conductor", 1, None)
+    assert _material_of(r, "Glow").emission == pytest.approx((0.8, 0.8, 0.8))    # the constant colour
+    assert sorted(r.warnings) == [
+        "material 'Glow': 'Image Texture' on input 'Color' of 'Emission' is not modelled there: its constant "
+        "value is used",
+        "material 'TexMat': 'Checker Texture' has no Vector input (Cycles: Generated coordinates): "
+        "the active UV map is used",
+        "object 'Box': has no UV map but a textured material: UV (0, 0) everywhere",
+    ]
+    assert mesh_named(r, "Lamp").uvs is None                     # an untextured material: no UVs exported

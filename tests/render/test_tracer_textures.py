@@ -26,7 +26,7 @@ def _mean_and_se(result):
     m = result.moments
     n = result.spp
     s, s2 = m["sum"], m["sum_sq"]
-    var = (s2 - s * s / n) / (n - 1)                     # per-pixel sample variance
+    var = np.maximum(s2 - s * s / n, 0.0) / (n - 1)      # per-pixel sample variance
     p = s.shape[0] * s.shape[1]
     return (s / n).mean(axis=(0, 1)), np.sqrt(var.sum(axis=(0, 1)) / n) / p
 
@@ -35,11 +35,11 @@ def _mean_and_se(result):
 def test_image_textured_quad_mean_is_the_texel_mean(interpolation):
     texels = np.random.default_rng(5).uniform(0.05, 0.95, (6, 8, 3)).astype(np.float32)
     scene = textured_quad_scene(Texture("image", texels=texels, interpolation=interpolation, extension="repeat"),
-                                sky=SKY, size=24)
+                                sky=SKY, size=20)             # 2.5 x 3.33 pixels per texel: pixels straddle texels
     r = tracer.render(scene, sampler="random", spp=32, seed=3, rr_start_depth=NO_RR, moments=True)
     mean, se = _mean_and_se(r)
     want = SKY * texels.astype(np.float64).reshape(-1, 3).mean(axis=0)
-    assert np.all(se > 0)
+    assert np.all(se > 0) and np.all(se < 0.01 * want)        # noisy, but precise enough to fail
     assert np.all(np.abs(mean - want) < 4 * se), (mean, want, se)
 
 
