@@ -32,6 +32,16 @@ def colour_space(image) -> str:
     return settings.name
 
 
+def transparent(image) -> bool:
+    """Whether the image has an alpha channel with a value below 1 (alpha the tracer ignores)."""
+    if int(image.channels) != 4 or getattr(image, "alpha_mode", "STRAIGHT") in ("NONE", "CHANNEL_PACKED"):
+        return False
+    w, h = int(image.size[0]), int(image.size[1])
+    buf = np.empty(w * h * 4, dtype=np.float32)
+    image.pixels.foreach_get(buf)
+    return bool(np.any(buf[3::4] < 1.0))
+
+
 def linear_rgb(image) -> np.ndarray:
     """The pixels of a bpy image as (h, w, 3) float32 linear RGB, row 0 = bottom row
     (Blender's order), the colour space applied as Blender interprets the image:

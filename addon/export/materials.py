@@ -99,7 +99,7 @@ class TextureTable:
     def image(self, node, rd) -> Optional[int]:
         """The texture of Image Texture ``node`` (None: not modelled, reported)."""
         from ...tracer.scene.model import Texture
-        from .images import colour_space, linear_rgb
+        from .images import colour_space, linear_rgb, transparent
         image = node.image
         if image is None:
             rd.report.add(rd.owner, f"'{node.name}' has no image (Cycles renders it magenta): its input's "
@@ -122,7 +122,7 @@ class TextureTable:
         except ValueError as exc:
             rd.report.add(rd.owner, f"{exc}: its input's constant value is used")
             return None
-        if getattr(image, "alpha_mode", "NONE") not in ("NONE", "CHANNEL_PACKED") and image.channels == 4:
+        if transparent(image):
             rd.report.add(rd.owner, f"alpha of image '{image.name}' ignored: colours as stored")
         packed = "packed" if image.packed_file is not None else "external"
         name = image.name

@@ -514,15 +514,20 @@ def test_checker_and_roughness_textures_and_warned_fallbacks(cam_scene):
     emit = sb.texture_material("Glow", "emission", rough)
     sb.add_box("Lamp", (-3, 0, 0), (-2, 1, 1), emit)
     r = export()
-    chk, img = r.scene.textures
-    assert (chk.type, chk.color1, chk.color2, chk.scale) == ("checker", (0.9, 0.1, 0.1), (0.1, 0.1, 0.9), 3.0)
-    np.testing.assert_array_equal(img.texels, np.full((2, 2, 3), 0.5, np.float32))
+    (chk,) = [t for t in r.scene.textures if t.type == "checker"]
+    (img,) = [t for t in r.scene.textures if t.type == "image"]
+    assert (chk.color1, chk.color2, chk.scale) == (pytest.approx((0.9, 0.1, 0.1)), pytest.approx((0.1, 0.1, 0.9)),
+                                                   3.0)
+    np.testing.assert_allclose(img.texels, np.full((2, 2, 3), 0.5), atol=0.5 / 255)     # a byte image
     (c,) = _material_of(r, "Metal").components
-    assert (c.type, c.roughness_texture, c.color_texture) == ("conductor", 1, None)
+    assert (c.type, c.roughness_texture, c.color_texture) == ("conductor", r.scene.textures.index(img), None)
+    (q,) = _material_of(r, "TexMat").components
+    assert q.color_texture == r.scene.textures.index(chk)
     assert _material_of(r, "Glow").emission == pytest.approx((0.8, 0.8, 0.8))    # the constant colour
     assert sorted(r.warnings) == [
         "material 'Glow': 'Image Texture' on input 'Color' of 'Emission' is not modelled there: its constant "
         "value is used",
+        "material 'Metal': alpha of image 'Rough' ignored: colours as stored",       # alpha 0.5
         "material 'TexMat': 'Checker Texture' has no Vector input (Cycles: Generated coordinates): "
         "the active UV map is used",
         "object 'Box': has no UV map but a textured material: UV (0, 0) everywhere",
