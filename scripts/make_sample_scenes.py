@@ -217,7 +217,10 @@ def build_textured(resolution=(320, 240), floor=3.0):
     ob = sb.add_quad("Wall", [(-f, 2, 0), (f, 2, 0), (f, 2, f), (-f, 2, f)], wall)
     sb.set_uvs(ob, [(0, 0), (1, 0), (1, 1), (0, 1)])
     cube_img = sb.new_image("CubeColours", _pattern(4, 4, 2), colorspace="sRGB")
-    cube = sb.texture_material("Painted", "principled", cube_img, interpolation="Closest", Roughness=0.5)
+    # Specular IOR Level 0: the Principled base is its diffuse lobe alone (the tracer's energy-matched
+    # specular weight differs from Cycles' layering by a few % on a cube's faces, textures or not).
+    cube = sb.texture_material("Painted", "principled", cube_img, interpolation="Closest", Roughness=0.5,
+                               **{"Specular IOR Level": 0.0})
     bpy.ops.mesh.primitive_cube_add(size=0.9, location=(0.8, 0.2, 0.45), rotation=(0, 0, math.radians(25)))
     bpy.context.active_object.name = "PaintedCube"
     bpy.context.active_object.data.materials.append(cube)
