@@ -57,6 +57,9 @@ CASES = {
     # the shutter (half a frame, centred on frame 5) and the camera pans: both engines blur them
     # over the same interval (Cycles' 3 motion steps and our linear blend agree for such motion).
     "outdoor-motion": (lambda: samples.build_motion(resolution=(64, 48)), 128, 128, 3),
+    # Textures (issue 29, item 1): a Checker Texture floor, Non-Color (linear) and sRGB (closest) images on
+    # Diffuse and Principled colours, a Non-Color image (cubic) on a Glossy roughness.
+    "textured": (lambda: samples.build_textured(resolution=(64, 48)), 128, 128, 3),
 }
 
 

@@ -15,6 +15,9 @@ SCENE_FORMAT = "sampling-lab-scene"
 SCENE_VERSION = 1
 
 COMPONENT_TYPES = ("diffuse", "conductor", "dielectric")
+TEXTURE_TYPES = ("image", "checker")
+INTERPOLATIONS = ("closest", "linear", "cubic")
+EXTENSIONS = ("repeat", "extend", "clip", "mirror")
 LIGHT_TYPES = ("point", "spot", "directional")
 
 
@@ -64,6 +67,10 @@ class Component:
                        Glass BSDF; alpha < 1e-3 is smooth).
     ``weight`` is the lobe's mixing weight (weights of a material sum to <= 1).
     ``roughness`` left out (None) is the type's default, :func:`default_roughness`.
+    ``color_texture`` / ``roughness_texture``: index of a scene texture that gives
+    the colour (and a dielectric's reflection tint, unless ``reflection_color`` is
+    given) or the roughness (the texture's Rec. 709 luminance) at each hit, looked
+    up at the mesh's UVs and clamped to [0, 1]; None: the constant.
     """
 
     type: str
@@ -73,6 +80,8 @@ class Component:
     ior: float = 1.5
     fresnel: str = "none"
     reflection_color: Optional[tuple] = None   # dielectric only; None: ``color``
+    color_texture: Optional[int] = None        # index into Scene.textures
+    roughness_texture: Optional[int] = None
 
     def __post_init__(self):
         if self.roughness is None:
@@ -101,6 +110,30 @@ def default_roughness(component_type) -> float:
 
 
 @dataclass
+class Texture:
+    """A texture a component's colour or roughness can be bound to.
+
+    type "image":   ``texels`` (H, W, 3) linear RGB (colour space already
+                    applied), row 0 the bottom row (Blender's order); (u, v) maps
+                    to the pixel-space point (u W, v H).  ``interpolation``
+                    closest / linear / cubic (uniform cubic B-spline), ``extension``
+                    repeat / extend / clip (transparent black outside) / mirror,
+                    as Cycles' Image Texture node.
+    type "checker": Cycles' Checker Texture at (u, v, 0) times ``scale``:
+                    ``color1`` where the cells' parities of u and v differ.
+    """
+
+    type: str
+    name: str = ""
+    texels: Optional[np.ndarray] = None
+    interpolation: str = "linear"
+    extension: str = "repeat"
+    color1: tuple = (0.8, 0.8, 0.8)
+    color2: tuple = (0.2, 0.2, 0.2)
+    scale: float = 5.0
+
+
+@dataclass
 class Material:
     name: str
     components: list = field(default_factory=list)   # list[Component]
@@ -120,7 +153,9 @@ class Mesh:
     normals are given).  ``material_ids`` (T,) index the scene's materials.
     ``vertices_close`` (V, 3): the positions at shutter close of a moving mesh
     (motion blur; those at open are ``vertices``), ``normals_close`` its normals
-    then (default: ``normals``)."""
+    then (default: ``normals``);
+    ``uvs`` (T, 3, 2): the texture coordinates of each triangle's corners (a
+    mesh whose materials use textures needs them)."""
 
     name: str
     vertices: np.ndarray                 # (V, 3) float
@@ -130,6 +165,7 @@ class Mesh:
     smooth: Optional[np.ndarray] = None
     vertices_close: Optional[np.ndarray] = None
     normals_close: Optional[np.ndarray] = None
+    uvs: Optional[np.ndarray] = None     # (T, 3, 2) texture coordinates per triangle corner
 
 
 @dataclass
@@ -170,6 +206,7 @@ class Scene:
     materials: list = field(default_factory=list)    # list[Material]
     meshes: list = field(default_factory=list)       # list[Mesh]
     lights: list = field(default_factory=list)       # list[Light]
+    textures: list = field(default_factory=list)     # list[Texture]
     background: tuple = (0.0, 0.0, 0.0)              # constant radiance of the environment
     render: dict = field(default_factory=dict)       # default render settings (spp, sampler, ...)
     meta: dict = field(default_factory=dict)         # free-form: source, exporter warnings, ...
