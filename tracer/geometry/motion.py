@@ -18,10 +18,19 @@ interpolates.  A moving scene whose meshes do not move (only its camera does)
 has an empty ``tri_v1`` and reads the static triangles.
 """
 import math
+import warnings
 
+from numba.core.errors import NumbaIRAssumptionWarning
 from numba.extending import overload
 
 from .triangle import _lerp, intersect_moving_triangle, intersect_triangle
+
+# Inlining the overloads below (inline="always") into the kernels makes Numba warn, once per
+# inlined call while it compiles, that a renamed closure variable "is not in scope"
+# (NumbaIRAssumptionWarning): its IR check of the inlined copy, harmless; not a user's
+# business on a first compile.
+warnings.filterwarnings("ignore", category=NumbaIRAssumptionWarning,
+                        message=r"variable '_[\w.]+__locals__[\w.]+' is not in scope")
 
 
 def is_moving(motion_type) -> bool:
