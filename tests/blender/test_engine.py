@@ -192,6 +192,7 @@ class _EscEngine:
     _render = _Engine._render
 
     def __init__(self, scene, break_after):
+        self._scene = scene
         self.resolution_x = scene.render.resolution_x * scene.render.resolution_percentage // 100
         self.resolution_y = scene.render.resolution_y * scene.render.resolution_percentage // 100
         self.break_after = break_after
@@ -213,6 +214,10 @@ class _EscEngine:
 
     def update_progress(self, _f):
         pass
+
+    def frame_set(self, frame, subframe=0.0):
+        # RenderEngine.frame_set: evaluates the scene at a (sub)frame, as the motion export asks
+        self._scene.frame_set(frame, subframe=subframe)
 
     def begin_result(self, _x, _y, w, h):
         from types import SimpleNamespace
