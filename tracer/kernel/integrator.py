@@ -35,9 +35,10 @@ A path sample sees the scene at its time s, the fraction of the shutter its
 ``time`` dimension draws: the camera, the triangles its rays meet (shadow rays
 included) and their normals are taken at s (motion blur: :mod:`tracer.geometry.motion`,
 :mod:`tracer.kernel.camera_motion`).  Lights do not move.  A scene without motion
-passes a ``SceneArgs`` (a moving one a ``MovingSceneArgs``, see
-:mod:`tracer.kernel.kernel_args`), and Numba compiles the kernel for each apart: the
-static one has exactly the reads it had before motion existed.
+passes a ``SceneArgs`` (a moving one a ``MovingSceneArgs``, a textured one a
+``TexturedSceneArgs``, both a ``MovingTexturedSceneArgs``, see
+:mod:`tracer.kernel.kernel_args`), and Numba compiles the kernel for each apart: a
+scene without motion or textures has exactly the reads it had before they existed.
 Radiance ``L`` and throughput ``beta`` are RGB tuples; every step adds to ``L``
 in the same order, with the same operations, as the single loop before it, so
 images are bit-identical.
@@ -46,6 +47,7 @@ import math
 
 import numpy as np
 from numba import njit, prange
+from numba.extending import overload
 
 from .bsdf import C_TYPE, C_WEIGHT, ROUGH_DIELECTRIC, eval_lobe, is_delta, sample_material
 from .borrow import borrowed
@@ -307,17 +309,32 @@ def shading_point(tri, b0, b1, b2, d, tri_v, tri_n, tri_ng, tri_i, motion, s):
     return p, ngo, ns, front
 
 
-@njit(**_STEP)
 def material_lobes(scene, m, tri, b0, b1, b2, lobes):
     """The lobe table and first row of material m at the hit (tri, b0, b1, b2):
     the scene's table itself, or -- for a textured material (M_TEXTURED) -- the
     thread's scratch table ``lobes`` holding the material's lobes with their
-    colours / roughnesses looked up at the hit's UV (tracer.kernel.textures)."""
-    first = int(scene.mat[m, M_FIRST])
-    if scene.mat[m, M_TEXTURED] == 0.0:
-        return scene.comp, first
-    u, v = _interpolate_uv(scene.tri_uv, tri, b0, b1, b2)
-    return textured_lobes(scene.comp, first, int(scene.mat[m, M_COUNT]), scene.tex, scene.texels, u, v, lobes), 0
+    colours / roughnesses looked up at the hit's UV (tracer.kernel.textures).
+    Chosen by the type of ``scene`` when the kernel compiles: a struct without
+    textures (no ``tex`` field, tracer.kernel.kernel_args) always reads the
+    scene's table, with no test per hit."""
+    raise NotImplementedError("compiled only (numba overload)")
+
+
+@overload(material_lobes, inline="always")
+def _material_lobes(scene, m, tri, b0, b1, b2, lobes):
+    if "tex" not in getattr(scene, "fields", ()):
+        def untextured(scene, m, tri, b0, b1, b2, lobes):
+            return scene.comp, int(scene.mat[m, M_FIRST])
+        return untextured
+
+    def textured(scene, m, tri, b0, b1, b2, lobes):
+        first = int(scene.mat[m, M_FIRST])
+        if scene.mat[m, M_TEXTURED] == 0.0:
+            return scene.comp, first
+        u, v = _interpolate_uv(scene.tri_uv, tri, b0, b1, b2)
+        return textured_lobes(scene.comp, first, int(scene.mat[m, M_COUNT]), scene.tex, scene.texels, u, v,
+                              lobes), 0
+    return textured
 
 
 @njit(**_STEP)

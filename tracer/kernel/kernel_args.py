@@ -6,8 +6,10 @@ passed to the Numba kernels as single arguments (Numba types a named tuple of
 arrays and scalars by its fields, and caches kernels that take one):
 
 ``SceneArgs``    the flattened scene (:class:`tracer.kernel.scene_arrays.SceneArrays`);
-                 or, for a scene with motion, ``MovingSceneArgs`` (its fields and
-                 ``MotionArgs``'), which Numba compiles a kernel of its own for
+                 for a scene with textures and / or motion, a struct with its fields
+                 and ``TextureArgs``' and / or ``MotionArgs``' (``TexturedSceneArgs``,
+                 ``MovingSceneArgs``, ``MovingTexturedSceneArgs``), which Numba
+                 compiles a kernel of its own for
 ``FilmArgs``     image size, the accumulator, per-row statistics, the recorded pixel
 ``SamplerArgs``  the sampler context's tables (``ip``, ``tu``, ``tf``)
 ``Settings``     the dimension layout (``LY_*`` slots), the integer options
@@ -66,15 +68,21 @@ class SceneArgs(NamedTuple):
     node_info: np.ndarray
     mat: np.ndarray          # (M, N_MAT_COLS) M_* columns
     comp: np.ndarray         # (C, N_COMP_COLS) C_* columns
-    tri_uv: np.ndarray       # (T, 6) texture coordinates per corner (read for textured materials only)
-    tex: np.ndarray          # (K, N_TEX_COLS) T_* columns (tracer.kernel.textures)
-    texels: np.ndarray       # (N, 3) float32 linear RGB texels
     lights: np.ndarray       # (L, N_LIGHT_COLS) L_* columns
     light_cdf: np.ndarray    # (L + 1,)
     hittable: np.ndarray     # (S,) int64: lights rays can hit
     background: np.ndarray   # (3,) RGB
     cam: np.ndarray          # (N_CAM,) CAM_* slots
     emitter_px: np.ndarray   # (H, W) uint8: pixels that may see an emitter's outline (tracer.kernel.emitter_edges)
+
+
+class TextureArgs(NamedTuple):
+    """What a scene with textured materials adds (:mod:`tracer.kernel.textures`,
+    :func:`tracer.kernel.integrator.material_lobes`)."""
+
+    tri_uv: np.ndarray       # (T, 6) texture coordinates per corner (read for textured materials only)
+    tex: np.ndarray          # (K, N_TEX_COLS) T_* columns (tracer.kernel.textures)
+    texels: np.ndarray       # (N, 3) float32 linear RGB texels
 
 
 class MotionArgs(NamedTuple):
@@ -87,10 +95,18 @@ class MotionArgs(NamedTuple):
     cam_motion: np.ndarray   # (N_CM,) CM_* slots of tracer.kernel.motion_arrays
 
 
-# The kernel's scene struct of a scene with motion: SceneArgs' fields, then MotionArgs'.  A
-# struct of its own type (not a field holding MotionArgs: the parallel loop takes flat structs
-# only), so that Numba compiles the kernel for it apart and a static scene's kernel stays as it was.
+# The kernel's scene struct of a scene with textures and / or motion: SceneArgs' fields, then
+# TextureArgs' and / or MotionArgs'.  A struct type of its own per combination (not a field
+# holding the feature's tuple: the parallel loop takes flat structs only), so that Numba compiles
+# the kernel for it apart, and a scene without the feature runs the kernel it ran before the
+# feature existed (the functions reading a feature's fields are chosen by the struct's type,
+# tracer.geometry.motion, tracer.kernel.integrator.material_lobes).
+TexturedSceneArgs = namedtuple("TexturedSceneArgs", SceneArgs._fields + TextureArgs._fields)
 MovingSceneArgs = namedtuple("MovingSceneArgs", SceneArgs._fields + MotionArgs._fields)
+MovingTexturedSceneArgs = namedtuple("MovingTexturedSceneArgs",
+                                     SceneArgs._fields + TextureArgs._fields + MotionArgs._fields)
+_SCENE_STRUCTS = {(False, False): SceneArgs, (True, False): TexturedSceneArgs,
+                  (False, True): MovingSceneArgs, (True, True): MovingTexturedSceneArgs}
 
 
 class FilmArgs(NamedTuple):
@@ -124,11 +140,15 @@ class Settings(NamedTuple):
 
 def scene_args(arrays):
     """The kernel view of a :class:`tracer.kernel.scene_arrays.SceneArrays`: a SceneArgs,
-    or a MovingSceneArgs where something moves (``arrays.motion``)."""
-    base = [getattr(arrays, name) for name in SceneArgs._fields]
-    if arrays.motion is None:
-        return SceneArgs(*base)
-    return MovingSceneArgs(*base, *arrays.motion)
+    with TextureArgs' fields where a material reads a texture (``arrays.max_lobes`` > 0)
+    and MotionArgs' where something moves (``arrays.motion``)."""
+    textured, moving = arrays.max_lobes > 0, arrays.motion is not None
+    values = [getattr(arrays, name) for name in SceneArgs._fields]
+    if textured:
+        values += [getattr(arrays, name) for name in TextureArgs._fields]
+    if moving:
+        values += list(arrays.motion)
+    return _SCENE_STRUCTS[textured, moving](*values)
 
 
 def sampler_args(ctx) -> SamplerArgs:
