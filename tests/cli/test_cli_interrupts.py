@@ -83,6 +83,48 @@ def test_interrupts_deferred_finishes_the_block_then_delivers_ctrl_c():
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
+def _swallowed_ctrl_c():
+    """A KeyboardInterrupt raised inside a ctypes callback, as when Ctrl-C lands while
+    Numba's compiler calls llvmlite's object-cache notifier: Python reports it as
+    unraisable and the C caller -- and the program -- carry on."""
+    import ctypes
+    callback_type = ctypes.CFUNCTYPE(None)
+
+    def callback():
+        raise KeyboardInterrupt
+    callback_type(callback)()
+
+
+def test_a_ctrl_c_swallowed_by_a_ctypes_callback_is_raised_after_the_next_deferred_block():
+    from tracer.base import interrupts
+    from tracer.experiments.common.store import interrupts_deferred
+    old_hook = __import__("sys").unraisablehook
+    interrupts.install()
+    try:
+        _swallowed_ctrl_c()                     # lost without the hook: nothing is raised here
+        done = []
+        with pytest.raises(KeyboardInterrupt):
+            with interrupts_deferred():
+                done.append("block")
+        assert done == ["block"]
+        with interrupts_deferred():             # delivered once, not again
+            done.append("next block")
+        assert done == ["block", "next block"]
+    finally:
+        __import__("sys").unraisablehook = old_hook
+
+
+def test_a_command_whose_ctrl_c_was_swallowed_exits_130(monkeypatch, capsys):
+    import sys
+    old_hook = sys.unraisablehook
+    monkeypatch.setattr(cli, "build_parser", _command_that(_swallowed_ctrl_c))
+    try:
+        assert cli.main([]) == 130
+    finally:
+        sys.unraisablehook = old_hook
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "interrupted"
+
+
 def test_ctrl_c_right_after_the_table_file_is_replaced_keeps_file_and_memory_equal(tmp_path, monkeypatch):
     # The window that left summary.json one row short of results.csv: SIGINT after the
     # new file is in place but before the row is recorded in memory.

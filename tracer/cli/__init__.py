@@ -161,9 +161,10 @@ def _say(line):
 
 
 def main(argv=None) -> int:
-    from ..base import compile_notice
+    from ..base import compile_notice, interrupts
     from ..scene.scene_io import SceneError
     compile_notice.announce = _say       # a cold compile of the kernels says so at once, and how long
+    interrupts.install()                 # a Ctrl-C during a compile is not lost (tracer.base.interrupts)
     as_program = argv is None
     try:
         try:
@@ -175,7 +176,9 @@ def main(argv=None) -> int:
                 if not getattr(args, "func", None):
                     parser.print_help()
                     return 2
-                return int(args.func(args) or 0)
+                rc = int(args.func(args) or 0)
+                interrupts.raise_pending()
+                return rc
         except Exception as exc:        # noqa: BLE001 -- re-raised unless an interruption is behind it
             interrupt = _interruption(exc)
             if interrupt is None:

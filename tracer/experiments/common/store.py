@@ -19,6 +19,8 @@ import re
 import signal
 import threading
 
+from ...base.interrupts import raise_pending
+
 try:
     import fcntl
 except ImportError:                # Windows
@@ -30,7 +32,8 @@ def interrupts_deferred():
     """Hold SIGINT and SIGTERM while the block runs (main thread only), so that a step
     that must not be cut in half -- write a file and record that it was written --
     completes; a signal that arrived meanwhile is then delivered to the handler that
-    was in place (Ctrl-C raises KeyboardInterrupt after the block)."""
+    was in place (Ctrl-C raises KeyboardInterrupt after the block), as is one that
+    Python could not deliver before (:mod:`tracer.base.interrupts`)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -49,6 +52,7 @@ def interrupts_deferred():
                 handler(signum, None)
             elif handler == signal.SIG_DFL:
                 os.kill(os.getpid(), signum)        # the default action, now that the block is done
+        raise_pending()             # a Ctrl-C that Python could not deliver earlier (tracer.base.interrupts)
 
 
 def atomic_write_bytes(path, data: bytes):
